@@ -1,0 +1,163 @@
+"""The :class:`FixedPoint` result object: a homogeneous solution on a window of levels."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .boltzmann import Closure, jacobian, rhs
+from .star import Star
+
+__all__ = ["FixedPoint", "Stress"]
+
+_TINY = np.finfo(float).tiny
+
+
+@dataclass(frozen=True)
+class Stress:
+    """Stress tensor ``sigma_ab = sum_{n,m} f_m n_a n_b P[n,m]`` (units of ``f0 / lambda``).
+
+    ``n = (sin theta, cos theta)`` in ``(x, z)``; ``zz`` is the vertical
+    normal stress, ``xx`` the horizontal one, ``xz`` the shear stress.
+    """
+
+    xx: float
+    xz: float
+    zz: float
+
+    @property
+    def tensor(self) -> np.ndarray:
+        """The 2x2 tensor ``[[xx, xz], [xz, zz]]``."""
+        return np.array([[self.xx, self.xz], [self.xz, self.zz]])
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """A homogeneous fixed point ``F(P) = 0`` of a DFCN model on a window of levels.
+
+    Attributes
+    ----------
+    star : Star
+        Directions and splitting rule of the model.
+    family : str
+        ``"sixfold"``, ``"isotropic"`` or ``"anisotropic"``.
+    label : str
+        Short human-readable name, e.g. ``"8-fold j=1 (symmetric), p=10"``.
+    params : dict
+        The closed-form parameters (``a``, ``theta0``; ``N``, ``p``, ``j``,
+        ``q0``, ``x0``, ``phase``, ...).
+    m : ndarray of int
+        Strength levels of the window, ``m_lo .. m_hi``.
+    P : ndarray, shape (n_dirs, len(m))
+        Densities ``P[n, m]`` (per unit length ``lambda``).
+    issues : tuple of str
+        What makes the member unphysical or undefined (empty when admissible).
+    remarks : tuple of str
+        Non-fatal peculiarities (for example densities oscillating in ``m``).
+    """
+
+    star: Star
+    family: str
+    label: str
+    params: dict[str, Any]
+    m: np.ndarray
+    P: np.ndarray
+    issues: tuple[str, ...] = ()
+    remarks: tuple[str, ...] = ()
+    log_density: Callable[[np.ndarray], np.ndarray] | None = field(
+        default=None, repr=False, compare=False
+    )
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Chain directions ``theta_n`` from ``+z`` (radians)."""
+        return self.star.theta
+
+    @property
+    def f(self) -> np.ndarray:
+        """Strengths ``f_m = xi^m`` of the window's levels (units of ``f0``)."""
+        return self.star.levels(self.m)
+
+    @property
+    def admissible(self) -> bool:
+        """True when the member has finite, positive densities and finite stress."""
+        return not self.issues
+
+    @property
+    def n_levels(self) -> int:
+        """Number of strength levels in the window."""
+        return self.m.size
+
+    def density(self, m: np.ndarray) -> np.ndarray:
+        """Closed-form densities ``P[n, m]`` at arbitrary integer levels, shape (n_dirs, len(m)).
+
+        Values below the smallest normal float are returned as exact zeros.
+        """
+        m = np.atleast_1d(np.asarray(m))
+        if self.log_density is None:
+            raise ValueError(f"{self.label}: no closed form is attached to this fixed point")
+        with np.errstate(over="ignore", invalid="ignore"):
+            P = np.exp(self.log_density(m))
+        P[P < _TINY] = 0.0
+        return P
+
+    def with_window(self, m_lo: int, m_hi: int) -> FixedPoint:
+        """The same fixed point evaluated on the window ``m_lo .. m_hi``."""
+        if self.star.level_shift == 0:
+            if (m_lo, m_hi) != (0, 0):
+                raise ValueError("the 6-fold model has the single level m = 0")
+            return self
+        if not (isinstance(m_lo, int | np.integer) and isinstance(m_hi, int | np.integer)):
+            raise TypeError("m_lo and m_hi must be integers")
+        if m_hi < m_lo:
+            raise ValueError(f"need m_lo <= m_hi, got m_lo = {m_lo}, m_hi = {m_hi}")
+        m = np.arange(int(m_lo), int(m_hi) + 1)
+        return dataclasses.replace(self, m=m, P=self.density(m))
+
+    def _require_finite(self) -> None:
+        if not np.all(np.isfinite(self.P)):
+            raise ValueError(f"{self.label} has non-finite densities: {'; '.join(self.issues)}")
+
+    def background(self) -> tuple[np.ndarray, np.ndarray]:
+        """Closed-form densities just outside the window, at ``m_lo - 1`` and ``m_hi + 1``."""
+        if self.star.level_shift == 0:
+            zero = np.zeros(self.star.n_dirs)
+            return zero, zero
+        edges = self.density(np.array([self.m[0] - 1, self.m[-1] + 1]))
+        return edges[:, 0], edges[:, 1]
+
+    def residual(self) -> float:
+        """``max |F(P)| / max P`` on the window, with the closed form outside it.
+
+        Raises
+        ------
+        ValueError
+            If the densities are not finite (an undefined member).
+        """
+        self._require_finite()
+        below, above = self.background()
+        if not (np.all(np.isfinite(below)) and np.all(np.isfinite(above))):
+            raise ValueError(f"{self.label}: densities outside the window are not finite")
+        F = rhs(self.star, self.P, below, above)
+        return float(np.max(np.abs(F)) / np.max(self.P))
+
+    def jacobian(self, closure: Closure = "conservative") -> sp.csr_matrix:
+        """Jacobian ``dF/dP`` at the fixed point on its window (see :func:`boltzmann.jacobian`)."""
+        self._require_finite()
+        return jacobian(self.star, self.P, closure)
+
+    def stress(self) -> Stress:
+        """Stress tensor ``sigma_ab = sum_{n,m} f_m n_a n_b P[n, m]``."""
+        self._require_finite()
+        load = self.P @ self.f
+        sx, cz = self.star.sin, self.star.cos
+        return Stress(
+            xx=float(np.sum(sx * sx * load)),
+            xz=float(np.sum(sx * cz * load)),
+            zz=float(np.sum(cz * cz * load)),
+        )

@@ -1,0 +1,74 @@
+"""Choosing the window of strength levels ``m_lo .. m_hi`` that a fixed point needs.
+
+The strong end is where densities become negligible (they fall like
+``p^(-q0 2^m)``); the weak end is where the stress carried by a level,
+``f_m max_n P[n, m]``, falls below the tolerance (``f_m = xi^m -> 0`` as
+``m -> -inf``). Everything is done in logarithms, so no density underflows or
+overflows while the window is searched.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["choose_window", "MAX_LEVELS"]
+
+#: Hard cap on the number of levels searched on either side of the peak.
+MAX_LEVELS = 400
+
+#: Weak-end cut for families whose densities diverge as m -> -inf: stop once
+#: some density exceeds exp(_LOG_DIVERGED) (far from overflow).
+_LOG_DIVERGED = 200.0
+
+
+def choose_window(
+    log_density: Callable[[int], np.ndarray], log_xi: float, tol: float
+) -> tuple[int, int]:
+    """Smallest window ``[m_lo, m_hi]`` outside which the fixed point is negligible.
+
+    Parameters
+    ----------
+    log_density : callable
+        ``log_density(m)`` returns ``log P[n, m]`` for every direction ``n`` at
+        the integer level ``m`` (may contain ``-inf``).
+    log_xi : float
+        ``log xi > 0``, so ``log f_m = m log xi``.
+    tol : float
+        Relative tolerance in ``(0, 1)``.
+
+    Returns
+    -------
+    (m_lo, m_hi) : tuple of int
+        ``m_hi`` is the last level where ``max_n P >= tol * max P`` or
+        ``max_n f_m P >= tol * max_m (f_m max_n P)``; ``m_lo`` the last level
+        going down where the level stress is still ``>= tol`` times its maximum.
+        A family whose densities diverge at the weak end is cut where some
+        density exceeds ``e^200`` (the family reports that it diverges).
+    """
+    log_tol = np.log(tol)
+
+    def level(m: int) -> tuple[float, float]:
+        logP = np.max(log_density(m))
+        return logP, logP + m * log_xi
+
+    ms = np.arange(-MAX_LEVELS, MAX_LEVELS + 1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        stats = np.array([level(int(m)) for m in ms])
+    logP, logS = stats[:, 0], stats[:, 1]
+    finite = np.isfinite(logS) & (logP < _LOG_DIVERGED)
+    if not finite.any():
+        raise ValueError("no level of this fixed point has a finite, representable density")
+    top = int(np.argmax(np.where(finite, logS, -np.inf)))
+    logS_max = logS[top]
+    logP_max = np.max(np.where(finite, logP, -np.inf))
+
+    keep_hi = finite & ((logP >= logP_max + log_tol) | (logS >= logS_max + log_tol))
+    hi = top
+    while hi + 1 < ms.size and keep_hi[hi + 1]:
+        hi += 1
+    lo = top
+    while lo - 1 >= 0 and finite[lo - 1] and logS[lo - 1] >= logS_max + log_tol:
+        lo -= 1
+    return int(ms[lo]), int(ms[hi])

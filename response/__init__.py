@@ -1,0 +1,1 @@
+"""Linear response of DFCN slabs (kernels, slow modes, peaks)."""
