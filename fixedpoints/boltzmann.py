@@ -109,10 +109,13 @@ def jacobian(star: Star, P: np.ndarray, closure: Closure = "truncate") -> sp.csr
         ``"truncate"``: the exact Jacobian of :func:`rhs` with fixed
         background (perturbations outside the window vanish, products that
         fall outside are lost). ``"conservative"``: products that would fall
-        outside the window are put on its edge level with their force
-        preserved: a splitting product below ``m_lo`` enters ``m_lo`` with
-        weight ``1/xi``, a fusion product above ``m_hi`` enters ``m_hi`` with
-        weight ``xi``. Then ``sum f_m n_n J[(n,m), :] = 0`` exactly.
+        outside the window are put two levels inside it with their force
+        preserved: a splitting product at ``m_lo - 1`` enters ``m_lo + 1`` with
+        weight ``xi^-2``, a fusion product at ``m_hi + 1`` enters ``m_hi - 1``
+        with weight ``xi^2``. Then ``sum f_m n_n J[(n,m), :] = 0`` exactly, and
+        since the level moves by two the parity of ``n + m`` is kept, so the
+        independent sub-networks of the model stay independent. Needs at least
+        two levels.
 
     Returns
     -------
@@ -131,6 +134,8 @@ def jacobian(star: Star, P: np.ndarray, closure: Closure = "truncate") -> sp.csr
     P = _check_P(star, P)
     nd, M = P.shape
     s, ell, xi = star.s, star.level_shift, star.xi
+    if closure == "conservative" and ell and M < 2:
+        raise ValueError("the conservative closure needs a window of at least 2 levels")
     i, lev = np.meshgrid(np.arange(nd), np.arange(M), indexing="ij")
     i, lev = i.ravel(), lev.ravel()
 
@@ -147,7 +152,7 @@ def jacobian(star: Star, P: np.ndarray, closure: Closure = "truncate") -> sp.csr
         vals.append(coeff[inside])
         if closure == "conservative" and ell:
             below, above = m < 0, m >= M
-            for out, edge, weight in ((below, 0, 1.0 / xi), (above, M - 1, xi)):
+            for out, edge, weight in ((below, 1, xi**-2), (above, M - 2, xi**2)):
                 rows.append(idx(n[out], np.full(out.sum(), edge)))
                 cols.append(col[out])
                 vals.append(weight * coeff[out])

@@ -143,13 +143,20 @@ def _assemble(
     issues: list[str],
     remarks: list[str],
 ) -> FixedPoint:
+    if star.xi <= 1 + _ZETA_EPS:
+        issues.append(
+            f"xi = 2 cos(s pi/2N) = {star.xi:.4g} <= 1: strengths f_m do not fall towards "
+            "weak levels, so the stress diverges as m -> -inf"
+        )
     if issues:
         # An undefined or unphysical member: show it on the window of its q0 term
-        # (where zeta^m is undefined, on the levels m >= 0 only).
+        # (where zeta^m is undefined, on the levels m >= 0 only), with the
+        # 8-fold xi where its own xi gives no weak end.
         q0 = params.get("q0", 1.0)
         log_p = math.log(params["p"])
+        log_xi = max(math.log(star.xi), 0.5 * math.log(2.0))
         m_lo, m_hi = choose_window(
-            lambda m: np.full(star.n_dirs, -q0 * log_p * 2.0**m), math.log(star.xi), tol
+            lambda m: np.full(star.n_dirs, -q0 * log_p * 2.0**m), log_xi, tol
         )
         if params.get("zeta") == 0:
             m_lo = max(m_lo, 0)
