@@ -57,6 +57,16 @@ class Transport:
     pattern: sp.csr_matrix
 
     @property
+    def down(self) -> np.ndarray:
+        """Positions in ``active`` of the downward chains (prescribed at the top, ``z = 0``)."""
+        return np.flatnonzero(self.cos[self.active] > 0)
+
+    @property
+    def up(self) -> np.ndarray:
+        """Positions in ``active`` of the upward chains (prescribed at the bottom, ``z = d``)."""
+        return np.flatnonzero(self.cos[self.active] < 0)
+
+    @property
     def size(self) -> int:
         """Number of active components (the order of ``M(k)``)."""
         return self.active.size
