@@ -1,0 +1,418 @@
+"""Stress response kernels ``sigma_ab(x, z)`` of a slab to a load on its top surface.
+
+For each wavenumber ``k >= 0`` of a periodic grid of period ``L`` the
+linearised transport problem (:mod:`fixedpoints.linear`)::
+
+    du/dz = M(k) u,   u_down(0) = g phi_hat(k),   u_up(d) = g_bottom phi_hat(k),
+
+is solved by :func:`response.slab.solve_slab`, one independent sub-network
+at a time. The stress amplitudes are
+
+    sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n, m](k, z),
+
+and ``sigma_ab(x, z) = (1/L) sum_k sigma_hat_ab(k, z) e^{i k x}`` follows by an
+inverse real FFT (``M(-k) = conj M(k)`` makes the kernel real). Kernels are
+normalised per unit transmitted vertical force, ``integral sigma_zz dx = 1``;
+the transmitted vertical force ``sigma_hat_zz(0, z)`` is the same at every
+depth because the conservative closure keeps force balance exact.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import Transport, transport
+
+from .fft import irfft
+from .loads import Load, make_load
+from .slab import solve_slab
+
+__all__ = ["Kernel", "kernel", "KernelWarning", "solve_wavenumbers"]
+
+#: Footprint amplitudes below this are not solved (their stress is zero to rounding).
+_FOOTPRINT_CUT = 1e-17
+
+
+class KernelWarning(RuntimeWarning):
+    """A kernel failed one of its own accuracy checks."""
+
+
+@dataclass(frozen=True)
+class WavenumberSolution:
+    """Stress amplitudes ``sigma_hat_ab(k, z)`` and per-``k`` residuals.
+
+    Attributes
+    ----------
+    k : ndarray, shape (nk,)
+        Wavenumbers (units of ``1/lambda``).
+    sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nk, nz), complex
+        Stress amplitudes per unit footprint.
+    residual_bc, residual_ode : ndarray, shape (nk,)
+        Largest slab residuals over the sub-networks at each ``k``.
+    methods : ndarray of str, shape (nk,)
+        ``"eig"``, ``"schur"`` (see :func:`response.slab.solve_slab`) or
+        ``"skipped"`` where the footprint is negligible.
+    """
+
+    k: np.ndarray
+    sigma_zz: np.ndarray
+    sigma_xz: np.ndarray
+    sigma_xx: np.ndarray
+    residual_bc: np.ndarray
+    residual_ode: np.ndarray
+    methods: np.ndarray
+
+
+def _block_boundaries(T: Transport) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per sub-network: its positions, local top/bottom rows, and indices into ``g``."""
+    blocks = []
+    for b in T.subnetworks:
+        top = np.flatnonzero(np.isin(b, T.down))
+        bottom = np.flatnonzero(np.isin(b, T.up))
+        blocks.append((b, top, bottom, np.searchsorted(T.down, b[top])))
+    return blocks
+
+
+def solve_wavenumbers(
+    T: Transport,
+    load: Load,
+    k: np.ndarray,
+    z: np.ndarray,
+    depth: float,
+    *,
+    g_bottom: np.ndarray | None = None,
+    rtol: float = 1e-8,
+    progress: bool = False,
+) -> WavenumberSolution:
+    """Solve the slab problem at each wavenumber and form the stress amplitudes.
+
+    Parameters
+    ----------
+    T : Transport
+        Operator of the fixed point.
+    load : Load
+        Top load (its footprint multiplies every ``k``).
+    k : ndarray
+        Wavenumbers ``>= 0``.
+    z : ndarray
+        Depths in ``[0, depth]``.
+    depth : float
+        Slab thickness ``d``.
+    g_bottom : ndarray, optional
+        Values of the upward chains at ``z = d`` (ordered as ``T.up``), with the
+        same footprint; default zero (a rigid bottom plate).
+    rtol : float
+        Residual tolerance handed to the slab solver.
+    progress : bool
+        Show a progress bar over the wavenumbers.
+    """
+    nz, nk = z.size, k.size
+    full = T.cos.size
+    w_zz, w_xz, w_xx = T.f * T.cos**2, T.f * T.sin * T.cos, T.f * T.sin**2
+    sig = np.zeros((3, nk, nz), dtype=complex)
+    res_bc, res_ode = np.zeros(nk), np.zeros(nk)
+    methods = np.full(nk, "skipped", dtype=object)
+    phi = load.footprint(k)
+    blocks = _block_boundaries(T)
+    up_index = {int(p): i for i, p in enumerate(T.up)}
+    for ik in tqdm(range(nk), desc="wavenumbers", disable=not progress, leave=False):
+        if phi[ik] < _FOOTPRINT_CUT:
+            continue
+        M = T.matrix(k[ik])
+        u = np.zeros((nz, T.size), dtype=complex)
+        used = []
+        for b, top, bottom, gi in blocks:
+            gb = None
+            if g_bottom is not None:
+                gb = phi[ik] * g_bottom[[up_index[int(p)] for p in b[bottom]]]
+            sol = solve_slab(
+                M[np.ix_(b, b)],
+                depth,
+                z,
+                top=top,
+                g_top=phi[ik] * load.g[gi],
+                bottom=bottom,
+                g_bottom=gb,
+                rtol=rtol,
+            )
+            u[:, b] = sol.u
+            res_bc[ik] = max(res_bc[ik], sol.residual_bc)
+            res_ode[ik] = max(res_ode[ik], sol.residual_ode)
+            used.append(sol.method)
+        methods[ik] = "schur" if "schur" in used else "eig"
+        u_full = T.rebuild(k[ik], u.T) if T.horizontal.size else u.T
+        assert u_full.shape[0] == full
+        sig[0, ik] = w_zz @ u_full
+        sig[1, ik] = w_xz @ u_full
+        sig[2, ik] = w_xx @ u_full
+    return WavenumberSolution(k, sig[0], sig[1], sig[2], res_bc, res_ode, methods)
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """Stress response of a slab to a top load, per unit transmitted vertical force.
+
+    Attributes
+    ----------
+    fixed_point : FixedPoint
+        The background state.
+    load : Load
+        The top load.
+    depth : float
+        Slab thickness ``d`` (units of ``lambda``).
+    x : ndarray, shape (nx,)
+        Horizontal positions, centred on the load (``-L/2 <= x < L/2``).
+    z : ndarray, shape (nz,)
+        Depths.
+    sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nz, nx)
+        Stresses normalised so that ``integral sigma_zz dx = 1`` at every depth.
+    transmitted : float
+        Transmitted over injected vertical force,
+        ``integral sigma_zz dx / sum_down f cos^2(theta) g``.
+    period : float
+        x-period ``L`` of the Fourier grid.
+    k : ndarray
+        Wavenumbers solved (``k_j = 2 pi j / L``).
+    errors : dict
+        Error estimates: ``"force_balance"`` (relative spread of
+        ``integral sigma_zz dx`` over depth), ``"periodic_images"`` (largest
+        ``|sigma_zz|`` in the outer eighth of the period at any depth,
+        relative to its peak), ``"imaginary"`` (relative imaginary part left
+        by the inverse FFT of a Hermitian spectrum, i.e. 0 by construction,
+        and the asymmetry ``|sigma(k) - conj sigma(-k)|`` is not stored),
+        ``"residual_bc"`` and ``"residual_ode"`` (largest slab residuals).
+    settings : dict
+        Grid and solver settings used.
+    spectrum : WavenumberSolution
+        The per-wavenumber amplitudes and residuals.
+    """
+
+    fixed_point: FixedPoint
+    load: Load
+    depth: float
+    x: np.ndarray
+    z: np.ndarray
+    sigma_zz: np.ndarray
+    sigma_xz: np.ndarray
+    sigma_xx: np.ndarray
+    transmitted: float
+    period: float
+    k: np.ndarray
+    errors: dict[str, float]
+    settings: dict[str, Any]
+    spectrum: WavenumberSolution = field(repr=False)
+
+    def plot(self, depths=None, ax=None, *, scaled: bool = False):
+        """Profiles ``sigma_zz(x)`` at chosen depths.
+
+        Parameters
+        ----------
+        depths : sequence of float, optional
+            Depths to draw (nearest grid depth); default five spread over ``z``.
+        ax : matplotlib Axes, optional
+            Axes to draw into; a new figure is made if omitted.
+        scaled : bool
+            Plot ``z sigma_zz`` against ``x / z`` (the scaling collapse).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        if depths is None:
+            depths = self.z[np.unique(np.linspace(0, self.z.size - 1, 5).round().astype(int))]
+        for depth in depths:
+            i = int(np.argmin(np.abs(self.z - depth)))
+            zi = self.z[i]
+            if scaled and zi > 0:
+                ax.plot(self.x / zi, zi * self.sigma_zz[i], label=f"z = {zi:g}")
+            else:
+                ax.plot(self.x, self.sigma_zz[i], label=f"z = {zi:g}")
+        if scaled:
+            ax.set_xlabel("x / z")
+            ax.set_ylabel(r"$z\,\sigma_{zz}$")
+            ax.set_xlim(-3, 3)
+        else:
+            ax.set_xlabel(r"x  [$\lambda$]")
+            ax.set_ylabel(r"$\sigma_{zz}$  [per unit transmitted force / $\lambda$]")
+        ax.set_title(self.fixed_point.label)
+        ax.legend()
+        return ax
+
+
+def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndarray]:
+    depth = float(depth)
+    if not (np.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be a finite slab thickness > 0, got {depth}")
+    if z is None:
+        z = np.linspace(depth / 100, depth, 100)
+    z = np.atleast_1d(np.asarray(z, dtype=float))
+    if z.ndim != 1 or z.size == 0 or not np.all(np.isfinite(z)):
+        raise ValueError("z must be a non-empty 1-D array of finite depths")
+    if np.any((z < 0) | (z > depth)):
+        raise ValueError(f"z must lie in [0, depth] = [0, {depth}], got [{z.min()}, {z.max()}]")
+    return depth, z
+
+
+def _grid(z: np.ndarray, w0: float, period: float | None, dx: float | None) -> tuple[float, int]:
+    """Period ``L`` and number of x points (a power of two) for the requested depths."""
+    if period is None:
+        period = 16.0 * max(z.max(), 2.0 * w0, 2.0)
+    period = float(period)
+    if not (np.isfinite(period) and period > 0):
+        raise ValueError(f"period must be a finite length > 0, got {period}")
+    if dx is None:
+        positive = z[z > 0]
+        shallow = positive.min() if positive.size else 1.0
+        dx = min(w0 if w0 > 0 else shallow, shallow, 1.0) / 4.0
+    dx = float(dx)
+    if not (np.isfinite(dx) and 0 < dx < period):
+        raise ValueError(f"dx must lie in (0, period), got {dx}")
+    n_x = int(2 ** np.ceil(np.log2(period / dx)))
+    return period, n_x
+
+
+def kernel(
+    fixed_point: FixedPoint,
+    depth: float,
+    z: np.ndarray | None = None,
+    load: str | np.ndarray = "needle",
+    *,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+    g_bottom: np.ndarray | None = None,
+    period: float | None = None,
+    dx: float | None = None,
+    image_tol: float = 1e-4,
+    max_doublings: int = 3,
+    rtol: float = 1e-8,
+    progress: bool = False,
+) -> Kernel:
+    """Stress response kernel of a slab ``0 <= z <= depth`` to a top load.
+
+    Parameters
+    ----------
+    fixed_point : FixedPoint
+        An admissible fixed point (its window of levels is used as given).
+    depth : float
+        Slab thickness ``d > 0`` (units of ``lambda``).
+    z : array_like, optional
+        Depths in ``[0, d]`` at which to report; default 100 depths ``d/100 .. d``.
+    load : {"needle", "tilted", "proportional"} or array_like
+        See :func:`response.loads.make_load`.
+    w0 : float
+        Gaussian footprint width (default 1; 0 is a point load, whose
+        unsplit chains give spikes at shallow depth that no grid resolves).
+    level : int, optional
+        Strength level of a needle/tilted load (default: most stress-carrying).
+    angle : float
+        Tilt of a tilted load (radians from the vertical).
+    g_bottom : array_like, optional
+        Upward-chain values at the bottom (ordered as ``transport(fp).up``);
+        default zero, a rigid bottom plate.
+    period : float, optional
+        x-period ``L``. Default ``16 max(z)``, doubled (at most
+        ``max_doublings`` times) until the periodic-images estimate is below
+        ``image_tol``; a warning says when it is not.
+    dx : float, optional
+        x-spacing; default ``min(w0, min z, 1) / 4``.
+    rtol : float
+        Residual tolerance of the per-``k`` slab solutions (warns above it).
+    progress : bool
+        Show a progress bar over wavenumbers.
+
+    Returns
+    -------
+    Kernel
+    """
+    depth, z = _validate_depths(depth, z)
+    T = transport(fixed_point)
+    ld = make_load(T, load, w0=w0, level=level, angle=angle)
+    if g_bottom is not None:
+        g_bottom = np.asarray(g_bottom, dtype=float)
+        if g_bottom.shape != (T.up.size,) or not np.all(np.isfinite(g_bottom)):
+            raise ValueError(f"g_bottom must be a finite vector over the {T.up.size} upward chains")
+    auto = period is None
+    L, n_x = _grid(z, ld.w0, period, dx)
+    dx_used = L / n_x
+    for attempt in range(max_doublings + 1):
+        k = 2.0 * np.pi / L * np.arange(n_x // 2 + 1)
+        spec = solve_wavenumbers(
+            T, ld, k, z, depth, g_bottom=g_bottom, rtol=rtol, progress=progress
+        )
+        transmitted_z = spec.sigma_zz[0].real
+        scale = transmitted_z.mean()
+        if not abs(scale) > 1e-12 * abs(ld.injected_force[1]):
+            raise ValueError(
+                f"{fixed_point.label}: the load transmits no vertical force "
+                f"(integral sigma_zz dx = {scale:.3e}), so no normalised kernel exists"
+            )
+        fields = [
+            np.fft.fftshift(irfft(s, n_x), axes=0).T * (n_x / L) / scale
+            for s in (spec.sigma_zz, spec.sigma_xz, spec.sigma_xx)
+        ]
+        edge = n_x // 16
+        tails = np.abs(np.concatenate([fields[0][:, :edge], fields[0][:, -edge:]], axis=1))
+        images = float(np.max(tails.max(axis=1) / np.abs(fields[0]).max(axis=1)))
+        if not auto or images <= image_tol or attempt == max_doublings:
+            break
+        L, n_x = 2.0 * L, 2 * n_x
+    x = (np.arange(n_x) - n_x // 2) * (L / n_x)
+    errors = {
+        "force_balance": float(np.ptp(transmitted_z) / abs(scale)),
+        "periodic_images": images,
+        "residual_bc": float(spec.residual_bc.max()),
+        "residual_ode": float(spec.residual_ode.max()),
+    }
+    if errors["force_balance"] > 1e-8:
+        warnings.warn(
+            f"{fixed_point.label}: integral sigma_zz dx varies by {errors['force_balance']:.2e} "
+            "(relative) over depth; force balance is broken",
+            KernelWarning,
+            stacklevel=2,
+        )
+    if images > image_tol:
+        warnings.warn(
+            f"{fixed_point.label}: periodic images at {images:.2e} of the peak exceed "
+            f"image_tol = {image_tol:.1e} (period {L:g}); pass a larger period",
+            KernelWarning,
+            stacklevel=2,
+        )
+    settings = {
+        "period": L,
+        "n_x": n_x,
+        "dx": L / n_x,
+        "dx_requested": dx_used,
+        "n_k_solved": int(np.sum(spec.methods != "skipped")),
+        "n_schur": int(np.sum(spec.methods == "schur")),
+        "window": (int(fixed_point.m[0]), int(fixed_point.m[-1])),
+        "matrix_size": T.size,
+        "subnetworks": [len(b) for b in T.subnetworks],
+        "rtol": rtol,
+    }
+    return Kernel(
+        fixed_point=fixed_point,
+        load=ld,
+        depth=depth,
+        x=x,
+        z=z,
+        sigma_zz=fields[0],
+        sigma_xz=fields[1],
+        sigma_xx=fields[2],
+        transmitted=float(scale / ld.injected_force[1]),
+        period=L,
+        k=k,
+        errors=errors,
+        settings=settings,
+        spectrum=spec,
+    )

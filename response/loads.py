@@ -1,0 +1,174 @@
+"""Loads on the top surface: which downward chains are injected, and with what footprint.
+
+A load is a perturbation ``u_down(x, 0) = g * phi(x)`` of the downward chain
+densities at the top, ``g`` a vector over the downward components of the
+transport operator and ``phi`` a unit-area footprint: a point (``w0 = 0``) or a
+Gaussian of standard deviation ``w0``, whose Fourier transform is
+``phi_hat(k) = exp(-k^2 w0^2 / 2)``.
+
+The force injected through the surface is the traction
+``t_a = sum_down f_m n_a cos(theta_n) g`` (``a = x, z``); its vertical part
+``t_z = sum f cos^2(theta) g`` is the *injected vertical force*.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fixedpoints.linear import Transport
+
+__all__ = ["Load", "make_load", "LOAD_KINDS"]
+
+LOAD_KINDS = ("needle", "tilted", "proportional")
+
+
+@dataclass(frozen=True)
+class Load:
+    """A top-surface load.
+
+    Attributes
+    ----------
+    kind : str
+        ``"needle"``, ``"tilted"``, ``"proportional"`` or ``"custom"``.
+    g : ndarray
+        Injection over the downward components, ordered as ``Transport.down``.
+    w0 : float
+        Gaussian footprint width (standard deviation, units of ``lambda``); 0 is a point.
+    level : int or None
+        Strength level of a needle or tilted load.
+    angle : float
+        Tilt of the injected force from the vertical (radians), tilted loads.
+    injected_force : ndarray, shape (2,)
+        ``(t_x, t_z)``, the injected traction (force per unit ``phi``).
+    """
+
+    kind: str
+    g: np.ndarray
+    w0: float
+    level: int | None
+    angle: float
+    injected_force: np.ndarray
+
+    def footprint(self, k: np.ndarray) -> np.ndarray:
+        """``phi_hat(k) = exp(-k^2 w0^2 / 2)``."""
+        return np.exp(-0.5 * (np.asarray(k) * self.w0) ** 2)
+
+
+def _stress_level(T: Transport) -> int:
+    """Level index (into the window) carrying the most stress ``f_m sum_n P[n, m]``."""
+    fp = T.fixed_point
+    return int(np.argmax(fp.f * fp.P.sum(axis=0)))
+
+
+def _traction(T: Transport, g: np.ndarray) -> np.ndarray:
+    flat = T.active[T.down]
+    w = T.f[flat] * T.cos[flat]
+    return np.array([np.sum(w * T.sin[flat] * g), np.sum(w * T.cos[flat] * g)])
+
+
+def make_load(
+    T: Transport,
+    load: str | np.ndarray = "needle",
+    *,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+) -> Load:
+    """Build a top-surface load for the operator ``T``.
+
+    Parameters
+    ----------
+    T : Transport
+        The transport operator of the fixed point.
+    load : {"needle", "tilted", "proportional"} or array_like
+        ``"needle"``: a vertical force, equal injection into the two downward
+        directions nearest the vertical (``n = 1`` and ``n = n_dirs``).
+        ``"tilted"``: the same two chains with weights ``(1 +- t)/2``,
+        ``t = tan(angle) / tan(theta_1)``, so that the injected force points
+        ``angle`` away from the vertical (towards ``+x`` for ``angle > 0``);
+        needs ``|angle| <= theta_1``. ``"proportional"``: ``g`` proportional to
+        the fixed point's own downward densities ``Pbar``. An array: either a
+        vector over ``T.down`` or a ``(n_dirs, n_levels)`` array that vanishes
+        on every non-downward chain.
+    w0 : float
+        Footprint width ``>= 0`` (units of ``lambda``; default 1).
+    level : int, optional
+        Strength level ``m`` of a needle or tilted load; default the level of
+        the window carrying most stress.
+    angle : float
+        Tilt (radians) of a tilted load.
+
+    Raises
+    ------
+    ValueError
+        For an unknown kind, a level outside the window, an impossible tilt,
+        a negative or non-finite ``w0``, NaN in a load, or a load on upward or
+        horizontal chains.
+    """
+    fp, star = T.fixed_point, T.fixed_point.star
+    w0 = float(w0)
+    if not (np.isfinite(w0) and w0 >= 0):
+        raise ValueError(f"w0 must be a finite footprint width >= 0, got {w0}")
+    M = fp.n_levels
+    down_flat = T.active[T.down]
+    if isinstance(load, str):
+        if load not in LOAD_KINDS:
+            raise ValueError(f"load must be one of {LOAD_KINDS} or an array, got {load!r}")
+        if load == "proportional":
+            g = fp.P.ravel()[down_flat].copy()
+            return Load("proportional", g, w0, None, 0.0, _traction(T, g))
+        if level is None:
+            li = _stress_level(T)
+        else:
+            if not fp.m[0] <= level <= fp.m[-1]:
+                raise ValueError(
+                    f"level must lie in the window [{fp.m[0]}, {fp.m[-1]}], got {level}"
+                )
+            li = int(level - fp.m[0])
+        weights = np.array([0.5, 0.5])
+        angle = float(angle) if load == "tilted" else 0.0
+        if load == "tilted":
+            theta1 = star.theta[0]
+            if not (np.isfinite(angle) and abs(angle) <= theta1 + 1e-12):
+                raise ValueError(
+                    f"angle must satisfy |angle| <= theta_1 = {theta1:.6g} rad (the needle "
+                    f"chains' direction), got {angle}"
+                )
+            t = np.tan(angle) / np.tan(theta1)
+            weights = np.array([0.5 * (1 + t), 0.5 * (1 - t)])
+        full = np.zeros(star.n_dirs * M)
+        first, last = star.needle_directions()
+        full[first * M + li] = weights[0]
+        full[last * M + li] = weights[1]
+        g = full[down_flat]
+        return Load(load, g, w0, int(fp.m[li]), angle, _traction(T, g))
+
+    arr = np.asarray(load, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("load contains NaN or infinite values")
+    if arr.ndim == 1:
+        if arr.shape != (T.down.size,):
+            raise ValueError(
+                f"a load vector must have one entry per downward chain ({T.down.size}), "
+                f"got shape {arr.shape}"
+            )
+        g = arr.copy()
+    elif arr.shape == (star.n_dirs, M):
+        flat = arr.ravel()
+        mask = np.ones(flat.size, dtype=bool)
+        mask[down_flat] = False
+        if np.any(flat[mask] != 0):
+            raise ValueError(
+                "load may only inject downward chains (cos theta > 0); it has non-zero "
+                "entries on upward or horizontal chains"
+            )
+        g = flat[down_flat].copy()
+    else:
+        raise ValueError(
+            f"load array must have shape ({T.down.size},) or ({star.n_dirs}, {M}), got {arr.shape}"
+        )
+    if not np.any(g):
+        raise ValueError("load is identically zero")
+    return Load("custom", g, w0, None, 0.0, _traction(T, g))
