@@ -19,7 +19,7 @@ import numpy as np
 
 from .fixedpoint import FixedPoint
 from .star import Star, fourfold_star, sixfold_star
-from .window import choose_window
+from .window import LOG_DIVERGED, MAX_LEVELS, choose_window
 
 __all__ = ["sixfold", "isotropic", "anisotropic", "eigenvector", "zeta", "normal_form"]
 
@@ -104,14 +104,18 @@ def eigenvector(star: Star, j: int, phase: float) -> np.ndarray:
     ``sqrt(2) cos(j theta_n - phase)`` for ``0 < j < 2N`` (phase 0: mirror
     symmetric, ``pi/2``: antisymmetric); ``(-1)^n`` for ``j = 2N``;
     ``sqrt(2) sin(j theta_n)`` for ``2N < j < 4N`` (Socolar 2003, Eqs. 3.14-15).
+    Components that vanish up to rounding (``|e_n| < 1e-12``) are exact zeros.
     """
     nd = star.n_dirs
     n = np.arange(1, nd + 1)
     if j == nd // 2:
         return (-1.0) ** n
     if j > nd // 2:
-        return math.sqrt(2.0) * np.sin(j * star.theta)
-    return math.sqrt(2.0) * np.cos(j * star.theta - phase)
+        e = math.sqrt(2.0) * np.sin(j * star.theta)
+    else:
+        e = math.sqrt(2.0) * np.cos(j * star.theta - phase)
+    e[np.abs(e) < _ZETA_EPS] = 0.0
+    return e
 
 
 def _log_power(z: float, m: np.ndarray) -> np.ndarray:
@@ -131,6 +135,15 @@ def _fourfold(N: int, p: float, s: int, tol: float) -> tuple[Star, float, float]
     if p <= 1:
         raise ValueError(f"p must be > 1 (densities p^(-2^m) must decay at large m), got {p}")
     return star, p, _check_tol(tol)
+
+
+def _density_issues(P: np.ndarray) -> list[str]:
+    """What is wrong with the densities ``P`` on a window (empty when nothing is)."""
+    if not np.all(np.isfinite(P)):
+        return ["some densities on the window are not finite"]
+    if np.any(P < 0):
+        return ["some densities on the window are negative"]
+    return []
 
 
 def _assemble(
@@ -164,6 +177,13 @@ def _assemble(
         m_lo, m_hi = choose_window(
             lambda m: log_density(np.array([m]))[:, 0], math.log(star.xi), tol
         )
+        with np.errstate(over="ignore", invalid="ignore"):
+            log_max = np.max(log_density(np.arange(-MAX_LEVELS, MAX_LEVELS + 1)))
+        if not log_max < LOG_DIVERGED:
+            issues.append(
+                f"densities reach exp({log_max:.4g}) > exp({LOG_DIVERGED:g}) at some level: "
+                "too large to represent, so no window holds the member"
+            )
     fp = FixedPoint(
         star=star,
         family=family,
@@ -174,10 +194,7 @@ def _assemble(
         log_density=log_density,
     )
     P = fp.density(fp.m)
-    if not np.all(np.isfinite(P)):
-        issues.append("some densities on the window are not finite")
-    elif np.any(P < 0):
-        issues.append("some densities on the window are negative")
+    issues.extend(_density_issues(P))
     return FixedPoint(
         star=star,
         family=family,

@@ -13,14 +13,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["choose_window", "MAX_LEVELS"]
+__all__ = ["choose_window", "MAX_LEVELS", "LOG_DIVERGED"]
 
 #: Hard cap on the number of levels searched on either side of the peak.
 MAX_LEVELS = 400
 
 #: Weak-end cut for families whose densities diverge as m -> -inf: stop once
-#: some density exceeds exp(_LOG_DIVERGED) (far from overflow).
-_LOG_DIVERGED = 200.0
+#: some density exceeds exp(LOG_DIVERGED) (far from overflow).
+LOG_DIVERGED = 200.0
 
 
 def choose_window(
@@ -57,7 +57,7 @@ def choose_window(
     with np.errstate(over="ignore", invalid="ignore"):
         stats = np.array([level(int(m)) for m in ms])
     logP, logS = stats[:, 0], stats[:, 1]
-    finite = np.isfinite(logS) & (logP < _LOG_DIVERGED)
+    finite = np.isfinite(logS) & (logP < LOG_DIVERGED)
     if not finite.any():
         raise ValueError("no level of this fixed point has a finite, representable density")
     top = int(np.argmax(np.where(finite, logS, -np.inf)))
