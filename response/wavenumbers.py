@@ -1,0 +1,134 @@
+"""Per-wavenumber slab solutions and the stress amplitudes ``sigma_hat_ab(k, z)``.
+
+For each wavenumber ``k`` the problem ``du/dz = M(k) u``, ``u_down(0) = g
+phi_hat(k)``, ``u_up(d) = g_bottom phi_hat(k)`` is solved by
+:func:`response.slab.solve_slab`, one independent sub-network at a time, and
+the stress amplitudes ``sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n,m](k, z)``
+are formed (6-fold horizontal chains rebuilt first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from fixedpoints.linear import Transport
+
+from .loads import Load
+from .slab import solve_slab
+
+__all__ = ["WavenumberSolution", "solve_wavenumbers"]
+
+#: Footprint amplitudes below this are not solved (their stress is zero to rounding).
+_FOOTPRINT_CUT = 1e-17
+
+
+@dataclass(frozen=True)
+class WavenumberSolution:
+    """Stress amplitudes ``sigma_hat_ab(k, z)`` and per-``k`` residuals.
+
+    Attributes
+    ----------
+    k : ndarray, shape (nk,)
+        Wavenumbers (units of ``1/lambda``).
+    sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nk, nz), complex
+        Stress amplitudes per unit footprint.
+    residual_bc, residual_ode : ndarray, shape (nk,)
+        Largest slab residuals over the sub-networks at each ``k``.
+    methods : ndarray of str, shape (nk,)
+        ``"eig"``, ``"schur"`` (see :func:`response.slab.solve_slab`) or
+        ``"skipped"`` where the footprint is negligible.
+    """
+
+    k: np.ndarray
+    sigma_zz: np.ndarray
+    sigma_xz: np.ndarray
+    sigma_xx: np.ndarray
+    residual_bc: np.ndarray
+    residual_ode: np.ndarray
+    methods: np.ndarray
+
+
+def _block_boundaries(T: Transport) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per sub-network: its positions, local top/bottom rows, and indices into ``g``."""
+    blocks = []
+    for b in T.subnetworks:
+        top = np.flatnonzero(np.isin(b, T.down))
+        bottom = np.flatnonzero(np.isin(b, T.up))
+        blocks.append((b, top, bottom, np.searchsorted(T.down, b[top])))
+    return blocks
+
+
+def solve_wavenumbers(
+    T: Transport,
+    load: Load,
+    k: np.ndarray,
+    z: np.ndarray,
+    depth: float,
+    *,
+    g_bottom: np.ndarray | None = None,
+    rtol: float = 1e-8,
+    progress: bool = False,
+) -> WavenumberSolution:
+    """Solve the slab problem at each wavenumber and form the stress amplitudes.
+
+    Parameters
+    ----------
+    T : Transport
+        Operator of the fixed point.
+    load : Load
+        Top load (its footprint multiplies every ``k``).
+    k : ndarray
+        Wavenumbers ``>= 0``.
+    z : ndarray
+        Depths in ``[0, depth]``.
+    depth : float
+        Slab thickness ``d``.
+    g_bottom : ndarray, optional
+        Values of the upward chains at ``z = d`` (ordered as ``T.up``), with the
+        same footprint; default zero (a rigid bottom plate).
+    rtol : float
+        Residual tolerance handed to the slab solver.
+    progress : bool
+        Show a progress bar over the wavenumbers.
+    """
+    nz, nk = z.size, k.size
+    w_zz, w_xz, w_xx = T.f * T.cos**2, T.f * T.sin * T.cos, T.f * T.sin**2
+    sig = np.zeros((3, nk, nz), dtype=complex)
+    res_bc, res_ode = np.zeros(nk), np.zeros(nk)
+    methods = np.full(nk, "skipped", dtype=object)
+    phi = load.footprint(k)
+    blocks = _block_boundaries(T)
+    up_index = {int(p): i for i, p in enumerate(T.up)}
+    for ik in tqdm(range(nk), desc="wavenumbers", disable=not progress, leave=False):
+        if phi[ik] < _FOOTPRINT_CUT:
+            continue
+        M = T.matrix(k[ik])
+        u = np.zeros((nz, T.size), dtype=complex)
+        used = []
+        for b, top, bottom, gi in blocks:
+            gb = None
+            if g_bottom is not None:
+                gb = phi[ik] * g_bottom[[up_index[int(p)] for p in b[bottom]]]
+            sol = solve_slab(
+                M[np.ix_(b, b)],
+                depth,
+                z,
+                top=top,
+                g_top=phi[ik] * load.g[gi],
+                bottom=bottom,
+                g_bottom=gb,
+                rtol=rtol,
+            )
+            u[:, b] = sol.u
+            res_bc[ik] = max(res_bc[ik], sol.residual_bc)
+            res_ode[ik] = max(res_ode[ik], sol.residual_ode)
+            used.append(sol.method)
+        methods[ik] = "schur" if "schur" in used else "eig"
+        u_full = T.rebuild(k[ik], u.T) if T.horizontal.size else u.T
+        sig[0, ik] = w_zz @ u_full
+        sig[1, ik] = w_xz @ u_full
+        sig[2, ik] = w_xx @ u_full
+    return WavenumberSolution(k, sig[0], sig[1], sig[2], res_bc, res_ode, methods)
