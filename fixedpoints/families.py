@@ -28,6 +28,9 @@ DEFAULT_TOL = 1e-13
 
 _ZETA_EPS = 1e-12
 
+#: log of the largest float.
+_LOG_FLOAT_MAX = math.log(np.finfo(float).max)
+
 
 def _finite_real(value: object, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
@@ -169,14 +172,14 @@ def _assemble(
         log_p = math.log(params["p"])
         log_xi = max(math.log(star.xi), 0.5 * math.log(2.0))
         m_lo, m_hi = choose_window(
-            lambda m: np.full(star.n_dirs, -q0 * log_p * 2.0**m), log_xi, tol
+            lambda m: np.broadcast_to(-q0 * log_p * np.exp2(m), (star.n_dirs, m.size)),
+            log_xi,
+            tol,
         )
         if params.get("zeta") == 0:
             m_lo = max(m_lo, 0)
     else:
-        m_lo, m_hi = choose_window(
-            lambda m: log_density(np.array([m]))[:, 0], math.log(star.xi), tol
-        )
+        m_lo, m_hi = choose_window(log_density, math.log(star.xi), tol)
         with np.errstate(over="ignore", invalid="ignore"):
             log_max = np.max(log_density(np.arange(-MAX_LEVELS, MAX_LEVELS + 1)))
         if not log_max < LOG_DIVERGED:
@@ -380,8 +383,9 @@ def normal_form(fp: FixedPoint, *, tol: float = DEFAULT_TOL) -> NormalForm:
     Raises
     ------
     ValueError
-        If ``fp`` is not anisotropic, or the rescaling is undefined
-        (``zeta <= 0``, ``zeta = 2``, or ``x0 <= 0``).
+        If ``fp`` is not anisotropic, the rescaling is undefined
+        (``zeta <= 0``, ``zeta = 2``, or ``x0 <= 0``), or the normal form's
+        ``p`` overflows.
     """
     if fp.family != "anisotropic":
         raise ValueError(f"normal_form needs an anisotropic member, got {fp.family}")
@@ -393,11 +397,16 @@ def normal_form(fp: FixedPoint, *, tol: float = DEFAULT_TOL) -> NormalForm:
             f"got zeta = {z:g}, x0 = {x0:g}"
         )
     nu = math.log(x0 / q0) / math.log(2.0 / z)
-    q0_nu = 2.0**nu * q0
+    log_p = 2.0**nu * q0 * math.log(prm["p"])
+    if log_p > _LOG_FLOAT_MAX:
+        raise ValueError(
+            f"the normal form has p = exp({log_p:.4g}), beyond the float range "
+            f"(x0/q0 = {x0 / q0:g} is too large for p = {prm['p']:g})"
+        )
     normal = anisotropic(
         prm["N"],
         prm["j"],
-        prm["p"] ** q0_nu,
+        math.exp(log_p),
         phase=prm["phase"] if prm["j"] < 2 * prm["N"] else None,
         symmetric=None if prm["j"] < 2 * prm["N"] else False,
         q0=1.0,

@@ -32,7 +32,8 @@ def choose_window(
     ----------
     log_density : callable
         ``log_density(m)`` returns ``log P[n, m]`` for every direction ``n`` at
-        the integer level ``m`` (may contain ``-inf``).
+        the integer levels ``m`` (an array), shape ``(n_dirs, len(m))`` (may
+        contain ``-inf``).
     log_xi : float
         ``log xi > 0``, so ``log f_m = m log xi``.
     tol : float
@@ -48,15 +49,10 @@ def choose_window(
         density exceeds ``e^200`` (the family reports that it diverges).
     """
     log_tol = np.log(tol)
-
-    def level(m: int) -> tuple[float, float]:
-        logP = np.max(log_density(m))
-        return logP, logP + m * log_xi
-
     ms = np.arange(-MAX_LEVELS, MAX_LEVELS + 1)
     with np.errstate(over="ignore", invalid="ignore"):
-        stats = np.array([level(int(m)) for m in ms])
-    logP, logS = stats[:, 0], stats[:, 1]
+        logP = np.max(log_density(ms), axis=0)
+        logS = logP + ms * log_xi
     finite = np.isfinite(logS) & (logP < LOG_DIVERGED)
     if not finite.any():
         raise ValueError("no level of this fixed point has a finite, representable density")
