@@ -111,6 +111,13 @@ def contact_forces(fp: FixedPoint) -> ContactForces:
     ------
     ValueError
         If ``fp`` is a 6-fold fixed point or not admissible.
+
+    Examples
+    --------
+    >>> import fixedpoints as fx
+    >>> fit = fx.tail_exponent(fx.contact_forces(fx.isotropic(2, 10.0)))
+    >>> round(fit.beta, 12)
+    2.0
     """
     if fp.star.level_shift == 0:
         raise ValueError("contact_forces needs a 4N-fold fixed point: the 6-fold model has xi = 1")
@@ -220,6 +227,12 @@ def peak_level(fp: FixedPoint) -> np.ndarray:
     ------
     ValueError
         If ``fp`` is a 6-fold fixed point (no strength ladder).
+
+    Examples
+    --------
+    >>> import fixedpoints as fx
+    >>> fx.peak_level(fx.anisotropic(2, 1, 10.0)).round(3)
+    array([-1.228, -3.772,    nan,    nan,    nan,    nan, -3.772, -1.228])
     """
     if fp.star.level_shift == 0:
         raise ValueError("peak_level needs a 4N-fold fixed point: the 6-fold model has no levels")

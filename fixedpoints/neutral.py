@@ -175,8 +175,17 @@ def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralMa
     ``dim ker A0^r`` (``r = 1, 2, ...``) where it stops growing, sub-network
     by sub-network (``A0`` is block diagonal in them). A sub-network's block
     of ``J`` is its active chains plus the horizontal chains coupled to them.
-    Counts on a window can differ from those of the infinite ladder where a
-    truncated edge carries densities above ``rtol``: check ``margin``.
+    Counts on a window can differ from those of the infinite ladder when the
+    first level dropped at the window's strong end holds densities above about
+    ``rtol`` (the 8-fold ``j = 1`` member at ``p = 10`` on its ``tol = 1e-6``
+    window has two singular values at ``9e-12 ||J||``): check ``margin``.
+
+    Examples
+    --------
+    >>> import fixedpoints as fx
+    >>> nm = fx.neutral_manifold(fx.sixfold(1.0))
+    >>> nm.null_dim, nm.zero_modes, nm.kernel_dims
+    (2, 4, (2, 4))
     """
     if isinstance(rtol, bool) or not isinstance(rtol, int | float | np.floating):
         raise TypeError(f"rtol must be a real number in (0, 1), got {type(rtol).__name__}")
