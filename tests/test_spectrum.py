@@ -1,0 +1,179 @@
+"""Tests of response.spectrum: slow modes, their kind, side, convergence and needle amplitudes.
+
+Tolerances are set from measured errors (6-fold fits: |dc|, |dD|/D <= 2e-9;
+8-fold j=1 fit vs perturbation theory: 3e-7; elliptic b: 2e-5), with a
+margin of about 10-50.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+from fixedpoints.linear import transport
+from fixedpoints.neutral import neutral_manifold
+from response.spectrum import SlowModes, slow_modes, spectrum
+
+SQRT3 = np.sqrt(3.0)
+
+
+def d_sixfold(a: float) -> float:
+    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` (PHYSICS.md, 6-fold benchmark)."""
+    return 4 * a**2 / (SQRT3 * (a**4 - 1))
+
+
+@pytest.fixture(scope="module")
+def j1() -> fx.FixedPoint:
+    """The 8-fold j=1 member at p=10 on a short window (m_lo = -15)."""
+    return fx.anisotropic(2, 1, 10, tol=1e-6).with_window(-15, 3)
+
+
+@pytest.fixture(scope="module")
+def j1_modes(j1) -> SlowModes:
+    return slow_modes(j1, extend=5)
+
+
+@pytest.mark.parametrize("a", [1.2, 1.5, 2.0, 3.0, 5.0])
+def test_sixfold_hyperbolic_pair(a):
+    S = slow_modes(fx.sixfold(a))
+    assert len(S) == 2 and S.classification == "hyperbolic"
+    assert np.allclose(S.directions, [-1 / SQRT3, 1 / SQRT3], rtol=0, atol=1e-7)
+    for m in S:
+        assert (m.side, m.kind) == ("top", "hyperbolic")
+        assert abs(m.power - 2) < 0.01
+        assert abs(abs(m.c) * SQRT3 - 1) < 1e-7
+        assert abs(m.D / d_sixfold(a) - 1) < 1e-7
+        assert np.isnan(m.b)
+        assert m.converged and m.windows == ((0, 0),)
+
+
+def test_sixfold_isotropic_is_elliptic():
+    S = slow_modes(fx.sixfold(1.0))
+    assert S.classification == "elliptic" and S.zero_modes == (4,)
+    assert S.semisimple == (False,)  # all four reduced eigenvalues vanish: a Jordan block
+    assert S.directions == ()
+    assert sorted(m.side for m in S) == ["bottom", "bottom", "top", "top"]
+    for m in S:
+        assert m.kind == "elliptic" and abs(m.power - 1) < 0.01
+        assert np.isnan(m.D) and np.isnan(m.D_pt)
+        assert abs(m.b - (1 if m.side == "top" else -1)) < 2e-4
+        assert abs(m.c) < 1e-4
+
+
+@pytest.mark.parametrize("a", [0.5, 0.8])
+def test_sixfold_below_one_is_bottom_controlled(a):
+    S = slow_modes(fx.sixfold(a))
+    assert S.classification == "bottom-controlled"
+    assert S.directions == () and S.transmitted == 0
+    for m in S:
+        assert (m.side, m.kind) == ("bottom", "hyperbolic")
+        assert abs(m.D / d_sixfold(a) - 1) < 1e-7 and m.D < 0
+
+
+def test_spectrum_at_small_k():
+    lam = spectrum(fx.sixfold(2.0), 0.01)
+    D = d_sixfold(2.0)
+    assert np.allclose(lam[:2].real, -D * 1e-4, rtol=1e-3)
+    assert np.allclose(np.sort(lam[:2].imag), [-0.01 / SQRT3, 0.01 / SQRT3], rtol=1e-3)
+    assert np.allclose(lam[2:].real, [1.2373, 3.2167], atol=1e-4)
+    assert spectrum(fx.sixfold(2.0), [0.01, 0.02]).shape == (2, 4)
+
+
+def test_perturbation_theory_matches_fit_sixfold():
+    for m in slow_modes(fx.sixfold(2.0)):
+        assert abs(m.c - m.c_pt) < 1e-8
+        assert abs(m.D / m.D_pt - 1) < 1e-8
+        assert abs(m.D_pt / d_sixfold(2.0) - 1) < 1e-12
+
+
+def test_eightfold_j1_counts_and_perturbation_theory(j1, j1_modes):
+    S = j1_modes
+    counts = neutral_manifold(j1).per_subnetwork
+    assert len(S) == sum(b.zero_modes for b in counts) == 6
+    for s, b in enumerate(counts):
+        assert sum(m.subnetwork == s for m in S) == b.zero_modes
+    # Independently: eigenvalues that shrink in proportion to k (factor 4 in k).
+    T = transport(j1)
+    small = [np.sort(np.abs(np.linalg.eigvals(T.matrix(k)))) for k in (2e-3, 5e-4)]
+    assert np.sum(small[1] < 0.3 * small[0]) == len(S)
+    assert S.semisimple == (True, True) and S.classification == "hyperbolic"
+    for m in S:
+        assert m.side == "top" and m.kind == "hyperbolic" and m.resolved
+        assert abs(m.c - m.c_pt) < 1e-5
+        assert abs(m.D / m.D_pt - 1) < 1e-5
+    # The mirror n -> 4N+1-n swaps the sub-networks and c -> -c.
+    c = {s: sorted(m.c for m in S if m.subnetwork == s) for s in (0, 1)}
+    assert np.allclose(c[0], -np.array(c[1][::-1]), atol=1e-9)
+
+
+def test_convergence_flag_is_honest(j1, j1_modes):
+    # Measured: from m_lo = -15 to -20, D changes by ~5e-5 relative (conservative closure),
+    # confirmed by perturbation theory on each window separately.
+    S = j1_modes
+    assert S.windows == ((-15, 3), (-20, 3))
+    longer = slow_modes(j1.with_window(-20, 3), extend=())
+    for m in S:
+        twin = min(longer, key=lambda x: abs(x.c - m.c))  # sub-network labels follow parity
+        change = abs(twin.D_pt / m.D_pt - 1)
+        assert 1e-6 < change < 1e-3
+        assert m.converged == (abs(m.D_windows[1] / m.D_windows[0] - 1) <= 1e-3)
+        assert abs(m.D_windows[1] / twin.D - 1) < 1e-5
+    assert S.converged
+    assert not any(m.converged for m in slow_modes(j1, extend=5, rtol=1e-6))
+
+
+def test_too_short_window_is_not_converged(j1):
+    # At m_lo = -10 one zero eigenvalue per sub-network is lifted to ~4e-6, so no
+    # ladder point is asymptotic: the fits are flagged unresolved and unconverged.
+    S = slow_modes(j1.with_window(-10, 3), extend=5)
+    assert S.zero_modes == (2, 2)
+    assert not S.converged
+    for m in S:
+        assert not m.resolved and not m.converged
+        assert not np.isclose(m.c_windows[0], m.c_windows[1], rtol=0, atol=1e-3)
+
+
+def test_twelvefold_j1_D_keeps_moving():
+    fp = fx.anisotropic(3, 1, 10, tol=1e-6).with_window(-15, 4)
+    S = slow_modes(fp, extend=5, n_k=10)
+    assert len(S) == 6 and S.classification == "hyperbolic"
+    assert not S.converged
+    for m in S:
+        assert m.D_windows[1] > 1.1 * m.D_windows[0] > 0  # D grows with the weak end
+        assert abs(m.c_windows[1] - m.c_windows[0]) < 1e-3  # while c is converged
+
+
+def test_needle_excites_the_symmetric_pair_equally():
+    a = 2.0
+    S = slow_modes(fx.sixfold(a))
+    s = [m.sigma_zz for m in S]  # mirror images: k -> -k, so conjugates
+    assert abs(s[0] - s[1].conjugate()) < 1e-12
+    assert abs(s[0].imag) < 1e-5 * abs(s[0])
+    # All of the transmitted vertical force is carried by the slow pair (PHYSICS.md).
+    assert abs(S.transmitted / ((1 - a**-2) * S.injected_force) - 1) < 1e-9
+
+
+def test_needle_in_eightfold_j1_is_mirror_symmetric(j1_modes):
+    by_c = {round(m.c, 6): m.sigma_zz for m in j1_modes}
+    for c, s in by_c.items():
+        assert abs(by_c[-c] - s.conjugate()) < 1e-6
+    assert 0 < j1_modes.transmitted.real <= j1_modes.injected_force
+
+
+def test_custom_load_is_linear():
+    fp = fx.sixfold(3.0)
+    T = transport(fp)
+    g = np.arange(1.0, T.down.size + 1)
+    s1 = np.array([m.sigma_zz for m in slow_modes(fp, load=g)])
+    s2 = np.array([m.sigma_zz for m in slow_modes(fp, load=2 * g)])
+    assert np.allclose(s2, 2 * s1, rtol=1e-12, atol=0)
+    with pytest.raises(ValueError):
+        slow_modes(fp, load=np.ones(T.down.size + 1))
+
+
+def test_bad_ladder_is_refused():
+    with pytest.raises(ValueError):
+        slow_modes(fx.sixfold(2.0), k_max=1e-6, k_min=1e-2)
+    with pytest.raises(ValueError):
+        slow_modes(fx.sixfold(2.0), n_k=2)
