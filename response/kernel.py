@@ -68,10 +68,9 @@ class Kernel:
         Error estimates: ``"force_balance"`` (relative spread of
         ``integral sigma_zz dx`` over depth), ``"periodic_images"`` (largest
         ``|sigma_zz|`` in the outer eighth of the period at any depth,
-        relative to its peak), ``"imaginary"`` (relative imaginary part left
-        by the inverse FFT of a Hermitian spectrum, i.e. 0 by construction,
-        and the asymmetry ``|sigma(k) - conj sigma(-k)|`` is not stored),
-        ``"residual_bc"`` and ``"residual_ode"`` (largest slab residuals).
+        relative to its peak), ``"residual_bc"`` and ``"residual_ode"``
+        (largest slab residuals over all wavenumbers). The kernel is real by
+        construction: ``M(-k) = conj M(k)`` makes the spectrum Hermitian.
     settings : dict
         Grid and solver settings used.
     spectrum : WavenumberSolution
@@ -229,7 +228,6 @@ def kernel(
             raise ValueError(f"g_bottom must be a finite vector over the {T.up.size} upward chains")
     auto = period is None
     L, n_x = _grid(z, ld.w0, period, dx)
-    dx_used = L / n_x
     for attempt in range(max_doublings + 1):
         k = 2.0 * np.pi / L * np.arange(n_x // 2 + 1)
         spec = solve_wavenumbers(
@@ -277,7 +275,6 @@ def kernel(
         "period": L,
         "n_x": n_x,
         "dx": L / n_x,
-        "dx_requested": dx_used,
         "n_k_solved": int(np.sum(spec.methods != "skipped")),
         "n_schur": int(np.sum(spec.methods == "schur")),
         "window": (int(fixed_point.m[0]), int(fixed_point.m[-1])),
