@@ -220,3 +220,43 @@ def test_bad_input_names_the_parameter(name, value):
     M, depth, z = kw.pop("M"), kw.pop("depth"), kw.pop("z")
     with pytest.raises(ValueError, match=name):
         solve_collocation(M, depth, z, **kw)
+
+
+@pytest.mark.filterwarnings("ignore::response.kernel.KernelWarning")
+@pytest.mark.parametrize(
+    ("fp", "depth", "grid"),
+    [
+        (fx.sixfold(2.0), 20.0, {"period": 40.0, "dx": 0.5}),
+        (fx.sixfold(1.0), 20.0, {"period": 40.0, "dx": 0.5}),
+        (
+            fx.anisotropic(2, 1, 10.0, tol=1e-4).with_window(-3, 2),
+            8.0,
+            {"period": 24.0, "dx": 1.0},
+        ),
+    ],
+    ids=["6-fold a=2", "6-fold a=1", "8-fold j=1"],
+)
+def test_kernels_agree_after_inverse_fft(fp, depth, grid):
+    """The kernel built from collocation solutions at every k equals kernel().
+
+    Both use the same short period, so their periodic images (which the
+    kernel warns about) are the same and cancel in the comparison.
+    """
+    from response import kernel, make_load
+    from response.fft import irfft
+
+    z = np.array([1.0, depth / 2, depth])
+    K = kernel(fp, depth, z=z, **grid)
+    T = transport(fp)
+    ld = make_load(T, "needle", w0=1.0)
+    n_x = K.x.size
+    spectrum = np.zeros((K.k.size, z.size), dtype=complex)
+    for i, k in enumerate(K.k):
+        sol = solve_collocation(
+            T.matrix(k), depth, z, top=T.down, g_top=ld.g * ld.footprint(k), bottom=T.up
+        )
+        spectrum[i] = sigma_zz(T, k, sol.u)
+    sigma = np.fft.fftshift(irfft(spectrum, n_x), axes=0).T * (n_x / K.period)
+    sigma /= spectrum[0].real.mean()
+    # Measured: 9e-15 (6-fold a=2), 3e-14 (a=1), 2e-14 (8-fold) of the peak.
+    assert np.abs(sigma - K.sigma_zz).max() < 1e-9 * np.abs(K.sigma_zz).max()
