@@ -213,3 +213,27 @@ def test_load_on_upward_chains_is_refused(small_8fold: fx.FixedPoint) -> None:
 def test_inadmissible_fixed_point_is_refused() -> None:
     with pytest.raises(ValueError, match="not admissible"):
         kernel(fx.anisotropic(2, 2, 10.0), 10.0)
+
+
+@pytest.mark.parametrize(
+    "fp",
+    [fx.sixfold(1.0), fx.isotropic(2, 10.0, tol=1e-4).with_window(-6, 2)],
+    ids=["6-fold a=1", "8-fold isotropic"],
+)
+def test_exactly_defective_k0_matches_collocation(fp: fx.FixedPoint) -> None:
+    """k = 0 exactly, where M(0) has Jordan blocks: the modal solver takes its
+    Schur path and agrees with Chebyshev collocation, which uses no eigenvectors."""
+    from fixedpoints.neutral import neutral_manifold
+    from response.collocation import solve_collocation
+
+    nm = neutral_manifold(fp)
+    assert nm.zero_modes > nm.null_dim  # a Jordan block at k = 0
+    T = transport(fp)
+    ld = make_load(T, "needle", w0=0.0)
+    z = np.array([0.0, 3.0, 10.0, 30.0])
+    ours = solve_wavenumbers(T, ld, np.array([0.0]), z, 30.0)
+    assert ours.methods[0] == "schur"
+    ref = solve_collocation(T.matrix(0.0), 30.0, z, top=T.down, g_top=ld.g, bottom=T.up)
+    ref_zz = (T.f * T.cos**2) @ (T.rebuild(0.0, ref.u.T) if T.horizontal.size else ref.u.T)
+    # Measured: 9e-14 (6-fold), 1.2e-13 (8-fold) relative.
+    assert np.abs(ours.sigma_zz[0] - ref_zz).max() < 1e-9 * np.abs(ref_zz).max()
