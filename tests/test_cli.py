@@ -1,0 +1,253 @@
+"""The dfcn-response command line: an end-to-end quick report, the summary's fields, the 6-fold
+closed form in its rows, subcommands, and one-line errors with exit status 2 for bad options."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from response import cli
+from response.report import (
+    FIGURES,
+    REQUIRED_MODE_FIELDS,
+    REQUIRED_ROW_FIELDS,
+    default_families,
+    validate_summary,
+)
+
+SQRT3 = math.sqrt(3.0)
+ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+
+
+def d_sixfold(a: float) -> float:
+    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` (PHYSICS.md, 6-fold benchmark)."""
+    return 4 * a**2 / (SQRT3 * (a**4 - 1))
+
+
+def _script() -> list[str]:
+    exe = Path(sys.executable).with_name("dfcn-response")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "response"]
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    """The console script, end to end at the reduced size, every default family."""
+    out = tmp_path_factory.mktemp("report")
+    proc = subprocess.run(
+        [*_script(), "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env=ENV,
+    )
+    summary = json.loads((out / "summary.json").read_text()) if proc.returncode == 0 else None
+    return out, proc, summary
+
+
+def _rows(summary) -> dict[str, dict]:
+    return {r["key"]: r for r in summary["families"]}
+
+
+def test_console_script_runs_end_to_end(quick_report):
+    out, proc, _ = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "report written to" in proc.stdout and str(out.resolve()) in proc.stdout
+    assert "families (" in proc.stdout and " s" in proc.stdout  # says how long it took
+    assert proc.stdout.splitlines()[0].startswith("family")  # the summary table
+    assert "families" in proc.stderr  # the tqdm progress bar
+    assert "Traceback" not in proc.stderr
+
+
+def test_every_file_is_written(quick_report):
+    out, _, summary = quick_report
+    assert (out / "summary.json").is_file() and (out / "summary.csv").is_file()
+    rows = _rows(summary)
+    assert set(rows) == {s.key for s in default_families()}
+    for key, r in rows.items():
+        if r["status"] == "ok":
+            assert set(r["files"]) == set(FIGURES), key
+            for rel in r["files"].values():
+                path = out / rel
+                assert path.is_file() and path.stat().st_size > 1000, path
+        else:
+            assert not (out / key).exists()
+
+
+def test_summary_json_validates(quick_report):
+    _, _, summary = quick_report
+    assert validate_summary(summary) == []
+    assert summary["tolerance"]["sigma_zz"] == 1e-2  # the quick tolerance, stated
+    for r in summary["families"]:
+        assert all(f in r for f in REQUIRED_ROW_FIELDS)
+        if r["status"] != "ok":
+            continue
+        assert r["params"]["p"] == 10.0 or r["model"] == "6-fold"
+        assert isinstance(r["neutral"]["null_dim"], int) and r["neutral"]["null_dim"] >= 2
+        assert r["slow_modes"]["modes"], r["key"]
+        for m in r["slow_modes"]["modes"]:
+            assert all(f in m for f in REQUIRED_MODE_FIELDS)
+            assert m["kind"] in ("hyperbolic", "elliptic", "ill-posed")
+            assert isinstance(m["converged"], bool)
+        assert 0 < r["transmitted"]["value"] <= 1
+        assert isinstance(r["transmitted"]["converged"], bool)
+        assert r["exponents"]["width_exponent"] is not None, r["key"]
+        assert r["truncation"]["tol"] == 1e-2 and len(r["truncation"]["window"]) == 2
+        assert r["errors"]["kernel_force_balance"] < 1e-8
+        assert set(r["convergence"]) >= {"slow_modes", "transmitted", "kernel", "exponents"}
+
+
+def test_sixfold_rows_carry_the_closed_form(quick_report):
+    _, _, summary = quick_report
+    rows = _rows(summary)
+    for a in (1.5, 2.0, 3.0):
+        r = rows[f"6f-a{a:g}"]
+        assert r["status"] == "ok" and r["slow_modes"]["classification"] == "hyperbolic"
+        assert r["benchmark"]["c"] == pytest.approx(1 / SQRT3, rel=1e-15)
+        assert r["benchmark"]["D"] == pytest.approx(d_sixfold(a), rel=1e-15)
+        modes = r["slow_modes"]["modes"]
+        assert len(modes) == 2
+        assert sorted(m["c"] for m in modes) == pytest.approx([-1 / SQRT3, 1 / SQRT3], abs=1e-7)
+        for m in modes:
+            assert m["D"] == pytest.approx(d_sixfold(a), rel=1e-7)
+            assert (m["kind"], m["side"], m["converged"]) == ("hyperbolic", "top", True)
+        assert r["benchmark"]["D_rel_error"] < 1e-7
+        # 1 - a^-2 is the deep-slab value; the quick slab (depth 8) is within a few 1e-3.
+        assert r["transmitted"]["value"] == pytest.approx(1 - a**-2, abs=5e-3)
+    iso = rows["6f-a1"]
+    assert iso["slow_modes"]["classification"] == "elliptic" and iso["benchmark"]["D"] is None
+
+
+def test_degenerate_families_are_listed_with_their_reason(quick_report):
+    _, _, summary = quick_report
+    rows = _rows(summary)
+    for key, why in (("8f-j2", "zeta_j = 0"), ("8f-j6", "zeta_j = 0"), ("8f-j4", "|zeta_j| = 2")):
+        assert rows[key]["status"] == "skipped"
+        assert why in rows[key]["reason"] and rows[key]["issues"]
+    assert {k for k, r in rows.items() if r["status"] == "skipped"} == {"8f-j2", "8f-j4", "8f-j6"}
+
+
+def test_csv_holds_the_same_rows(quick_report):
+    out, _, summary = quick_report
+    with (out / "summary.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["key"] for r in rows] == [r["key"] for r in summary["families"]]
+    six = next(r for r in rows if r["key"] == "6f-a2")
+    assert float(six["mode0_D"]) == pytest.approx(d_sixfold(2.0), rel=1e-7)
+    assert float(six["benchmark_c"]) == pytest.approx(1 / SQRT3)
+    for col in ("null_dim", "transmitted", "width_exponent", "err_force_balance", "window_lo"):
+        assert col in rows[0]
+
+
+def test_python_m_response_help():
+    proc = subprocess.run(
+        [sys.executable, "-m", "response", "report", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=ENV,
+    )
+    assert proc.returncode == 0
+    for text in ("--out", "--depth", "[lambda; default 100", "--tol", "default 0.0001", "--w0"):
+        assert text in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--p", "0.5"],
+        ["--tol", "2"],
+        ["--depth", "-1"],
+        ["--bogus"],
+        ["nonsense"],
+        ["--depth", "10", "--depths", "5,50"],
+        ["--only", "8f-j99"],
+        ["family"],
+        ["family", "--N", "2", "--j", "9"],
+        ["family", "--a", "-1"],
+        ["family", "--a", "2", "--N", "2"],
+        ["family", "--N", "2", "--j", "5", "--symmetric"],
+        ["family", "--a", "2", "--load", "tilted", "--angle", "80"],
+        ["kernel", "--a", "2", "--npz", "/nonexistent-dir/k.npz"],
+        ["modes", "--N", "1"],
+    ],
+)
+def test_invalid_options_give_one_line_and_status_2(argv, capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("dfcn-response")
+    assert "Traceback" not in err
+
+
+def test_family_subcommand_writes_report_and_npz(tmp_path, capsys):
+    npz = tmp_path / "k.npz"
+    rc = cli.main(
+        [
+            "family",
+            "--a",
+            "2",
+            "--quick",
+            "--out",
+            str(tmp_path / "r"),
+            "--npz",
+            str(npz),
+            "--no-progress",
+        ]
+    )
+    assert rc == 0
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert validate_summary(summary) == [] and len(summary["families"]) == 1
+    with np.load(npz) as data:
+        nz, nx = data["sigma_zz"].shape
+        assert (nz, nx) == (data["z"].size, data["x"].size)
+        dx = data["x"][1] - data["x"][0]
+        assert np.allclose(data["sigma_zz"].sum(axis=1) * dx, 1.0)
+        assert json.loads(str(data["metadata"]))["label"] == "6-fold a=2"
+    assert "kernel written to" in capsys.readouterr().out
+
+
+def test_modes_subcommand_prints_only_the_table(capsys):
+    assert cli.main(["modes", "--a", "3", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "hyperbolic" in out and "0.57735" in out and "kernel" not in out.lower()
+
+
+def test_no_transmission_is_reported_not_raised(tmp_path):
+    # a < 1: both slow modes are controlled from the bottom; a slab 100 deep transmits nothing
+    # (a thin one still passes a little through its bottom plate).
+    opts = ["--a", "0.8", "--quick", "--depth", "100", "--no-progress"]
+    rc = cli.main(["kernel", *opts, "--npz", str(tmp_path / "k.npz")])
+    assert rc == 0 and not (tmp_path / "k.npz").exists()
+    rc = cli.main(["family", *opts, "--out", str(tmp_path)])
+    (row,) = json.loads((tmp_path / "summary.json").read_text())["families"]
+    assert rc == 0 and row["status"] == "no-transmission"
+    assert "transmits no vertical force" in row["reason"] and row["transmitted"]["value"] == 0
+    assert row["slow_modes"]["classification"] == "bottom-controlled"
+    assert validate_summary(json.loads((tmp_path / "summary.json").read_text())) == []
+
+
+def test_a_failing_family_does_not_stop_the_run(tmp_path, monkeypatch):
+    kernel_module = sys.modules["response.kernel"]
+    real = kernel_module.kernel
+
+    def flaky(fp, *args, **kwargs):
+        if fp.params.get("a") == 2.0:
+            raise RuntimeError("solver exploded")
+        return real(fp, *args, **kwargs)
+
+    monkeypatch.setattr(kernel_module, "kernel", flaky)
+    rc = cli.main(["--quick", "--only", "6f-a2,6f-a3", "--out", str(tmp_path), "--no-progress"])
+    rows = _rows(json.loads((tmp_path / "summary.json").read_text()))
+    assert rc == 0
+    assert rows["6f-a2"]["status"] == "error" and "solver exploded" in rows["6f-a2"]["reason"]
+    assert rows["6f-a2"]["slow_modes"] is not None  # what could be computed is kept
+    assert rows["6f-a3"]["status"] == "ok"
