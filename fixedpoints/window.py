@@ -13,10 +13,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["choose_window", "MAX_LEVELS", "LOG_DIVERGED"]
+__all__ = ["choose_window", "MAX_LEVELS", "LOG_DIVERGED", "STRONG_TOL"]
 
 #: Hard cap on the number of levels searched on either side of the peak.
 MAX_LEVELS = 400
+
+#: The strong end is kept to at least this relative tolerance: strong levels are
+#: few (densities fall like p^(-2^m)) but the linear response is sensitive to
+#: them (an 8-fold j = 1 kernel at depth 100 moved by 2e-2 when the level
+#: m = 3, carrying 1e-4 of the stress, was cut).
+STRONG_TOL = 1e-12
 
 #: Weak-end cut for families whose densities diverge as m -> -inf: stop once
 #: some density exceeds exp(LOG_DIVERGED) (far from overflow).
@@ -42,13 +48,15 @@ def choose_window(
     Returns
     -------
     (m_lo, m_hi) : tuple of int
-        ``m_hi`` is the last level where ``max_n P >= tol * max P`` or
-        ``max_n f_m P >= tol * max_m (f_m max_n P)``; ``m_lo`` the last level
+        ``m_hi`` is the last level where ``max_n P >= t * max P`` or
+        ``max_n f_m P >= t * max_m (f_m max_n P)``, with
+        ``t = min(tol, STRONG_TOL)``; ``m_lo`` the last level
         going down where the level stress is still ``>= tol`` times its maximum.
         A family whose densities diverge at the weak end is cut where some
         density exceeds ``e^200`` (the family reports that it diverges).
     """
     log_tol = np.log(tol)
+    log_strong = np.log(min(tol, STRONG_TOL))
     ms = np.arange(-MAX_LEVELS, MAX_LEVELS + 1)
     with np.errstate(over="ignore", invalid="ignore"):
         logP = np.max(log_density(ms), axis=0)
@@ -60,7 +68,7 @@ def choose_window(
     logS_max = logS[top]
     logP_max = np.max(np.where(finite, logP, -np.inf))
 
-    keep_hi = finite & ((logP >= logP_max + log_tol) | (logS >= logS_max + log_tol))
+    keep_hi = finite & ((logP >= logP_max + log_strong) | (logS >= logS_max + log_strong))
     hi = top
     while hi + 1 < ms.size and keep_hi[hi + 1]:
         hi += 1

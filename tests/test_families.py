@@ -9,7 +9,7 @@ from scipy.optimize import root
 import fixedpoints as fx
 from fixedpoints.families import _density_issues
 from fixedpoints.star import sixfold_star
-from fixedpoints.window import MAX_LEVELS
+from fixedpoints.window import MAX_LEVELS, STRONG_TOL
 
 TINY = np.finfo(float).tiny
 P_VALUES = (1.05, 2.0, 10.0, 1e3)
@@ -294,12 +294,13 @@ def test_window_follows_the_tolerance(make):
             return logP[m + MAX_LEVELS], logS[m + MAX_LEVELS]
 
         lo, hi = fp.m[0], fp.m[-1]
-        log_tol = math.log(tol)
+        log_tol, log_strong = math.log(tol), math.log(min(tol, STRONG_TOL))
         # Weak end: the last level whose stress is still >= tol of the maximum.
         assert level(lo)[1] >= S_max + log_tol > level(lo - 1)[1]
-        # Strong end: beyond it both the density and the stress are negligible.
-        assert level(hi)[0] >= P_max + log_tol or level(hi)[1] >= S_max + log_tol
-        assert level(hi + 1)[0] < P_max + log_tol and level(hi + 1)[1] < S_max + log_tol
+        # Strong end: beyond it both the density and the stress are negligible
+        # (relative to min(tol, STRONG_TOL)).
+        assert level(hi)[0] >= P_max + log_strong or level(hi)[1] >= S_max + log_strong
+        assert level(hi + 1)[0] < P_max + log_strong and level(hi + 1)[1] < S_max + log_strong
         if previous is not None:
             assert lo <= previous[0] and hi >= previous[1]
         previous = (lo, hi)
