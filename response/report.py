@@ -24,10 +24,11 @@ Grid from the tolerance ``tol`` (relative, on ``sigma_zz``): the footprint
 ``phi_hat(k) = exp(-k^2 w0^2 / 2)`` falls below ``tol`` at
 ``k_tol = sqrt(2 ln(1/tol)) / w0``, so ``dx = min(pi / k_tol, dx_max)`` keeps
 the aliasing error below ``tol``; the period is the power of two times ``dx``
-at least ``period_factor * max(1, |c|) * max(z)`` (``c`` the fastest
-top-controlled slow direction) and is doubled (at most ``max_doublings``
-times, not for elliptic kernels whose power-law tails doubling cannot fix)
-while the periodic-images estimate exceeds ``tol``.
+at least ``period_factor * max(1, |c|) * max(z)``, ``c`` the fastest converged
+top-controlled hyperbolic direction within the steepest downward chain. It is
+doubled (at most ``max_doublings`` times, default 0, never for elliptic
+kernels, whose power-law tails doubling cannot fix) while the periodic-images
+estimate exceeds ``tol``.
 
 Nothing here prints; :mod:`response.cli` does.
 """
@@ -411,6 +412,7 @@ def _empty_row(spec: FamilySpec) -> dict[str, Any]:
         "files": {},
         "warnings": [],
         "elapsed_s": 0.0,
+        "timings_s": {},
         "stage_errors": {},
     }
 
@@ -791,52 +793,58 @@ def _run_stages(
     kernel_fn: Callable,
 ) -> None:
     fp, row = res.fixed_point, res.row
-    stage_errors = row["stage_errors"]
     ext = None
     if fp.star.level_shift:
         ext = fp.with_window(int(fp.m[0]) - settings.extend, int(fp.m[-1]))
         row["truncation"]["extended_window"] = [int(ext.m[0]), int(ext.m[-1])]
-    try:
-        row["neutral"] = _neutral(fp, ext)
-    except Exception as exc:  # noqa: BLE001 - recorded in the row
-        stage_errors["neutral"] = _err(exc)
+    ok, value = _stage(row, "neutral", _neutral, fp, ext)
+    if ok:
+        row["neutral"] = value
     c_max, elliptic = 0.0, False
-    try:
-        res.slow_modes, row["slow_modes"] = _slow(fp, settings)
-        top = [m for m in res.slow_modes.top if m.kind == "hyperbolic"]
-        c_max = max((abs(m.c) for m in top), default=0.0)
+    ok, value = _stage(row, "slow_modes", _slow, fp, settings)
+    if ok:
+        res.slow_modes, row["slow_modes"] = value
+        # The fastest direction a top-fed peak can take, for the period: only converged
+        # hyperbolic modes within the steepest downward chain (|c| <= max tan theta).
+        steepest = float(np.max(np.abs(np.tan(fp.theta[fp.star.cos > 1e-12]))))
+        top = [m for m in res.slow_modes.top if m.kind == "hyperbolic" and m.converged]
+        c_max = max((abs(m.c) for m in top if abs(m.c) <= steepest), default=0.0)
         elliptic = res.slow_modes.classification == "elliptic"
-    except Exception as exc:  # noqa: BLE001
-        stage_errors["slow_modes"] = _err(exc)
     if compute_kernel:
         _kernel_stages(res, settings, out_dir, figures, progress, kernel_fn, c_max, elliptic)
     _benchmark_check(res)
     _convergence(res, settings)
-    if stage_errors and row["status"] == "ok":
+    if row["stage_errors"] and row["status"] == "ok":
         row["status"] = "error"
-        row["reason"] = "; ".join(f"{k}: {v}" for k, v in stage_errors.items())
+        row["reason"] = "; ".join(f"{k}: {v}" for k, v in row["stage_errors"].items())
+
+
+def _stage(row: dict[str, Any], name: str, fn: Callable, *args) -> tuple[bool, Any]:
+    """Run one stage, timing it into ``row["timings_s"]``; a failure goes to ``stage_errors``."""
+    t0 = time.perf_counter()
+    try:
+        return True, fn(*args)
+    except Exception as exc:  # noqa: BLE001 - recorded in the row
+        row["stage_errors"][name] = _err(exc)
+        return False, exc
+    finally:
+        row["timings_s"][name] = time.perf_counter() - t0
 
 
 def _kernel_stages(res, settings, out_dir, figures, progress, kernel_fn, c_max, elliptic):
     fp, row = res.fixed_point, res.row
-    stage_errors = row["stage_errors"]
     z = settings.z_grid()
-    try:
-        K = _kernel(fp, settings, z, c_max, elliptic, progress, kernel_fn)
-    except ValueError as exc:
-        if "transmits no vertical force" in str(exc):
+    ok, K = _stage(row, "kernel", _kernel, fp, settings, z, c_max, elliptic, progress, kernel_fn)
+    if not ok:
+        if isinstance(K, ValueError) and "transmits no vertical force" in str(K):
+            del row["stage_errors"]["kernel"]
             row["status"] = "no-transmission"
-            row["reason"] = _err(exc)
+            row["reason"] = _err(K)
             row["transmitted"] = {
                 "value": 0.0,
                 "converged": True,
                 "note": "the load transmits no vertical force",
             }
-        else:
-            stage_errors["kernel"] = _err(exc)
-        return
-    except Exception as exc:  # noqa: BLE001
-        stage_errors["kernel"] = _err(exc)
         return
     res.kernel = K
     row["kernel"] = {
@@ -847,15 +855,14 @@ def _kernel_stages(res, settings, out_dir, figures, progress, kernel_fn, c_max, 
         "load_level": K.load.level,
         "w0": K.load.w0,
         "settings": _clean(dict(K.settings)),
+        "solver_stats": _clean(dict(getattr(K.spectrum, "stats", {}) or {})),
     }
     row["errors"].update({f"kernel_{k}": v for k, v in K.errors.items()})
-    try:
-        win = _window_error(fp, K, settings)
+    ok, win = _stage(row, "window_check", _window_error, fp, K, settings)
+    if ok:
         row["errors"]["kernel_window"] = win["window_error"]
         row["errors"]["transmitted_window"] = win["transmitted_error"]
         row["truncation"]["kernel_check"] = win
-    except Exception as exc:  # noqa: BLE001
-        stage_errors["window_check"] = _err(exc)
     row["transmitted"] = {
         "value": K.transmitted,
         "slow_modes": (row["slow_modes"] or {}).get("transmitted_fraction"),
@@ -865,18 +872,14 @@ def _kernel_stages(res, settings, out_dir, figures, progress, kernel_fn, c_max, 
         ),
         "converged": None,
     }
-    try:
-        elliptic = (row["slow_modes"] or {}).get("classification") == "elliptic"
-        res.tracks, res.fits, row["exponents"], res.x_extent = _peaks(
-            K, settings, _mirror_symmetric(fp), elliptic
-        )
-    except Exception as exc:  # noqa: BLE001
-        stage_errors["peaks"] = _err(exc)
+    elliptic = (row["slow_modes"] or {}).get("classification") == "elliptic"
+    ok, value = _stage(row, "peaks", _peaks, K, settings, _mirror_symmetric(fp), elliptic)
+    if ok:
+        res.tracks, res.fits, row["exponents"], res.x_extent = value
     if figures and out_dir is not None:
-        try:
-            row["files"] = write_figures(res, Path(out_dir), settings)
-        except Exception as exc:  # noqa: BLE001
-            stage_errors["figures"] = _err(exc)
+        ok, value = _stage(row, "figures", write_figures, res, Path(out_dir), settings)
+        if ok:
+            row["files"] = value
 
 
 def _benchmark_check(res: FamilyResult) -> None:

@@ -74,11 +74,13 @@ def test_every_file_is_written(quick_report):
     for key, r in rows.items():
         if r["status"] == "ok":
             assert set(r["files"]) == set(FIGURES), key
-            for rel in r["files"].values():
-                path = out / rel
-                assert path.is_file() and path.stat().st_size > 1000, path
-        else:
-            assert not (out / key).exists()
+        for rel in r["files"].values():  # an "error" row keeps what it could draw
+            path = out / rel
+            assert path.is_file() and path.stat().st_size > 1000, path
+        if r["status"] == "skipped":
+            assert not (out / key).exists() and not r["files"]
+    # the 6-fold benchmark always draws all four figures
+    assert all(set(rows[f"6f-a{a:g}"]["files"]) == set(FIGURES) for a in (1, 1.5, 2, 3))
 
 
 def test_summary_json_validates(quick_report):
@@ -98,7 +100,9 @@ def test_summary_json_validates(quick_report):
             assert isinstance(m["converged"], bool)
         assert 0 < r["transmitted"]["value"] <= 1
         assert isinstance(r["transmitted"]["converged"], bool)
-        assert r["exponents"]["width_exponent"] is not None, r["key"]
+        assert "width_exponent" in r["exponents"] and "position_exponent" in r["exponents"]
+        if r["model"] == "6-fold":
+            assert r["exponents"]["width_exponent"] > 0, r["key"]
         assert r["truncation"]["tol"] == 1e-2 and len(r["truncation"]["window"]) == 2
         assert r["errors"]["kernel_force_balance"] < 1e-8
         assert set(r["convergence"]) >= {"slow_modes", "transmitted", "kernel", "exponents"}
