@@ -437,7 +437,8 @@ def _check_load(spec, settings, parser) -> None:
             transport(fp), settings.load, w0=settings.w0, level=settings.level, angle=settings.angle
         )
     except ValueError as exc:
-        parser.error(str(exc))
+        hint = " (--angle is given in degrees)" if settings.load == "tilted" else ""
+        parser.error(f"{exc}{hint}")
 
 
 def _out_dir(args, parser, stem: str) -> Path:
@@ -524,9 +525,13 @@ def _print_footer(rows, settings, elapsed, out, paths) -> None:
         f"{settings.dx():.3g} lambda" + (" [--quick]" if settings.quick else "")
     )
     n_ok = sum(r["status"] == "ok" for r in rows)
-    print(f"{len(rows)} families ({n_ok} ok) in {elapsed:.1f} s")
+    print(f"{_families(len(rows))} ({n_ok} ok) in {elapsed:.1f} s")
     print(f"summary: {paths['json']}  {paths['csv']}")
     print(f"report written to {out.resolve()}")
+
+
+def _families(n: int) -> str:
+    return f"{n} famil{'y' if n == 1 else 'ies'}"
 
 
 def _cmd_family(args, parser, argv) -> int:
@@ -579,7 +584,7 @@ def _cmd_modes(args, parser, argv) -> int:
         f"converged = same c (abs) and D/b (rel) to {settings.slow_rtol:g} on windows extended "
         f"by {settings.extend} weak levels; p = {settings.p:g}, tol = {settings.tol:g}"
     )
-    print(f"{len(results)} families in {time.perf_counter() - t0:.1f} s")
+    print(f"{_families(len(results))} in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

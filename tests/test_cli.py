@@ -7,6 +7,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -60,7 +61,7 @@ def test_console_script_runs_end_to_end(quick_report):
     out, proc, _ = quick_report
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "report written to" in proc.stdout and str(out.resolve()) in proc.stdout
-    assert "families (" in proc.stdout and " s" in proc.stdout  # says how long it took
+    assert re.search(r"^13 families \(\d+ ok\) in [\d.]+ s$", proc.stdout, re.M)  # and how long
     assert proc.stdout.splitlines()[0].startswith("family")  # the summary table
     assert "families" in proc.stderr  # the tqdm progress bar
     assert "Traceback" not in proc.stderr
