@@ -21,8 +21,11 @@ MAX_LEVELS = 400
 #: The strong end is kept to at least this relative tolerance: strong levels are
 #: few (densities fall like p^(-2^m)) but the linear response is sensitive to
 #: them (an 8-fold j = 1 kernel at depth 100 moved by 2e-2 when the level
-#: m = 3, carrying 1e-4 of the stress, was cut).
-STRONG_TOL = 1e-12
+#: m = 3, carrying 1e-4 of the stress, was cut). Going much further is harmful:
+#: levels whose densities are ~1e-11 or less make M(k) nearly defective (a
+#: splitting chain feeds its mirror partner, which decays at the same rate when
+#: fusion is negligible), so every k needs the slow Schur path of the slab solver.
+STRONG_TOL = 1e-6
 
 #: Weak-end cut for families whose densities diverge as m -> -inf: stop once
 #: some density exceeds exp(LOG_DIVERGED) (far from overflow).

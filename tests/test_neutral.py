@@ -103,18 +103,18 @@ def test_eightfold_isotropic_point_has_a_jordan_block():
 
 
 def test_eightfold_j1_is_diagonalisable_on_its_null_space():
-    # p = 10 on the tol = 1e-6 window, whose strong end keeps m = 4 (STRONG_TOL).
+    # p = 10, the tol = 1e-6 window (m = -37..3) with one more strong level.
     fp = fx.anisotropic(2, 1, 10.0, tol=1e-6)
-    assert (fp.m[0], fp.m[-1]) == (-37, 4)
-    nm = _stable_counts(fp, sweep=True)
+    assert (fp.m[0], fp.m[-1]) == (-37, 3)
+    nm = _stable_counts(fp.with_window(-37, 4), sweep=True)
     assert nm.diagonalisable and nm.zero_modes == nm.ker_A0 == 6
 
 
 def test_truncated_strong_end_makes_the_rank_decision_delicate():
-    # Cut one strong level too early (m_hi = 3): the dropped level m = 4 holds
+    # On the tol = 1e-6 window itself (m_hi = 3) the dropped level m = 4 holds
     # P ~ 1e-11; two singular values of J sit at 9.1e-12 * ||J||, inside
     # [1e-12, 1e-8]. The margin reports it, and the counts change across that range.
-    fp = fx.anisotropic(2, 1, 10.0, tol=1e-6).with_window(-37, 3)
+    fp = fx.anisotropic(2, 1, 10.0, tol=1e-6)
     nm = fx.neutral_manifold(fp)
     assert 1e-12 < nm.margin[0] < 1e-10
     assert nm.null_dim == 6
