@@ -136,18 +136,34 @@ def collapse(
     directions: Sequence[float] = (),
     xlim: float | None = None,
     title: str | None = None,
+    elastic: bool = True,
 ):
     """Scaled collapse ``z sigma_zz`` against ``x / z``.
 
     Hyperbolic kernels sharpen onto the slow-mode directions ``x/z = c``
     (drawn as dashed lines from ``directions``); elliptic ones collapse onto a
-    single curve of width of order 1.
+    single curve of width of order 1. With ``elastic`` the isotropic elastic
+    half-plane (Flamant, :func:`response.elastic.flamant`) is overlaid: its
+    collapse ``z sigma_zz = 2 / (pi (1 + (x/z)^2)^2)`` is the same at every
+    depth, so hyperbolic and elliptic behaviour can be told apart at a glance.
     """
     x, z, sigma = _unpack(x, z, sigma)
     ax = _axes(ax)
     for i in _nearest(z, depths):
         if z[i] > 0:
             ax.plot(x / z[i], z[i] * sigma[i], label=f"z = {z[i]:g}")
+    if elastic:
+        from .elastic import flamant
+
+        u = np.linspace(-6.0, 6.0, 1201)
+        ax.plot(
+            u,
+            flamant(u, np.array([1.0])).sigma_zz[0],
+            color="k",
+            ls=":",
+            lw=1.5,
+            label="isotropic elasticity (Flamant)",
+        )
     for c in directions:
         ax.axvline(c, color="0.4", ls="--", lw=0.8)
     if directions:
