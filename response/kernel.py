@@ -93,44 +93,26 @@ class Kernel:
     spectrum: WavenumberSolution = field(repr=False)
 
     def plot(self, depths=None, ax=None, *, scaled: bool = False):
-        """Profiles ``sigma_zz(x)`` at chosen depths.
+        """Profiles ``sigma_zz(x)`` at chosen depths (see :mod:`response.plot`).
 
         Parameters
         ----------
         depths : sequence of float, optional
-            Depths to draw (nearest grid depth); default five spread over ``z``.
+            Depths to draw (nearest grid depth); default a few spread over ``z``.
         ax : matplotlib Axes, optional
             Axes to draw into; a new figure is made if omitted.
         scaled : bool
-            Plot ``z sigma_zz`` against ``x / z`` (the scaling collapse).
+            Plot ``z sigma_zz`` against ``x / z`` (the scaling collapse, with
+            the isotropic elastic response overlaid).
 
         Returns
         -------
         matplotlib Axes
         """
-        import matplotlib.pyplot as plt
+        from . import plot
 
-        if ax is None:
-            _, ax = plt.subplots()
-        if depths is None:
-            depths = self.z[np.unique(np.linspace(0, self.z.size - 1, 5).round().astype(int))]
-        for depth in depths:
-            i = int(np.argmin(np.abs(self.z - depth)))
-            zi = self.z[i]
-            if scaled and zi > 0:
-                ax.plot(self.x / zi, zi * self.sigma_zz[i], label=f"z = {zi:g}")
-            else:
-                ax.plot(self.x, self.sigma_zz[i], label=f"z = {zi:g}")
-        if scaled:
-            ax.set_xlabel("x / z")
-            ax.set_ylabel(r"$z\,\sigma_{zz}$")
-            ax.set_xlim(-3, 3)
-        else:
-            ax.set_xlabel(r"x  [$\lambda$]")
-            ax.set_ylabel(r"$\sigma_{zz}$  [per unit transmitted force / $\lambda$]")
-        ax.set_title(self.fixed_point.label)
-        ax.legend()
-        return ax
+        draw = plot.collapse if scaled else plot.profiles
+        return draw(self, depths=depths, ax=ax, title=self.fixed_point.label)
 
 
 def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndarray]:

@@ -89,7 +89,15 @@ def test_kernel_plot_returns_labelled_axes() -> None:
     K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], period=200.0, dx=0.5)
     fig, ax = plt.subplots()
     assert K.plot(ax=ax) is ax
-    assert ax.get_xlabel() and ax.get_ylabel() and len(ax.lines) == 3
+    assert ax.get_xlabel() and ax.get_ylabel()
+    assert [line.get_label() for line in ax.lines if line.get_label().startswith("z =")] == [
+        "z = 2",
+        "z = 10",
+        "z = 20",
+    ]
     ax2 = K.plot(depths=[10.0], scaled=True)
-    assert ax2.get_xlabel() == "x / z" and len(ax2.lines) == 1
+    assert "x / z" in ax2.get_xlabel()
+    assert [line.get_label() for line in ax2.lines if line.get_label().startswith("z =")] == [
+        "z = 10"
+    ]
     plt.close("all")
