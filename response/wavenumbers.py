@@ -5,17 +5,30 @@ phi_hat(k)``, ``u_up(d) = g_bottom phi_hat(k)`` is solved by
 :func:`response.slab.solve_slab`, one independent sub-network at a time, and
 the stress amplitudes ``sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n,m](k, z)``
 are formed (6-fold horizontal chains rebuilt first).
+
+Two implementations give the same amplitudes (to rounding):
+
+* ``method="batch"`` (the default, :mod:`response.batch`): stacked
+  eigen-decompositions over chunks of wavenumbers, one decomposition per ``k``
+  serving both mirror-image sub-networks of a symmetric fixed point, a real
+  eigen-decomposition where a single sub-network is mirror-symmetric, and the
+  reference solve for every ``k`` whose eigenvector matrix or matching
+  system is ill-conditioned (``k = 0`` Jordan blocks: Schur/expm fallback).
+* ``method="reference"``: the straightforward Python loop over ``k`` calling
+  :func:`response.slab.solve_slab` per sub-network, kept as the reference.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from fixedpoints.linear import Transport
 
+from .batch import solve_batch
 from .loads import Load
 from .slab import solve_slab
 
@@ -40,6 +53,10 @@ class WavenumberSolution:
     methods : ndarray of str, shape (nk,)
         ``"eig"``, ``"schur"`` (see :func:`response.slab.solve_slab`) or
         ``"skipped"`` where the footprint is negligible.
+    stats : dict
+        Work done: ``n_k`` (wavenumbers solved), ``n_eig`` and ``eig`` (number of
+        eigen-decompositions by size and kind), ``fallback`` (wavenumbers
+        solved by the reference per-``k`` solver), ``method``.
     """
 
     k: np.ndarray
@@ -49,6 +66,7 @@ class WavenumberSolution:
     residual_bc: np.ndarray
     residual_ode: np.ndarray
     methods: np.ndarray
+    stats: dict = field(default_factory=dict, compare=False)
 
 
 def _block_boundaries(T: Transport) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
@@ -71,6 +89,8 @@ def solve_wavenumbers(
     g_bottom: np.ndarray | None = None,
     rtol: float = 1e-8,
     progress: bool = False,
+    method: Literal["batch", "reference"] = "batch",
+    use_mirror: bool = True,
 ) -> WavenumberSolution:
     """Solve the slab problem at each wavenumber and form the stress amplitudes.
 
@@ -92,8 +112,49 @@ def solve_wavenumbers(
     rtol : float
         Residual tolerance handed to the slab solver.
     progress : bool
-        Show a progress bar over the wavenumbers.
+        Show a progress bar over the wavenumbers (chunks of them for "batch").
+    method : {"batch", "reference"}
+        Stacked solver (default) or the per-``k`` reference loop.
+    use_mirror : bool
+        Let the batch solver use the mirror symmetry where it holds (it is
+        checked on the operator, never assumed).
     """
+    k = np.asarray(k, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if method not in ("batch", "reference"):
+        raise ValueError(f"method must be 'batch' or 'reference', got {method!r}")
+    if method == "batch" and np.isfinite(depth):
+        res = solve_batch(
+            T,
+            load,
+            k,
+            z,
+            depth,
+            g_bottom=g_bottom,
+            rtol=rtol,
+            footprint_cut=_FOOTPRINT_CUT,
+            use_mirror=use_mirror,
+            progress=progress,
+        )
+        stats = dict(res.stats, method="batch")
+        return WavenumberSolution(
+            k, *res.sigma, res.residual_bc, res.residual_ode, res.methods, stats
+        )
+    return _solve_reference(T, load, k, z, depth, g_bottom=g_bottom, rtol=rtol, progress=progress)
+
+
+def _solve_reference(
+    T: Transport,
+    load: Load,
+    k: np.ndarray,
+    z: np.ndarray,
+    depth: float,
+    *,
+    g_bottom: np.ndarray | None,
+    rtol: float,
+    progress: bool,
+) -> WavenumberSolution:
+    """The straightforward loop: one :func:`solve_slab` call per ``k`` and sub-network."""
     nz, nk = z.size, k.size
     w_zz, w_xz, w_xx = T.f * T.cos**2, T.f * T.sin * T.cos, T.f * T.sin**2
     sig = np.zeros((3, nk, nz), dtype=complex)
@@ -131,4 +192,12 @@ def solve_wavenumbers(
         sig[0, ik] = w_zz @ u_full
         sig[1, ik] = w_xz @ u_full
         sig[2, ik] = w_xx @ u_full
-    return WavenumberSolution(k, sig[0], sig[1], sig[2], res_bc, res_ode, methods)
+    n_solved = int(np.sum(methods != "skipped"))
+    stats = {
+        "method": "reference",
+        "n_k": n_solved,
+        "eig": {f"{len(b)}x{len(b)} complex": n_solved for b, *_ in blocks},
+        "n_eig": n_solved * len(blocks),
+        "fallback": int(np.sum(methods == "schur")),
+    }
+    return WavenumberSolution(k, sig[0], sig[1], sig[2], res_bc, res_ode, methods, stats)

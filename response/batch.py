@@ -1,0 +1,615 @@
+"""Batched (stacked) per-wavenumber slab solves: the fast path of ``solve_wavenumbers``.
+
+The reference path (:func:`response.wavenumbers.solve_wavenumbers` with
+``method="reference"``) loops over ``k`` in Python and calls
+:func:`response.slab.solve_slab` per sub-network. For the small matrices of
+these models that loop is dominated by Python and per-call LAPACK overhead,
+and for the large ones it repeats work that symmetry makes unnecessary. Here
+the same mode-matching solution is computed for a whole stack of ``k`` at
+once:
+
+1. ``M_b(k)`` for every sub-network ``b`` and every ``k`` of a chunk is built
+   by broadcasting (6-fold horizontal chains eliminated by a batched solve),
+   together with the effective stress weights that fold the rebuild of the
+   horizontal chains into ``sigma_hat = w_eff(k) . u_active``.
+2. One stacked :func:`numpy.linalg.eig` per chunk. Mirror symmetry is used
+   only where it holds (checked entry by entry on ``J``, ``cos``, ``sin``):
+
+   * a sub-network that the mirror maps onto another one (the 4N-fold parity
+     sub-networks of a symmetric fixed point) reuses that one's
+     decomposition, ``M_B(k) = Pi conj(M_A(k)) Pi^T`` gives
+     ``lambda_B = conj(lambda_A)``, ``V_B = Pi conj(V_A)``;
+   * a sub-network that the mirror maps onto itself (the 6-fold symmetric
+     point) is similar to a real matrix, ``U^H M(k) U`` with ``U`` built from
+     the mirror pairs, and gets a real eigen-decomposition.
+
+3. Per ``k`` the eigenvector-matrix condition is estimated from the stacked
+   inverse (1-norm, then the exact 2-norm where the estimate is not
+   conclusive); ``k`` with ``cond(V) > max_basis_condition`` (e.g. the Jordan
+   blocks at ``k = 0``) and ``k`` whose matching system is ill-conditioned are
+   handed to :func:`response.slab.solve_slab` unchanged, so they get exactly
+   the reference treatment (Schur/expm fallback, pseudo-inverse, warnings).
+4. The DISORT-scaled matching system is solved by a stacked inverse, the
+   stress amplitudes, ``u``, and the boundary and modal ODE residuals (the same
+   definitions as ``solve_slab``; the ODE residual is normalised by a
+   power-iteration estimate of ``||M(k)||_2``) are formed by stacked products.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fixedpoints.linear import Transport
+
+from .slab import SlabWarning, solve_slab
+
+__all__ = ["OperatorStack", "MirrorInfo", "mirror_info", "solve_batch", "BatchResult"]
+
+_EPS = np.finfo(float).eps
+_TINY = np.finfo(float).tiny
+
+#: Relative entry-by-entry agreement required of ``J``, ``cos``, ``sin`` under the mirror.
+MIRROR_RTOL = 1e-12
+
+#: Target size (complex entries) of one stacked (chunk, n, n) array.
+_CHUNK_ENTRIES = 1 << 20
+
+
+@dataclass(frozen=True)
+class MirrorInfo:
+    """How the mirror ``x -> -x`` acts on the sub-networks of a transport operator.
+
+    Attributes
+    ----------
+    symmetric : bool
+        True when ``J``, ``cos`` and ``sin`` map onto ``J``, ``cos``, ``-sin``.
+    source : tuple of int
+        For every sub-network ``b``: ``b`` itself when its own matrix is
+        decomposed, or the index ``a < b`` of the sub-network whose
+        decomposition it reuses.
+    perm : tuple of ndarray or None
+        For a reusing sub-network ``b``: ``perm[b][i]`` is the local index in
+        ``source[b]`` of the mirror image of local index ``i`` of ``b``, so that
+        ``M_b[i, j] = conj(M_a[perm[i], perm[j]])``. For a self-mirrored
+        sub-network: the involution on its own local indices. None otherwise.
+    self_mirror : tuple of bool
+        Sub-networks the mirror maps onto themselves (real similarity form).
+    """
+
+    symmetric: bool
+    source: tuple[int, ...]
+    perm: tuple[np.ndarray | None, ...]
+    self_mirror: tuple[bool, ...]
+
+
+def _close(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
+    return bool(np.all(np.abs(a - b) <= rtol * np.maximum(np.abs(a), np.abs(b)) + 1e-300))
+
+
+def mirror_info(T: Transport, rtol: float = MIRROR_RTOL) -> MirrorInfo:
+    """Detect the mirror symmetry of ``T`` and how it maps the sub-networks.
+
+    Nothing is assumed from labels: the mirror of the star (``n -> n_dirs-1-n``
+    at the same level) must map ``J`` onto itself, ``cos`` onto ``cos`` and
+    ``sin`` onto ``-sin`` entry by entry (relative ``rtol``); then
+    ``M(k)[mir, mir] = conj(M(k))`` for every real ``k``.
+    """
+    subs = T.subnetworks
+    nb = len(subs)
+    plain = MirrorInfo(False, tuple(range(nb)), (None,) * nb, (False,) * nb)
+    star = T.fixed_point.star
+    M = T.fixed_point.n_levels
+    nd = star.n_dirs
+    flat = np.arange(nd * M)
+    mir_flat = (nd - 1 - flat // M) * M + flat % M
+    if not (
+        _close(T.J[np.ix_(mir_flat, mir_flat)], T.J, rtol)
+        and _close(T.cos[mir_flat], T.cos, rtol)
+        and _close(T.sin[mir_flat], -T.sin, rtol)
+    ):
+        return plain
+    pos_of = np.full(nd * M, -1)
+    pos_of[T.active] = np.arange(T.active.size)
+    mir_pos = pos_of[mir_flat[T.active]]
+    if np.any(mir_pos < 0):
+        return plain
+    source, perm, selfm = list(range(nb)), [None] * nb, [False] * nb
+    for b, pos in enumerate(subs):
+        image = mir_pos[pos]
+        for a in range(b + 1):
+            if subs[a].size == pos.size and np.array_equal(np.sort(image), subs[a]):
+                local = np.searchsorted(subs[a], image)
+                if a == b:
+                    selfm[b], perm[b] = True, local
+                elif source[a] == a and not selfm[a]:
+                    source[b], perm[b] = a, local
+                break
+    return MirrorInfo(True, tuple(source), tuple(perm), tuple(selfm))
+
+
+def _real_basis(perm: np.ndarray) -> np.ndarray:
+    """Unitary ``U`` with ``conj(U) = Pi U`` for the involution ``perm``: ``U^H M U`` is real
+    whenever ``M[perm][:, perm] = conj(M)``."""
+    n = perm.size
+    U = np.zeros((n, n), dtype=complex)
+    col = 0
+    h = np.sqrt(0.5)
+    for i in range(n):
+        j = int(perm[i])
+        if j == i:
+            U[i, col] = 1.0
+            col += 1
+        elif i < j:
+            U[i, col] = U[j, col] = h
+            U[i, col + 1], U[j, col + 1] = 1j * h, -1j * h
+            col += 2
+    return U
+
+
+class OperatorStack:
+    """``M_b(k)`` and the effective stress weights for many ``k`` at once.
+
+    ``M(k) = C_a^-1 (A_aa - J_ah A_hh(k)^-1 J_ha)`` with ``A = J - i k S``
+    (:meth:`fixedpoints.linear.Transport.matrix`), and
+    ``w_eff(k) = w_a - w_h A_hh(k)^-1 J_ha`` so that
+    ``sum_all w u = w_eff . u_active`` once the horizontal chains are rebuilt
+    (:meth:`fixedpoints.linear.Transport.rebuild`).
+    """
+
+    def __init__(self, T: Transport) -> None:
+        a, h = T.active, T.horizontal
+        J = T.J
+        self.T = T
+        self.cos_a = T.cos[a]
+        self.sin_a = T.sin[a]
+        self.J_aa = J[np.ix_(a, a)]
+        self.has_h = h.size > 0
+        W = np.stack([T.f * T.cos**2, T.f * T.sin * T.cos, T.f * T.sin**2])
+        self.w_a = W[:, a]
+        if self.has_h:
+            self.J_ah = J[np.ix_(a, h)]
+            self.J_ha = J[np.ix_(h, a)]
+            self.J_hh = J[np.ix_(h, h)]
+            self.sin_h = T.sin[h]
+            self.w_h = W[:, h]
+
+    def hh_solve(self, k: np.ndarray) -> np.ndarray | None:
+        """``A_hh(k)^-1 J_ha``, shape (nk, nh, na); None without horizontal chains."""
+        if not self.has_h:
+            return None
+        Ahh = self.J_hh[None].astype(complex) - 1j * k[:, None, None] * np.diag(self.sin_h)[None]
+        rhs = np.broadcast_to(self.J_ha.astype(complex), (k.size,) + self.J_ha.shape)
+        return np.linalg.solve(Ahh, rhs)
+
+    def matrices(self, k: np.ndarray, pos: np.ndarray, X: np.ndarray | None = None) -> np.ndarray:
+        """``M(k)[pos][:, pos]`` for every ``k``, shape (nk, nb, nb), complex.
+
+        ``X`` may pass a precomputed :meth:`hh_solve` for the same ``k``.
+        """
+        k = np.asarray(k, dtype=float)
+        ix = np.ix_(pos, pos)
+        n = pos.size
+        M = np.empty((k.size, n, n), dtype=complex)
+        M[:] = self.J_aa[ix][None]
+        d = np.arange(n)
+        M[:, d, d] -= 1j * k[:, None] * self.sin_a[pos][None, :]
+        if self.has_h:
+            X = self.hh_solve(k) if X is None else X
+            M -= self.J_ah[pos][None] @ X[:, :, pos]
+        M /= self.cos_a[pos][None, :, None]
+        return M
+
+    def weights(self, k: np.ndarray, X: np.ndarray | None = None) -> np.ndarray:
+        """``w_eff(k)`` for (zz, xz, xx), shape (nk, 3, n_active)."""
+        k = np.asarray(k, dtype=float)
+        w = np.broadcast_to(self.w_a.astype(complex), (k.size,) + self.w_a.shape)
+        if not self.has_h:
+            return w
+        return w - self.w_h[None] @ (self.hh_solve(k) if X is None else X)
+
+
+@dataclass
+class BatchResult:
+    """Stress amplitudes and residuals of a batched solve (see ``WavenumberSolution``)."""
+
+    sigma: np.ndarray  # (3, nk, nz)
+    residual_bc: np.ndarray
+    residual_ode: np.ndarray
+    methods: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+
+def _norm2_estimate(M: np.ndarray, iterations: int = 3) -> np.ndarray:
+    """Lower bound of ``||M||_2`` per matrix of the stack by power iteration on ``M^H M``."""
+    nc, n, _ = M.shape
+    x = np.ones((nc, n, 1), dtype=complex) / np.sqrt(n)
+    # Start from the largest column, a good first guess for non-normal ladders.
+    cols = np.linalg.norm(M, axis=1)
+    x[np.arange(nc), np.argmax(cols, axis=1), 0] += 1.0
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    est = np.zeros(nc)
+    if iterations == 0:
+        return cols.max(axis=1)
+    MH = np.conj(np.swapaxes(M, 1, 2))
+    for _ in range(iterations):
+        y = M @ x
+        est = np.linalg.norm(y[..., 0], axis=1)
+        x = MH @ y
+        nx = np.linalg.norm(x[..., 0], axis=1)
+        x /= np.where(nx > 0, nx, 1.0)[:, None, None]
+    return np.maximum(est, cols.max(axis=1))
+
+
+def _cond_1(A: np.ndarray, Ainv: np.ndarray) -> np.ndarray:
+    """1-norm condition numbers ``||A||_1 ||A^-1||_1`` of a stack (inf where not finite)."""
+    c = np.abs(A).sum(axis=1).max(axis=1) * np.abs(Ainv).sum(axis=1).max(axis=1)
+    return np.where(np.isfinite(c), c, np.inf)
+
+
+def _cond_2(A: np.ndarray) -> np.ndarray:
+    s = np.linalg.svd(A, compute_uv=False)
+    with np.errstate(divide="ignore"):
+        return np.where(s[:, -1] > 0, s[:, 0] / s[:, -1], np.inf)
+
+
+def _conditions(A: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of each matrix of a stack and whether its 2-norm condition exceeds ``limit``.
+
+    ``cond_2 <= n cond_1``, so only matrices with ``cond_1 > limit / n`` need the
+    exact 2-norm condition (an SVD).
+    """
+    n = A.shape[-1]
+    with np.errstate(all="ignore"):
+        try:
+            Ainv = np.linalg.inv(A)
+            c1 = _cond_1(A, Ainv)
+        except np.linalg.LinAlgError:
+            Ainv = np.full_like(A, np.nan)
+            c1 = np.full(A.shape[0], np.inf)
+            for i in range(A.shape[0]):
+                try:
+                    Ainv[i] = np.linalg.inv(A[i])
+                    c1[i] = _cond_1(A[i : i + 1], Ainv[i : i + 1])[0]
+                except np.linalg.LinAlgError:
+                    pass
+    bad = c1 > limit / n
+    if np.any(bad):
+        idx = np.flatnonzero(bad)
+        finite = np.all(np.isfinite(A[idx]), axis=(1, 2))
+        c2 = np.full(idx.size, np.inf)
+        if np.any(finite):
+            c2[finite] = _cond_2(A[idx[finite]])
+        bad[idx] = ~(c2 <= limit)
+    return Ainv, bad
+
+
+@dataclass(frozen=True)
+class _BlockSpec:
+    pos: np.ndarray  # positions into active
+    top: np.ndarray  # local rows prescribed at z = 0
+    bottom: np.ndarray  # local rows prescribed at z = d
+    g_index: np.ndarray  # indices into load.g of the top rows
+    up_index: np.ndarray  # indices into g_bottom (ordered as T.up) of the bottom rows
+
+
+def _block_specs(T: Transport) -> list[_BlockSpec]:
+    specs = []
+    for b in T.subnetworks:
+        top = np.flatnonzero(np.isin(b, T.down))
+        bottom = np.flatnonzero(np.isin(b, T.up))
+        specs.append(
+            _BlockSpec(
+                b, top, bottom, np.searchsorted(T.down, b[top]), np.searchsorted(T.up, b[bottom])
+            )
+        )
+    return specs
+
+
+def _eig_stack(M: np.ndarray, real_basis: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Eigen-decomposition of a stack; through the real form ``U^H M U`` when given ``U``."""
+    if real_basis is None:
+        return np.linalg.eig(M)
+    U = real_basis
+    R = (U.conj().T[None] @ M @ U[None]).real
+    lam, W = np.linalg.eig(R)
+    return lam.astype(complex), U[None] @ W
+
+
+def _uniform_blocks(z: np.ndarray) -> tuple[float, int, int] | None:
+    """``(dz, B, m)`` when ``z`` is a uniform grid worth factorising.
+
+    Then ``z_{B m' + r} = z_0 + (B m' + r) dz`` for ``m' < m``, ``r < B``.
+    """
+    nz = z.size
+    if nz < 16:
+        return None
+    dz = (z[-1] - z[0]) / (nz - 1)
+    if not (dz > 0 and np.allclose(np.diff(z), dz, rtol=1e-12, atol=0.0)):
+        return None
+    B = int(np.ceil(np.sqrt(nz)))
+    return dz, B, -(-nz // B)
+
+
+def _depth_sum(beta: np.ndarray, lam: np.ndarray, anchor: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``out[:, i, t] = sum_j beta[:, i, j] exp(lambda_j (z_t - a_j))``, shape (nc, r, nz)."""
+    out = np.empty((beta.shape[1], beta.shape[0], z.size), dtype=complex)
+    _depth_sum_into(out, slice(None), beta, lam, anchor, z, accumulate=False)
+    return np.moveaxis(out, 0, 1)
+
+
+def _depth_sum_into(
+    out: np.ndarray,
+    rows,
+    beta: np.ndarray,
+    lam: np.ndarray,
+    anchor: np.ndarray,
+    z: np.ndarray,
+    accumulate: bool,
+) -> None:
+    """``out[i, rows, :] (+)= sum_j beta[:, i, j] exp(lambda_j (z - a_j))`` for each ``i``.
+
+    Written component by component into the (r, nk, nz) result, so that no
+    (nc, r, nz) temporary is copied around. On a uniform grid of depths the
+    exponentials factor as ``exp(lambda (z_0 + B m dz - a)) exp(lambda r dz)``:
+    ``B + m ~ 2 sqrt(nz)`` exponentials per mode instead of ``nz``, and the sum
+    over modes is one stacked product ``(beta * base) @ mult``. Growing modes
+    take each block's last depth as reference, so both factors have modulus
+    <= 1 (no overflow); both are evaluated directly (a few ulps), and only
+    contributions below ~1e-300 of the anchored scale, which underflow in
+    either form, can differ.
+    """
+    nc, r, n = beta.shape
+    nz = z.size
+    blocks = _uniform_blocks(z)
+    with np.errstate(under="ignore", over="ignore", invalid="ignore"):
+        if blocks is None:
+            E = np.exp(lam[:, :, None] * (z[None, None, :] - anchor[:, :, None]))
+
+            def parts(i):
+                return (beta[:, i : i + 1, :] @ E)[:, 0]
+
+        else:
+            dz, B, m = blocks
+            shift = np.where(lam.real > 0, (B - 1) * dz, 0.0)
+            zb = z[0] + B * dz * np.arange(m)
+            base = np.exp(lam[:, None, :] * (zb[None, :, None] + (shift - anchor)[:, None, :]))
+            mult = np.exp(lam[:, :, None] * (dz * np.arange(B)[None, None, :] - shift[:, :, None]))
+
+            def parts(i):
+                return ((beta[:, i, None, :] * base) @ mult).reshape(nc, m * B)[:, :nz]
+
+        for i in range(r):
+            if accumulate:
+                out[i, rows] += parts(i)
+            else:
+                out[i, rows] = parts(i)
+
+
+def _modal_solution(
+    M: np.ndarray,
+    lam: np.ndarray,
+    V: np.ndarray,
+    Vinv: np.ndarray,
+    depth: float,
+    z: np.ndarray,
+    spec: _BlockSpec,
+    G: np.ndarray,
+    Wv: np.ndarray,
+    max_condition: float,
+    residuals: str,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Eig-path mode matching for a stack: stress, boundary and ODE residuals, bad-matching mask.
+
+    ``u(z) = sum_j V_j c_j exp(lambda_j (z - a_j))`` with ``a_j = d`` for
+    ``Re lambda_j > 0`` and 0 otherwise (no exponential exceeds one), and
+    ``[V_top E(0); V_bottom E(d)] c = G``. Returns the stress amplitudes of the
+    modes, ``beta = (w_eff V) c`` with shape (nc, 3, n), so that
+    ``sigma(z) = sum_j beta_j exp(lambda_j (z - a_j))``, and the anchors ``a``.
+
+    ODE residual: ``u' - M u = R y(z)`` with ``R = M V - V Lambda``.
+    ``residuals="exact"`` evaluates ``||R y||_F / (||M||_2 ||u||_F)`` over all
+    depths as :func:`solve_slab` does; ``"bound"`` reports the z-independent
+    upper bound ``||R V^-1||_F / ||M||_2`` of that quantity: ``R y = (R V^-1) u``,
+    i.e. the computed ``u`` solves ``u' = (M - R V^-1) u`` exactly, so it is the
+    relative backward error of the modal solution.
+    """
+    n = V.shape[-1]
+    grow = lam.real > 0
+    with np.errstate(under="ignore", over="ignore"):
+        e = np.exp(np.where(grow, -lam, lam) * depth)
+    Et = np.where(grow, e, 1.0)
+    Eb = np.where(grow, 1.0, e)
+    Mm = np.concatenate(
+        [V[:, spec.top, :] * Et[:, None, :], V[:, spec.bottom, :] * Eb[:, None, :]], 1
+    )
+    Minv, bad = _conditions(Mm, max_condition)
+    c = (Minv @ G[:, :, None])[..., 0]
+    anchor = np.where(grow, depth, 0.0)
+    R = M @ V
+    R -= V * lam[:, None, :]
+    # ||M||_2 is estimated from below (largest column norm refined by power
+    # iteration), which can only make the reported residual larger.
+    scale = _norm2_estimate(M)
+    beta = (Wv @ V) * c[:, None, :]
+    if residuals == "exact":
+        out = _depth_sum(np.concatenate([V, R], axis=1) * c[:, None, :], lam, anchor, z)
+        res_ode = np.sqrt(_sq_norms(out[:, n:])) / (scale * np.sqrt(_sq_norms(out[:, :n])) + _TINY)
+    else:
+        res_ode = np.sqrt(_sq_norms(R @ Vinv)) / (scale + _TINY)
+    # Boundary residual, as in solve_slab (identity boundary rows).
+    ends = V @ np.stack([c * Et, c * Eb], axis=2)
+    u0, ud = ends[:, :, 0], ends[:, :, 1]
+    p, q = spec.top.size, spec.bottom.size
+    r_bc = np.sqrt(
+        _sq_norms((u0[:, spec.top] - G[:, :p])[:, :, None])
+        + _sq_norms((ud[:, spec.bottom] - G[:, p:])[:, :, None])
+    )
+    norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None])) + np.sqrt(q * _sq_norms(ud[:, :, None]))
+    res_bc = r_bc / (norm_bc + np.sqrt(_sq_norms(G[:, :, None])) + _TINY)
+    bad |= ~np.isfinite(res_ode) | ~np.isfinite(res_bc) | ~np.all(np.isfinite(beta), axis=(1, 2))
+    return beta, anchor, res_bc, res_ode, bad
+
+
+def _sq_norms(a: np.ndarray) -> np.ndarray:
+    """Squared Frobenius norms of a complex (nc, r, c) stack over its last two axes."""
+    v = a.reshape(a.shape[0], -1)
+    return np.einsum("ij,ij->i", v.real, v.real) + np.einsum("ij,ij->i", v.imag, v.imag)
+
+
+def solve_batch(
+    T: Transport,
+    load,
+    k: np.ndarray,
+    z: np.ndarray,
+    depth: float,
+    *,
+    g_bottom: np.ndarray | None = None,
+    rtol: float = 1e-8,
+    footprint_cut: float = 1e-17,
+    max_basis_condition: float = 1e6,
+    max_condition: float = 1e10,
+    use_mirror: bool = True,
+    residuals: str = "bound",
+    chunk: int | None = None,
+    progress: bool = False,
+) -> BatchResult:
+    """Batched equivalent of the reference per-``k`` loop (see the module docstring).
+
+    Returns
+    -------
+    BatchResult
+        ``sigma`` (3, nk, nz) for (zz, xz, xx); per-``k`` residuals; methods
+        (``"eig"``, ``"schur"``, ``"skipped"``); ``stats`` with the counts of
+        eigen-decompositions by size and kind and of fallback solves.
+    """
+    if residuals not in ("bound", "exact"):
+        raise ValueError(f"residuals must be 'bound' or 'exact', got {residuals!r}")
+    k = np.asarray(k, dtype=float)
+    z = np.asarray(z, dtype=float)
+    depth = float(depth)
+    nk, nz = k.size, z.size
+    sig = np.zeros((3, nk, nz), dtype=complex)
+    res_bc, res_ode = np.zeros(nk), np.zeros(nk)
+    methods = np.full(nk, "skipped", dtype=object)
+    phi = load.footprint(k)
+    solve_k = np.flatnonzero(phi >= footprint_cut)
+    ops = OperatorStack(T)
+    specs = _block_specs(T)
+    nb = len(specs)
+    info = (
+        mirror_info(T)
+        if use_mirror
+        else MirrorInfo(False, tuple(range(nb)), (None,) * nb, (False,) * nb)
+    )
+    bases = [_real_basis(info.perm[b]) if info.self_mirror[b] else None for b in range(nb)]
+    gb = np.zeros(T.up.size) if g_bottom is None else np.asarray(g_bottom, dtype=float)
+    stats = {
+        "n_k": int(solve_k.size),
+        "eig": {},  # (size, kind) -> count
+        "fallback": 0,
+        "mirror_reused": int(sum(info.source[b] != b for b in range(nb))),
+        "real_form": int(sum(info.self_mirror)),
+    }
+    if chunk is None:
+        nmax = max(s.pos.size for s in specs)
+        chunk = max(1, min(8192, _CHUNK_ENTRIES // (nmax * max(nmax, 8))))
+    n_chunks = max(1, -(-solve_k.size // chunk))
+    chunk = max(1, -(-solve_k.size // n_chunks))
+    fallback: set[int] = set()
+    starts = range(0, solve_k.size, chunk)
+    if progress:
+        from tqdm.auto import tqdm
+
+        starts = tqdm(starts, desc="wavenumber chunks", leave=False)
+    for start in starts:
+        idx = solve_k[start : start + chunk]
+        kc, ph = k[idx], phi[idx]
+        X = ops.hh_solve(kc)
+        Wall = ops.weights(kc, X)
+        decomp: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        contiguous = idx.size and idx[-1] - idx[0] + 1 == idx.size
+        rows = slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx
+        rbc_c, rode_c = np.zeros(idx.size), np.zeros(idx.size)
+        bad_c = np.zeros(idx.size, dtype=bool)
+        for b, spec in enumerate(specs):
+            M = ops.matrices(kc, spec.pos, X)
+            src = info.source[b]
+            if src == b:
+                lam, V = _eig_stack(M, bases[b])
+                key = (spec.pos.size, "real" if bases[b] is not None else "complex")
+                stats["eig"][key] = stats["eig"].get(key, 0) + idx.size
+                Vinv, badV = _conditions(V, max_basis_condition)
+                decomp[b] = (lam, V, Vinv, badV)
+            else:
+                lam_a, V_a, Vinv_a, badV = decomp[src]
+                p_ = info.perm[b]
+                lam, V = np.conj(lam_a), np.conj(V_a[:, p_, :])
+                Vinv = np.conj(Vinv_a[:, :, p_])
+            G = np.concatenate(
+                [
+                    ph[:, None] * load.g[spec.g_index][None, :],
+                    ph[:, None] * gb[spec.up_index][None, :],
+                ],
+                axis=1,
+            ).astype(complex)
+            Wv = Wall[:, :, spec.pos]
+            beta, anchor, rb, ro, bad_m = _modal_solution(
+                M, lam, V, Vinv, depth, z, spec, G, Wv, max_condition, residuals
+            )
+            _depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
+            rbc_c = np.maximum(rbc_c, rb)
+            rode_c = np.maximum(rode_c, ro)
+            bad_c |= badV | bad_m
+        ok = ~bad_c
+        res_bc[idx[ok]] = rbc_c[ok]
+        res_ode[idx[ok]] = rode_c[ok]
+        methods[idx[ok]] = "eig"
+        fallback.update(int(i) for i in idx[bad_c])
+    # Fallback: the reference per-k solve (Schur/expm path, pseudo-inverse, its own warnings).
+    for ik in sorted(fallback):
+        s, rb, ro, used = _reference_k(ops, specs, load, k[ik], phi[ik], z, depth, gb, rtol)
+        sig[:, ik], res_bc[ik], res_ode[ik], methods[ik] = s, rb, ro, used
+        stats["fallback"] += 1
+        for spec in specs:  # solve_slab's own eigen-decomposition (then Schur if defective)
+            key = (spec.pos.size, "complex, fallback")
+            stats["eig"][key] = stats["eig"].get(key, 0) + 1
+    stats["eig"] = {f"{n}x{n} {kind}": c for (n, kind), c in stats["eig"].items()}
+    stats["n_eig"] = int(sum(stats["eig"].values()))
+    batch_k = methods == "eig"
+    over = batch_k & ~((res_bc <= rtol) & (res_ode <= rtol))
+    if np.any(over):
+        worst = int(np.argmax(np.where(over, np.maximum(res_bc, res_ode), -np.inf)))
+        warnings.warn(
+            f"residuals exceed rtol={rtol:.1e} at {int(over.sum())} wavenumber(s); worst at "
+            f"k = {k[worst]:.6g}: boundary {res_bc[worst]:.3e}, ODE {res_ode[worst]:.3e}",
+            SlabWarning,
+            stacklevel=3,
+        )
+    return BatchResult(sig, res_bc, res_ode, methods, stats)
+
+
+def _reference_k(ops, specs, load, kk, ph, z, depth, gb, rtol):
+    """One wavenumber by :func:`solve_slab` per sub-network (as the reference loop)."""
+    M = ops.matrices(np.array([kk]), np.arange(ops.cos_a.size))[0]
+    W = ops.weights(np.array([kk]))[0]
+    sig = np.zeros((3, z.size), dtype=complex)
+    rb = ro = 0.0
+    used = []
+    for spec in specs:
+        sol = solve_slab(
+            M[np.ix_(spec.pos, spec.pos)],
+            depth,
+            z,
+            top=spec.top,
+            g_top=ph * load.g[spec.g_index],
+            bottom=spec.bottom,
+            g_bottom=ph * gb[spec.up_index],
+            rtol=rtol,
+        )
+        sig += W[:, spec.pos] @ sol.u.T
+        rb, ro = max(rb, sol.residual_bc), max(ro, sol.residual_ode)
+        used.append(sol.method)
+    return sig, rb, ro, ("schur" if "schur" in used else "eig")

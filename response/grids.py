@@ -1,0 +1,481 @@
+"""Wavenumber grids chosen per depth, and kernels assembled from them.
+
+One uniform grid that serves every requested depth needs the period of the
+deepest depth (a wide x-range: fine ``dk``) and the largest wavenumber of
+the shallowest one (narrow peaks: large ``k_max``). Each depth alone needs far
+fewer wavenumbers: shallow depths a coarse ``dk`` up to a large ``k``, deep
+ones a fine ``dk`` over small ``k`` only. Here every depth ``z_i`` gets its own
+grid ``k_j = 2 pi j / L_i``, ``0 <= j <= J_i``, with ``L_i = L_unit 2^a_i`` a
+power-of-two multiple of one unit, so that all grids are nested in the
+finest one: a wavenumber that several depths need is solved once, every
+solve evaluates all requested depths, and doubling a period only adds the odd
+multiples of the new ``dk``.
+
+Each depth's grid is refined adaptively against a tolerance ``tol``
+(relative to that depth's peak ``max_x |sigma_zz|``):
+
+* ``k``-truncation: the omitted part of the inverse transform,
+  ``(2/L) sum_{j > J} |sigma_hat_zz(k_j, z)|``, is estimated by extrapolating
+  the decay of the computed tail (geometric in ``j``, from the envelope of its
+  last points; conservative for the super-exponential decay of a Gaussian
+  footprint times ``exp(Re lambda(k) z)``). ``J`` grows to the predicted need until the
+  estimate is below ``tol / 4``, and is then trimmed to the smallest ``J``
+  that keeps it there;
+* periodic images: ``max |sigma_zz|`` over the outer sixteenth of the period on
+  each side, relative to the peak (as :func:`response.kernel.kernel` does);
+  the period doubles until it is below ``tol / 2`` (the error at the edge is about
+  ``sigma(L/2)``, which this bounds for tails that decrease away from the peaks).
+
+The remaining ``tol / 4`` is left to the window of strength levels, which
+this module does not choose (see ``benchmarks/kernels.py``).
+
+Use :func:`grouped_kernel` for a kernel on per-depth grids; the lead's
+:func:`response.kernel.kernel` keeps its single grid.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import Transport, transport
+
+from .loads import Load, make_load
+from .wavenumbers import solve_wavenumbers
+
+__all__ = ["DepthGrid", "GroupedKernel", "SpectrumCache", "plan_depth_grids", "grouped_kernel"]
+
+#: Grids are nested in ``k = 2 pi key / (L_unit 2^_FINEST)``; periods up to ``L_unit 2^_FINEST``.
+_FINEST = 40
+
+#: Footprint amplitudes below this are not solved (as in :mod:`response.wavenumbers`).
+_FOOTPRINT_CUT = 1e-17
+
+
+class GridWarning(RuntimeWarning):
+    """A per-depth grid did not reach its tolerance within the allowed refinements."""
+
+
+class SpectrumCache:
+    """``sigma_hat_ab(k, z)`` on nested wavenumber grids, each ``k`` solved once.
+
+    Wavenumbers are identified by integer keys on the finest grid,
+    ``k = 2 pi key / (L_unit 2^_FINEST)``; :meth:`ensure` solves the keys not
+    yet known in one batched call of
+    :func:`response.wavenumbers.solve_wavenumbers` at every depth ``z``.
+    """
+
+    def __init__(
+        self,
+        T: Transport,
+        load: Load,
+        z: np.ndarray,
+        depth: float,
+        *,
+        unit: float = 1.0,
+        g_bottom: np.ndarray | None = None,
+        rtol: float = 1e-8,
+        method: str = "batch",
+    ) -> None:
+        self.T, self.load, self.depth = T, load, float(depth)
+        self.z = np.asarray(z, dtype=float)
+        self.unit = float(unit)
+        self.g_bottom, self.rtol, self.method = g_bottom, rtol, method
+        self.row: dict[int, int] = {}
+        self._data = np.zeros((3, 0, self.z.size), dtype=complex)
+        self._n = 0
+        self.residual_bc = np.zeros(0)
+        self.residual_ode = np.zeros(0)
+        self.calls: list[dict] = []
+
+    def k(self, keys: np.ndarray) -> np.ndarray:
+        """Wavenumbers of integer keys."""
+        return 2.0 * np.pi * np.asarray(keys, dtype=float) / (self.unit * 2.0**_FINEST)
+
+    def ensure(self, keys: np.ndarray) -> None:
+        """Solve every key not yet in the cache (one batched call)."""
+        keys = np.unique(np.asarray(keys, dtype=np.int64))
+        new = np.array([q for q in keys.tolist() if q not in self.row], dtype=np.int64)
+        if new.size == 0:
+            return
+        sol = solve_wavenumbers(
+            self.T,
+            self.load,
+            self.k(new),
+            self.z,
+            self.depth,
+            g_bottom=self.g_bottom,
+            rtol=self.rtol,
+            method=self.method,
+        )
+        need = self._n + new.size
+        if need > self._data.shape[1]:
+            grown = np.zeros((3, max(need, 2 * self._data.shape[1]), self.z.size), dtype=complex)
+            grown[:, : self._n] = self._data[:, : self._n]
+            self._data = grown
+        self._data[:, self._n : need] = np.stack([sol.sigma_zz, sol.sigma_xz, sol.sigma_xx])
+        self.residual_bc = np.r_[self.residual_bc, sol.residual_bc]
+        self.residual_ode = np.r_[self.residual_ode, sol.residual_ode]
+        for i, q in enumerate(new.tolist()):
+            self.row[q] = self._n + i
+        self._n = need
+        self.calls.append(dict(sol.stats, n_new=int(new.size)))
+
+    def get(self, keys: np.ndarray) -> np.ndarray:
+        """``sigma_hat`` (3, len(keys), nz) for known keys."""
+        rows = np.array([self.row[int(q)] for q in np.asarray(keys).tolist()], dtype=int)
+        return self._data[:, rows]
+
+    @property
+    def n_k(self) -> int:
+        """Distinct wavenumbers solved so far."""
+        return self._n
+
+    def n_eig(self) -> int:
+        """Eigen-decompositions used by all solves so far."""
+        return int(sum(c.get("n_eig", 0) for c in self.calls))
+
+    def eig_sizes(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for c in self.calls:
+            for key, n in c.get("eig", {}).items():
+                out[key] = out.get(key, 0) + n
+        return out
+
+
+@dataclass
+class DepthGrid:
+    """The grid of one depth: ``k_j = 2 pi j / period``, ``j = 0 .. n_k - 1``; ``n_x`` x points."""
+
+    z: float
+    period: float
+    n_k: int
+    n_x: int
+    k_tail: float = np.inf
+    images: float = np.inf
+    converged: bool = False
+    exponent: int = field(default=0, repr=False)
+
+    def keys(self) -> np.ndarray:
+        return np.arange(self.n_k, dtype=np.int64) << (_FINEST - self.exponent)
+
+
+def _tail_estimate(mag: np.ndarray, window: float = 0.0) -> tuple[float, float, float]:
+    """Sum of ``|s_j|`` beyond the last point, extrapolated geometrically from the tail.
+
+    ``window`` is the fraction of the points (of the k-range) whose two halves
+    give the envelope ratio (default ``n // 8`` points). Returns
+    ``(tail, late, rho)``: the estimate, the envelope of the last points and
+    the decay ratio per point (``tail = inf`` when the tail does not decay).
+    """
+    n = mag.size
+    if n and mag[-1] == 0:
+        return 0.0, 0.0, 0.0
+    if n < 8:
+        return np.inf, float(mag.max(initial=0.0)), 1.0
+    m = max(8, int(np.ceil(n * window))) if window else max(4, n // 8)
+    m = min(m, n)
+    half = m // 2
+    late = float(mag[n - half :].max())
+    early = float(mag[n - m : n - half].max())
+    if late == 0:
+        return 0.0, 0.0, 0.0
+    if not early > late:
+        return np.inf, late, 1.0
+    rho = (late / early) ** (1.0 / half)
+    return late * rho / (1.0 - rho), late, rho
+
+
+def _x_points(period: float, n_k: int, dx: float) -> int:
+    n_x = int(2 ** np.ceil(np.log2(max(period / dx, 2 * n_k, 16))))
+    return n_x
+
+
+def _profile(spec: np.ndarray, period: float, n_x: int) -> np.ndarray:
+    """``sigma(x)`` on ``x = (i - n_x/2) period / n_x`` from ``sigma_hat(k_j)``, ``j < n_k``."""
+    full = np.zeros(n_x // 2 + 1, dtype=complex)
+    full[: spec.size] = spec
+    return np.fft.fftshift(np.fft.irfft(full, n_x)) * (n_x / period)
+
+
+def _k_check(s: np.ndarray, period: float, peak: float, budget: float, cut_index: int, footprint):
+    """k-truncation check of the spectrum ``s`` (``j < n_k``) of one depth.
+
+    ``s = phi(k) t(k)`` with ``phi`` the load's footprint (known in closed form)
+    and ``t`` the slab's transfer, whose tail is extrapolated geometrically from
+    the envelope of its last points; the omitted part is
+    ``(2/L) sum_{j >= n_k} phi(k_j) |t_j|``.
+
+    Returns ``(error, n_k, ok)``: the estimated omitted part (absolute) and
+    either the smallest sufficient ``n_k`` (ok) or a larger one to try next.
+    """
+    n = s.size
+    scale = 2.0 / period
+    target = budget * peak
+    dk = 2.0 * np.pi / period
+    phi = footprint(dk * np.arange(n))
+    mag = np.abs(s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(phi > 0, mag / phi, 0.0)
+    if n >= cut_index:
+        beyond, rho = 0.0, 0.0  # the footprint is below the cut: nothing omitted
+        tail_terms = np.zeros(0)
+    else:
+        _, late, rho = _tail_estimate(t, window=0.25)
+        # Omitted terms phi(k_j) |t_late| rho^(j - n + 1) for j = n .. cut_index - 1.
+        j = np.arange(n, min(cut_index, n + 1_000_000))
+        with np.errstate(under="ignore"):
+            tail_terms = footprint(dk * j) * late * rho ** (j - n + 1.0) if rho < 1 else None
+        if tail_terms is None:
+            beyond = np.inf
+        else:
+            beyond = float(tail_terms.sum())
+    err = scale * beyond
+    if not err <= target:
+        if tail_terms is not None and tail_terms.size:
+            rest = scale * np.cumsum(tail_terms[::-1])[::-1]  # rest[i]: omitted from n + i on
+            need = int(np.argmax(rest <= target)) if np.any(rest <= target) else rest.size
+            grow = need + 2
+        else:
+            grow = n // 4
+        # Small steps: points beyond the final (trimmed) grid are wasted solves.
+        return err, int(min(n + min(max(grow, 4), max(4, n // 4)), cut_index)), False
+    # Trim: the smallest n_k whose omitted part stays within the budget.
+    suffix = np.cumsum(mag[::-1])[::-1]  # suffix[j] = sum_{i >= j} |s_i|
+    ok = scale * (suffix + beyond) <= target
+    ok[0] = False
+    trimmed = n
+    if np.any(ok):
+        trimmed = max(int(np.argmax(ok)), min(n, 8))
+        if trimmed < n:
+            err = scale * (suffix[trimmed] + beyond)
+    return err, trimmed, True
+
+
+def plan_depth_grids(
+    cache: SpectrumCache,
+    *,
+    tol: float,
+    dx: float | None = None,
+    period0: np.ndarray | float | None = None,
+    max_period: float = 2.0**20,
+    max_rounds: int = 100,
+    max_k: int = 1 << 16,
+) -> list[DepthGrid]:
+    """Refine one grid per depth of ``cache.z`` until each meets ``tol`` (see module docstring).
+
+    Parameters
+    ----------
+    cache : SpectrumCache
+        Solver and memory of solved wavenumbers; filled as the grids grow.
+    tol : float
+        Target error relative to each depth's peak: ``tol/4`` goes to the
+        k-truncation, ``tol/2`` to the periodic images, and ``tol/4`` is left to
+        the window of levels (not chosen here).
+    dx : float, optional
+        x-spacing of the output profiles; default ``min(w0, z, 1) / 4`` per depth.
+    period0 : float or array, optional
+        Starting periods (rounded up to ``L_unit 2^a``); default ``max(8, 8 w0, 4 z)``.
+    max_period, max_rounds, max_k : optional
+        Limits on a period, on refinement rounds and on the wavenumbers solved
+        in total; a `GridWarning` says which depths stopped short of ``tol``.
+    """
+    z = cache.z
+    w0 = cache.load.w0
+    footprint = cache.load.footprint
+    budget_k, budget_x = tol / 4.0, tol / 2.0
+    unit = cache.unit
+    if period0 is None:
+        period0 = np.maximum.reduce([np.full(z.size, 8.0), np.full(z.size, 8.0 * w0), 4.0 * z])
+    period0 = np.broadcast_to(np.asarray(period0, dtype=float), z.shape)
+    k_cut = np.sqrt(2.0 * np.log(1.0 / _FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
+    grids = []
+    for zi, L0 in zip(z, period0, strict=True):
+        a = int(np.ceil(np.log2(L0 / unit)))
+        L = unit * 2.0**a
+        n_k = int(min(16, np.floor(k_cut * L / (2 * np.pi)) + 1)) if np.isfinite(k_cut) else 16
+        d = dx if dx is not None else min(w0 if w0 > 0 else zi, zi if zi > 0 else 1.0, 1.0) / 4.0
+        grids.append(DepthGrid(float(zi), L, max(n_k, 8), _x_points(L, n_k, d), exponent=a))
+    dxs = [
+        dx if dx is not None else min(w0 if w0 > 0 else g.z, g.z if g.z > 0 else 1.0, 1.0) / 4.0
+        for g in grids
+    ]
+    for _ in range(max_rounds):
+        todo = [i for i, g in enumerate(grids) if not g.converged]
+        if not todo:
+            break
+        planned = np.unique(np.concatenate([g.keys() for g in grids])).size
+        if planned > max_k:
+            break
+        cache.ensure(np.concatenate([grids[i].keys() for i in todo]))
+        for i in todo:
+            g = grids[i]
+            s = cache.get(g.keys())[0, :, i]
+            prof = _profile(s, g.period, g.n_x)
+            peak = float(np.abs(prof).max())
+            edge = g.n_x // 32
+            g.images = (
+                float(max(np.abs(prof[:edge]).max(), np.abs(prof[-edge:]).max()) / peak)
+                if peak > 0
+                else np.inf
+            )
+            cut_index = (
+                int(np.floor(k_cut * g.period / (2 * np.pi))) + 1 if np.isfinite(k_cut) else 1 << 62
+            )
+            err, n_next, k_ok = _k_check(s, g.period, peak, budget_k, cut_index, footprint)
+            g.k_tail = err / peak if peak > 0 else np.inf
+            img_ok = g.images <= budget_x
+            if not k_ok:
+                # Truncation ringing spreads over every x: judge the images
+                # only once the k-tail is resolved.
+                g.n_k = n_next
+                g.n_x = _x_points(g.period, g.n_k, dxs[i])
+                continue
+            g.n_k = n_next
+            if not img_ok:
+                if g.period * 2 > max_period:
+                    g.converged = True  # give up on this depth (warned below)
+                    continue
+                g.exponent += 1
+                g.period *= 2.0
+                g.n_k = 2 * g.n_k - 1
+            g.n_x = _x_points(g.period, g.n_k, dxs[i])
+            g.converged = k_ok and img_ok
+    failed = [g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_x)]
+    if failed:
+        warnings.warn(
+            f"per-depth grids did not reach k-tail <= {budget_k:.1e}, images <= {budget_x:.1e} "
+            + f"at z = {[g.z for g in failed]} "
+            + f"(k-tail {[f'{g.k_tail:.1e}' for g in failed]}, "
+            + f"images {[f'{g.images:.1e}' for g in failed]})",
+            GridWarning,
+            stacklevel=2,
+        )
+    # Make sure the final (trimmed) grids are solved.
+    cache.ensure(np.concatenate([g.keys() for g in grids]))
+    return grids
+
+
+@dataclass
+class GroupedKernel:
+    """A kernel on per-depth grids: one profile per requested depth.
+
+    Attributes
+    ----------
+    z : ndarray
+        Depths.
+    grids : list of DepthGrid
+        Each depth's period, number of wavenumbers and x points, and its
+        error estimates (``k_tail``, ``images``, relative to its peak).
+    x : list of ndarray
+        Positions of each depth's profile (``-L/2 <= x < L/2``).
+    sigma_zz, sigma_xz, sigma_xx : list of ndarray
+        Profiles normalised to unit transmitted vertical force.
+    transmitted : float
+        Transmitted over injected vertical force.
+    n_k : int
+        Distinct wavenumbers solved (the union of the nested grids).
+    n_eig : int
+        Eigen-decompositions used; ``eig`` gives them by size and kind.
+    errors : dict
+        ``force_balance``, largest ``k_tail`` and ``images``, residuals.
+    """
+
+    fixed_point: FixedPoint
+    load: Load
+    depth: float
+    z: np.ndarray
+    grids: list[DepthGrid]
+    x: list[np.ndarray]
+    sigma_zz: list[np.ndarray]
+    sigma_xz: list[np.ndarray]
+    sigma_xx: list[np.ndarray]
+    transmitted: float
+    n_k: int
+    n_eig: int
+    eig: dict
+    errors: dict
+    cache: SpectrumCache = field(repr=False)
+
+    def spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s grid (unnormalised)."""
+        g = self.grids[i]
+        return self.cache.k(g.keys()), self.cache.get(g.keys())[0, :, i]
+
+
+def grouped_kernel(
+    fixed_point: FixedPoint,
+    depth: float,
+    z: np.ndarray,
+    load: str | np.ndarray = "needle",
+    *,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+    tol: float = 1e-4,
+    dx: float | None = None,
+    period0: np.ndarray | float | None = None,
+    unit: float = 1.0,
+    g_bottom: np.ndarray | None = None,
+    rtol: float = 1e-8,
+    method: str = "batch",
+    T: Transport | None = None,
+) -> GroupedKernel:
+    """Stress kernel at the depths ``z``, each on its own adaptively refined grid.
+
+    Parameters are those of :func:`response.kernel.kernel`, plus ``tol`` (grid
+    error target relative to each depth's peak), ``unit`` (periods are
+    ``unit * 2^a``), ``period0`` (starting periods) and ``T`` (a prebuilt
+    transport operator). Normalised as :func:`response.kernel.kernel`:
+    ``integral sigma_zz dx = 1`` with the transmitted force averaged over depth.
+    """
+    depth = float(depth)
+    z = np.atleast_1d(np.asarray(z, dtype=float))
+    if not (np.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be a finite slab thickness > 0, got {depth}")
+    if z.ndim != 1 or z.size == 0 or np.any((z < 0) | (z > depth)):
+        raise ValueError(f"z must be a non-empty 1-D array of depths in [0, {depth}]")
+    if not 0 < tol < 1:
+        raise ValueError(f"tol must lie in (0, 1), got {tol}")
+    T = transport(fixed_point) if T is None else T
+    ld = make_load(T, load, w0=w0, level=level, angle=angle)
+    cache = SpectrumCache(T, ld, z, depth, unit=unit, g_bottom=g_bottom, rtol=rtol, method=method)
+    grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period0)
+    zero = cache.get(np.array([0]))
+    transmitted_z = zero[0, 0].real
+    scale = float(transmitted_z.mean())
+    if not abs(scale) > 1e-12 * abs(ld.injected_force[1]):
+        raise ValueError(f"{fixed_point.label}: the load transmits no vertical force")
+    xs, fields = [], ([], [], [])
+    for i, g in enumerate(grids):
+        spec = cache.get(g.keys())[:, :, i]
+        xs.append((np.arange(g.n_x) - g.n_x // 2) * (g.period / g.n_x))
+        for f, s in zip(fields, spec, strict=True):
+            f.append(_profile(s, g.period, g.n_x) / scale)
+    errors = {
+        "force_balance": float(np.ptp(transmitted_z) / abs(scale)),
+        "k_tail": float(max(g.k_tail for g in grids)),
+        "periodic_images": float(max(g.images for g in grids)),
+        "residual_bc": float(cache.residual_bc.max(initial=0.0)),
+        "residual_ode": float(cache.residual_ode.max(initial=0.0)),
+    }
+    return GroupedKernel(
+        fixed_point=fixed_point,
+        load=ld,
+        depth=depth,
+        z=z,
+        grids=grids,
+        x=xs,
+        sigma_zz=fields[0],
+        sigma_xz=fields[1],
+        sigma_xx=fields[2],
+        transmitted=float(scale / ld.injected_force[1]),
+        n_k=cache.n_k,
+        n_eig=cache.n_eig(),
+        eig=cache.eig_sizes(),
+        errors=errors,
+        cache=cache,
+    )
