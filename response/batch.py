@@ -41,6 +41,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lapack
 
 from fixedpoints.linear import Transport
 
@@ -255,35 +256,128 @@ def _cond_2(A: np.ndarray) -> np.ndarray:
         return np.where(s[:, -1] > 0, s[:, 0] / s[:, -1], np.inf)
 
 
-def _conditions(A: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse of each matrix of a stack and whether its 2-norm condition exceeds ``limit``.
+#: From this size on, stacks are LU-factorised matrix by matrix (LAPACK getrf/gecon,
+#: a third of an inverse); smaller ones are inverted as a stack (no per-call overhead).
+_LU_MIN = 24
 
-    ``cond_2 <= n cond_1``, so only matrices with ``cond_1 > limit / n`` need the
-    exact 2-norm condition (an SVD).
+
+class _Factors:
+    """Solves with each matrix of a stack, and which ones have ``cond_2 > limit``.
+
+    The 1- and infinity-norm conditions (exact from the inverse below
+    ``_LU_MIN``, else LAPACK's estimates from the LU factors) bound
+    ``cond_2 <= sqrt(cond_1 cond_inf)``; only matrices where that bound exceeds
+    ``limit`` get the exact 2-norm condition (an SVD). ``inv_norm1`` is
+    ``||A^-1||_1`` (exact or estimated).
     """
-    n = A.shape[-1]
-    with np.errstate(all="ignore"):
-        try:
-            Ainv = np.linalg.inv(A)
-            c1 = _cond_1(A, Ainv)
-        except np.linalg.LinAlgError:
-            Ainv = np.full_like(A, np.nan)
-            c1 = np.full(A.shape[0], np.inf)
-            for i in range(A.shape[0]):
+
+    def __init__(self, A: np.ndarray, limit: float) -> None:
+        nc, n = A.shape[0], A.shape[-1]
+        self.n = n
+        absA = np.abs(A)
+        norm1, norminf = absA.sum(axis=1).max(axis=1), absA.sum(axis=2).max(axis=1)
+        self.inv = None
+        self.lu: list = []
+        inv_norm1, inv_norminf = np.full(nc, np.inf), np.full(nc, np.inf)
+        finite = np.all(np.isfinite(A), axis=(1, 2))
+        with np.errstate(all="ignore"):
+            if n < _LU_MIN:
+                self.inv = np.full_like(A, np.nan)
                 try:
-                    Ainv[i] = np.linalg.inv(A[i])
-                    c1[i] = _cond_1(A[i : i + 1], Ainv[i : i + 1])[0]
+                    self.inv[finite] = np.linalg.inv(A[finite])
                 except np.linalg.LinAlgError:
-                    pass
-    bad = c1 > limit / n
-    if np.any(bad):
-        idx = np.flatnonzero(bad)
-        finite = np.all(np.isfinite(A[idx]), axis=(1, 2))
-        c2 = np.full(idx.size, np.inf)
-        if np.any(finite):
-            c2[finite] = _cond_2(A[idx[finite]])
-        bad[idx] = ~(c2 <= limit)
-    return Ainv, bad
+                    for i in np.flatnonzero(finite):
+                        try:
+                            self.inv[i] = np.linalg.inv(A[i])
+                        except np.linalg.LinAlgError:
+                            pass
+                absinv = np.abs(self.inv)
+                inv_norm1, inv_norminf = (
+                    absinv.sum(axis=1).max(axis=1),
+                    absinv.sum(axis=2).max(axis=1),
+                )
+            else:
+                getrf, gecon = (
+                    (lapack.zgetrf, lapack.zgecon)
+                    if np.iscomplexobj(A)
+                    else (lapack.dgetrf, lapack.dgecon)
+                )
+                for i in range(nc):
+                    if not finite[i]:
+                        self.lu.append(None)
+                        continue
+                    lu, piv, info = getrf(A[i])
+                    if info != 0:
+                        self.lu.append(None)
+                        continue
+                    self.lu.append((lu, piv))
+                    r1, _ = gecon(lu, norm1[i], norm="1")
+                    ri, _ = gecon(lu, norminf[i], norm="I")
+                    if r1 > 0 and ri > 0:
+                        inv_norm1[i] = 1.0 / (r1 * norm1[i])
+                        inv_norminf[i] = 1.0 / (ri * norminf[i])
+        # ||B||_2 <= sqrt(||B||_1 ||B||_inf) for A and A^-1.
+        c2_bound = np.sqrt(norm1 * inv_norm1 * norminf * inv_norminf)
+        c2_bound = np.where(np.isfinite(c2_bound), c2_bound, np.inf)
+        bad = c2_bound > limit
+        if np.any(bad):
+            idx = np.flatnonzero(bad & finite)
+            c2 = _cond_2(A[idx]) if idx.size else np.zeros(0)
+            bad[idx] = ~(c2 <= limit)
+        self.bad = bad
+        self.inv_norm1 = np.where(np.isfinite(inv_norm1), inv_norm1, np.inf)
+        self._inv_norm2 = None
+
+    @property
+    def inv_norm2(self) -> np.ndarray:
+        """``||A^-1||_2`` per matrix (LU path), estimated on first use."""
+        if self._inv_norm2 is None:
+            self._inv_norm2 = self._power_inv_norm2()
+        return self._inv_norm2
+
+    def _power_inv_norm2(self, iterations: int = 6) -> np.ndarray:
+        """``||A^-1||_2`` per matrix by power iteration on ``A^-H A^-1`` (from below)."""
+        getrs = lapack.zgetrs
+        out = np.full(len(self.lu), np.inf)
+        for i, f in enumerate(self.lu):
+            if f is None:
+                continue
+            x = np.ones((self.n, 1), dtype=complex) / np.sqrt(self.n)
+            est = 0.0
+            for _ in range(iterations):
+                y, _ = getrs(f[0], f[1], x)
+                est = float(np.sqrt(np.vdot(y, y).real))
+                x, _ = getrs(f[0], f[1], y, trans=2)
+                nx = float(np.sqrt(np.vdot(x, x).real))
+                if not nx > 0:
+                    break
+                x /= nx
+            out[i] = est
+        return out
+
+    def solve(self, G: np.ndarray) -> np.ndarray:
+        """``A_i^-1 G_i`` for a (nc, n) right-hand side (NaN where singular)."""
+        if self.inv is not None:
+            return (self.inv @ G[:, :, None])[..., 0]
+        out = np.full(G.shape, np.nan, dtype=complex)
+        getrs = lapack.zgetrs
+        for i, f in enumerate(self.lu):
+            if f is not None:
+                x, _ = getrs(f[0], f[1], G[i].astype(complex))
+                out[i] = x
+        return out
+
+    def mirrored(self, perm: np.ndarray) -> _Factors:
+        """Factors of ``Pi conj(A)`` (rows permuted by ``perm``), for the residual bound only."""
+        out = object.__new__(_Factors)
+        out.n, out.bad, out.inv_norm1, out.lu = self.n, self.bad, self.inv_norm1, []
+        out._inv_norm2 = None if self.inv is not None else self.inv_norm2
+        out.inv = None if self.inv is None else np.conj(self.inv[:, :, perm])
+        return out
+
+    def right_inverse_product(self, R: np.ndarray) -> np.ndarray | None:
+        """``R_i A_i^-1`` where the inverse is at hand (small matrices), else None."""
+        return None if self.inv is None else R @ self.inv
 
 
 @dataclass(frozen=True)
@@ -392,7 +486,7 @@ def _modal_solution(
     M: np.ndarray,
     lam: np.ndarray,
     V: np.ndarray,
-    Vinv: np.ndarray,
+    Vf: _Factors,
     depth: float,
     z: np.ndarray,
     spec: _BlockSpec,
@@ -400,7 +494,8 @@ def _modal_solution(
     Wv: np.ndarray,
     max_condition: float,
     residuals: str,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    r_sq: np.ndarray | None = None,
+) -> tuple:
     """Eig-path mode matching for a stack: stress, boundary and ODE residuals, bad-matching mask.
 
     ``u(z) = sum_j V_j c_j exp(lambda_j (z - a_j))`` with ``a_j = d`` for
@@ -414,7 +509,11 @@ def _modal_solution(
     depths as :func:`solve_slab` does; ``"bound"`` reports the z-independent
     upper bound ``||R V^-1||_F / ||M||_2`` of that quantity: ``R y = (R V^-1) u``,
     i.e. the computed ``u`` solves ``u' = (M - R V^-1) u`` exactly, so it is the
-    relative backward error of the modal solution.
+    relative backward error of the modal solution. For large matrices
+    ``||R V^-1||_F <= ||R||_F ||V^-1||_2`` with a power-iteration estimate of
+    ``||V^-1||_2`` (from the LU factors); ``r_sq`` may pass a bound of ``||R||_F^2`` per matrix (the
+    mirror image of another sub-network's), which saves ``M V``.
+    Returns ``beta, anchor, res_bc, res_ode, bad, ||R||_F^2``.
     """
     n = V.shape[-1]
     grow = lam.real > 0
@@ -425,11 +524,15 @@ def _modal_solution(
     Mm = np.concatenate(
         [V[:, spec.top, :] * Et[:, None, :], V[:, spec.bottom, :] * Eb[:, None, :]], 1
     )
-    Minv, bad = _conditions(Mm, max_condition)
-    c = (Minv @ G[:, :, None])[..., 0]
+    Mf = _Factors(Mm, max_condition)
+    bad = Mf.bad.copy()
+    c = Mf.solve(G)
     anchor = np.where(grow, depth, 0.0)
-    R = M @ V
-    R -= V * lam[:, None, :]
+    R = None
+    if residuals == "exact" or r_sq is None or Vf.inv is not None:
+        R = M @ V
+        R -= V * lam[:, None, :]
+        r_sq = _sq_norms(R)
     # ||M||_2 is estimated from below (largest column norm refined by power
     # iteration), which can only make the reported residual larger.
     scale = _norm2_estimate(M)
@@ -438,7 +541,13 @@ def _modal_solution(
         out = _depth_sum(np.concatenate([V, R], axis=1) * c[:, None, :], lam, anchor, z)
         res_ode = np.sqrt(_sq_norms(out[:, n:])) / (scale * np.sqrt(_sq_norms(out[:, :n])) + _TINY)
     else:
-        res_ode = np.sqrt(_sq_norms(R @ Vinv)) / (scale + _TINY)
+        RVinv = None if R is None else Vf.right_inverse_product(R)
+        if RVinv is not None:
+            back = np.sqrt(_sq_norms(RVinv))
+        else:
+            # ||R V^-1||_F <= ||R||_F ||V^-1||_2 (power-iteration estimate of the latter).
+            back = np.sqrt(r_sq) * Vf.inv_norm2
+        res_ode = back / (scale + _TINY)
     # Boundary residual, as in solve_slab (identity boundary rows).
     ends = V @ np.stack([c * Et, c * Eb], axis=2)
     u0, ud = ends[:, :, 0], ends[:, :, 1]
@@ -450,7 +559,7 @@ def _modal_solution(
     norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None])) + np.sqrt(q * _sq_norms(ud[:, :, None]))
     res_bc = r_bc / (norm_bc + np.sqrt(_sq_norms(G[:, :, None])) + _TINY)
     bad |= ~np.isfinite(res_ode) | ~np.isfinite(res_bc) | ~np.all(np.isfinite(beta), axis=(1, 2))
-    return beta, anchor, res_bc, res_ode, bad
+    return beta, anchor, res_bc, res_ode, bad, r_sq
 
 
 def _sq_norms(a: np.ndarray) -> np.ndarray:
@@ -529,7 +638,7 @@ def solve_batch(
         kc, ph = k[idx], phi[idx]
         X = ops.hh_solve(kc)
         Wall = ops.weights(kc, X)
-        decomp: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        decomp: dict[int, tuple] = {}
         contiguous = idx.size and idx[-1] - idx[0] + 1 == idx.size
         rows = slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx
         rbc_c, rode_c = np.zeros(idx.size), np.zeros(idx.size)
@@ -541,13 +650,19 @@ def solve_batch(
                 lam, V = _eig_stack(M, bases[b])
                 key = (spec.pos.size, "real" if bases[b] is not None else "complex")
                 stats["eig"][key] = stats["eig"].get(key, 0) + idx.size
-                Vinv, badV = _conditions(V, max_basis_condition)
-                decomp[b] = (lam, V, Vinv, badV)
+                Vf = _Factors(V, max_basis_condition)
+                badV = Vf.bad
+                r_sq = None
             else:
-                lam_a, V_a, Vinv_a, badV = decomp[src]
+                M_a, lam_a, V_a, Vf_a, r_sq_a = decomp[src]
                 p_ = info.perm[b]
                 lam, V = np.conj(lam_a), np.conj(V_a[:, p_, :])
-                Vinv = np.conj(Vinv_a[:, :, p_])
+                # V_B = Pi conj(V_A): same condition; V_B^-1 = conj(V_A^-1)[:, perm].
+                Vf, badV = Vf_a.mirrored(p_), Vf_a.bad
+                # M_B V_B - V_B L_B = Pi conj(R_A) + D V_B, D = M_B - Pi conj(M_A) Pi^T
+                # (rounding of the mirror image), so ||R_B|| <= ||R_A|| + sqrt(n) ||D||.
+                D = M - np.conj(M_a[:, p_][:, :, p_])
+                r_sq = (np.sqrt(r_sq_a) + np.sqrt(spec.pos.size * _sq_norms(D))) ** 2
             G = np.concatenate(
                 [
                     ph[:, None] * load.g[spec.g_index][None, :],
@@ -556,9 +671,11 @@ def solve_batch(
                 axis=1,
             ).astype(complex)
             Wv = Wall[:, :, spec.pos]
-            beta, anchor, rb, ro, bad_m = _modal_solution(
-                M, lam, V, Vinv, depth, z, spec, G, Wv, max_condition, residuals
+            beta, anchor, rb, ro, bad_m, r_sq = _modal_solution(
+                M, lam, V, Vf, depth, z, spec, G, Wv, max_condition, residuals, r_sq
             )
+            if src == b:
+                decomp[b] = (M, lam, V, Vf, r_sq)
             _depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
             rbc_c = np.maximum(rbc_c, rb)
             rode_c = np.maximum(rode_c, ro)

@@ -39,6 +39,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import erfc
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
@@ -46,7 +47,14 @@ from fixedpoints.linear import Transport, transport
 from .loads import Load, make_load
 from .wavenumbers import solve_wavenumbers
 
-__all__ = ["DepthGrid", "GroupedKernel", "SpectrumCache", "plan_depth_grids", "grouped_kernel"]
+__all__ = [
+    "Band",
+    "DepthGrid",
+    "GroupedKernel",
+    "SpectrumCache",
+    "plan_depth_grids",
+    "grouped_kernel",
+]
 
 #: Grids are nested in ``k = 2 pi key / (L_unit 2^_FINEST)``; periods up to ``L_unit 2^_FINEST``.
 _FINEST = 40
@@ -147,20 +155,80 @@ class SpectrumCache:
 
 
 @dataclass
+class Band:
+    """One level of a depth's grid: ``k_j = 2 pi j / period`` for ``j < n_k``.
+
+    The band carries ``sigma_hat (chi_l - chi_{l+1})`` where
+    ``chi_l(k) = erfc((k - cut) / width) / 2`` is this band's smooth low-pass
+    (``chi_0 = 1``: the first band has no cut) and ``chi_{l+1}`` that of the
+    next, finer band.
+    """
+
+    period: float
+    exponent: int
+    n_k: int
+    cut: float = np.inf
+    width: float = 1.0
+
+    def keys(self) -> np.ndarray:
+        return np.arange(self.n_k, dtype=np.int64) << (_FINEST - self.exponent)
+
+    def k(self) -> np.ndarray:
+        return 2.0 * np.pi / self.period * np.arange(self.n_k)
+
+    def chi(self, k: np.ndarray) -> np.ndarray:
+        if not np.isfinite(self.cut):
+            return np.ones_like(k)
+        return 0.5 * erfc((k - self.cut) / self.width)
+
+
+@dataclass
 class DepthGrid:
-    """The grid of one depth: ``k_j = 2 pi j / period``, ``j = 0 .. n_k - 1``; ``n_x`` x points."""
+    """The grid of one depth: one band, or coarse-to-fine bands split smoothly in k.
+
+    A single band is the uniform grid ``k_j = 2 pi j / period``. With several
+    bands, band ``l`` (period ``L_0 2^l``) carries the part of the spectrum
+    between the smooth cuts of band ``l`` and band ``l + 1``, so wide,
+    low-``k`` structure is sampled finely and narrow, high-``k`` structure
+    coarsely; the profile is the sum of the bands' profiles, each periodic
+    with its own period and zero outside it.
+
+    Attributes
+    ----------
+    z : float
+        Depth.
+    bands : list of Band
+        Coarsest first; the last band has the largest period.
+    n_x : int
+        x points of the profile over the largest period.
+    k_tail, images : float
+        Estimated truncation error and periodic-image error (the largest over
+        the bands), relative to the peak.
+    """
 
     z: float
-    period: float
-    n_k: int
+    bands: list[Band]
     n_x: int
     k_tail: float = np.inf
     images: float = np.inf
     converged: bool = False
-    exponent: int = field(default=0, repr=False)
+    dx: float = field(default=0.25, repr=False)
+
+    @property
+    def period(self) -> float:
+        return self.bands[-1].period
+
+    @property
+    def n_k(self) -> int:
+        """Distinct wavenumbers of this depth."""
+        return int(self.keys().size)
+
+    @property
+    def k_max(self) -> float:
+        return max(float(b.k()[-1]) for b in self.bands)
 
     def keys(self) -> np.ndarray:
-        return np.arange(self.n_k, dtype=np.int64) << (_FINEST - self.exponent)
+        return np.unique(np.concatenate([b.keys() for b in self.bands]))
 
 
 def _tail_estimate(mag: np.ndarray, window: float = 0.0) -> tuple[float, float, float]:
@@ -187,11 +255,6 @@ def _tail_estimate(mag: np.ndarray, window: float = 0.0) -> tuple[float, float, 
         return np.inf, late, 1.0
     rho = (late / early) ** (1.0 / half)
     return late * rho / (1.0 - rho), late, rho
-
-
-def _x_points(period: float, n_k: int, dx: float) -> int:
-    n_x = int(2 ** np.ceil(np.log2(max(period / dx, 2 * n_k, 16))))
-    return n_x
 
 
 def _profile(spec: np.ndarray, period: float, n_x: int) -> np.ndarray:
@@ -255,6 +318,39 @@ def _k_check(s: np.ndarray, period: float, peak: float, budget: float, cut_index
     return err, trimmed, True
 
 
+def _embed(p: np.ndarray, n_x: int) -> np.ndarray:
+    """A centred profile of ``p.size <= n_x`` points placed in ``n_x`` points (zeros outside)."""
+    if p.size == n_x:
+        return p
+    out = np.zeros(n_x, dtype=p.dtype)
+    start = (n_x - p.size) // 2
+    out[start : start + p.size] = p
+    return out
+
+
+def _n_x(period: float, dx: float) -> int:
+    """x points of a period at spacing ``<= dx`` (a power of two; periods are ``unit 2^a``)."""
+    return int(2 ** np.ceil(np.log2(max(period / dx, 16))))
+
+
+def _band_profiles(spectra: list[np.ndarray], g: DepthGrid, dx: float) -> list[np.ndarray]:
+    """Each band's profile (on its own period, common spacing) from its spectrum samples."""
+    out = []
+    for ell, (band, s) in enumerate(zip(g.bands, spectra, strict=True)):
+        k = band.k()
+        w = band.chi(k)
+        if ell + 1 < len(g.bands):
+            w = w - g.bands[ell + 1].chi(k)
+        out.append(_profile(s * w, band.period, _n_x(band.period, dx)))
+    return out
+
+
+def _edge(p: np.ndarray) -> float:
+    """Largest ``|p|`` over the outer sixteenth of the period (1/32 each side)."""
+    e = max(1, p.size // 32)
+    return float(max(np.abs(p[:e]).max(), np.abs(p[-e:]).max()))
+
+
 def plan_depth_grids(
     cache: SpectrumCache,
     *,
@@ -264,6 +360,8 @@ def plan_depth_grids(
     max_period: float = 2.0**20,
     max_rounds: int = 100,
     max_k: int = 1 << 16,
+    max_bands: int = 3,
+    split: bool = True,
 ) -> list[DepthGrid]:
     """Refine one grid per depth of ``cache.z`` until each meets ``tol`` (see module docstring).
 
@@ -273,7 +371,8 @@ def plan_depth_grids(
         Solver and memory of solved wavenumbers; filled as the grids grow.
     tol : float
         Target error relative to each depth's peak: ``tol/4`` goes to the
-        k-truncation, ``tol/2`` to the periodic images, and ``tol/4`` is left to
+        k-truncation, about ``tol/2`` to the periodic images (``tol/4`` for the
+        finest band, ``tol/8`` for each of at most two coarser ones), and ``tol/4`` is left to
         the window of levels (not chosen here).
     dx : float, optional
         x-spacing of the output profiles; default ``min(w0, z, 1) / 4`` per depth.
@@ -282,81 +381,133 @@ def plan_depth_grids(
     max_period, max_rounds, max_k : optional
         Limits on a period, on refinement rounds and on the wavenumbers solved
         in total; a `GridWarning` says which depths stopped short of ``tol``.
+    max_bands : int
+        Most bands per depth.
+    split : bool
+        Allow band splits (else every depth keeps one uniform grid).
     """
     z = cache.z
     w0 = cache.load.w0
     footprint = cache.load.footprint
-    budget_k, budget_x = tol / 4.0, tol / 2.0
+    budget_k = tol / 4.0
+    budget_last, budget_mid = tol / 4.0, tol / 8.0
     unit = cache.unit
     if period0 is None:
         period0 = np.maximum.reduce([np.full(z.size, 8.0), np.full(z.size, 8.0 * w0), 4.0 * z])
     period0 = np.broadcast_to(np.asarray(period0, dtype=float), z.shape)
     k_cut = np.sqrt(2.0 * np.log(1.0 / _FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
-    grids = []
+    grids, dxs = [], []
     for zi, L0 in zip(z, period0, strict=True):
         a = int(np.ceil(np.log2(L0 / unit)))
         L = unit * 2.0**a
         n_k = int(min(16, np.floor(k_cut * L / (2 * np.pi)) + 1)) if np.isfinite(k_cut) else 16
         d = dx if dx is not None else min(w0 if w0 > 0 else zi, zi if zi > 0 else 1.0, 1.0) / 4.0
-        grids.append(DepthGrid(float(zi), L, max(n_k, 8), _x_points(L, n_k, d), exponent=a))
-    dxs = [
-        dx if dx is not None else min(w0 if w0 > 0 else g.z, g.z if g.z > 0 else 1.0, 1.0) / 4.0
-        for g in grids
-    ]
+        if np.isfinite(k_cut):
+            d = min(d, np.pi / k_cut)  # every band resolves its k-range on the common x grid
+        dxs.append(d)
+        grids.append(DepthGrid(float(zi), [Band(L, a, max(n_k, 8))], _n_x(L, d)))
+
+    def cover(L: float, k: float) -> int:
+        return int(np.floor(k * L / (2 * np.pi))) + 1
+
     for _ in range(max_rounds):
         todo = [i for i, g in enumerate(grids) if not g.converged]
         if not todo:
             break
-        planned = np.unique(np.concatenate([g.keys() for g in grids])).size
-        if planned > max_k:
+        if np.unique(np.concatenate([g.keys() for g in grids])).size > max_k:
             break
         cache.ensure(np.concatenate([grids[i].keys() for i in todo]))
         for i in todo:
             g = grids[i]
-            s = cache.get(g.keys())[0, :, i]
-            prof = _profile(s, g.period, g.n_x)
-            peak = float(np.abs(prof).max())
-            edge = g.n_x // 32
-            g.images = (
-                float(max(np.abs(prof[:edge]).max(), np.abs(prof[-edge:]).max()) / peak)
-                if peak > 0
-                else np.inf
+            spectra = [cache.get(b.keys())[0, :, i] for b in g.bands]
+            b0 = g.bands[0]
+            profiles = _band_profiles(spectra, g, dxs[i])
+            g.n_x = profiles[-1].size
+            total = sum(_embed(p, g.n_x) for p in profiles)
+            peak = float(np.abs(total).max())
+            cut_index = cover(b0.period, k_cut) if np.isfinite(k_cut) else 1 << 62
+            err, n_next, k_ok = _k_check(
+                spectra[0], b0.period, peak, budget_k, cut_index, footprint
             )
-            cut_index = (
-                int(np.floor(k_cut * g.period / (2 * np.pi))) + 1 if np.isfinite(k_cut) else 1 << 62
-            )
-            err, n_next, k_ok = _k_check(s, g.period, peak, budget_k, cut_index, footprint)
             g.k_tail = err / peak if peak > 0 else np.inf
-            img_ok = g.images <= budget_x
             if not k_ok:
                 # Truncation ringing spreads over every x: judge the images
                 # only once the k-tail is resolved.
-                g.n_k = n_next
-                g.n_x = _x_points(g.period, g.n_k, dxs[i])
+                b0.n_k = n_next
                 continue
-            g.n_k = n_next
-            if not img_ok:
-                if g.period * 2 > max_period:
-                    g.converged = True  # give up on this depth (warned below)
-                    continue
-                g.exponent += 1
-                g.period *= 2.0
-                g.n_k = 2 * g.n_k - 1
-            g.n_x = _x_points(g.period, g.n_k, dxs[i])
-            g.converged = k_ok and img_ok
-    failed = [g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_x)]
+            b0.n_k = n_next
+            edges = [_edge(p) / peak if peak > 0 else np.inf for p in profiles]
+            g.images = float(sum(edges))
+            if any(e > budget_mid for e in edges[:-1]):
+                # A coarse band leaks after all: one uniform grid on the finest period.
+                last = g.bands[-1]
+                g.bands = [Band(last.period, last.exponent, cover(last.period, g.k_max))]
+                continue
+            if edges[-1] <= budget_last:
+                g.converged = True
+                continue
+            last = g.bands[-1]
+            if last.period * 2 > max_period:
+                g.converged = True  # give up on this depth (warned below)
+                continue
+            new = None
+            if split and len(g.bands) < max_bands:
+                new = _choose_split(spectra[-1], last, profiles[-1], peak, budget_mid)
+            doubled = 2 * last.n_k - 1
+            if new is not None and new.n_k // 2 < last.n_k - 1:
+                g.bands.append(new)
+            else:
+                last.period *= 2.0
+                last.exponent += 1
+                last.n_k = doubled
+    failed = [
+        g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_last + 2 * budget_mid)
+    ]
     if failed:
         warnings.warn(
-            f"per-depth grids did not reach k-tail <= {budget_k:.1e}, images <= {budget_x:.1e} "
-            + f"at z = {[g.z for g in failed]} "
+            f"per-depth grids did not reach k-tail <= {budget_k:.1e}, images <= "
+            f"{budget_last + 2 * budget_mid:.1e} at z = {[g.z for g in failed]} "
             + f"(k-tail {[f'{g.k_tail:.1e}' for g in failed]}, "
             + f"images {[f'{g.images:.1e}' for g in failed]})",
             GridWarning,
             stacklevel=2,
         )
-    # Make sure the final (trimmed) grids are solved.
+    # Make sure the final (trimmed) grids are solved; final x points.
     cache.ensure(np.concatenate([g.keys() for g in grids]))
+    for g, d in zip(grids, dxs, strict=True):
+        g.n_x = _n_x(g.period, d)
+        g.dx = d
     return grids
+
+
+def _choose_split(s, last: Band, profile: np.ndarray, peak: float, budget: float):
+    """The cheapest smooth cut that leaves the last band compact on its own period.
+
+    The last band keeps ``sigma_hat (chi_last - chi_new)`` and a new band of
+    twice the period takes ``sigma_hat chi_new``, sampled for
+    ``k < cut + 4 width`` (``erfc(4) / 2 < 1e-8``). Among the cuts and widths
+    whose remaining band has its edge below ``budget`` (relative to the peak),
+    the one needing fewest new wavenumbers is returned; None if none passes.
+    """
+    dk = 2.0 * np.pi / last.period
+    k = dk * np.arange(s.size)
+    n_x = profile.size
+    top = k[-1]
+    best, best_cost = None, np.inf
+    if top <= 5 * dk:
+        return None
+    for cut in np.geomspace(3 * dk, 0.7 * top, 24):
+        for width in (cut / 2.0, cut / 3.0, cut / 5.0):
+            width = max(width, dk)
+            L = 2.0 * last.period
+            n = int(np.floor((cut + 4.0 * width) * L / (2 * np.pi))) + 2
+            cost = n // 2 + max(0, n - 2 * s.size) // 2  # odd points, and evens beyond
+            if cost >= best_cost:
+                continue
+            w = last.chi(k) - 0.5 * erfc((k - cut) / width)
+            if _edge(_profile(s * w, last.period, n_x)) / peak <= budget:
+                best, best_cost = Band(L, last.exponent + 1, n, cut, width), cost
+    return best
 
 
 @dataclass
@@ -401,7 +552,10 @@ class GroupedKernel:
     cache: SpectrumCache = field(repr=False)
 
     def spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s grid (unnormalised)."""
+        """``(k, sigma_hat_zz(k, z_i))`` at every wavenumber of depth ``i``'s bands (unnormalised).
+
+        With one band these are the samples of a uniform grid of ``grids[i].period``.
+        """
         g = self.grids[i]
         return self.cache.k(g.keys()), self.cache.get(g.keys())[0, :, i]
 
@@ -422,14 +576,16 @@ def grouped_kernel(
     g_bottom: np.ndarray | None = None,
     rtol: float = 1e-8,
     method: str = "batch",
+    split: bool = True,
     T: Transport | None = None,
 ) -> GroupedKernel:
     """Stress kernel at the depths ``z``, each on its own adaptively refined grid.
 
     Parameters are those of :func:`response.kernel.kernel`, plus ``tol`` (grid
     error target relative to each depth's peak), ``unit`` (periods are
-    ``unit * 2^a``), ``period0`` (starting periods) and ``T`` (a prebuilt
-    transport operator). Normalised as :func:`response.kernel.kernel`:
+    ``unit * 2^a``), ``period0`` (starting periods), ``split`` (allow
+    coarse-to-fine bands per depth) and ``T`` (a prebuilt transport operator).
+    Normalised as :func:`response.kernel.kernel`:
     ``integral sigma_zz dx = 1`` with the transmitted force averaged over depth.
     """
     depth = float(depth)
@@ -443,7 +599,7 @@ def grouped_kernel(
     T = transport(fixed_point) if T is None else T
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
     cache = SpectrumCache(T, ld, z, depth, unit=unit, g_bottom=g_bottom, rtol=rtol, method=method)
-    grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period0)
+    grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period0, split=split)
     zero = cache.get(np.array([0]))
     transmitted_z = zero[0, 0].real
     scale = float(transmitted_z.mean())
@@ -451,10 +607,11 @@ def grouped_kernel(
         raise ValueError(f"{fixed_point.label}: the load transmits no vertical force")
     xs, fields = [], ([], [], [])
     for i, g in enumerate(grids):
-        spec = cache.get(g.keys())[:, :, i]
+        spectra = [cache.get(b.keys())[:, :, i] for b in g.bands]
         xs.append((np.arange(g.n_x) - g.n_x // 2) * (g.period / g.n_x))
-        for f, s in zip(fields, spec, strict=True):
-            f.append(_profile(s, g.period, g.n_x) / scale)
+        for c, f in enumerate(fields):
+            parts = _band_profiles([sp[c] for sp in spectra], g, g.dx)
+            f.append(sum(_embed(p, g.n_x) for p in parts) / scale)
     errors = {
         "force_balance": float(np.ptp(transmitted_z) / abs(scale)),
         "k_tail": float(max(g.k_tail for g in grids)),

@@ -182,14 +182,7 @@ def test_per_depth_grids_meet_tolerance_against_a_fine_uniform_grid():
     G = grouped_kernel(fp, 80.0, z, tol=tol, dx=0.25)
     L_ref, n_ref = 2048.0, 8192  # dx = 0.25: the grouped x points are reference points
     ref = kernel(fp, 80.0, z=z, period=L_ref, dx=L_ref / n_ref)
-    uniform_nk = (
-        int(
-            max(2 * np.pi * (g.n_k - 1) / g.period for g in G.grids)
-            * max(g.period for g in G.grids)
-            / (2 * np.pi)
-        )
-        + 1
-    )
+    uniform_nk = int(max(g.k_max for g in G.grids) * max(g.period for g in G.grids) / (2 * np.pi))
     assert G.n_k < uniform_nk  # fewer wavenumbers than one grid serving all depths
     for i, g in enumerate(G.grids):
         x = G.x[i]
