@@ -578,7 +578,7 @@ def solve_batch(
     g_bottom: np.ndarray | None = None,
     rtol: float = 1e-8,
     footprint_cut: float = 1e-17,
-    max_basis_condition: float = 1e6,
+    max_basis_condition: float | None = None,
     max_condition: float = 1e10,
     use_mirror: bool = True,
     residuals: str = "bound",
@@ -596,6 +596,12 @@ def solve_batch(
     """
     if residuals not in ("bound", "exact"):
         raise ValueError(f"residuals must be 'bound' or 'exact', got {residuals!r}")
+    if max_basis_condition is None:
+        # The eig-path solution carries an error of about cond(V) eps; allow
+        # what the requested residual level tolerates (at least the reference
+        # solver's 1e6), so a loose rtol does not send nearly-defective
+        # ladders (12-fold strong levels) to the slow Schur path at every k.
+        max_basis_condition = max(1e6, 0.1 * rtol / _EPS)
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
     depth = float(depth)

@@ -517,6 +517,7 @@ def _kernel(
             period=period,
             dx=dx * (1 + 1e-9),
             image_tol=settings.tol,
+            rtol=settings.tol,
             progress=progress,
         )
         if K.errors["periodic_images"] <= settings.tol or elliptic:
