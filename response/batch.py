@@ -495,6 +495,7 @@ def _modal_solution(
     max_condition: float,
     residuals: str,
     r_sq: np.ndarray | None = None,
+    rtol: float = 1e-8,
 ) -> tuple:
     """Eig-path mode matching for a stack: stress, boundary and ODE residuals, bad-matching mask.
 
@@ -512,7 +513,8 @@ def _modal_solution(
     relative backward error of the modal solution. For large matrices
     ``||R V^-1||_F <= ||R||_F ||V^-1||_2`` with a power-iteration estimate of
     ``||V^-1||_2`` (from the LU factors); ``r_sq`` may pass a bound of ``||R||_F^2`` per matrix (the
-    mirror image of another sub-network's), which saves ``M V``.
+    mirror image of another sub-network's), which saves ``M V``. Where the
+    bound exceeds ``rtol`` the exact modal residual is computed and reported.
     Returns ``beta, anchor, res_bc, res_ode, bad, ||R||_F^2``.
     """
     n = V.shape[-1]
@@ -548,6 +550,16 @@ def _modal_solution(
             # ||R V^-1||_F <= ||R||_F ||V^-1||_2 (power-iteration estimate of the latter).
             back = np.sqrt(r_sq) * Vf.inv_norm2
         res_ode = back / (scale + _TINY)
+        # Where the bound is not conclusive, the exact modal residual decides.
+        sub = np.flatnonzero(~(res_ode <= rtol))
+        if sub.size:
+            Rs = R[sub] if R is not None else M[sub] @ V[sub] - V[sub] * lam[sub, None, :]
+            out = _depth_sum(
+                np.concatenate([V[sub], Rs], axis=1) * c[sub, None, :], lam[sub], anchor[sub], z
+            )
+            res_ode[sub] = np.sqrt(_sq_norms(out[:, n:])) / (
+                scale[sub] * np.sqrt(_sq_norms(out[:, :n])) + _TINY
+            )
     # Boundary residual, as in solve_slab (identity boundary rows).
     ends = V @ np.stack([c * Et, c * Eb], axis=2)
     u0, ud = ends[:, :, 0], ends[:, :, 1]
@@ -634,6 +646,7 @@ def solve_batch(
     n_chunks = max(1, -(-solve_k.size // chunk))
     chunk = max(1, -(-solve_k.size // n_chunks))
     fallback: set[int] = set()
+    schur_blocks: dict[int, set[int]] = {}  # k index -> sub-networks with cond(V) too large
     starts = range(0, solve_k.size, chunk)
     if progress:
         from tqdm.auto import tqdm
@@ -678,11 +691,13 @@ def solve_batch(
             ).astype(complex)
             Wv = Wall[:, :, spec.pos]
             beta, anchor, rb, ro, bad_m, r_sq = _modal_solution(
-                M, lam, V, Vf, depth, z, spec, G, Wv, max_condition, residuals, r_sq
+                M, lam, V, Vf, depth, z, spec, G, Wv, max_condition, residuals, r_sq, rtol
             )
             if src == b:
                 decomp[b] = (M, lam, V, Vf, r_sq)
             _depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
+            for j in np.flatnonzero(badV):
+                schur_blocks.setdefault(int(idx[j]), set()).add(b)
             rbc_c = np.maximum(rbc_c, rb)
             rode_c = np.maximum(rode_c, ro)
             bad_c |= badV | bad_m
@@ -693,11 +708,14 @@ def solve_batch(
         fallback.update(int(i) for i in idx[bad_c])
     # Fallback: the reference per-k solve (Schur/expm path, pseudo-inverse, its own warnings).
     for ik in sorted(fallback):
-        s, rb, ro, used = _reference_k(ops, specs, load, k[ik], phi[ik], z, depth, gb, rtol)
+        s, rb, ro, used = _reference_k(
+            ops, specs, load, k[ik], phi[ik], z, depth, gb, rtol, schur_blocks.get(ik, set())
+        )
         sig[:, ik], res_bc[ik], res_ode[ik], methods[ik] = s, rb, ro, used
         stats["fallback"] += 1
-        for spec in specs:  # solve_slab's own eigen-decomposition (then Schur if defective)
-            key = (spec.pos.size, "complex, fallback")
+        for b, spec in enumerate(specs):  # solve_slab's own decomposition
+            kind = "Schur, fallback" if b in schur_blocks.get(ik, ()) else "complex, fallback"
+            key = (spec.pos.size, kind)
             stats["eig"][key] = stats["eig"].get(key, 0) + 1
     stats["eig"] = {f"{n}x{n} {kind}": c for (n, kind), c in stats["eig"].items()}
     stats["n_eig"] = int(sum(stats["eig"].values()))
@@ -714,14 +732,19 @@ def solve_batch(
     return BatchResult(sig, res_bc, res_ode, methods, stats)
 
 
-def _reference_k(ops, specs, load, kk, ph, z, depth, gb, rtol):
-    """One wavenumber by :func:`solve_slab` per sub-network (as the reference loop)."""
+def _reference_k(ops, specs, load, kk, ph, z, depth, gb, rtol, schur=frozenset()):
+    """One wavenumber by :func:`solve_slab` per sub-network (as the reference loop).
+
+    Sub-networks in ``schur`` are known to have ``cond(V) > max_basis_condition``:
+    they go straight to the Schur path, which is where the reference's "auto"
+    would send them after its own eigen-decomposition.
+    """
     M = ops.matrices(np.array([kk]), np.arange(ops.cos_a.size))[0]
     W = ops.weights(np.array([kk]))[0]
     sig = np.zeros((3, z.size), dtype=complex)
     rb = ro = 0.0
     used = []
-    for spec in specs:
+    for b, spec in enumerate(specs):
         sol = solve_slab(
             M[np.ix_(spec.pos, spec.pos)],
             depth,
@@ -731,6 +754,7 @@ def _reference_k(ops, specs, load, kk, ph, z, depth, gb, rtol):
             bottom=spec.bottom,
             g_bottom=ph * gb[spec.up_index],
             rtol=rtol,
+            method="schur" if b in schur else "auto",
         )
         sig += W[:, spec.pos] @ sol.u.T
         rb, ro = max(rb, sol.residual_bc), max(ro, sol.residual_ode)

@@ -49,7 +49,11 @@ class WavenumberSolution:
     sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nk, nz), complex
         Stress amplitudes per unit footprint.
     residual_bc, residual_ode : ndarray, shape (nk,)
-        Largest slab residuals over the sub-networks at each ``k``.
+        Largest slab residuals over the sub-networks at each ``k``. On the
+        batch path ``residual_ode`` is the backward-error bound
+        ``||(M V - V Lambda) V^-1||_F / ||M||_2`` of the modal solution (an
+        upper bound of :func:`response.slab.solve_slab`'s modal residual;
+        where it exceeds ``rtol`` the exact modal residual is reported).
     methods : ndarray of str, shape (nk,)
         ``"eig"``, ``"schur"`` (see :func:`response.slab.solve_slab`) or
         ``"skipped"`` where the footprint is negligible.

@@ -109,6 +109,17 @@ def test_eightfold_j1_small_window_mirror_reuse_matches_reference():
         assert _rel(getattr(plain, name), getattr(ref, name)) < 1e-10
 
 
+def test_twelvefold_ill_conditioned_bases_take_the_schur_path_per_subnetwork():
+    # 12-fold j = 1: cond(V) > 1e6 at small k on this window, so both solvers
+    # use the Schur path there (per sub-network), the eig path above.
+    fp = fx.anisotropic(3, 1, 10.0, tol=1e-4).with_window(-8, 4)
+    k = np.array([0.0, 0.01, 0.3, 1.0, 2.0, 3.0])
+    _, ref, fast = _both(fp, k, np.array([1.0, 5.0, 20.0]), 30.0, level=0)
+    assert list(fast.methods) == ["schur"] * 4 + ["eig"] * 2
+    assert fast.stats["eig"]["78x78 Schur, fallback"] == 8
+    _assert_agree(ref, fast)
+
+
 def test_eightfold_antisymmetric_member_is_not_mirrored():
     # j = 3 antisymmetric: the mirror does not map J onto itself.
     fp = fx.anisotropic(2, 3, 10.0, symmetric=False, tol=1e-3)
