@@ -610,10 +610,11 @@ def solve_batch(
         raise ValueError(f"residuals must be 'bound' or 'exact', got {residuals!r}")
     if max_basis_condition is None:
         # The eig-path solution carries an error of about cond(V) eps; allow
-        # what the requested residual level tolerates (at least the reference
-        # solver's 1e6), so a loose rtol does not send nearly-defective
-        # ladders (12-fold strong levels) to the slow Schur path at every k.
-        max_basis_condition = max(1e6, 0.1 * rtol / _EPS)
+        # what the requested residual level tolerates with a safety factor of
+        # 1e3 (at least the reference solver's 1e6, which is what rtol = 1e-8
+        # gives), so a loose rtol does not send nearly-defective ladders
+        # (12-fold strong levels) to the slow Schur path at every k.
+        max_basis_condition = max(1e6, 1e-3 * rtol / _EPS)
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
     depth = float(depth)
