@@ -87,11 +87,13 @@ class SpectrumCache:
         g_bottom: np.ndarray | None = None,
         rtol: float = 1e-8,
         method: str = "batch",
+        max_basis_condition: float = 1e6,
     ) -> None:
         self.T, self.load, self.depth = T, load, float(depth)
         self.z = np.asarray(z, dtype=float)
         self.unit = float(unit)
         self.g_bottom, self.rtol, self.method = g_bottom, rtol, method
+        self.max_basis_condition = max_basis_condition
         self.row: dict[int, int] = {}
         self._data = np.zeros((3, 0, self.z.size), dtype=complex)
         self._n = 0
@@ -118,6 +120,7 @@ class SpectrumCache:
             g_bottom=self.g_bottom,
             rtol=self.rtol,
             method=self.method,
+            max_basis_condition=self.max_basis_condition,
         )
         need = self._n + new.size
         if need > self._data.shape[1]:
@@ -577,6 +580,7 @@ def grouped_kernel(
     rtol: float = 1e-8,
     method: str = "batch",
     split: bool = True,
+    max_basis_condition: float = 1e6,
     T: Transport | None = None,
 ) -> GroupedKernel:
     """Stress kernel at the depths ``z``, each on its own adaptively refined grid.
@@ -584,7 +588,9 @@ def grouped_kernel(
     Parameters are those of :func:`response.kernel.kernel`, plus ``tol`` (grid
     error target relative to each depth's peak), ``unit`` (periods are
     ``unit * 2^a``), ``period0`` (starting periods), ``split`` (allow
-    coarse-to-fine bands per depth) and ``T`` (a prebuilt transport operator).
+    coarse-to-fine bands per depth), ``max_basis_condition`` (see
+    :func:`response.wavenumbers.solve_wavenumbers`) and ``T`` (a prebuilt
+    transport operator).
     Normalised as :func:`response.kernel.kernel`:
     ``integral sigma_zz dx = 1`` with the transmitted force averaged over depth.
     """
@@ -598,7 +604,17 @@ def grouped_kernel(
         raise ValueError(f"tol must lie in (0, 1), got {tol}")
     T = transport(fixed_point) if T is None else T
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
-    cache = SpectrumCache(T, ld, z, depth, unit=unit, g_bottom=g_bottom, rtol=rtol, method=method)
+    cache = SpectrumCache(
+        T,
+        ld,
+        z,
+        depth,
+        unit=unit,
+        g_bottom=g_bottom,
+        rtol=rtol,
+        method=method,
+        max_basis_condition=max_basis_condition,
+    )
     grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period0, split=split)
     zero = cache.get(np.array([0]))
     transmitted_z = zero[0, 0].real

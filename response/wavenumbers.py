@@ -95,6 +95,7 @@ def solve_wavenumbers(
     progress: bool = False,
     method: Literal["batch", "reference"] = "batch",
     use_mirror: bool = True,
+    max_basis_condition: float = 1e6,
 ) -> WavenumberSolution:
     """Solve the slab problem at each wavenumber and form the stress amplitudes.
 
@@ -122,6 +123,11 @@ def solve_wavenumbers(
     use_mirror : bool
         Let the batch solver use the mirror symmetry where it holds (it is
         checked on the operator, never assumed).
+    max_basis_condition : float
+        Batch path: sub-networks whose eigenvector matrix has a larger 2-norm
+        condition take the Schur path (``solve_slab``'s default, 1e6, gives the
+        reference's routing). Larger values keep accurate but non-normal
+        bases on the eig path; their residuals are still checked.
     """
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
@@ -138,6 +144,7 @@ def solve_wavenumbers(
             rtol=rtol,
             footprint_cut=_FOOTPRINT_CUT,
             use_mirror=use_mirror,
+            max_basis_condition=max_basis_condition,
             progress=progress,
         )
         stats = dict(res.stats, method="batch")
