@@ -87,7 +87,7 @@ class SpectrumCache:
         g_bottom: np.ndarray | None = None,
         rtol: float = 1e-8,
         method: str = "batch",
-        max_basis_condition: float = 1e6,
+        max_basis_condition: float | None = None,
     ) -> None:
         self.T, self.load, self.depth = T, load, float(depth)
         self.z = np.asarray(z, dtype=float)
@@ -580,7 +580,7 @@ def grouped_kernel(
     rtol: float = 1e-8,
     method: str = "batch",
     split: bool = True,
-    max_basis_condition: float = 1e6,
+    max_basis_condition: float | None = None,
     T: Transport | None = None,
 ) -> GroupedKernel:
     """Stress kernel at the depths ``z``, each on its own adaptively refined grid.

@@ -95,7 +95,7 @@ def solve_wavenumbers(
     progress: bool = False,
     method: Literal["batch", "reference"] = "batch",
     use_mirror: bool = True,
-    max_basis_condition: float = 1e6,
+    max_basis_condition: float | None = None,
 ) -> WavenumberSolution:
     """Solve the slab problem at each wavenumber and form the stress amplitudes.
 
@@ -123,11 +123,11 @@ def solve_wavenumbers(
     use_mirror : bool
         Let the batch solver use the mirror symmetry where it holds (it is
         checked on the operator, never assumed).
-    max_basis_condition : float
+    max_basis_condition : float, optional
         Batch path: sub-networks whose eigenvector matrix has a larger 2-norm
-        condition take the Schur path (``solve_slab``'s default, 1e6, gives the
-        reference's routing). Larger values keep accurate but non-normal
-        bases on the eig path; their residuals are still checked.
+        condition take the Schur path. Default ``max(1e6, 1e-3 rtol / eps)``
+        (see :func:`response.batch.solve_batch`): 1e6 at the default ``rtol``,
+        which is ``solve_slab``'s limit and gives the reference's routing.
     """
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
