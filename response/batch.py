@@ -37,11 +37,15 @@ once:
 
 from __future__ import annotations
 
+import os
 import warnings
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import lapack
+from threadpoolctl import threadpool_limits
 
 from fixedpoints.linear import Transport
 
@@ -57,6 +61,19 @@ MIRROR_RTOL = 1e-12
 
 #: Target size (complex entries) of one stacked (chunk, n, n) array.
 _CHUNK_ENTRIES = 1 << 20
+
+
+def _workers(workers: int | None) -> int:
+    """Worker threads for the chunks: ``workers``, or the usable CPUs (at most 8) if None."""
+    if workers is None:
+        try:
+            cpus = len(os.sched_getaffinity(0))
+        except AttributeError:  # pragma: no cover - not on Linux
+            cpus = os.cpu_count() or 1
+        return max(1, min(cpus, 8))
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
+    return int(workers)
 
 
 @dataclass(frozen=True)
@@ -595,9 +612,18 @@ def solve_batch(
     use_mirror: bool = True,
     residuals: str = "bound",
     chunk: int | None = None,
+    workers: int | None = None,
     progress: bool = False,
 ) -> BatchResult:
     """Batched equivalent of the reference per-``k`` loop (see the module docstring).
+
+    Chunks of wavenumbers are independent; they are solved by ``workers``
+    threads (default: one per usable CPU, at most 8), with the BLAS held to one
+    thread (``threadpoolctl``) however many workers: LAPACK releases the GIL, and for these
+    small matrices one chunk per core is faster than multithreaded BLAS
+    (measured: complex ``eig`` of 112 x 112, 28 ms on one thread, 16 ms per
+    matrix with two worker threads on the 2-core machine; about 30 ms with
+    OpenBLAS's own two threads).
 
     Returns
     -------
@@ -645,15 +671,14 @@ def solve_batch(
         nmax = max(s.pos.size for s in specs)
         chunk = max(1, min(8192, _CHUNK_ENTRIES // (nmax * max(nmax, 8))))
     n_chunks = max(1, -(-solve_k.size // chunk))
+    # At least two chunks per worker, so the workers finish together.
+    n_chunks = min(solve_k.size, max(n_chunks, 2 * _workers(workers))) if solve_k.size else 1
     chunk = max(1, -(-solve_k.size // n_chunks))
     fallback: set[int] = set()
     schur_blocks: dict[int, set[int]] = {}  # k index -> sub-networks with cond(V) too large
-    starts = range(0, solve_k.size, chunk)
-    if progress:
-        from tqdm.auto import tqdm
 
-        starts = tqdm(starts, desc="wavenumber chunks", leave=False)
-    for start in starts:
+    def one_chunk(start: int) -> tuple[np.ndarray, np.ndarray, dict, dict]:
+        """Solve the chunk from ``start``; writes its rows of ``sig``, ``res_*``, ``methods``."""
         idx = solve_k[start : start + chunk]
         kc, ph = k[idx], phi[idx]
         X = ops.hh_solve(kc)
@@ -663,13 +688,15 @@ def solve_batch(
         rows = slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx
         rbc_c, rode_c = np.zeros(idx.size), np.zeros(idx.size)
         bad_c = np.zeros(idx.size, dtype=bool)
+        eig_counts: dict[tuple[int, str], int] = {}
+        schur_c: dict[int, set[int]] = {}
         for b, spec in enumerate(specs):
             M = ops.matrices(kc, spec.pos, X)
             src = info.source[b]
             if src == b:
                 lam, V = _eig_stack(M, bases[b])
                 key = (spec.pos.size, "real" if bases[b] is not None else "complex")
-                stats["eig"][key] = stats["eig"].get(key, 0) + idx.size
+                eig_counts[key] = eig_counts.get(key, 0) + idx.size
                 Vf = _Factors(V, max_basis_condition)
                 badV = Vf.bad
                 r_sq = None
@@ -698,7 +725,7 @@ def solve_batch(
                 decomp[b] = (M, lam, V, Vf, r_sq)
             _depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
             for j in np.flatnonzero(badV):
-                schur_blocks.setdefault(int(idx[j]), set()).add(b)
+                schur_c.setdefault(int(idx[j]), set()).add(b)
             rbc_c = np.maximum(rbc_c, rb)
             rode_c = np.maximum(rode_c, ro)
             bad_c |= badV | bad_m
@@ -706,13 +733,35 @@ def solve_batch(
         res_bc[idx[ok]] = rbc_c[ok]
         res_ode[idx[ok]] = rode_c[ok]
         methods[idx[ok]] = "eig"
-        fallback.update(int(i) for i in idx[bad_c])
-    # Fallback: the reference per-k solve (Schur/expm path, pseudo-inverse, its own warnings).
-    for ik in sorted(fallback):
+        return idx, bad_c, eig_counts, schur_c
+
+    starts = list(range(0, solve_k.size, chunk))
+    n_workers = max(1, min(_workers(workers), len(starts)))
+    stats["workers"] = n_workers
+
+    def one_fallback(ik: int) -> None:
+        """The reference per-k solve (Schur/expm path, pseudo-inverse, its own warnings)."""
         s, rb, ro, used = _reference_k(
             ops, specs, load, k[ik], phi[ik], z, depth, gb, rtol, schur_blocks.get(ik, set())
         )
         sig[:, ik], res_bc[ik], res_ode[ik], methods[ik] = s, rb, ro, used
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        with ThreadPoolExecutor(n_workers) if n_workers > 1 else nullcontext() as pool:
+            run = pool.map if pool is not None else map
+            results = run(one_chunk, starts)
+            if progress:
+                from tqdm.auto import tqdm
+
+                results = tqdm(results, total=len(starts), desc="wavenumber chunks", leave=False)
+            for idx, bad_c, eig_counts, schur_c in results:
+                fallback.update(int(i) for i in idx[bad_c])
+                for key, n in eig_counts.items():
+                    stats["eig"][key] = stats["eig"].get(key, 0) + n
+                for ik, blocks in schur_c.items():
+                    schur_blocks.setdefault(ik, set()).update(blocks)
+            list(run(one_fallback, sorted(fallback)))
+    for ik in sorted(fallback):
         stats["fallback"] += 1
         for b, spec in enumerate(specs):  # solve_slab's own decomposition
             kind = "Schur, fallback" if b in schur_blocks.get(ik, ()) else "complex, fallback"

@@ -552,7 +552,7 @@ def _window_error(fp: FixedPoint, K, settings: Settings, n_sample: int = 8) -> d
             [[0], solved[np.unique(np.geomspace(1, max(solved.size - 1, 1), n_sample).astype(int))]]
         )
     )
-    spec = solve_wavenumbers(T, ld, K.k[idx], K.z, K.depth)
+    spec = solve_wavenumbers(T, ld, K.k[idx], K.z, K.depth, rtol=settings.tol)
     own_scale = K.spectrum.sigma_zz[0].real.mean()
     ext_scale = spec.sigma_zz[0].real.mean()
     own = K.spectrum.sigma_zz[idx] / own_scale

@@ -96,6 +96,7 @@ def solve_wavenumbers(
     method: Literal["batch", "reference"] = "batch",
     use_mirror: bool = True,
     max_basis_condition: float | None = None,
+    workers: int | None = None,
 ) -> WavenumberSolution:
     """Solve the slab problem at each wavenumber and form the stress amplitudes.
 
@@ -128,6 +129,10 @@ def solve_wavenumbers(
         condition take the Schur path. Default ``max(1e6, 1e-3 rtol / eps)``
         (see :func:`response.batch.solve_batch`): 1e6 at the default ``rtol``,
         which is ``solve_slab``'s limit and gives the reference's routing.
+    workers : int, optional
+        Batch path: threads solving chunks of wavenumbers in parallel
+        (default: one per usable CPU, at most 8; see
+        :func:`response.batch.solve_batch`).
     """
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
@@ -145,6 +150,7 @@ def solve_wavenumbers(
             footprint_cut=_FOOTPRINT_CUT,
             use_mirror=use_mirror,
             max_basis_condition=max_basis_condition,
+            workers=workers,
             progress=progress,
         )
         stats = dict(res.stats, method="batch")

@@ -120,6 +120,31 @@ def test_twelvefold_ill_conditioned_bases_take_the_schur_path_per_subnetwork():
     _assert_agree(ref, fast)
 
 
+def test_worker_threads_give_the_single_thread_result_exactly():
+    # Chunks (and the Schur fallbacks at small k) solved by 3 threads: every
+    # wavenumber's arithmetic is the same as on one thread, so bit-identical.
+    fp = fx.anisotropic(3, 1, 10.0, tol=1e-4).with_window(-8, 4)
+    T = transport(fp)
+    ld = make_load(T, "needle", w0=1.0, level=0)
+    k = np.r_[0.0, 0.01, np.linspace(0.3, 3.0, 20)]
+    z = np.array([1.0, 5.0, 20.0])
+    one = solve_wavenumbers(T, ld, k, z, 30.0, workers=1)
+    three = solve_wavenumbers(T, ld, k, z, 30.0, workers=3)
+    assert one.stats["workers"] == 1 and three.stats["workers"] == 3
+    assert three.stats["fallback"] == one.stats["fallback"] >= 2
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(three, name), getattr(one, name))
+    np.testing.assert_array_equal(three.methods, one.methods)
+    np.testing.assert_array_equal(three.residual_ode, one.residual_ode)
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_invalid_workers_raise(workers):
+    T = transport(fx.sixfold(2.0))
+    with pytest.raises(ValueError, match="workers"):
+        solve_wavenumbers(T, make_load(T, "needle"), K6[:4], Z_RAGGED, 50.0, workers=workers)
+
+
 def test_eightfold_antisymmetric_member_is_not_mirrored():
     # j = 3 antisymmetric: the mirror does not map J onto itself.
     fp = fx.anisotropic(2, 3, 10.0, symmetric=False, tol=1e-3)
