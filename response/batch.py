@@ -37,7 +37,6 @@ once:
 
 from __future__ import annotations
 
-import os
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
@@ -50,6 +49,7 @@ from threadpoolctl import threadpool_limits
 from fixedpoints.linear import Transport
 
 from .slab import SlabWarning, solve_slab
+from .workers import n_workers
 
 __all__ = ["OperatorStack", "MirrorInfo", "mirror_info", "solve_batch", "BatchResult"]
 
@@ -61,19 +61,6 @@ MIRROR_RTOL = 1e-12
 
 #: Target size (complex entries) of one stacked (chunk, n, n) array.
 _CHUNK_ENTRIES = 1 << 20
-
-
-def _workers(workers: int | None) -> int:
-    """Worker threads for the chunks: ``workers``, or the usable CPUs (at most 8) if None."""
-    if workers is None:
-        try:
-            cpus = len(os.sched_getaffinity(0))
-        except AttributeError:  # pragma: no cover - not on Linux
-            cpus = os.cpu_count() or 1
-        return max(1, min(cpus, 8))
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
-    return int(workers)
 
 
 @dataclass(frozen=True)
@@ -672,7 +659,7 @@ def solve_batch(
         chunk = max(1, min(8192, _CHUNK_ENTRIES // (nmax * max(nmax, 8))))
     n_chunks = max(1, -(-solve_k.size // chunk))
     # At least two chunks per worker, so the workers finish together.
-    n_chunks = min(solve_k.size, max(n_chunks, 2 * _workers(workers))) if solve_k.size else 1
+    n_chunks = min(solve_k.size, max(n_chunks, 2 * n_workers(workers))) if solve_k.size else 1
     chunk = max(1, -(-solve_k.size // n_chunks))
     fallback: set[int] = set()
     schur_blocks: dict[int, set[int]] = {}  # k index -> sub-networks with cond(V) too large
@@ -736,8 +723,8 @@ def solve_batch(
         return idx, bad_c, eig_counts, schur_c
 
     starts = list(range(0, solve_k.size, chunk))
-    n_workers = max(1, min(_workers(workers), len(starts)))
-    stats["workers"] = n_workers
+    threads = max(1, min(n_workers(workers), len(starts)))
+    stats["workers"] = threads
 
     def one_fallback(ik: int) -> None:
         """The reference per-k solve (Schur/expm path, pseudo-inverse, its own warnings)."""
@@ -747,7 +734,7 @@ def solve_batch(
         sig[:, ik], res_bc[ik], res_ode[ik], methods[ik] = s, rb, ro, used
 
     with threadpool_limits(limits=1, user_api="blas"):
-        with ThreadPoolExecutor(n_workers) if n_workers > 1 else nullcontext() as pool:
+        with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
             run = pool.map if pool is not None else map
             results = run(one_chunk, starts)
             if progress:

@@ -1,4 +1,4 @@
-"""Inverse real FFT along the wavenumber axis, through pyFFTW with cached plans.
+"""Inverse real FFT along one axis, through pyFFTW with cached plans.
 
 Falls back to :func:`scipy.fft.irfft` when pyFFTW is not importable.
 """
@@ -17,34 +17,39 @@ __all__ = ["irfft", "BACKEND"]
 
 BACKEND = "pyfftw" if pyfftw is not None else "scipy"
 
-#: FFTW plans keyed by (input shape, n); each plan owns aligned buffers.
-_PLANS: dict[tuple[tuple[int, ...], int], object] = {}
+#: FFTW plans keyed by (input shape, n, axis, threads); each plan owns aligned buffers.
+_PLANS: dict[tuple, object] = {}
 
 
-def irfft(spectrum: np.ndarray, n: int) -> np.ndarray:
-    """``irfft`` along axis 0: ``out[j] = (1/n) sum_k c_k spectrum[k] e^{2 pi i j k / n}``.
+def irfft(spectrum: np.ndarray, n: int, axis: int = 0, threads: int = 1) -> np.ndarray:
+    """``irfft`` along ``axis``: ``out[j] = (1/n) sum_k c_k spectrum[k] e^{2 pi i j k / n}``.
 
     Parameters
     ----------
-    spectrum : ndarray, shape (n // 2 + 1, ...)
-        Non-negative-wavenumber coefficients (complex).
+    spectrum : ndarray, shape (..., n // 2 + 1, ...)
+        Non-negative-wavenumber coefficients (complex) along ``axis``.
     n : int
-        Length of the real output along axis 0.
+        Length of the real output along ``axis``.
+    axis : int
+        Transform axis. The last axis of a C-contiguous array is the fast one
+        (contiguous transforms; about 3x faster than axis 0 for 200 x 4097).
+    threads : int
+        FFTW threads (pyFFTW only).
 
     Returns
     -------
-    ndarray, shape (n, ...)
+    ndarray
         Same normalisation as :func:`numpy.fft.irfft` (``1/n`` on the inverse).
     """
     spectrum = np.asarray(spectrum, dtype=complex)
     if pyfftw is None:
         import scipy.fft
 
-        return scipy.fft.irfft(spectrum, n=n, axis=0)
-    key = (spectrum.shape, n)
+        return scipy.fft.irfft(spectrum, n=n, axis=axis, workers=threads)
+    key = (spectrum.shape, n, axis % spectrum.ndim, threads)
     plan = _PLANS.get(key)
     if plan is None:
         template = pyfftw.empty_aligned(spectrum.shape, dtype="complex128")
-        plan = pyfftw.builders.irfft(template, n=n, axis=0, avoid_copy=False)
+        plan = pyfftw.builders.irfft(template, n=n, axis=axis, avoid_copy=False, threads=threads)
         _PLANS[key] = plan
     return np.array(plan(spectrum), copy=True)

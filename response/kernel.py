@@ -31,6 +31,7 @@ from fixedpoints.linear import transport
 from .fft import irfft
 from .loads import Load, make_load
 from .wavenumbers import WavenumberSolution, solve_wavenumbers
+from .workers import n_workers
 
 __all__ = ["Kernel", "kernel", "KernelWarning"]
 
@@ -147,6 +148,21 @@ def _grid(z: np.ndarray, w0: float, period: float | None, dx: float | None) -> t
     return period, n_x
 
 
+def _profiles(spec: WavenumberSolution, n_x: int, factor: float, threads: int) -> np.ndarray:
+    """``sigma_zz, sigma_xz, sigma_xx`` (3, nz, n_x) on ``x_j = (j - n_x/2) L / n_x``.
+
+    ``sigma(x_j) = factor sum_k c_k sigma_hat_k e^{i k x_j}`` by one inverse real
+    FFT along the last axis; the centring shift by ``n_x/2`` points is the
+    factor ``e^{i pi j} = (-1)^j`` on the spectrum (``n_x`` is even).
+    """
+    n_k = spec.k.size
+    sign = np.where(np.arange(n_k) % 2, -factor, factor)
+    stacked = np.empty((3, spec.sigma_zz.shape[1], n_k), dtype=complex)
+    for i, s in enumerate((spec.sigma_zz, spec.sigma_xz, spec.sigma_xx)):
+        np.multiply(s.T, sign[None, :], out=stacked[i])
+    return irfft(stacked, n_x, axis=-1, threads=threads)
+
+
 def kernel(
     fixed_point: FixedPoint,
     depth: float,
@@ -163,6 +179,7 @@ def kernel(
     max_doublings: int = 3,
     rtol: float = 1e-8,
     progress: bool = False,
+    workers: int | None = None,
 ) -> Kernel:
     """Stress response kernel of a slab ``0 <= z <= depth`` to a top load.
 
@@ -196,6 +213,9 @@ def kernel(
         Residual tolerance of the per-``k`` slab solutions (warns above it).
     progress : bool
         Show a progress bar over wavenumbers.
+    workers : int, optional
+        Threads for the wavenumber solves and the FFTs (default: one per
+        usable CPU, at most 8).
 
     Returns
     -------
@@ -209,11 +229,12 @@ def kernel(
         if g_bottom.shape != (T.up.size,) or not np.all(np.isfinite(g_bottom)):
             raise ValueError(f"g_bottom must be a finite vector over the {T.up.size} upward chains")
     auto = period is None
+    threads = n_workers(workers)
     L, n_x = _grid(z, ld.w0, period, dx)
     for attempt in range(max_doublings + 1):
         k = 2.0 * np.pi / L * np.arange(n_x // 2 + 1)
         spec = solve_wavenumbers(
-            T, ld, k, z, depth, g_bottom=g_bottom, rtol=rtol, progress=progress
+            T, ld, k, z, depth, g_bottom=g_bottom, rtol=rtol, progress=progress, workers=threads
         )
         transmitted_z = spec.sigma_zz[0].real
         scale = transmitted_z.mean()
@@ -222,10 +243,7 @@ def kernel(
                 f"{fixed_point.label}: the load transmits no vertical force "
                 f"(integral sigma_zz dx = {scale:.3e}), so no normalised kernel exists"
             )
-        fields = [
-            np.fft.fftshift(irfft(s, n_x), axes=0).T * (n_x / L) / scale
-            for s in (spec.sigma_zz, spec.sigma_xz, spec.sigma_xx)
-        ]
+        fields = _profiles(spec, n_x, (n_x / L) / scale, threads)
         edge = n_x // 16
         tails = np.abs(np.concatenate([fields[0][:, :edge], fields[0][:, -edge:]], axis=1))
         images = float(np.max(tails.max(axis=1) / np.abs(fields[0]).max(axis=1)))

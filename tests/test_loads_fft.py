@@ -83,6 +83,26 @@ def test_irfft_backends_agree_with_numpy(n: int, monkeypatch) -> None:
     np.testing.assert_allclose(rfft.irfft(spec, n), ref, atol=1e-14)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_irfft_along_the_last_axis_with_threads(threads: int) -> None:
+    rng = np.random.default_rng(4)
+    spec = rng.normal(size=(3, 5, 33)) + 1j * rng.normal(size=(3, 5, 33))
+    ref = np.fft.irfft(spec, n=64, axis=-1)
+    np.testing.assert_allclose(rfft.irfft(spec, 64, axis=-1, threads=threads), ref, atol=1e-14)
+    np.testing.assert_allclose(rfft.irfft(spec, 64, axis=2, threads=threads), ref, atol=1e-14)
+
+
+def test_kernel_profiles_are_the_centred_inverse_transform() -> None:
+    # Kernel fields against numpy's irfft + fftshift of the same spectrum.
+    K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], period=200.0, dx=0.5)
+    scale = K.spectrum.sigma_zz[0].real.mean()
+    n_x = K.x.size
+    for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
+        s = getattr(K.spectrum, name)
+        ref = np.fft.fftshift(np.fft.irfft(s, n_x, axis=0), axes=0).T * (n_x / K.period) / scale
+        np.testing.assert_allclose(getattr(K, name), ref, rtol=0, atol=1e-15 * np.abs(ref).max())
+
+
 def test_kernel_plot_returns_labelled_axes() -> None:
     import matplotlib.pyplot as plt
 

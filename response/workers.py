@@ -1,0 +1,31 @@
+"""How many threads the wavenumber solves and the FFTs use."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+__all__ = ["n_workers"]
+
+#: Most threads used by default (beyond this the chunks get too small to pay off).
+MAX_DEFAULT = 8
+
+
+def n_workers(workers: int | None = None) -> int:
+    """``workers`` checked, or the number of usable CPUs (at most ``MAX_DEFAULT``) if None.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not an integer ``>= 1`` (or None).
+    """
+    if workers is None:
+        try:
+            cpus = len(os.sched_getaffinity(0))
+        except AttributeError:  # pragma: no cover - not on Linux
+            cpus = os.cpu_count() or 1
+        return max(1, min(cpus, MAX_DEFAULT))
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
+    return int(workers)
