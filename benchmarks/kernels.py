@@ -13,14 +13,17 @@ Cases (see the performance issue):
    200 depths (and 100), through :func:`response.kernel.kernel`.
 2. 8-fold symmetric ``j = 1``, ``p = 10``, depth 250, needle at ``m = 0`` with
    footprint 1, depths 1, 5, 10, 20, 50, 100, 200 (and 14 depths), at
-   tolerances 1e-4 and 1e-6, through :func:`response.grids.grouped_kernel`
-   (one adaptively refined grid per depth) on a window chosen per tolerance.
+   tolerances 1e-4 and 1e-6, through :func:`response.kernel.kernel` with
+   ``tol=`` (one adaptively refined grid per depth) on a window chosen per
+   tolerance, slab residuals checked at ``rtol = tol``.
 3. 12-fold ``j = 1``, ``p = 10``, depths 1, 5, 10, 20, 50 (and 10 depths),
-   tolerance 1e-4, on the window ``tol = 1e-4`` gives; its window does not
+   tolerance 1e-4 (``rtol = tol``), on the window ``tol = 1e-4`` gives; its window does not
    converge (see the printed check), so its accuracy is stated against a
    finer grid on the same window and, separately, against deeper windows.
 
-For each row, in the same run: the kernel's median wall time over ``--runs``
+Every kernel row is timed twice, with one worker thread (the same resources as
+the floor) and with the default (one per CPU). For each row, in the same run:
+the kernel's median wall time over ``--runs``
 runs; the size and number of the eigen-decompositions it used; the floor,
 the median time of that many real ``numpy.linalg.eig`` calls on random
 matrices of that size; their ratio; and the speed-up over a straightforward
@@ -65,9 +68,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
-from response.grids import grouped_kernel  # noqa: E402
+from response.grids import SpectrumCache, plan_depth_grids  # noqa: E402
 from response.loads import make_load  # noqa: E402
 from response.wavenumbers import solve_wavenumbers  # noqa: E402
+from response.workers import n_workers  # noqa: E402
 
 # --------------------------------------------------------------------------- timing helpers
 
@@ -165,12 +169,12 @@ class Reference:
         self.spectra, self.periods = spectra, periods  # lists per depth: (k, s)
 
     @classmethod
-    def from_grouped(cls, K):
-        scale = K.cache.get(np.array([0]))[0, 0].real.mean()
+    def from_grids(cls, cache, grids):
+        scale = cache.get(np.array([0]))[0, 0].real.mean()
         spectra, periods = [], []
-        for i, g in enumerate(K.grids):
-            k, s = K.spectrum(i)
-            spectra.append((k, s / scale))
+        for i, g in enumerate(grids):
+            keys = g.keys()
+            spectra.append((cache.k(keys), cache.get(keys)[0, :, i] / scale))
             periods.append(g.period)
         return cls(spectra, periods)
 
@@ -225,10 +229,11 @@ ROWS: list[dict] = []
 def report(row: dict) -> None:
     ROWS.append(row)
     print(
-        "  {case:<26} {nz:>3} depths  tol {tol:<7} err {err:.1e}  window {window:<8} "
-        "eig {eig:<16} n_k {n_k:>5} n_eig {n_eig:>5}  kernel {t:7.3f} s  floor {floor:7.3f} s  "
-        "ratio {ratio:5.2f} (complex floor {floor_c:7.3f} s)  "
-        "straightforward {t_sf:8.2f} s ({how})  speed-up {speedup:6.1f}".format(**row),
+        "  {case:<22} {nz:>3} depths  tol {tol:<7} err {err:.1e}  window {window:<8} "
+        "eig {eig:<16} n_k {n_k:>5} n_eig {n_eig:>5}  kernel {t1:7.3f} s (1 worker) "
+        "{t:7.3f} s ({workers} workers)  floor {floor:7.3f} s  ratio {ratio1:5.2f} / "
+        "{ratio:5.2f}  (complex floor {floor_c:7.3f} s)  straightforward {t_sf:8.2f} s ({how})  "
+        "speed-up {speedup1:6.1f} / {speedup:6.1f}".format(**row),
         flush=True,
     )
 
@@ -236,17 +241,18 @@ def report(row: dict) -> None:
 def print_table() -> None:
     head = (
         "| case | depths | tol | max error | window | eig size (kind) | n_k | n_eig | "
-        "kernel [s] | floor [s] | kernel/floor | complex floor [s] | straightforward [s] | "
-        "speed-up |"
+        "kernel, 1 worker [s] | kernel, all CPUs [s] | floor [s] | kernel/floor (1 worker) | "
+        "kernel/floor (all CPUs) | complex floor [s] | straightforward [s] | "
+        "speed-up (1 worker) | speed-up (all CPUs) |"
     )
     print("\n" + head)
-    print("|" + "|".join(["---"] * 14) + "|")
+    print("|" + "|".join(["---"] * 17) + "|")
     for r in ROWS:
         print(
             f"| {r['case']} | {r['nz']} | {r['tol']} | {r['err']:.1e} | {r['window']} | "
-            f"{r['eig']} | {r['n_k']} | {r['n_eig']} | {r['t']:.3f} | {r['floor']:.3f} | "
-            f"{r['ratio']:.2f} | {r['floor_c']:.3f} | {r['t_sf']:.2f} ({r['how']}) | "
-            f"{r['speedup']:.1f} |"
+            f"{r['eig']} | {r['n_k']} | {r['n_eig']} | {r['t1']:.3f} | {r['t']:.3f} | "
+            f"{r['floor']:.3f} | {r['ratio1']:.2f} | {r['ratio']:.2f} | {r['floor_c']:.3f} | "
+            f"{r['t_sf']:.2f} ({r['how']}) | {r['speedup1']:.1f} | {r['speedup']:.1f} |"
         )
 
 
@@ -254,6 +260,40 @@ def _eig_label(eig: dict) -> tuple[str, int]:
     """Dominant decomposition 'n x n kind' and its size."""
     key = max(eig, key=lambda s: int(s.split("x")[0]) ** 3 * eig[s])
     return key, int(key.split("x")[0])
+
+
+def timed_both(args, make) -> tuple[float, float, object]:
+    """Median times of ``make(workers)`` with one worker and with the default count."""
+    make(1)  # warm-up (FFT plans, caches)
+    t1, _ = median_time(lambda: make(1), args.runs)
+    make(None)
+    t, K = median_time(lambda: make(None), args.runs)
+    return t1, t, K
+
+
+def _row(case, nz, tol, err, window, K, t1, t, floor, floor_c, t_sf, how, stats_eig, n_k, n_eig):
+    label, _ = _eig_label(stats_eig)
+    return dict(
+        case=case,
+        nz=nz,
+        tol=tol,
+        err=err,
+        window=window,
+        eig=label,
+        n_k=n_k,
+        n_eig=n_eig,
+        t1=t1,
+        t=t,
+        workers=n_workers(None),
+        floor=floor,
+        ratio1=t1 / floor,
+        ratio=t / floor,
+        floor_c=floor_c,
+        t_sf=t_sf,
+        how=how,
+        speedup1=t_sf / t1,
+        speedup=t_sf / t,
+    )
 
 
 # --------------------------------------------------------------------------- cases
@@ -269,8 +309,9 @@ def case1(args, rng):
     z_all = {200: np.linspace(1.0, 200.0, 200), 100: np.linspace(2.0, 200.0, 100)}
     for nz in (200, 100):
         z = z_all[nz]
-        kernel(fp, depth, z=z, period=L, dx=L / n_x)  # warm the FFT plans
-        t, K = median_time(lambda z=z: kernel(fp, depth, z=z, period=L, dx=L / n_x), args.runs)
+        t1, t, K = timed_both(
+            args, lambda w, z=z: kernel(fp, depth, z=z, period=L, dx=L / n_x, workers=w)
+        )
         ref = kernel(fp, depth, z=z, period=2 * L, dx=L / n_x / 2)
         # Our x points are every second reference point inside |x| < L/2.
         sub = ref.sigma_zz[:, n_x : 3 * n_x : 2]
@@ -278,7 +319,7 @@ def case1(args, rng):
         outside = np.abs(np.r_["1", ref.sigma_zz[:, :n_x], ref.sigma_zz[:, 3 * n_x :]]).max(axis=1)
         err = float(np.max(np.maximum(err_in, outside / np.abs(ref.sigma_zz).max(axis=1))))
         stats = K.spectrum.stats
-        label, n = _eig_label(stats["eig"])
+        _, n = _eig_label(stats["eig"])
         floor = eig_floor(n, stats["n_eig"], args.runs, rng)
         floor_c = eig_floor(n, stats["n_eig"], args.runs, rng, complex_=True)
         # Cheap at 4 x 4: always the full loop.
@@ -288,22 +329,22 @@ def case1(args, rng):
         idx = np.round(ks * L / (2 * np.pi)).astype(int)
         agree = np.abs(spec - K.spectrum.sigma_zz[idx]).max() / np.abs(spec).max()
         report(
-            dict(
-                case="1: 6-fold a=2",
-                nz=nz,
-                tol="grid",
-                err=err,
-                window="-",
-                eig=label,
-                n_k=stats["n_k"],
-                n_eig=stats["n_eig"],
-                t=t,
-                floor=floor,
-                ratio=t / floor,
-                floor_c=floor_c,
-                t_sf=t_sf,
-                how=how,
-                speedup=t_sf / t,
+            _row(
+                "1: 6-fold a=2",
+                nz,
+                "grid",
+                err,
+                "-",
+                K,
+                t1,
+                t,
+                floor,
+                floor_c,
+                t_sf,
+                how,
+                stats["eig"],
+                stats["n_k"],
+                stats["n_eig"],
             )
         )
         print(f"    straightforward vs fast sigma_hat_zz on its sample: {agree:.1e} (relative)")
@@ -311,63 +352,66 @@ def case1(args, rng):
 
 
 def _reference(args, tag, fp_ref, depth, z_ref, ref_tol):
-    kw = dict(w0=1.0, level=0)
+    def build():
+        T = transport(fp_ref)
+        ld = make_load(T, "needle", w0=1.0, level=0)
+        cache = SpectrumCache(T, ld, z_ref, depth)
+        return Reference.from_grids(cache, plan_depth_grids(cache, tol=ref_tol, split=False))
+
     return cached_reference(
         Path(args.cache),
         f"{tag} ref window {fp_ref.m[0]}..{fp_ref.m[-1]} tol {ref_tol} z {list(z_ref)} d {depth}",
-        lambda: Reference.from_grouped(
-            grouped_kernel(fp_ref, depth, z_ref, tol=ref_tol, split=False, **kw)
-        ),
+        build,
     )
 
 
-def _grouped_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref, **opts):
+def _per_depth_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref):
     fp = fp_base.with_window(*window)
-    kw = dict(w0=1.0, level=0)
-    grouped_kernel(fp, depth, z, tol=tol, **kw, **opts)  # warm-up
-    t, K = median_time(lambda: grouped_kernel(fp, depth, z, tol=tol, **kw, **opts), args.runs)
-    T = K.cache.T
+    kw = dict(w0=1.0, level=0, tol=tol, rtol=tol)
+    t1, t, K = timed_both(args, lambda w: kernel(fp, depth, z, workers=w, **kw))
+    T = transport(fp)
     where = [int(np.flatnonzero(z_ref == zi)[0]) for zi in z]
-    errs = [ref.error(j, K.x[i], K.sigma_zz[i]) for i, j in enumerate(where)]
-    label, n = _eig_label(K.eig)
-    floor = eig_floor(n, K.n_eig, args.runs, rng)
-    floor_c = eig_floor(n, K.n_eig, args.runs, rng, complex_=True)
+    errs = [ref.error(j, K.x, K.sigma_zz[i]) for i, j in enumerate(where)]
+    stats = K.spectrum.stats
+    _, n = _eig_label(stats["eig"])
+    floor = eig_floor(n, stats["n_eig"], args.runs, rng)
+    floor_c = eig_floor(n, stats["n_eig"], args.runs, rng, complex_=True)
     # Straightforward: one uniform grid that resolves every depth (largest period,
     # largest k_max of the per-depth grids), full matrix.
     L = max(g.period for g in K.grids)
     k_max = max(g.k_max for g in K.grids)
     n_k = int(np.floor(k_max * L / (2 * np.pi))) + 1
     n_x = int(2 ** np.ceil(np.log2(max(g.n_x * L / g.period for g in K.grids))))
-    ld = make_load(T, "needle", **kw)
+    ld = make_load(T, "needle", w0=1.0, level=0)
     t_sf, how, ks, spec = straightforward_kernel_time(
         T, ld, L, n_k, n_x, z, depth, args.baseline_sample, args.full_baseline
     )
     fast = solve_wavenumbers(T, ld, ks, z, depth).sigma_zz
     agree = np.abs(spec - fast).max() / np.abs(spec).max()
     report(
-        dict(
-            case=name,
-            nz=z.size,
-            tol=f"{tol:g}",
-            err=max(errs),
-            window=f"{window[0]}..{window[1]}",
-            eig=label,
-            n_k=K.n_k,
-            n_eig=K.n_eig,
-            t=t,
-            floor=floor,
-            ratio=t / floor,
-            floor_c=floor_c,
-            t_sf=t_sf,
-            how=how,
-            speedup=t_sf / t,
+        _row(
+            name,
+            z.size,
+            f"{tol:g}",
+            max(errs),
+            f"{window[0]}..{window[1]}",
+            K,
+            t1,
+            t,
+            floor,
+            floor_c,
+            t_sf,
+            how,
+            stats["eig"],
+            stats["n_k"],
+            stats["n_eig"],
         )
     )
     print(
         f"    per-depth errors {[f'{e:.1e}' for e in errs]}; grids (L, n_k): "
         f"{[[(int(b.period), b.n_k) for b in g.bands] for g in K.grids]}; uniform grid L = {L:g}, "
         f"n_k = {n_k} ({T.size}x{T.size} complex); straightforward vs fast on its sample: "
-        f"{agree:.1e}",
+        f"{agree:.1e}; Schur fallbacks: {stats['fallback']}",
         flush=True,
     )
     return K
@@ -382,7 +426,7 @@ def case2(args, rng):
     windows = {1e-4: (-14, 3), 1e-6: (-21, 3)}
     for tol in (1e-4, 1e-6):
         for z in (z7, z14):
-            _grouped_case(
+            _per_depth_case(
                 args, rng, "2: 8-fold j=1 p=10", base, windows[tol], tol, 250.0, z, ref, z14
             )
     print("    reference: window -40..5 (368 wide), per-depth grids at tol 1e-9, same solver")
@@ -414,24 +458,7 @@ def case3(args, rng):
     )
     ref = _reference(args, "case3", base, 250.0, z10, 1e-9)
     for z in (z5, z10):
-        _grouped_case(args, rng, "3: 12-fold j=1 p=10", base, window, 1e-4, 250.0, z, ref, z10)
-    # cond(V) is 1e6..1e11 below k ~ 1.3 on this window (non-normal, not defective):
-    # the default routing sends those k to the Schur path, as the reference does.
-    # With the eig path kept up to cond 1e12 (residuals still checked):
-    for z in (z5, z10):
-        _grouped_case(
-            args,
-            rng,
-            "3: 12-fold, eig to cond 1e12",
-            base,
-            window,
-            1e-4,
-            250.0,
-            z,
-            ref,
-            z10,
-            max_basis_condition=1e12,
-        )
+        _per_depth_case(args, rng, "3: 12-fold j=1 p=10", base, window, 1e-4, 250.0, z, ref, z10)
     print(f"    reference: same window {window[0]}..{window[1]}, per-depth grids at tol 1e-9")
 
 
@@ -449,7 +476,10 @@ def main() -> None:
         args.runs, args.baseline_sample = 1, 16
     Path(args.cache).mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(0)
-    print(f"BLAS threads: {_threads}; runs per median: {args.runs}; load: {os.getloadavg()}")
+    print(
+        f"BLAS threads: {_threads}; kernel workers: 1 and {n_workers(None)}; "
+        f"runs per median: {args.runs}; load: {os.getloadavg()}"
+    )
     warnings.simplefilter("default")
     for c in args.cases:
         {1: case1, 2: case2, 3: case3}[c](args, rng)

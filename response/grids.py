@@ -29,8 +29,8 @@ Each depth's grid is refined adaptively against a tolerance ``tol``
 The remaining ``tol / 4`` is left to the window of strength levels, which
 this module does not choose (see ``benchmarks/kernels.py``).
 
-Use :func:`grouped_kernel` for a kernel on per-depth grids; the lead's
-:func:`response.kernel.kernel` keeps its single grid.
+:func:`response.kernel.kernel` uses these grids when given ``tol``, and
+:func:`assemble` puts every depth's profile on one common x grid.
 """
 
 from __future__ import annotations
@@ -41,19 +41,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import erfc
 
-from fixedpoints.fixedpoint import FixedPoint
-from fixedpoints.linear import Transport, transport
+from fixedpoints.linear import Transport
 
-from .loads import Load, make_load
-from .wavenumbers import solve_wavenumbers
+from .loads import Load
+from .wavenumbers import WavenumberSolution, solve_wavenumbers
 
 __all__ = [
     "Band",
     "DepthGrid",
-    "GroupedKernel",
     "SpectrumCache",
     "plan_depth_grids",
-    "grouped_kernel",
+    "assemble",
 ]
 
 #: Grids are nested in ``k = 2 pi key / (L_unit 2^_FINEST)``; periods up to ``L_unit 2^_FINEST``.
@@ -88,17 +86,20 @@ class SpectrumCache:
         rtol: float = 1e-8,
         method: str = "batch",
         max_basis_condition: float | None = None,
+        workers: int | None = None,
     ) -> None:
         self.T, self.load, self.depth = T, load, float(depth)
         self.z = np.asarray(z, dtype=float)
         self.unit = float(unit)
         self.g_bottom, self.rtol, self.method = g_bottom, rtol, method
         self.max_basis_condition = max_basis_condition
+        self.workers = workers
         self.row: dict[int, int] = {}
         self._data = np.zeros((3, 0, self.z.size), dtype=complex)
         self._n = 0
         self.residual_bc = np.zeros(0)
         self.residual_ode = np.zeros(0)
+        self.methods = np.zeros(0, dtype=object)
         self.calls: list[dict] = []
 
     def k(self, keys: np.ndarray) -> np.ndarray:
@@ -121,6 +122,7 @@ class SpectrumCache:
             rtol=self.rtol,
             method=self.method,
             max_basis_condition=self.max_basis_condition,
+            workers=self.workers,
         )
         need = self._n + new.size
         if need > self._data.shape[1]:
@@ -130,6 +132,7 @@ class SpectrumCache:
         self._data[:, self._n : need] = np.stack([sol.sigma_zz, sol.sigma_xz, sol.sigma_xx])
         self.residual_bc = np.r_[self.residual_bc, sol.residual_bc]
         self.residual_ode = np.r_[self.residual_ode, sol.residual_ode]
+        self.methods = np.r_[self.methods, sol.methods]
         for i, q in enumerate(new.tolist()):
             self.row[q] = self._n + i
         self._n = need
@@ -140,21 +143,28 @@ class SpectrumCache:
         rows = np.array([self.row[int(q)] for q in np.asarray(keys).tolist()], dtype=int)
         return self._data[:, rows]
 
-    @property
-    def n_k(self) -> int:
-        """Distinct wavenumbers solved so far."""
-        return self._n
-
-    def n_eig(self) -> int:
-        """Eigen-decompositions used by all solves so far."""
-        return int(sum(c.get("n_eig", 0) for c in self.calls))
-
-    def eig_sizes(self) -> dict[str, int]:
-        out: dict[str, int] = {}
+    def solution(self) -> WavenumberSolution:
+        """Everything solved so far, sorted by ``k``, as one :class:`WavenumberSolution`."""
+        keys = np.array(sorted(self.row), dtype=np.int64)
+        rows = np.array([self.row[int(q)] for q in keys.tolist()], dtype=int)
+        data = self._data[:, rows]
+        stats: dict = {"n_k": int(keys.size), "eig": {}, "fallback": 0, "calls": len(self.calls)}
         for c in self.calls:
             for key, n in c.get("eig", {}).items():
-                out[key] = out.get(key, 0) + n
-        return out
+                stats["eig"][key] = stats["eig"].get(key, 0) + n
+            stats["fallback"] += c.get("fallback", 0)
+            for name in ("method", "workers", "mirror_reused", "real_form"):
+                if name in c:
+                    stats[name] = c[name]
+        stats["n_eig"] = int(sum(stats["eig"].values()))
+        return WavenumberSolution(
+            self.k(keys),
+            *data,
+            self.residual_bc[rows],
+            self.residual_ode[rows],
+            self.methods[rows],
+            stats,
+        )
 
 
 @dataclass
@@ -513,142 +523,26 @@ def _choose_split(s, last: Band, profile: np.ndarray, peak: float, budget: float
     return best
 
 
-@dataclass
-class GroupedKernel:
-    """A kernel on per-depth grids: one profile per requested depth.
+def assemble(
+    cache: SpectrumCache, grids: list[DepthGrid], scale: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Every depth's profile on one x grid: ``(x, fields (3, nz, n_x), period)``.
 
-    Attributes
-    ----------
-    z : ndarray
-        Depths.
-    grids : list of DepthGrid
-        Each depth's period, number of wavenumbers and x points, and its
-        error estimates (``k_tail``, ``images``, relative to its peak).
-    x : list of ndarray
-        Positions of each depth's profile (``-L/2 <= x < L/2``).
-    sigma_zz, sigma_xz, sigma_xx : list of ndarray
-        Profiles normalised to unit transmitted vertical force.
-    transmitted : float
-        Transmitted over injected vertical force.
-    n_k : int
-        Distinct wavenumbers solved (the union of the nested grids).
-    n_eig : int
-        Eigen-decompositions used; ``eig`` gives them by size and kind.
-    errors : dict
-        ``force_balance``, largest ``k_tail`` and ``images``, residuals.
+    The common spacing is the finest of the depths' spacings and the common
+    period the largest of their periods; both are ``unit 2^a``, so every
+    band's period holds a power of two of common points. A band's profile is
+    periodic with its own period; it is placed centred in the common grid and
+    is zero outside its period (the grids keep ``sigma`` there below ``tol``).
+    ``scale`` divides the fields (the transmitted vertical force).
     """
-
-    fixed_point: FixedPoint
-    load: Load
-    depth: float
-    z: np.ndarray
-    grids: list[DepthGrid]
-    x: list[np.ndarray]
-    sigma_zz: list[np.ndarray]
-    sigma_xz: list[np.ndarray]
-    sigma_xx: list[np.ndarray]
-    transmitted: float
-    n_k: int
-    n_eig: int
-    eig: dict
-    errors: dict
-    cache: SpectrumCache = field(repr=False)
-
-    def spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(k, sigma_hat_zz(k, z_i))`` at every wavenumber of depth ``i``'s bands (unnormalised).
-
-        With one band these are the samples of a uniform grid of ``grids[i].period``.
-        """
-        g = self.grids[i]
-        return self.cache.k(g.keys()), self.cache.get(g.keys())[0, :, i]
-
-
-def grouped_kernel(
-    fixed_point: FixedPoint,
-    depth: float,
-    z: np.ndarray,
-    load: str | np.ndarray = "needle",
-    *,
-    w0: float = 1.0,
-    level: int | None = None,
-    angle: float = 0.0,
-    tol: float = 1e-4,
-    dx: float | None = None,
-    period0: np.ndarray | float | None = None,
-    unit: float = 1.0,
-    g_bottom: np.ndarray | None = None,
-    rtol: float = 1e-8,
-    method: str = "batch",
-    split: bool = True,
-    max_basis_condition: float | None = None,
-    T: Transport | None = None,
-) -> GroupedKernel:
-    """Stress kernel at the depths ``z``, each on its own adaptively refined grid.
-
-    Parameters are those of :func:`response.kernel.kernel`, plus ``tol`` (grid
-    error target relative to each depth's peak), ``unit`` (periods are
-    ``unit * 2^a``), ``period0`` (starting periods), ``split`` (allow
-    coarse-to-fine bands per depth), ``max_basis_condition`` (see
-    :func:`response.wavenumbers.solve_wavenumbers`) and ``T`` (a prebuilt
-    transport operator).
-    Normalised as :func:`response.kernel.kernel`:
-    ``integral sigma_zz dx = 1`` with the transmitted force averaged over depth.
-    """
-    depth = float(depth)
-    z = np.atleast_1d(np.asarray(z, dtype=float))
-    if not (np.isfinite(depth) and depth > 0):
-        raise ValueError(f"depth must be a finite slab thickness > 0, got {depth}")
-    if z.ndim != 1 or z.size == 0 or np.any((z < 0) | (z > depth)):
-        raise ValueError(f"z must be a non-empty 1-D array of depths in [0, {depth}]")
-    if not 0 < tol < 1:
-        raise ValueError(f"tol must lie in (0, 1), got {tol}")
-    T = transport(fixed_point) if T is None else T
-    ld = make_load(T, load, w0=w0, level=level, angle=angle)
-    cache = SpectrumCache(
-        T,
-        ld,
-        z,
-        depth,
-        unit=unit,
-        g_bottom=g_bottom,
-        rtol=rtol,
-        method=method,
-        max_basis_condition=max_basis_condition,
-    )
-    grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period0, split=split)
-    zero = cache.get(np.array([0]))
-    transmitted_z = zero[0, 0].real
-    scale = float(transmitted_z.mean())
-    if not abs(scale) > 1e-12 * abs(ld.injected_force[1]):
-        raise ValueError(f"{fixed_point.label}: the load transmits no vertical force")
-    xs, fields = [], ([], [], [])
+    dx = min(min(g.period / g.n_x for g in grids), min(g.bands[0].period for g in grids) / 16)
+    period = max(g.period for g in grids)
+    n_x = int(round(period / dx))
+    fields = np.zeros((3, len(grids), n_x))
     for i, g in enumerate(grids):
         spectra = [cache.get(b.keys())[:, :, i] for b in g.bands]
-        xs.append((np.arange(g.n_x) - g.n_x // 2) * (g.period / g.n_x))
-        for c, f in enumerate(fields):
-            parts = _band_profiles([sp[c] for sp in spectra], g, g.dx)
-            f.append(sum(_embed(p, g.n_x) for p in parts) / scale)
-    errors = {
-        "force_balance": float(np.ptp(transmitted_z) / abs(scale)),
-        "k_tail": float(max(g.k_tail for g in grids)),
-        "periodic_images": float(max(g.images for g in grids)),
-        "residual_bc": float(cache.residual_bc.max(initial=0.0)),
-        "residual_ode": float(cache.residual_ode.max(initial=0.0)),
-    }
-    return GroupedKernel(
-        fixed_point=fixed_point,
-        load=ld,
-        depth=depth,
-        z=z,
-        grids=grids,
-        x=xs,
-        sigma_zz=fields[0],
-        sigma_xz=fields[1],
-        sigma_xx=fields[2],
-        transmitted=float(scale / ld.injected_force[1]),
-        n_k=cache.n_k,
-        n_eig=cache.n_eig(),
-        eig=cache.eig_sizes(),
-        errors=errors,
-        cache=cache,
-    )
+        for c in range(3):
+            parts = _band_profiles([sp[c] for sp in spectra], g, dx)
+            fields[c, i] = sum(_embed(p, n_x) for p in parts) / scale
+    x = (np.arange(n_x) - n_x // 2) * dx
+    return x, fields, period

@@ -29,6 +29,7 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 
 from .fft import irfft
+from .grids import DepthGrid, SpectrumCache, assemble, plan_depth_grids
 from .loads import Load, make_load
 from .wavenumbers import WavenumberSolution, solve_wavenumbers
 from .workers import n_workers
@@ -64,18 +65,25 @@ class Kernel:
     period : float
         x-period ``L`` of the Fourier grid.
     k : ndarray
-        Wavenumbers solved (``k_j = 2 pi j / L``).
+        Wavenumbers solved (``k_j = 2 pi j / L``; with ``tol=`` the sorted
+        union of the depths' grids).
     errors : dict
         Error estimates: ``"force_balance"`` (relative spread of
         ``integral sigma_zz dx`` over depth), ``"periodic_images"`` (largest
         ``|sigma_zz|`` in the outer eighth of the period at any depth,
-        relative to its peak), ``"residual_bc"`` and ``"residual_ode"``
-        (largest slab residuals over all wavenumbers). The kernel is real by
+        relative to its peak; with ``tol=``: the largest per-depth estimate,
+        and ``"k_tail"``, the largest estimated k-truncation error),
+        ``"residual_bc"`` and ``"residual_ode"`` (largest slab residuals over
+        all wavenumbers). The kernel is real by
         construction: ``M(-k) = conj M(k)`` makes the spectrum Hermitian.
     settings : dict
         Grid and solver settings used.
     spectrum : WavenumberSolution
-        The per-wavenumber amplitudes and residuals.
+        The per-wavenumber amplitudes and residuals (with ``tol=``: on the
+        union of the depths' grids, every ``k`` solved at every depth).
+    grids : list of DepthGrid or None
+        Per-depth grids (``tol=``): each depth's bands (period, number of
+        wavenumbers) and its ``k_tail`` and ``images`` error estimates.
     """
 
     fixed_point: FixedPoint
@@ -92,6 +100,22 @@ class Kernel:
     errors: dict[str, float]
     settings: dict[str, Any]
     spectrum: WavenumberSolution = field(repr=False)
+    grids: list[DepthGrid] | None = field(default=None, repr=False)
+
+    def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised).
+
+        Per-depth grids (``tol=``): the wavenumbers of that depth's bands
+        (with one band, a uniform grid of period ``grids[i].period``); a
+        uniform kernel: every ``k``.
+        """
+        if self.grids is None:
+            return self.k, self.spectrum.sigma_zz[:, i]
+        want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
+        j = np.searchsorted(self.k, want * (1 - 1e-12))
+        if not np.allclose(self.k[j], want, rtol=1e-12, atol=0):
+            raise RuntimeError("depth grid wavenumbers are not in the solved set")
+        return self.k[j], self.spectrum.sigma_zz[j, i]
 
     def plot(self, depths=None, ax=None, *, scaled: bool = False):
         """Profiles ``sigma_zz(x)`` at chosen depths (see :mod:`response.plot`).
@@ -175,6 +199,7 @@ def kernel(
     g_bottom: np.ndarray | None = None,
     period: float | None = None,
     dx: float | None = None,
+    tol: float | None = None,
     image_tol: float = 1e-4,
     max_doublings: int = 3,
     rtol: float = 1e-8,
@@ -206,9 +231,21 @@ def kernel(
     period : float, optional
         x-period ``L``. Default ``16 max(z)``, doubled (at most
         ``max_doublings`` times) until the periodic-images estimate is below
-        ``image_tol``; a warning says when it is not.
+        ``image_tol``; a warning says when it is not. With ``tol``: the
+        starting period of every depth's grid (default ``max(8, 8 w0, 4 z)``).
     dx : float, optional
-        x-spacing; default ``min(w0, min z, 1) / 4``.
+        x-spacing; default ``min(w0, min z, 1) / 4`` (with ``tol``: per depth,
+        ``min(w0, z, 1) / 4``, and the output grid takes the finest).
+    tol : float, optional
+        If given, every depth gets its own wavenumber grid, refined until its
+        k-truncation and periodic-images estimates are below ``tol``
+        (relative to that depth's peak; :mod:`response.grids`), and all the
+        profiles are put on one x grid (the largest period, the finest
+        spacing; each depth's profile is zero outside its own period).
+        Shallow depths need large ``k`` but a short period, deep ones a long
+        period but small ``k`` only, so this solves far fewer wavenumbers than
+        one grid that serves every depth. ``image_tol`` and
+        ``max_doublings`` then play no part.
     rtol : float
         Residual tolerance of the per-``k`` slab solutions (warns above it).
     progress : bool
@@ -222,40 +259,66 @@ def kernel(
     Kernel
     """
     depth, z = _validate_depths(depth, z)
+    if tol is not None and not (isinstance(tol, int | float) and 0 < tol < 1):
+        raise ValueError(f"tol must be a relative error in (0, 1), got {tol!r}")
     T = transport(fixed_point)
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
     if g_bottom is not None:
         g_bottom = np.asarray(g_bottom, dtype=float)
         if g_bottom.shape != (T.up.size,) or not np.all(np.isfinite(g_bottom)):
             raise ValueError(f"g_bottom must be a finite vector over the {T.up.size} upward chains")
-    auto = period is None
     threads = n_workers(workers)
-    L, n_x = _grid(z, ld.w0, period, dx)
-    for attempt in range(max_doublings + 1):
-        k = 2.0 * np.pi / L * np.arange(n_x // 2 + 1)
-        spec = solve_wavenumbers(
-            T, ld, k, z, depth, g_bottom=g_bottom, rtol=rtol, progress=progress, workers=threads
-        )
-        transmitted_z = spec.sigma_zz[0].real
-        scale = transmitted_z.mean()
+    common = dict(g_bottom=g_bottom, rtol=rtol, workers=threads)
+
+    def scale_of(spec_zz0: np.ndarray) -> float:
+        scale = float(spec_zz0.real.mean())
         if not abs(scale) > 1e-12 * abs(ld.injected_force[1]):
             raise ValueError(
                 f"{fixed_point.label}: the load transmits no vertical force "
                 f"(integral sigma_zz dx = {scale:.3e}), so no normalised kernel exists"
             )
-        fields = _profiles(spec, n_x, (n_x / L) / scale, threads)
-        edge = n_x // 16
-        tails = np.abs(np.concatenate([fields[0][:, :edge], fields[0][:, -edge:]], axis=1))
-        images = float(np.max(tails.max(axis=1) / np.abs(fields[0]).max(axis=1)))
-        if not auto or images <= image_tol or attempt == max_doublings:
-            break
-        L, n_x = 2.0 * L, 2 * n_x
-    x = (np.arange(n_x) - n_x // 2) * (L / n_x)
+        return scale
+
+    grids = None
+    if tol is None:
+        auto = period is None
+        L, n_x = _grid(z, ld.w0, period, dx)
+        for attempt in range(max_doublings + 1):
+            k = 2.0 * np.pi / L * np.arange(n_x // 2 + 1)
+            spec = solve_wavenumbers(T, ld, k, z, depth, progress=progress, **common)
+            transmitted_z = spec.sigma_zz[0].real
+            scale = scale_of(transmitted_z)
+            fields = _profiles(spec, n_x, (n_x / L) / scale, threads)
+            edge = n_x // 16
+            tails = np.abs(np.concatenate([fields[0][:, :edge], fields[0][:, -edge:]], axis=1))
+            images = float(np.max(tails.max(axis=1) / np.abs(fields[0]).max(axis=1)))
+            if not auto or images <= image_tol or attempt == max_doublings:
+                break
+            L, n_x = 2.0 * L, 2 * n_x
+        x = (np.arange(n_x) - n_x // 2) * (L / n_x)
+        extra = {"periodic_images": images}
+        grid_settings = {"n_x": n_x, "dx": L / n_x}
+    else:
+        cache = SpectrumCache(T, ld, z, depth, **common)
+        grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period)
+        spec = cache.solution()
+        transmitted_z = cache.get(np.array([0]))[0, 0].real
+        scale = scale_of(transmitted_z)
+        x, fields, L = assemble(cache, grids, scale)
+        k = spec.k
+        images = max(g.images for g in grids)
+        extra = {"periodic_images": images, "k_tail": max(g.k_tail for g in grids)}
+        grid_settings = {
+            "n_x": x.size,
+            "dx": float(x[1] - x[0]),
+            "tol": tol,
+            "grids": [[(b.period, b.n_k) for b in g.bands] for g in grids],
+        }
     errors = {
         "force_balance": float(np.ptp(transmitted_z) / abs(scale)),
-        "periodic_images": images,
-        "residual_bc": float(spec.residual_bc.max()),
-        "residual_ode": float(spec.residual_ode.max()),
+        **extra,
+        "residual_bc": float(spec.residual_bc.max(initial=0.0)),
+        "residual_ode": float(spec.residual_ode.max(initial=0.0)),
     }
     if errors["force_balance"] > 1e-8:
         warnings.warn(
@@ -264,7 +327,7 @@ def kernel(
             KernelWarning,
             stacklevel=2,
         )
-    if images > image_tol:
+    if tol is None and images > image_tol:
         warnings.warn(
             f"{fixed_point.label}: periodic images at {images:.2e} of the peak exceed "
             f"image_tol = {image_tol:.1e} (period {L:g}); pass a larger period",
@@ -273,8 +336,7 @@ def kernel(
         )
     settings = {
         "period": L,
-        "n_x": n_x,
-        "dx": L / n_x,
+        **grid_settings,
         "n_k_solved": int(np.sum(spec.methods != "skipped")),
         "n_schur": int(np.sum(spec.methods == "schur")),
         "window": (int(fixed_point.m[0]), int(fixed_point.m[-1])),
@@ -297,4 +359,5 @@ def kernel(
         errors=errors,
         settings=settings,
         spectrum=spec,
+        grids=grids,
     )

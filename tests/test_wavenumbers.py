@@ -19,7 +19,6 @@ import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel
 from response.batch import OperatorStack, mirror_info, solve_batch
-from response.grids import grouped_kernel
 from response.loads import make_load
 from response.slab import SlabWarning
 from response.wavenumbers import solve_wavenumbers
@@ -215,16 +214,28 @@ def test_per_depth_grids_meet_tolerance_against_a_fine_uniform_grid():
     fp = fx.sixfold(2.0)
     z = np.array([1.0, 10.0, 60.0])
     tol = 1e-6
-    G = grouped_kernel(fp, 80.0, z, tol=tol, dx=0.25)
-    L_ref, n_ref = 2048.0, 8192  # dx = 0.25: the grouped x points are reference points
+    G = kernel(fp, 80.0, z, tol=tol, dx=0.25)
+    L_ref, n_ref = 2048.0, 8192  # dx = 0.25: the common x points are reference points
     ref = kernel(fp, 80.0, z=z, period=L_ref, dx=L_ref / n_ref)
     uniform_nk = int(max(g.k_max for g in G.grids) * max(g.period for g in G.grids) / (2 * np.pi))
-    assert G.n_k < uniform_nk  # fewer wavenumbers than one grid serving all depths
+    # Measured: 92 wavenumbers against 184 for one grid serving all three depths.
+    assert G.settings["n_k_solved"] < 0.6 * uniform_nk
+    assert G.x[1] - G.x[0] == 0.25 and G.sigma_zz.shape == (z.size, G.x.size)
+    j = np.round((G.x + L_ref / 2) / (L_ref / n_ref)).astype(int)
     for i, g in enumerate(G.grids):
-        x = G.x[i]
-        j = np.round((x + L_ref / 2) / (L_ref / n_ref)).astype(int)
         r = ref.sigma_zz[i]
         inside = np.abs(G.sigma_zz[i] - r[j]).max()
         outside = np.abs(np.delete(r, j)).max()
         assert max(inside, outside) / np.abs(r).max() < tol, g
+        # Each depth's profile is zero outside its own period.
+        assert np.all(G.sigma_zz[i][np.abs(G.x) > g.period / 2 + 1e-9] == 0.0)
+        k_i, s_i = G.depth_spectrum(i)
+        assert k_i.size == g.n_k and np.allclose(np.diff(k_i[: g.bands[0].n_k]), k_i[1])
     assert abs(G.transmitted - ref.transmitted) < 1e-12
+    assert max(G.errors["k_tail"], G.errors["periodic_images"]) < tol
+    assert G.spectrum.stats["n_k"] == G.k.size == G.settings["n_k_solved"]
+
+
+def test_per_depth_kernel_rejects_a_bad_tol():
+    with pytest.raises(ValueError, match="tol"):
+        kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=2.0)
