@@ -196,15 +196,18 @@ class Reference:
         """max |sigma - ref| / max |ref| on x, and the reference outside [x0, x_end]."""
         k, s = self.spectra[i]
         L = self.periods[i]
-        ref = _direct_profile(k, s, L, x)
+        # The reference is its Fourier series inside its own period and zero
+        # outside (its grid bounds sigma at the period's edge by 1e-9).
+        ref = np.zeros(x.size)
+        own = np.abs(x) < L / 2
+        ref[own] = _direct_profile(k, s, L, x[own])
         peak = np.abs(ref).max()
         err = np.abs(sigma - ref).max()
-        # Outside the kernel's period: the reference on its own grid there.
-        n_out = 2048
-        xo = np.linspace(x[-1], L / 2, n_out)
-        xo = np.r_[-xo[::-1], xo]
-        xo = xo[(np.abs(xo) >= min(abs(x[0]), abs(x[-1])))]
-        if xo.size:
+        # Outside the kernel's x range (if the reference's period is longer):
+        # the kernel is zero there, so the reference itself is the error.
+        if L / 2 > x[-1]:
+            xo = np.linspace(x[-1], L / 2, 2048)
+            xo = np.r_[-xo[::-1], xo]
             err = max(err, np.abs(_direct_profile(k, s, L, xo)).max())
         return float(err / peak)
 
@@ -271,8 +274,12 @@ def timed_both(args, make) -> tuple[float, float, object]:
     return t1, t, K
 
 
-def _row(case, nz, tol, err, window, K, t1, t, floor, floor_c, t_sf, how, stats_eig, n_k, n_eig):
-    label, _ = _eig_label(stats_eig)
+def _row(args, rng, case, nz, tol, err, window, K, t1, t, t_sf, how) -> dict:
+    """A table row: the kernel's times against its floors and the straightforward loop."""
+    stats = K.spectrum.stats
+    label, n = _eig_label(stats["eig"])
+    floor = eig_floor(n, stats["n_eig"], args.runs, rng)
+    floor_c = eig_floor(n, stats["n_eig"], args.runs, rng, complex_=True)
     return dict(
         case=case,
         nz=nz,
@@ -280,8 +287,8 @@ def _row(case, nz, tol, err, window, K, t1, t, floor, floor_c, t_sf, how, stats_
         err=err,
         window=window,
         eig=label,
-        n_k=n_k,
-        n_eig=n_eig,
+        n_k=stats["n_k"],
+        n_eig=stats["n_eig"],
         t1=t1,
         t=t,
         workers=n_workers(None),
@@ -318,35 +325,13 @@ def case1(args, rng):
         err_in = np.abs(K.sigma_zz - sub).max(axis=1) / np.abs(ref.sigma_zz).max(axis=1)
         outside = np.abs(np.r_["1", ref.sigma_zz[:, :n_x], ref.sigma_zz[:, 3 * n_x :]]).max(axis=1)
         err = float(np.max(np.maximum(err_in, outside / np.abs(ref.sigma_zz).max(axis=1))))
-        stats = K.spectrum.stats
-        _, n = _eig_label(stats["eig"])
-        floor = eig_floor(n, stats["n_eig"], args.runs, rng)
-        floor_c = eig_floor(n, stats["n_eig"], args.runs, rng, complex_=True)
         # Cheap at 4 x 4: always the full loop.
         t_sf, how, ks, spec = straightforward_kernel_time(
             T, ld, L, n_x // 2 + 1, n_x, z, depth, n_x, True
         )
         idx = np.round(ks * L / (2 * np.pi)).astype(int)
         agree = np.abs(spec - K.spectrum.sigma_zz[idx]).max() / np.abs(spec).max()
-        report(
-            _row(
-                "1: 6-fold a=2",
-                nz,
-                "grid",
-                err,
-                "-",
-                K,
-                t1,
-                t,
-                floor,
-                floor_c,
-                t_sf,
-                how,
-                stats["eig"],
-                stats["n_k"],
-                stats["n_eig"],
-            )
-        )
+        report(_row(args, rng, "1: 6-fold a=2", nz, "grid", err, "-", K, t1, t, t_sf, how))
         print(f"    straightforward vs fast sigma_hat_zz on its sample: {agree:.1e} (relative)")
     print("    reference: L = 6400, n_x = 32768 (16385 wavenumbers), same solver")
 
@@ -372,10 +357,6 @@ def _per_depth_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref)
     T = transport(fp)
     where = [int(np.flatnonzero(z_ref == zi)[0]) for zi in z]
     errs = [ref.error(j, K.x, K.sigma_zz[i]) for i, j in enumerate(where)]
-    stats = K.spectrum.stats
-    _, n = _eig_label(stats["eig"])
-    floor = eig_floor(n, stats["n_eig"], args.runs, rng)
-    floor_c = eig_floor(n, stats["n_eig"], args.runs, rng, complex_=True)
     # Straightforward: one uniform grid that resolves every depth (largest period,
     # largest k_max of the per-depth grids), full matrix.
     L = max(g.period for g in K.grids)
@@ -388,30 +369,13 @@ def _per_depth_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref)
     )
     fast = solve_wavenumbers(T, ld, ks, z, depth).sigma_zz
     agree = np.abs(spec - fast).max() / np.abs(spec).max()
-    report(
-        _row(
-            name,
-            z.size,
-            f"{tol:g}",
-            max(errs),
-            f"{window[0]}..{window[1]}",
-            K,
-            t1,
-            t,
-            floor,
-            floor_c,
-            t_sf,
-            how,
-            stats["eig"],
-            stats["n_k"],
-            stats["n_eig"],
-        )
-    )
+    window_label = f"{window[0]}..{window[1]}"
+    report(_row(args, rng, name, z.size, f"{tol:g}", max(errs), window_label, K, t1, t, t_sf, how))
     print(
         f"    per-depth errors {[f'{e:.1e}' for e in errs]}; grids (L, n_k): "
         f"{[[(int(b.period), b.n_k) for b in g.bands] for g in K.grids]}; uniform grid L = {L:g}, "
         f"n_k = {n_k} ({T.size}x{T.size} complex); straightforward vs fast on its sample: "
-        f"{agree:.1e}; Schur fallbacks: {stats['fallback']}",
+        f"{agree:.1e}; Schur fallbacks: {K.spectrum.stats['fallback']}",
         flush=True,
     )
     return K
