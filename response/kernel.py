@@ -306,8 +306,8 @@ def kernel(
         scale = scale_of(transmitted_z)
         x, fields, L = assemble(cache, grids, scale)
         k = spec.k
-        images = max(g.images for g in grids)
-        extra = {"periodic_images": images, "k_tail": max(g.k_tail for g in grids)}
+        images = float(max(g.images for g in grids))
+        extra = {"periodic_images": images, "k_tail": float(max(g.k_tail for g in grids))}
         grid_settings = {
             "n_x": x.size,
             "dx": float(x[1] - x[0]),
