@@ -152,8 +152,16 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
         "--max-doublings",
         type=_int_range("max-doublings", 0, 4),
         metavar="N",
-        help=f"period doublings allowed while the periodic-images estimate exceeds tol "
-        f"(not for elliptic kernels) [default {D.max_doublings}, --quick {Q.max_doublings}]",
+        help=f"uniform grids: period doublings allowed while the periodic-images estimate "
+        f"exceeds tol (not for elliptic kernels) [default {D.max_doublings}, "
+        f"--quick {Q.max_doublings}]",
+    )
+    g.add_argument(
+        "--grids",
+        choices=("per-depth", "uniform"),
+        help="wavenumber grids: one refined per depth until its truncation and "
+        "periodic-images errors are below tol, or one uniform grid for all depths "
+        f"(period 4 max(1,|c|) d) [default {D.grids}]",
     )
     ld = p.add_argument_group("load")
     ld.add_argument(
@@ -376,6 +384,7 @@ def _settings(args, parser):
     for name, attr in (
         ("nz", "n_z"),
         ("max_doublings", "max_doublings"),
+        ("grids", "grids"),
         ("load", "load"),
         ("w0", "w0"),
         ("level", "level"),

@@ -373,7 +373,7 @@ def plan_depth_grids(
     max_period: float = 2.0**20,
     max_rounds: int = 100,
     max_k: int = 1 << 16,
-    max_bands: int = 3,
+    max_bands: int = 8,
     split: bool = True,
 ) -> list[DepthGrid]:
     """Refine one grid per depth of ``cache.z`` until each meets ``tol`` (see module docstring).
@@ -384,9 +384,10 @@ def plan_depth_grids(
         Solver and memory of solved wavenumbers; filled as the grids grow.
     tol : float
         Target error relative to each depth's peak: ``tol/4`` goes to the
-        k-truncation, about ``tol/2`` to the periodic images (``tol/4`` for the
-        finest band, ``tol/8`` for each of at most two coarser ones), and ``tol/4`` is left to
-        the window of levels (not chosen here).
+        k-truncation, ``tol/2`` to the periodic images (``tol/4`` for the
+        finest band, ``tol/4`` shared by the coarser ones: each split may use
+        half of what the earlier ones left), and ``tol/4`` is left to the
+        window of levels (not chosen here).
     dx : float, optional
         x-spacing of the output profiles; default ``min(w0, z, 1) / 4`` per depth.
     period0 : float or array, optional
@@ -403,7 +404,10 @@ def plan_depth_grids(
     w0 = cache.load.w0
     footprint = cache.load.footprint
     budget_k = tol / 4.0
-    budget_last, budget_mid = tol / 4.0, tol / 8.0
+    # Images: tol/4 for the finest band, tol/4 shared by the coarser ones (each
+    # split may take half of what the earlier ones left).
+    budget_last, budget_coarse = tol / 4.0, tol / 4.0
+    budget_images = budget_last + budget_coarse
     unit = cache.unit
     if period0 is None:
         period0 = np.maximum.reduce([np.full(z.size, 8.0), np.full(z.size, 8.0 * w0), 4.0 * z])
@@ -451,7 +455,8 @@ def plan_depth_grids(
             b0.n_k = n_next
             edges = [_edge(p) / peak if peak > 0 else np.inf for p in profiles]
             g.images = float(sum(edges))
-            if any(e > budget_mid for e in edges[:-1]):
+            spare = budget_coarse - sum(edges[:-1])
+            if spare < 0:
                 # A coarse band leaks after all: one uniform grid on the finest period.
                 last = g.bands[-1]
                 g.bands = [Band(last.period, last.exponent, cover(last.period, g.k_max))]
@@ -465,7 +470,7 @@ def plan_depth_grids(
                 continue
             new = None
             if split and len(g.bands) < max_bands:
-                new = _choose_split(spectra[-1], last, profiles[-1], peak, budget_mid)
+                new = _choose_split(spectra[-1], last, profiles[-1], peak, spare / 2)
             doubled = 2 * last.n_k - 1
             if new is not None and new.n_k // 2 < last.n_k - 1:
                 g.bands.append(new)
@@ -474,12 +479,12 @@ def plan_depth_grids(
                 last.exponent += 1
                 last.n_k = doubled
     failed = [
-        g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_last + 2 * budget_mid)
+        g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_images)
     ]
     if failed:
         warnings.warn(
             f"per-depth grids did not reach k-tail <= {budget_k:.1e}, images <= "
-            f"{budget_last + 2 * budget_mid:.1e} at z = {[g.z for g in failed]} "
+            f"{budget_images:.1e} at z = {[g.z for g in failed]} "
             + f"(k-tail {[f'{g.k_tail:.1e}' for g in failed]}, "
             + f"images {[f'{g.images:.1e}' for g in failed]})",
             GridWarning,

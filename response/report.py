@@ -20,15 +20,21 @@ family's row instead of raising:
    (:mod:`response.peaks`);
 6. optionally, the figures (:mod:`response.plot`).
 
-Grid from the tolerance ``tol`` (relative, on ``sigma_zz``): the footprint
-``phi_hat(k) = exp(-k^2 w0^2 / 2)`` falls below ``tol`` at
+Grids from the tolerance ``tol`` (relative, on ``sigma_zz``). By default
+(``grids="per-depth"``) every depth gets its own wavenumber grid, refined
+until its k-truncation and periodic-images estimates are below ``tol``
+(``kernel(..., tol=tol)``, :mod:`response.grids`), with the x-spacing at
+most ``dx_max``. With ``grids="uniform"`` one grid serves all depths: the
+footprint ``phi_hat(k) = exp(-k^2 w0^2 / 2)`` falls below ``tol`` at
 ``k_tol = sqrt(2 ln(1/tol)) / w0``, so ``dx = min(pi / k_tol, dx_max)`` keeps
 the aliasing error below ``tol``; the period is the power of two times ``dx``
 at least ``period_factor * max(1, |c|) * max(z)``, ``c`` the fastest converged
 top-controlled hyperbolic direction within the steepest downward chain. It is
 doubled (at most ``max_doublings`` times, default 0, never for elliptic
-kernels, whose power-law tails doubling cannot fix) while the periodic-images
-estimate exceeds ``tol``.
+kernels) while the periodic-images estimate exceeds ``tol``. The per-depth
+grids converge where the uniform one does not (the 8-fold isotropic kernel
+carries a third of its force beyond 375 lambda at every depth from z = 5 on,
+and needs a period of 8192 lambda) and solve fewer wavenumbers in all.
 
 Nothing here prints; :mod:`response.cli` does.
 """
@@ -219,10 +225,14 @@ class Settings:
         Strength level ``m`` of a needle/tilted load (default: most stress).
     dx_max : float
         Largest x-spacing (so shallow profiles are drawn smoothly).
+    grids : {"per-depth", "uniform"}
+        One adaptively refined wavenumber grid per depth (default), or one
+        grid for all depths (see the module notes).
     period_factor : float
-        Period at least ``period_factor * max(1, |c|) * depth``.
+        Uniform grids: period at least ``period_factor * max(1, |c|) * depth``.
     max_doublings : int
-        Period doublings allowed while the images estimate exceeds ``tol``.
+        Uniform grids: period doublings allowed while the images estimate
+        exceeds ``tol``.
     extend : int
         Weak levels added for every convergence-in-the-window check
         (slow modes, neutral counts, kernel truncation).
@@ -251,6 +261,7 @@ class Settings:
     angle: float = 0.0
     level: int | None = None
     dx_max: float = 0.75
+    grids: str = "per-depth"
     period_factor: float = 4.0
     max_doublings: int = 0
     extend: int = 10
@@ -502,23 +513,30 @@ def _kernel(
     progress: bool,
     kernel_fn: Callable,
 ):
+    if settings.grids not in ("per-depth", "uniform"):
+        raise ValueError(f"grids must be 'per-depth' or 'uniform', got {settings.grids!r}")
     dx = settings.dx()
+    common = dict(
+        z=z,
+        load=settings.load,
+        w0=settings.w0,
+        level=settings.level,
+        angle=settings.angle,
+        rtol=settings.tol,
+        progress=progress,
+    )
+    if settings.grids == "per-depth":
+        return kernel_fn(fp, settings.depth, dx=dx, tol=settings.tol, **common)
     period = _period(settings, float(z.max()), c_max, dx)
     K = None
     for attempt in range(settings.max_doublings + 1):
         K = kernel_fn(
             fp,
             settings.depth,
-            z=z,
-            load=settings.load,
-            w0=settings.w0,
-            level=settings.level,
-            angle=settings.angle,
             period=period,
             dx=dx * (1 + 1e-9),
             image_tol=settings.tol,
-            rtol=settings.tol,
-            progress=progress,
+            **common,
         )
         if K.errors["periodic_images"] <= settings.tol or elliptic:
             break

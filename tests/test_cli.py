@@ -256,3 +256,36 @@ def test_a_failing_family_does_not_stop_the_run(tmp_path, monkeypatch):
     assert rows["6f-a2"]["status"] == "error" and "solver exploded" in rows["6f-a2"]["reason"]
     assert rows["6f-a2"]["slow_modes"] is not None  # what could be computed is kept
     assert rows["6f-a3"]["status"] == "ok"
+
+
+def test_report_kernels_use_per_depth_grids_that_meet_tol(quick_report):
+    _, proc, summary = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    tol = summary["settings"]["tol"]
+    for r in summary["families"]:
+        if r["status"] != "ok":
+            continue
+        ks = r["kernel"]["settings"]
+        assert ks["tol"] == tol and len(ks["grids"]) == r["kernel"]["n_z"], r["key"]
+        assert r["errors"]["kernel_k_tail"] <= tol / 4 * 1.0001, r["key"]
+        assert r["errors"]["kernel_periodic_images"] <= tol / 2 * 1.0001, r["key"]
+
+
+def test_grids_option_selects_the_kernel_grids(tmp_path):
+    # The agreement of the two kinds of grid is tested in test_wavenumbers.py
+    # (per-depth grids against a fine uniform grid, to 1e-6); here the option.
+    rows = {}
+    for grids in ("uniform", "per-depth"):
+        argv = ["family", "--a", "2", "--quick", "--grids", grids, "--no-progress"]
+        assert cli.main([*argv, "--out", str(tmp_path / grids)]) == 0
+        summary = json.loads((tmp_path / grids / "summary.json").read_text())
+        assert summary["settings"]["grids"] == grids
+        rows[grids] = summary["families"][0]
+    assert "grids" not in rows["uniform"]["kernel"]["settings"]
+    assert (
+        len(rows["per-depth"]["kernel"]["settings"]["grids"]) == rows["per-depth"]["kernel"]["n_z"]
+    )
+    # The same k = 0 solve: the same transmitted fraction (1 - a^-2 up to the
+    # rigid bottom's reflection at depth 8, 9.4e-6).
+    t_u, t_p = (rows[g]["transmitted"]["value"] for g in ("uniform", "per-depth"))
+    assert abs(t_u - t_p) < 1e-12 and abs(t_u - 0.75) < 1e-4
