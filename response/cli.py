@@ -157,6 +157,13 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
         f"--quick {Q.max_doublings}]",
     )
     g.add_argument(
+        "--workers",
+        type=_int_range("workers", 1, 64),
+        metavar="N",
+        help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
+        "[default: one per usable CPU, at most 8]",
+    )
+    g.add_argument(
         "--grids",
         choices=("per-depth", "uniform"),
         help="wavenumber grids: one refined per depth until its truncation and "
@@ -385,6 +392,7 @@ def _settings(args, parser):
         ("nz", "n_z"),
         ("max_doublings", "max_doublings"),
         ("grids", "grids"),
+        ("workers", "workers"),
         ("load", "load"),
         ("w0", "w0"),
         ("level", "level"),

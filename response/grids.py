@@ -478,9 +478,7 @@ def plan_depth_grids(
                 last.period *= 2.0
                 last.exponent += 1
                 last.n_k = doubled
-    failed = [
-        g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_images)
-    ]
+    failed = [g for g in grids if not (g.k_tail <= budget_k and g.images <= budget_images)]
     if failed:
         warnings.warn(
             f"per-depth grids did not reach k-tail <= {budget_k:.1e}, images <= "

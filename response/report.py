@@ -225,6 +225,9 @@ class Settings:
         Strength level ``m`` of a needle/tilted load (default: most stress).
     dx_max : float
         Largest x-spacing (so shallow profiles are drawn smoothly).
+    workers : int or None
+        Threads for the wavenumber solves and FFTs (None: one per usable
+        CPU, at most 8; see :func:`response.kernel`).
     grids : {"per-depth", "uniform"}
         One adaptively refined wavenumber grid per depth (default), or one
         grid for all depths (see the module notes).
@@ -262,6 +265,7 @@ class Settings:
     level: int | None = None
     dx_max: float = 0.75
     grids: str = "per-depth"
+    workers: int | None = None
     period_factor: float = 4.0
     max_doublings: int = 0
     extend: int = 10
@@ -524,6 +528,7 @@ def _kernel(
         angle=settings.angle,
         rtol=settings.tol,
         progress=progress,
+        workers=settings.workers,
     )
     if settings.grids == "per-depth":
         return kernel_fn(fp, settings.depth, dx=dx, tol=settings.tol, **common)
@@ -570,7 +575,9 @@ def _window_error(fp: FixedPoint, K, settings: Settings, n_sample: int = 8) -> d
             [[0], solved[np.unique(np.geomspace(1, max(solved.size - 1, 1), n_sample).astype(int))]]
         )
     )
-    spec = solve_wavenumbers(T, ld, K.k[idx], K.z, K.depth, rtol=settings.tol)
+    spec = solve_wavenumbers(
+        T, ld, K.k[idx], K.z, K.depth, rtol=settings.tol, workers=settings.workers
+    )
     own_scale = K.spectrum.sigma_zz[0].real.mean()
     ext_scale = spec.sigma_zz[0].real.mean()
     own = K.spectrum.sigma_zz[idx] / own_scale

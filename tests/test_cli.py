@@ -182,6 +182,8 @@ def test_python_m_response_help():
         ["family", "--a", "2", "--load", "tilted", "--angle", "80"],
         ["kernel", "--a", "2", "--npz", "/nonexistent-dir/k.npz"],
         ["modes", "--N", "1"],
+        ["--workers", "0"],
+        ["--grids", "fine"],
     ],
 )
 def test_invalid_options_give_one_line_and_status_2(argv, capsys):
@@ -277,6 +279,7 @@ def test_grids_option_selects_the_kernel_grids(tmp_path):
     rows = {}
     for grids in ("uniform", "per-depth"):
         argv = ["family", "--a", "2", "--quick", "--grids", grids, "--no-progress"]
+        argv += ["--workers", "1" if grids == "uniform" else "2"]
         assert cli.main([*argv, "--out", str(tmp_path / grids)]) == 0
         summary = json.loads((tmp_path / grids / "summary.json").read_text())
         assert summary["settings"]["grids"] == grids
