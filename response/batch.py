@@ -248,12 +248,6 @@ def _norm2_estimate(M: np.ndarray, iterations: int = 3) -> np.ndarray:
     return np.maximum(est, cols.max(axis=1))
 
 
-def _cond_1(A: np.ndarray, Ainv: np.ndarray) -> np.ndarray:
-    """1-norm condition numbers ``||A||_1 ||A^-1||_1`` of a stack (inf where not finite)."""
-    c = np.abs(A).sum(axis=1).max(axis=1) * np.abs(Ainv).sum(axis=1).max(axis=1)
-    return np.where(np.isfinite(c), c, np.inf)
-
-
 def _cond_2(A: np.ndarray) -> np.ndarray:
     s = np.linalg.svd(A, compute_uv=False)
     with np.errstate(divide="ignore"):
@@ -658,8 +652,10 @@ def solve_batch(
         nmax = max(s.pos.size for s in specs)
         chunk = max(1, min(8192, _CHUNK_ENTRIES // (nmax * max(nmax, 8))))
     n_chunks = max(1, -(-solve_k.size // chunk))
-    # At least two chunks per worker, so the workers finish together.
-    n_chunks = min(solve_k.size, max(n_chunks, 2 * n_workers(workers))) if solve_k.size else 1
+    requested = n_workers(workers)
+    if requested > 1 and solve_k.size:
+        # At least two chunks per worker, so the workers finish together.
+        n_chunks = min(solve_k.size, max(n_chunks, 2 * requested))
     chunk = max(1, -(-solve_k.size // n_chunks))
     fallback: set[int] = set()
     schur_blocks: dict[int, set[int]] = {}  # k index -> sub-networks with cond(V) too large
@@ -723,7 +719,7 @@ def solve_batch(
         return idx, bad_c, eig_counts, schur_c
 
     starts = list(range(0, solve_k.size, chunk))
-    threads = max(1, min(n_workers(workers), len(starts)))
+    threads = max(1, min(requested, len(starts)))
     stats["workers"] = threads
 
     def one_fallback(ik: int) -> None:
