@@ -87,13 +87,14 @@ class SpectrumCache:
         method: str = "batch",
         max_basis_condition: float | None = None,
         workers: int | None = None,
+        progress: bool = False,
     ) -> None:
         self.T, self.load, self.depth = T, load, float(depth)
         self.z = np.asarray(z, dtype=float)
         self.unit = float(unit)
         self.g_bottom, self.rtol, self.method = g_bottom, rtol, method
         self.max_basis_condition = max_basis_condition
-        self.workers = workers
+        self.workers, self.progress = workers, progress
         self.row: dict[int, int] = {}
         self._data = np.zeros((3, 0, self.z.size), dtype=complex)
         self._n = 0
@@ -123,6 +124,7 @@ class SpectrumCache:
             method=self.method,
             max_basis_condition=self.max_basis_condition,
             workers=self.workers,
+            progress=self.progress,
         )
         need = self._n + new.size
         if need > self._data.shape[1]:

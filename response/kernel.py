@@ -299,7 +299,7 @@ def kernel(
         extra = {"periodic_images": images}
         grid_settings = {"n_x": n_x, "dx": L / n_x}
     else:
-        cache = SpectrumCache(T, ld, z, depth, **common)
+        cache = SpectrumCache(T, ld, z, depth, progress=progress, **common)
         grids = plan_depth_grids(cache, tol=tol, dx=dx, period0=period)
         spec = cache.solution()
         transmitted_z = cache.get(np.array([0]))[0, 0].real

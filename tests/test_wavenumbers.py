@@ -239,3 +239,10 @@ def test_per_depth_grids_meet_tolerance_against_a_fine_uniform_grid():
 def test_per_depth_kernel_rejects_a_bad_tol():
     with pytest.raises(ValueError, match="tol"):
         kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=2.0)
+
+
+def test_per_depth_kernel_shows_its_progress_bar(capsys):
+    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=1e-3, progress=True)
+    assert "wavenumber chunks" in capsys.readouterr().err
+    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=1e-3)
+    assert "wavenumber chunks" not in capsys.readouterr().err
