@@ -550,14 +550,20 @@ def _kernel(
     return K
 
 
-def _window_error(fp: FixedPoint, K, settings: Settings, n_sample: int = 8) -> dict[str, Any]:
-    """Kernel truncation check: ``sigma_hat_zz(k, z)`` on a ``k`` sample, own vs extended window."""
+def _window_error(
+    ext: FixedPoint | None, K, settings: Settings, n_sample: int = 8
+) -> dict[str, Any]:
+    """Kernel truncation check: ``sigma_hat_zz(k, z)`` on a ``k`` sample, own vs extended window.
+
+    ``ext`` is the fixed point on the extended window (None for the 6-fold star,
+    which has a single level).
+    """
     from fixedpoints.linear import transport
 
     from .loads import make_load
     from .wavenumbers import solve_wavenumbers
 
-    if not fp.star.level_shift:
+    if ext is None:
         return {
             "window_error": 0.0,
             "transmitted_error": 0.0,
@@ -565,8 +571,6 @@ def _window_error(fp: FixedPoint, K, settings: Settings, n_sample: int = 8) -> d
             "k_sample": [],
             "note": "6-fold: a single level, no truncation",
         }
-    lo, hi = int(fp.m[0]), int(fp.m[-1])
-    ext = fp.with_window(lo - settings.extend, hi)
     T = transport(ext)
     ld = make_load(T, settings.load, w0=settings.w0, level=K.load.level, angle=settings.angle)
     solved = np.flatnonzero(K.spectrum.methods != "skipped")
@@ -588,7 +592,7 @@ def _window_error(fp: FixedPoint, K, settings: Settings, n_sample: int = 8) -> d
         "window_error": err,
         "transmitted_error": abs(t_ext - K.transmitted),
         "transmitted_extended": t_ext,
-        "extended_window": [lo - settings.extend, hi],
+        "extended_window": [int(ext.m[0]), int(ext.m[-1])],
         "k_sample": K.k[idx].tolist(),
     }
 
@@ -727,6 +731,7 @@ class FamilyResult:
     spec: FamilySpec
     row: dict[str, Any]
     fixed_point: FixedPoint | None = None
+    extended: FixedPoint | None = None  # the window extended for the convergence checks
     slow_modes: Any = None
     kernel: Any = None
     tracks: Any = None
@@ -823,6 +828,7 @@ def _run_stages(
     if fp.star.level_shift:
         ext = fp.with_window(int(fp.m[0]) - settings.extend, int(fp.m[-1]))
         row["truncation"]["extended_window"] = [int(ext.m[0]), int(ext.m[-1])]
+    res.extended = ext
     ok, value = _stage(row, "neutral", _neutral, fp, ext)
     if ok:
         row["neutral"] = value
@@ -884,7 +890,7 @@ def _kernel_stages(res, settings, out_dir, figures, progress, kernel_fn, c_max, 
         "solver_stats": _clean(dict(getattr(K.spectrum, "stats", {}) or {})),
     }
     row["errors"].update({f"kernel_{k}": v for k, v in K.errors.items()})
-    ok, win = _stage(row, "window_check", _window_error, fp, K, settings)
+    ok, win = _stage(row, "window_check", _window_error, res.extended, K, settings)
     if ok:
         row["errors"]["kernel_window"] = win["window_error"]
         row["errors"]["transmitted_window"] = win["transmitted_error"]
