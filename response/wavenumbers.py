@@ -28,7 +28,7 @@ from tqdm.auto import tqdm
 
 from fixedpoints.linear import Transport
 
-from .batch import solve_batch
+from .batch import _block_specs, solve_batch
 from .loads import Load
 from .slab import solve_slab
 
@@ -71,16 +71,6 @@ class WavenumberSolution:
     residual_ode: np.ndarray
     methods: np.ndarray
     stats: dict = field(default_factory=dict, compare=False)
-
-
-def _block_boundaries(T: Transport) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """Per sub-network: its positions, local top/bottom rows, and indices into ``g``."""
-    blocks = []
-    for b in T.subnetworks:
-        top = np.flatnonzero(np.isin(b, T.down))
-        bottom = np.flatnonzero(np.isin(b, T.up))
-        blocks.append((b, top, bottom, np.searchsorted(T.down, b[top])))
-    return blocks
 
 
 def solve_wavenumbers(
@@ -178,25 +168,23 @@ def _solve_reference(
     res_bc, res_ode = np.zeros(nk), np.zeros(nk)
     methods = np.full(nk, "skipped", dtype=object)
     phi = load.footprint(k)
-    blocks = _block_boundaries(T)
-    up_index = {int(p): i for i, p in enumerate(T.up)}
+    specs = _block_specs(T)
     for ik in tqdm(range(nk), desc="wavenumbers", disable=not progress, leave=False):
         if phi[ik] < _FOOTPRINT_CUT:
             continue
         M = T.matrix(k[ik])
         u = np.zeros((nz, T.size), dtype=complex)
         used = []
-        for b, top, bottom, gi in blocks:
-            gb = None
-            if g_bottom is not None:
-                gb = phi[ik] * g_bottom[[up_index[int(p)] for p in b[bottom]]]
+        for spec in specs:
+            b = spec.pos
+            gb = None if g_bottom is None else phi[ik] * g_bottom[spec.up_index]
             sol = solve_slab(
                 M[np.ix_(b, b)],
                 depth,
                 z,
-                top=top,
-                g_top=phi[ik] * load.g[gi],
-                bottom=bottom,
+                top=spec.top,
+                g_top=phi[ik] * load.g[spec.g_index],
+                bottom=spec.bottom,
                 g_bottom=gb,
                 rtol=rtol,
             )
@@ -213,8 +201,8 @@ def _solve_reference(
     stats = {
         "method": "reference",
         "n_k": n_solved,
-        "eig": {f"{len(b)}x{len(b)} complex": n_solved for b, *_ in blocks},
-        "n_eig": n_solved * len(blocks),
+        "eig": {f"{s.pos.size}x{s.pos.size} complex": n_solved for s in specs},
+        "n_eig": n_solved * len(specs),
         "fallback": int(np.sum(methods == "schur")),
     }
     return WavenumberSolution(k, sig[0], sig[1], sig[2], res_bc, res_ode, methods, stats)
