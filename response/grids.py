@@ -44,7 +44,7 @@ from scipy.special import erfc
 from fixedpoints.linear import Transport
 
 from .loads import Load
-from .wavenumbers import WavenumberSolution, solve_wavenumbers
+from .wavenumbers import FOOTPRINT_CUT, WavenumberSolution, solve_wavenumbers
 
 __all__ = [
     "Band",
@@ -56,9 +56,6 @@ __all__ = [
 
 #: Grids are nested in ``k = 2 pi key / (L_unit 2^_FINEST)``; periods up to ``L_unit 2^_FINEST``.
 _FINEST = 40
-
-#: Footprint amplitudes below this are not solved (as in :mod:`response.wavenumbers`).
-_FOOTPRINT_CUT = 1e-17
 
 
 class GridWarning(RuntimeWarning):
@@ -84,7 +81,6 @@ class SpectrumCache:
         unit: float = 1.0,
         g_bottom: np.ndarray | None = None,
         rtol: float = 1e-8,
-        method: str = "batch",
         max_basis_condition: float | None = None,
         workers: int | None = None,
         progress: bool = False,
@@ -92,7 +88,7 @@ class SpectrumCache:
         self.T, self.load, self.depth = T, load, float(depth)
         self.z = np.asarray(z, dtype=float)
         self.unit = float(unit)
-        self.g_bottom, self.rtol, self.method = g_bottom, rtol, method
+        self.g_bottom, self.rtol = g_bottom, rtol
         self.max_basis_condition = max_basis_condition
         self.workers, self.progress = workers, progress
         self.row: dict[int, int] = {}
@@ -121,7 +117,6 @@ class SpectrumCache:
             self.depth,
             g_bottom=self.g_bottom,
             rtol=self.rtol,
-            method=self.method,
             max_basis_condition=self.max_basis_condition,
             workers=self.workers,
             progress=self.progress,
@@ -155,7 +150,7 @@ class SpectrumCache:
             for key, n in c.get("eig", {}).items():
                 stats["eig"][key] = stats["eig"].get(key, 0) + n
             stats["fallback"] += c.get("fallback", 0)
-            for name in ("method", "workers", "mirror_reused", "real_form"):
+            for name in ("workers", "mirror_reused", "real_form"):
                 if name in c:
                     stats[name] = c[name]
         stats["n_eig"] = int(sum(stats["eig"].values()))
@@ -414,7 +409,7 @@ def plan_depth_grids(
     if period0 is None:
         period0 = np.maximum.reduce([np.full(z.size, 8.0), np.full(z.size, 8.0 * w0), 4.0 * z])
     period0 = np.broadcast_to(np.asarray(period0, dtype=float), z.shape)
-    k_cut = np.sqrt(2.0 * np.log(1.0 / _FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
+    k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
     grids, dxs = [], []
     for zi, L0 in zip(z, period0, strict=True):
         a = int(np.ceil(np.log2(L0 / unit)))

@@ -264,28 +264,6 @@ def _block(T: Transport, k: float, sub: np.ndarray) -> np.ndarray:
     return T.matrix(k)[np.ix_(sub, sub)]
 
 
-def _derivatives(T: Transport) -> tuple[np.ndarray, np.ndarray]:
-    """``M1 = dM/dk`` and ``M2 = d^2M/dk^2 / 2`` at ``k = 0``.
-
-    With ``A = J - i k S`` and ``X = J_hh^-1`` the Schur complement expands as
-    ``A_hh^-1 = sum_n (i k)^n (X S_h)^n X``, so
-
-        M1 = C^-1 (-i S_a - i J_ah X S_h X J_ha),   M2 = C^-1 J_ah (X S_h)^2 X J_ha.
-    """
-    a, h = T.active, T.horizontal
-    cos = T.cos[a][:, None]
-    M1 = -1j * np.diag(T.sin[a]).astype(complex)
-    M2 = np.zeros_like(M1)
-    if h.size:
-        J = T.J
-        Jah, Jha = J[np.ix_(a, h)], J[np.ix_(h, a)]
-        XS = np.linalg.solve(J[np.ix_(h, h)], np.diag(T.sin[h]))
-        XJ = np.linalg.solve(J[np.ix_(h, h)], Jha)
-        M1 = M1 - 1j * Jah @ XS @ XJ
-        M2 = M2 + Jah @ XS @ XS @ XJ
-    return M1 / cos, M2 / cos
-
-
 def _null(A: np.ndarray, dim: int) -> np.ndarray:
     """Orthonormal basis of the ``dim`` smallest right singular vectors of ``A``."""
     _, _, Vh = np.linalg.svd(A)
@@ -612,8 +590,7 @@ def slow_modes(
     T = own.T
     ld = make_load(T, load, w0=0.0)
     sigma = _amplitudes(own, ld.g, ks)
-    M1, M2 = _derivatives(T)
-    M0 = T.matrix(0.0)
+    M0, M1, M2 = T.expansion()
     windows = tuple((int(fp.m[0]), int(fp.m[-1])) for fp in fps)
 
     modes = []

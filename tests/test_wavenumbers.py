@@ -1,8 +1,8 @@
 """The batched per-wavenumber solver against the reference loop, and the per-depth grids.
 
-The reference is ``solve_wavenumbers(..., method="reference")``: a Python loop
-calling ``solve_slab`` per ``k`` and sub-network. The batched path
-(:mod:`response.batch`) must reproduce it to ~1e-10 relative in the stress
+The reference is ``oracle.reference_wavenumbers``: a Python loop calling
+``solve_slab`` per ``k`` and sub-network. The stacked solver
+(:func:`response.wavenumbers.solve_wavenumbers`) must reproduce it to ~1e-10 relative in the stress
 amplitudes, route defective ``k`` (the ``k = 0`` Jordan block of the 6-fold
 ``a = 1`` point) through the Schur fallback, and use mirror shortcuts only
 where the operator is mirror-symmetric.
@@ -14,11 +14,11 @@ import warnings
 
 import numpy as np
 import pytest
+from oracle import reference_wavenumbers
 
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel
-from response.batch import OperatorStack, mirror_info, solve_batch
 from response.loads import make_load
 from response.slab import SlabWarning
 from response.wavenumbers import solve_wavenumbers
@@ -33,7 +33,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 def _both(fp, k, z, depth, *, level=None, w0=1.0, g_bottom=None, **kw):
     T = transport(fp)
     ld = make_load(T, "needle", w0=w0, level=level)
-    ref = solve_wavenumbers(T, ld, k, z, depth, g_bottom=g_bottom, method="reference")
+    ref = reference_wavenumbers(T, ld, k, z, depth, g_bottom=g_bottom)
     fast = solve_wavenumbers(T, ld, k, z, depth, g_bottom=g_bottom, **kw)
     return T, ref, fast
 
@@ -59,7 +59,7 @@ Z_RAGGED = np.array([0.0, 0.3, 1.0, 4.0, 17.0, 49.5, 50.0])
 def test_sixfold_a2_matches_reference_with_real_form(z):
     T, ref, fast = _both(fx.sixfold(2.0), K6, z, 50.0)
     _assert_agree(ref, fast)
-    info = mirror_info(T)
+    info = T.mirror
     assert info.symmetric and info.self_mirror == (True,)
     assert fast.stats["real_form"] == 1 and fast.stats["eig"] == {"4x4 real": K6.size}
     assert fast.stats["fallback"] == 0
@@ -80,7 +80,7 @@ def test_sixfold_a1_defective_k0_goes_through_schur():
 def test_nonsymmetric_sixfold_uses_no_mirror_shortcut(theta0):
     fp = fx.sixfold(2.0, theta0=theta0)
     T, ref, fast = _both(fp, K6, Z_RAGGED, 50.0)
-    assert not mirror_info(T).symmetric
+    assert not T.mirror.symmetric
     assert fast.stats["real_form"] == 0 and fast.stats["mirror_reused"] == 0
     assert fast.stats["eig"] == {"4x4 complex": K6.size}
     _assert_agree(ref, fast)
@@ -94,7 +94,7 @@ def test_eightfold_j1_small_window_mirror_reuse_matches_reference():
     k = np.r_[0.0, 2 * np.pi / 256 * np.arange(1, 40), 3.0, 5.5]
     z = np.array([1.0, 5.0, 10.0, 20.0, 50.0])
     T, ref, fast = _both(fp, k, z, 60.0, level=0)
-    info = mirror_info(T)
+    info = T.mirror
     assert info.symmetric and info.source == (0, 0) and info.self_mirror == (False, False)
     assert fast.stats["mirror_reused"] == 1
     assert fast.stats["eig"] == {"52x52 complex": k.size}  # one half-size decomposition per k
@@ -149,7 +149,7 @@ def test_eightfold_antisymmetric_member_is_not_mirrored():
     fp = fx.anisotropic(2, 3, 10.0, symmetric=False, tol=1e-3)
     fp = fp.with_window(max(int(fp.m[0]), -8), int(fp.m[-1]))
     T = transport(fp)
-    assert not mirror_info(T).symmetric
+    assert not T.mirror.symmetric
     k = 2 * np.pi / 128 * np.arange(12)
     _, ref, fast = _both(fp, k, np.array([1.0, 5.0, 20.0]), 30.0, level=0)
     assert fast.stats["mirror_reused"] == 0
@@ -160,10 +160,9 @@ def test_operator_stack_equals_transport_matrix_and_rebuild():
     rng = np.random.default_rng(3)
     for fp in (fx.sixfold(2.0, theta0=0.3), fx.anisotropic(2, 1, 10.0, tol=1e-3)):
         T = transport(fp)
-        ops = OperatorStack(T)
         k = np.array([0.0, 0.01, 0.7, 4.0])
-        M = ops.matrices(k, np.arange(T.size))
-        W = ops.weights(k)
+        M = T.matrices(k, np.arange(T.size))
+        W = T.weights(k)
         w = np.stack([T.f * T.cos**2, T.f * T.sin * T.cos, T.f * T.sin**2])
         for i, kk in enumerate(k):
             np.testing.assert_allclose(M[i], T.matrix(kk), rtol=1e-14, atol=1e-15)
@@ -178,7 +177,7 @@ def test_bottom_values_and_exact_residuals():
     _, ref, fast = _both(fp, K6[:60], Z_RAGGED, 50.0, g_bottom=gb)
     _assert_agree(ref, fast)
     ld = make_load(T, "needle", w0=1.0)
-    exact = solve_batch(T, ld, K6[:60], Z_RAGGED, 50.0, g_bottom=gb, residuals="exact")
+    exact = solve_wavenumbers(T, ld, K6[:60], Z_RAGGED, 50.0, g_bottom=gb, residuals="exact")
     # Same definition as solve_slab: both at rounding level, bound above exact.
     assert exact.residual_ode.max() < 1e-13
     assert np.all(fast.residual_ode >= 0.999 * exact.residual_ode)
@@ -190,7 +189,7 @@ def test_skipped_footprint_and_residual_warning():
     ld = make_load(T, "needle", w0=4.0)  # footprint < 1e-17 beyond k ~ 2.2
     k = np.linspace(0.0, 4.0, 30)
     fast = solve_wavenumbers(T, ld, k, Z_RAGGED, 50.0)
-    ref = solve_wavenumbers(T, ld, k, Z_RAGGED, 50.0, method="reference")
+    ref = reference_wavenumbers(T, ld, k, Z_RAGGED, 50.0)
     np.testing.assert_array_equal(fast.methods, ref.methods)
     assert np.any(fast.methods == "skipped")
     assert np.all(fast.sigma_zz[fast.methods == "skipped"] == 0)
@@ -204,9 +203,8 @@ def test_skipped_footprint_and_residual_warning():
 def test_kernel_default_path_is_batched_and_matches_reference():
     fp = fx.sixfold(2.0)
     K = kernel(fp, 40.0, z=np.linspace(1.0, 40.0, 20), period=256.0, dx=0.5)
-    assert K.spectrum.stats["method"] == "batch"
     T = transport(fp)
-    ref = solve_wavenumbers(T, K.load, K.k, K.z, K.depth, method="reference")
+    ref = reference_wavenumbers(T, K.load, K.k, K.z, K.depth)
     assert _rel(K.spectrum.sigma_zz, ref.sigma_zz) < 1e-10
 
 
