@@ -21,20 +21,27 @@ Each depth's grid is refined adaptively against a tolerance ``tol``
   footprint times ``exp(Re lambda(k) z)``). ``J`` grows to the predicted need until the
   estimate is below ``tol / 4``, and is then trimmed to the smallest ``J``
   that keeps it there;
-* periodic images: ``max |sigma_zz|`` over the outer sixteenth of the period on
-  each side, relative to the peak (as :func:`response.kernel.kernel` does);
-  the period doubles until it is below ``tol / 2`` (the error at the edge is about
+* periodic images: :func:`images_estimate`, ``max |sigma_zz|`` over the outer
+  thirty-second of the period on each side, relative to the peak; the period
+  doubles until it is below ``tol / 2`` (the error at the edge is about
   ``sigma(L/2)``, which this bounds for tails that decrease away from the peaks).
 
 The remaining ``tol / 4`` is left to the window of strength levels, which
 this module does not choose (see ``benchmarks/kernels.py``).
 
-:func:`response.kernel.kernel` uses these grids when given ``tol``, and
-:func:`assemble` puts every depth's profile on one common x grid.
+A uniform grid (:class:`UniformGrid`) is the same machinery with one band of
+a given period for every depth: all wavenumbers up to the Nyquist one of the
+x-spacing, the period doubled (at most ``max_doublings`` times) while the same
+images estimate exceeds ``image_tol``. Both kinds start from the one period
+policy, :func:`starting_period`. :func:`plan_grids` is the entry point for
+either description; :func:`assemble` puts every depth's profile on one common
+x grid, by the one inverse FFT route (:func:`response.fft.irfft`, through
+:func:`centred_profiles`).
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -43,15 +50,25 @@ from scipy.special import erfc
 
 from fixedpoints.linear import Transport
 
+from .fft import irfft
 from .loads import Load
 from .wavenumbers import FOOTPRINT_CUT, WavenumberSolution, solve_wavenumbers
 
 __all__ = [
     "Band",
     "DepthGrid",
+    "Grid",
+    "GridWarning",
+    "PerDepthGrid",
     "SpectrumCache",
-    "plan_depth_grids",
+    "UniformGrid",
     "assemble",
+    "centred_profiles",
+    "images_estimate",
+    "plan_depth_grids",
+    "plan_grids",
+    "plan_uniform_grid",
+    "starting_period",
 ]
 
 #: Grids are nested in ``k = 2 pi key / (L_unit 2^_FINEST)``; periods up to ``L_unit 2^_FINEST``.
@@ -60,6 +77,141 @@ _FINEST = 40
 
 class GridWarning(RuntimeWarning):
     """A per-depth grid did not reach its tolerance within the allowed refinements."""
+
+
+def _positive_or_none(value, name: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} must be a number or None, got {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite length > 0, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class UniformGrid:
+    """One wavenumber grid for every depth: ``k_j = 2 pi j / L``, ``j = 0 .. n_x / 2``.
+
+    Attributes
+    ----------
+    period : float, optional
+        x-period ``L`` (units of ``lambda``). Default: :func:`starting_period`
+        of the deepest requested depth, ``factor max(1, |speed|) max(z, 2 w0, 2)``.
+    dx : float, optional
+        Largest x-spacing; ``n_x = L / dx`` is rounded up to a power of two.
+        Default ``min(w0, min z, 1) / 4`` (``w0 = 0``: ``min(min z, 1) / 4``).
+    image_tol : float
+        Periodic-images bound (:func:`images_estimate`, relative to the peak):
+        the period is doubled while the estimate exceeds it, and a
+        :class:`GridWarning` says when it still does.
+    max_doublings : int, optional
+        Most doublings of the period; default 3 when ``period`` is None and 0
+        when it is given (a given period is used as it is).
+    factor, speed : float
+        The default period's factor and the fastest peak speed ``|x / z|``
+        expected (peaks at ``x = c z`` need ``L > 2 |c| z``).
+    """
+
+    period: float | None = None
+    dx: float | None = None
+    image_tol: float = 1e-4
+    max_doublings: int | None = None
+    factor: float = 16.0
+    speed: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive_or_none(self.period, "period")
+        _positive_or_none(self.dx, "dx")
+        _positive_or_none(self.image_tol, "image_tol")
+        _positive_or_none(self.factor, "factor")
+        number = isinstance(self.speed, int | float | np.integer | np.floating)
+        if not (number and np.isfinite(self.speed)):
+            raise ValueError(f"speed must be a finite number, got {self.speed!r}")
+        m = self.max_doublings
+        if m is not None and (isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 0):
+            raise ValueError(f"max_doublings must be an integer >= 0 or None, got {m!r}")
+
+    @property
+    def doublings(self) -> int:
+        """Doublings allowed (``max_doublings`` with its default resolved)."""
+        if self.max_doublings is not None:
+            return int(self.max_doublings)
+        return 3 if self.period is None else 0
+
+
+@dataclass(frozen=True)
+class PerDepthGrid:
+    """One adaptively refined wavenumber grid per depth (see the module docstring).
+
+    Attributes
+    ----------
+    tol : float
+        Target error relative to each depth's peak, in ``(0, 1)``: ``tol / 4``
+        for the k-truncation, ``tol / 2`` for the periodic images.
+    dx : float, optional
+        x-spacing of the output profiles; default ``min(w0, z, 1) / 4`` per depth.
+    period : float, optional
+        Starting period of every depth's grid; default :func:`starting_period`
+        per depth with factor 4, ``max(8, 8 w0, 4 z)``.
+    """
+
+    tol: float
+    dx: float | None = None
+    period: float | None = None
+
+    def __post_init__(self) -> None:
+        tol = self.tol
+        if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
+            raise TypeError(f"tol must be a number, got {tol!r}")
+        if not 0 < float(tol) < 1:
+            raise ValueError(f"tol must be a relative error in (0, 1), got {tol!r}")
+        _positive_or_none(self.dx, "dx")
+        _positive_or_none(self.period, "period")
+
+
+#: A grid description: what :func:`plan_grids` and :func:`response.kernel.kernel` accept.
+Grid = UniformGrid | PerDepthGrid
+
+
+def starting_period(z, w0: float, factor: float, speed: float = 0.0) -> np.ndarray | float:
+    """The one period policy: ``L = factor max(1, |speed|) max(z, 2 w0, 2)``.
+
+    A kernel at depth ``z`` is spread over ``|x| ~ max(1, |c|) z`` (``c`` the
+    fastest peak speed), a footprint of width ``w0`` over a few ``w0``; the
+    factor leaves room for the tails. Uniform grids use ``factor = 16`` on the
+    deepest depth, per-depth grids ``factor = 4`` on every depth (their period
+    then doubles as the images estimate requires).
+    """
+    floor = max(2.0 * float(w0), 2.0)
+    return factor * max(1.0, abs(float(speed))) * np.maximum(np.asarray(z, dtype=float), floor)
+
+
+def centred_profiles(spectrum: np.ndarray, period: float, n_x: int) -> np.ndarray:
+    """``sigma(x_i)``, ``x_i = (i - n_x/2) L / n_x``, from ``sigma_hat(k_j)``, ``j < n_k``, last axis.
+
+    ``sigma(x_i) = (1/L) sum_j c_j sigma_hat_j e^{i k_j x_i}`` (``c_j = 2`` except
+    at ``k = 0`` and the Nyquist wavenumber), by one inverse real FFT of length
+    ``n_x`` (even) along the last axis; the centring shift by ``n_x / 2`` points
+    is the factor ``e^{i pi j} = (-1)^j`` on the spectrum. Wavenumbers beyond
+    ``n_k`` are zero.
+    """
+    spectrum = np.asarray(spectrum)
+    n_k = spectrum.shape[-1]
+    full = np.zeros(spectrum.shape[:-1] + (n_x // 2 + 1,), dtype=complex)
+    sign = np.where(np.arange(min(n_k, n_x // 2 + 1)) % 2, -1.0, 1.0)
+    full[..., : sign.size] = spectrum[..., : sign.size] * sign
+    return irfft(full, n_x, axis=-1) * (n_x / period)
+
+
+def images_estimate(profile: np.ndarray) -> np.ndarray | float:
+    """The one periodic-images estimate: largest ``|p|`` over the outer thirty-second of
+    the period on each side (last axis; absolute, not relative)."""
+    p = np.abs(np.asarray(profile))
+    e = max(1, p.shape[-1] // 32)
+    out = np.maximum(p[..., :e].max(axis=-1), p[..., -e:].max(axis=-1))
+    return float(out) if out.ndim == 0 else out
 
 
 class SpectrumCache:
@@ -267,13 +419,6 @@ def _tail_estimate(mag: np.ndarray, window: float = 0.0) -> tuple[float, float, 
     return late * rho / (1.0 - rho), late, rho
 
 
-def _profile(spec: np.ndarray, period: float, n_x: int) -> np.ndarray:
-    """``sigma(x)`` on ``x = (i - n_x/2) period / n_x`` from ``sigma_hat(k_j)``, ``j < n_k``."""
-    full = np.zeros(n_x // 2 + 1, dtype=complex)
-    full[: spec.size] = spec
-    return np.fft.fftshift(np.fft.irfft(full, n_x)) * (n_x / period)
-
-
 def _k_check(s: np.ndarray, period: float, peak: float, budget: float, cut_index: int, footprint):
     """k-truncation check of the spectrum ``s`` (``j < n_k``) of one depth.
 
@@ -329,12 +474,13 @@ def _k_check(s: np.ndarray, period: float, peak: float, budget: float, cut_index
 
 
 def _embed(p: np.ndarray, n_x: int) -> np.ndarray:
-    """A centred profile of ``p.size <= n_x`` points placed in ``n_x`` points (zeros outside)."""
-    if p.size == n_x:
+    """Centred profiles of ``p.shape[-1] <= n_x`` points placed in ``n_x`` (zeros outside)."""
+    m = p.shape[-1]
+    if m == n_x:
         return p
-    out = np.zeros(n_x, dtype=p.dtype)
-    start = (n_x - p.size) // 2
-    out[start : start + p.size] = p
+    out = np.zeros(p.shape[:-1] + (n_x,), dtype=p.dtype)
+    start = (n_x - m) // 2
+    out[..., start : start + m] = p
     return out
 
 
@@ -344,21 +490,16 @@ def _n_x(period: float, dx: float) -> int:
 
 
 def _band_profiles(spectra: list[np.ndarray], g: DepthGrid, dx: float) -> list[np.ndarray]:
-    """Each band's profile (on its own period, common spacing) from its spectrum samples."""
+    """Each band's profiles (on its own period, common spacing) from its spectrum samples
+    (wavenumbers on the last axis)."""
     out = []
     for ell, (band, s) in enumerate(zip(g.bands, spectra, strict=True)):
         k = band.k()
         w = band.chi(k)
         if ell + 1 < len(g.bands):
             w = w - g.bands[ell + 1].chi(k)
-        out.append(_profile(s * w, band.period, _n_x(band.period, dx)))
+        out.append(centred_profiles(s * w, band.period, _n_x(band.period, dx)))
     return out
-
-
-def _edge(p: np.ndarray) -> float:
-    """Largest ``|p|`` over the outer sixteenth of the period (1/32 each side)."""
-    e = max(1, p.size // 32)
-    return float(max(np.abs(p[:e]).max(), np.abs(p[-e:]).max()))
 
 
 def plan_depth_grids(
@@ -388,7 +529,8 @@ def plan_depth_grids(
     dx : float, optional
         x-spacing of the output profiles; default ``min(w0, z, 1) / 4`` per depth.
     period0 : float or array, optional
-        Starting periods (rounded up to ``L_unit 2^a``); default ``max(8, 8 w0, 4 z)``.
+        Starting periods (rounded up to ``L_unit 2^a``); default
+        ``starting_period(z, w0, 4) = max(8, 8 w0, 4 z)``.
     max_period, max_rounds, max_k : optional
         Limits on a period, on refinement rounds and on the wavenumbers solved
         in total; a `GridWarning` says which depths stopped short of ``tol``.
@@ -407,7 +549,7 @@ def plan_depth_grids(
     budget_images = budget_last + budget_coarse
     unit = cache.unit
     if period0 is None:
-        period0 = np.maximum.reduce([np.full(z.size, 8.0), np.full(z.size, 8.0 * w0), 4.0 * z])
+        period0 = starting_period(z, w0, 4.0)
     period0 = np.broadcast_to(np.asarray(period0, dtype=float), z.shape)
     k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
     grids, dxs = [], []
@@ -450,7 +592,7 @@ def plan_depth_grids(
                 b0.n_k = n_next
                 continue
             b0.n_k = n_next
-            edges = [_edge(p) / peak if peak > 0 else np.inf for p in profiles]
+            edges = [images_estimate(p) / peak if peak > 0 else np.inf for p in profiles]
             g.images = float(sum(edges))
             spare = budget_coarse - sum(edges[:-1])
             if spare < 0:
@@ -518,9 +660,95 @@ def _choose_split(s, last: Band, profile: np.ndarray, peak: float, budget: float
             if cost >= best_cost:
                 continue
             w = last.chi(k) - 0.5 * erfc((k - cut) / width)
-            if _edge(_profile(s * w, last.period, n_x)) / peak <= budget:
+            if images_estimate(centred_profiles(s * w, last.period, n_x)) / peak <= budget:
                 best, best_cost = Band(L, last.exponent + 1, n, cut, width), cost
     return best
+
+
+def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid]:
+    """One band of period ``L = cache.unit`` (doubled as ``grid`` allows) for every depth.
+
+    Every wavenumber ``k_j = 2 pi j / L``, ``j = 0 .. n_x / 2``, is solved. The
+    period doubles (each doubling adds the odd multiples of the new ``dk``)
+    while the largest :func:`images_estimate` over the depths, relative to each
+    depth's peak, exceeds ``grid.image_tol``, at most ``grid.doublings`` times;
+    a :class:`GridWarning` says when the estimate still exceeds it.
+    """
+    z, w0 = cache.z, cache.load.w0
+    L = cache.unit
+    dx = grid.dx
+    if dx is None:
+        positive = z[z > 0]
+        shallow = positive.min() if positive.size else 1.0
+        dx = min(w0 if w0 > 0 else shallow, shallow, 1.0) / 4.0
+    if not dx < L:
+        raise ValueError(f"dx must lie in (0, period) = (0, {L:g}), got {dx}")
+    n_x = int(2 ** np.ceil(np.log2(L / dx)))
+    for attempt in range(grid.doublings + 1):
+        band = Band(L * 2.0**attempt, attempt, n_x // 2 + 1)
+        cache.ensure(band.keys())
+        zz = centred_profiles(cache.get(band.keys())[0].T, band.period, n_x)
+        images = images_estimate(zz) / np.abs(zz).max(axis=-1)
+        if np.max(images) <= grid.image_tol or attempt == grid.doublings:
+            break
+        n_x *= 2
+    if np.max(images) > grid.image_tol:
+        warnings.warn(
+            f"periodic images at {np.max(images):.2e} of the peak exceed image_tol = "
+            f"{grid.image_tol:.1e} (period {band.period:g}); pass a larger period",
+            GridWarning,
+            stacklevel=3,
+        )
+    return [
+        DepthGrid(
+            float(zi),
+            [band],
+            n_x,
+            k_tail=np.nan,
+            images=float(im),
+            converged=True,
+            dx=band.period / n_x,
+        )
+        for zi, im in zip(z, images, strict=True)
+    ]
+
+
+def plan_grids(
+    grid: Grid,
+    T: Transport,
+    load: Load,
+    z: np.ndarray,
+    depth: float,
+    **solver,
+) -> tuple[SpectrumCache, list[DepthGrid]]:
+    """The wavenumber grids of every depth for a grid description, solved.
+
+    Parameters
+    ----------
+    grid : UniformGrid or PerDepthGrid
+        What to build (see each class).
+    T, load, z, depth
+        The slab problem (see :class:`SpectrumCache`).
+    **solver
+        ``g_bottom``, ``rtol``, ``max_basis_condition``, ``workers``,
+        ``progress``, passed to :func:`response.wavenumbers.solve_wavenumbers`.
+
+    Returns
+    -------
+    (SpectrumCache, list of DepthGrid)
+        Every wavenumber solved, and each depth's bands and error estimates.
+    """
+    z = np.asarray(z, dtype=float)
+    if isinstance(grid, UniformGrid):
+        L = grid.period
+        if L is None:
+            L = float(starting_period(z.max(), load.w0, grid.factor, grid.speed))
+        cache = SpectrumCache(T, load, z, depth, unit=L, **solver)
+        return cache, plan_uniform_grid(cache, grid)
+    if isinstance(grid, PerDepthGrid):
+        cache = SpectrumCache(T, load, z, depth, **solver)
+        return cache, plan_depth_grids(cache, tol=float(grid.tol), dx=grid.dx, period0=grid.period)
+    raise TypeError(f"grid must be a UniformGrid or a PerDepthGrid, got {grid!r}")
 
 
 def assemble(
@@ -533,16 +761,20 @@ def assemble(
     band's period holds a power of two of common points. A band's profile is
     periodic with its own period; it is placed centred in the common grid and
     is zero outside its period (the grids keep ``sigma`` there below ``tol``).
-    ``scale`` divides the fields (the transmitted vertical force).
+    ``scale`` divides the fields (the transmitted vertical force). Depths with
+    the same bands are transformed together.
     """
     dx = min(min(g.period / g.n_x for g in grids), min(g.bands[0].period for g in grids) / 16)
     period = max(g.period for g in grids)
     n_x = int(round(period / dx))
     fields = np.zeros((3, len(grids), n_x))
+    groups: dict[tuple, list[int]] = {}
     for i, g in enumerate(grids):
-        spectra = [cache.get(b.keys())[:, :, i] for b in g.bands]
-        for c in range(3):
-            parts = _band_profiles([sp[c] for sp in spectra], g, dx)
-            fields[c, i] = sum(_embed(p, n_x) for p in parts) / scale
+        groups.setdefault(tuple((b.period, b.n_k, b.cut, b.width) for b in g.bands), []).append(i)
+    for members in groups.values():
+        g = grids[members[0]]
+        spectra = [np.moveaxis(cache.get(b.keys())[:, :, members], 1, 2) for b in g.bands]
+        parts = _band_profiles(spectra, g, dx)
+        fields[:, members] = sum(_embed(p, n_x) for p in parts) / scale
     x = (np.arange(n_x) - n_x // 2) * dx
     return x, fields, period

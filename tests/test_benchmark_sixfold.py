@@ -32,6 +32,7 @@ import pytest
 
 import fixedpoints as fx
 from response import kernel
+from response.grids import UniformGrid
 from response.peaks import track_peaks
 from response.spectrum import slow_modes
 
@@ -106,8 +107,13 @@ def test_isotropic_point_is_elliptic_with_one_peak():
     """
     assert slow_modes(fx.sixfold(1.0)).classification == "elliptic"
     depth = 2000.0
-    K = kernel(fx.sixfold(1.0), depth, z=np.geomspace(2.0, 200.0, 21), period=32768.0, dx=1.0)
-    assert K.errors["residual_bc"] < 1e-10 and K.errors["residual_ode"] < 1e-10
+    K = kernel(
+        fx.sixfold(1.0),
+        depth,
+        z=np.geomspace(2.0, 200.0, 21),
+        grid=UniformGrid(period=32768.0, dx=1.0),
+    )
+    assert K.errors.residual_bc < 1e-10 and K.errors.residual_ode < 1e-10
     near = np.abs(K.x) < depth / 4
     P = track_peaks(K.x[near], K.z, K.sigma_zz[:, near], width_method="hwhm", symmetric=True)
     assert np.all(P.n_peaks == 1)

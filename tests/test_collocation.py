@@ -8,8 +8,6 @@ for short slabs), exact polynomial differentiation, force balance at
 checked against it at depths the propagator cannot reach.
 """
 
-import time
-
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -17,6 +15,7 @@ from scipy.linalg import expm
 import fixedpoints as fx
 from fixedpoints.linear import Transport, transport
 from response.collocation import cheb, solve_collocation
+from response.grids import UniformGrid
 from response.slab import solve_slab
 
 SIXFOLD = {a: transport(fx.sixfold(a)) for a in (1.0, 2.0)}
@@ -156,14 +155,15 @@ def test_mesh_widens_from_both_ends():
     np.testing.assert_allclose(w[1:3] / w[:2], w[1] / w[0])  # one geometric ratio
 
 
-def test_sixfold_deep_slab_conserves_force_and_is_fast():
-    """At ``k = 0`` force balance makes ``sigma_zz`` constant in ``z`` (PHYSICS.md)."""
+def test_sixfold_deep_slab_conserves_force():
+    """At ``k = 0`` force balance makes ``sigma_zz`` constant in ``z`` (PHYSICS.md).
+
+    Its cost is measured by ``benchmarks/collocation.py``.
+    """
     T, depth = SIXFOLD[2.0], 200.0
     z, g = np.linspace(0, depth, 21), needle(T)
     for k in (0.0, 0.3, 1.0, 3.0):
-        start = time.process_time()
         sol = solve_collocation(T.matrix(k), depth, z, top=T.down, g_top=g, bottom=T.up)
-        assert time.process_time() - start < 1.0  # measured about 0.1 s
         assert sol.error < 1e-10
         if k == 0:
             szz = sigma_zz(T, k, sol.u)
@@ -222,16 +222,16 @@ def test_bad_input_names_the_parameter(name, value):
         solve_collocation(M, depth, z, **kw)
 
 
-@pytest.mark.filterwarnings("ignore::response.kernel.KernelWarning")
+@pytest.mark.filterwarnings("ignore::response.grids.GridWarning")
 @pytest.mark.parametrize(
     ("fp", "depth", "grid"),
     [
-        (fx.sixfold(2.0), 20.0, {"period": 40.0, "dx": 0.5}),
-        (fx.sixfold(1.0), 20.0, {"period": 40.0, "dx": 0.5}),
+        (fx.sixfold(2.0), 20.0, UniformGrid(period=40.0, dx=0.5)),
+        (fx.sixfold(1.0), 20.0, UniformGrid(period=40.0, dx=0.5)),
         (
             fx.anisotropic(2, 1, 10.0, tol=1e-4).with_window(-3, 2),
             8.0,
-            {"period": 24.0, "dx": 1.0},
+            UniformGrid(period=24.0, dx=1.0),
         ),
     ],
     ids=["6-fold a=2", "6-fold a=1", "8-fold j=1"],
@@ -246,7 +246,7 @@ def test_kernels_agree_after_inverse_fft(fp, depth, grid):
     from response.fft import irfft
 
     z = np.array([1.0, depth / 2, depth])
-    K = kernel(fp, depth, z=z, **grid)
+    K = kernel(fp, depth, z=z, grid=grid)
     T = transport(fp)
     ld = make_load(T, "needle", w0=1.0)
     n_x = K.x.size

@@ -11,11 +11,12 @@ from scipy.integrate import solve_bvp
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel, make_load, solve_slab
+from response.grids import UniformGrid
 from response.wavenumbers import solve_wavenumbers
 
 DEPTHS = np.array([1.0, 5.0, 10.0, 20.0, 40.0])
 #: A grid that holds the 6-fold a >= 1.5 kernels to depth 40 (images < 1e-4 of the peak).
-GRID = {"period": 320.0, "dx": 0.5}
+GRID = {"grid": UniformGrid(period=320.0, dx=0.5)}
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +34,7 @@ def test_sixfold_transmitted_fraction_and_force_balance(a: float) -> None:
     # integral sigma_zz dx = 1 at every depth (normalisation), and the raw
     # k = 0 amplitude is depth-independent to rounding (measured ~4e-14).
     np.testing.assert_allclose(K.sigma_zz.sum(axis=1) * dx, 1.0, rtol=1e-10)
-    assert K.errors["force_balance"] < 1e-10
+    assert K.errors.force_balance < 1e-10
 
 
 @pytest.mark.parametrize("a", [1.5, 2.0, 3.0])
@@ -82,24 +83,26 @@ def test_window_enlargement_changes_kernel_less_than_claimed() -> None:
     """
     base = fx.anisotropic(2, 1, 10.0, tol=1e-4)
     z = np.array([2.0, 10.0, 30.0])
-    kw = {"period": 240.0, "dx": 0.25}
+    kw = {"grid": UniformGrid(period=240.0, dx=0.25)}
     K1 = kernel(base.with_window(-14, 2), 30.0, z=z, **kw)
     K2 = kernel(base.with_window(-18, 2), 30.0, z=z, **kw)
     diff = np.abs(K1.sigma_zz - K2.sigma_zz).max() / np.abs(K2.sigma_zz).max()
     assert diff < 5e-4
-    assert K1.errors["force_balance"] < 1e-10 and K2.errors["force_balance"] < 1e-10
+    assert K1.errors.force_balance < 1e-10 and K2.errors.force_balance < 1e-10
 
 
 def test_period_doubling_changes_nothing_for_hyperbolic_kernel() -> None:
     fp = fx.sixfold(2.0)
     K1 = kernel(fp, 100.0, z=[10.0, 100.0])
-    K2 = kernel(fp, 100.0, z=[10.0, 100.0], period=2 * K1.period, dx=K1.x[1] - K1.x[0])
+    K2 = kernel(
+        fp, 100.0, z=[10.0, 100.0], grid=UniformGrid(period=2 * K1.period, dx=K1.x[1] - K1.x[0])
+    )
     # Interpolate the doubled-period kernel on the first grid (same spacing).
     offset = (K2.x.size - K1.x.size) // 2
     inner = K2.sigma_zz[:, offset : offset + K1.x.size]
     np.testing.assert_allclose(K2.x[offset : offset + K1.x.size], K1.x)
     assert np.abs(inner - K1.sigma_zz).max() < 1e-10 * np.abs(K1.sigma_zz).max()
-    assert K1.errors["periodic_images"] < 1e-10
+    assert K1.errors.periodic_images < 1e-10
 
 
 def _bvp_sigma_zz(fp: fx.FixedPoint, k: float, depth: float, z: np.ndarray) -> np.ndarray:
@@ -157,7 +160,7 @@ def test_per_k_solution_matches_solve_bvp(
 def test_deep_slab_no_overflow_and_agrees_with_half_depth() -> None:
     fp = fx.sixfold(2.0)
     z = np.array([1.0, 5.0, 20.0])
-    kw = {"period": 400.0, "dx": 0.25}
+    kw = {"grid": UniformGrid(period=400.0, dx=0.25)}
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         K1000 = kernel(fp, 1000.0, z=z, **kw)
@@ -193,12 +196,16 @@ def test_slab_solver_handles_each_k_at_depth_1000() -> None:
         ({"depth": 10.0, "w0": -1.0}, "w0"),
         ({"depth": 10.0, "load": "sideways"}, "load must be"),
         ({"depth": 10.0, "load": "tilted", "angle": 1.0}, "angle"),
-        ({"depth": 10.0, "period": -5.0}, "period"),
     ],
 )
 def test_bad_input_raises_value_error(kwargs: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         kernel(fx.sixfold(2.0), **kwargs)
+
+
+def test_bad_grid_period_raises_value_error() -> None:
+    with pytest.raises(ValueError, match="period"):
+        kernel(fx.sixfold(2.0), 10.0, grid=UniformGrid(period=-5.0))
 
 
 def test_load_on_upward_chains_is_refused(small_8fold: fx.FixedPoint) -> None:

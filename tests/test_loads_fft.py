@@ -13,6 +13,7 @@ import fixedpoints as fx
 import response.fft as rfft
 from fixedpoints.linear import transport
 from response import kernel, make_load
+from response.grids import UniformGrid
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +63,7 @@ def test_footprint_is_a_unit_area_gaussian() -> None:
     k = np.linspace(0, 3, 7)
     np.testing.assert_allclose(ld.footprint(k), np.exp(-0.5 * (1.5 * k) ** 2))
     # The response to a footprint is the point response times phi_hat(k).
-    kw = {"z": [0.0, 5.0], "period": 200.0, "dx": 0.25}
+    kw = {"z": [0.0, 5.0], "grid": UniformGrid(period=200.0, dx=0.25)}
     wide = kernel(fx.sixfold(2.0), 20.0, w0=1.5, **kw).spectrum
     point = kernel(fx.sixfold(2.0), 20.0, w0=0.0, **kw).spectrum
     solved = wide.methods != "skipped"
@@ -94,7 +95,7 @@ def test_irfft_along_the_last_axis_with_threads(threads: int) -> None:
 
 def test_kernel_profiles_are_the_centred_inverse_transform() -> None:
     # Kernel fields against numpy's irfft + fftshift of the same spectrum.
-    K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], period=200.0, dx=0.5)
+    K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], grid=UniformGrid(period=200.0, dx=0.5))
     scale = K.spectrum.sigma_zz[0].real.mean()
     n_x = K.x.size
     for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
@@ -106,7 +107,7 @@ def test_kernel_profiles_are_the_centred_inverse_transform() -> None:
 def test_kernel_plot_returns_labelled_axes() -> None:
     import matplotlib.pyplot as plt
 
-    K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], period=200.0, dx=0.5)
+    K = kernel(fx.sixfold(2.0), 20.0, z=[2.0, 10.0, 20.0], grid=UniformGrid(period=200.0, dx=0.5))
     fig, ax = plt.subplots()
     assert K.plot(ax=ax) is ax
     assert ax.get_xlabel() and ax.get_ylabel()

@@ -6,11 +6,12 @@ import numpy as np
 
 import fixedpoints as fx
 from response import kernel
+from response.grids import UniformGrid
 from response.plot import collapse
 
 
 def test_collapse_overlays_flamant_and_labels_axes() -> None:
-    K = kernel(fx.sixfold(2.0), 20.0, z=[5.0, 20.0], period=200.0, dx=0.5)
+    K = kernel(fx.sixfold(2.0), 20.0, z=[5.0, 20.0], grid=UniformGrid(period=200.0, dx=0.5))
     ax = collapse(K, depths=[5.0, 20.0], directions=[-(3**-0.5), 3**-0.5])
     lines = {line.get_label(): line for line in ax.lines}
     assert {"z = 5", "z = 20", "isotropic elasticity (Flamant)"} <= set(lines)

@@ -19,6 +19,7 @@ from oracle import reference_wavenumbers
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel
+from response.grids import PerDepthGrid, UniformGrid
 from response.loads import make_load
 from response.slab import SlabWarning
 from response.wavenumbers import solve_wavenumbers
@@ -202,7 +203,7 @@ def test_skipped_footprint_and_residual_warning():
 
 def test_kernel_default_path_is_batched_and_matches_reference():
     fp = fx.sixfold(2.0)
-    K = kernel(fp, 40.0, z=np.linspace(1.0, 40.0, 20), period=256.0, dx=0.5)
+    K = kernel(fp, 40.0, z=np.linspace(1.0, 40.0, 20), grid=UniformGrid(period=256.0, dx=0.5))
     T = transport(fp)
     ref = reference_wavenumbers(T, K.load, K.k, K.z, K.depth)
     assert _rel(K.spectrum.sigma_zz, ref.sigma_zz) < 1e-10
@@ -212,12 +213,12 @@ def test_per_depth_grids_meet_tolerance_against_a_fine_uniform_grid():
     fp = fx.sixfold(2.0)
     z = np.array([1.0, 10.0, 60.0])
     tol = 1e-6
-    G = kernel(fp, 80.0, z, tol=tol, dx=0.25)
+    G = kernel(fp, 80.0, z, grid=PerDepthGrid(tol, dx=0.25))
     L_ref, n_ref = 2048.0, 8192  # dx = 0.25: the common x points are reference points
-    ref = kernel(fp, 80.0, z=z, period=L_ref, dx=L_ref / n_ref)
+    ref = kernel(fp, 80.0, z=z, grid=UniformGrid(period=L_ref, dx=L_ref / n_ref))
     uniform_nk = int(max(g.k_max for g in G.grids) * max(g.period for g in G.grids) / (2 * np.pi))
     # Measured: 92 wavenumbers against 184 for one grid serving all three depths.
-    assert G.settings["n_k_solved"] < 0.6 * uniform_nk
+    assert G.settings.n_k_solved < 0.6 * uniform_nk
     assert G.x[1] - G.x[0] == 0.25 and G.sigma_zz.shape == (z.size, G.x.size)
     j = np.round((G.x + L_ref / 2) / (L_ref / n_ref)).astype(int)
     for i, g in enumerate(G.grids):
@@ -230,17 +231,17 @@ def test_per_depth_grids_meet_tolerance_against_a_fine_uniform_grid():
         k_i, s_i = G.depth_spectrum(i)
         assert k_i.size == g.n_k and np.allclose(np.diff(k_i[: g.bands[0].n_k]), k_i[1])
     assert abs(G.transmitted - ref.transmitted) < 1e-12
-    assert max(G.errors["k_tail"], G.errors["periodic_images"]) < tol
-    assert G.spectrum.stats["n_k"] == G.k.size == G.settings["n_k_solved"]
+    assert max(G.errors.k_tail, G.errors.periodic_images) < tol
+    assert G.spectrum.stats["n_k"] == G.k.size == G.settings.n_k_solved
 
 
 def test_per_depth_kernel_rejects_a_bad_tol():
     with pytest.raises(ValueError, match="tol"):
-        kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=2.0)
+        kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], grid=PerDepthGrid(tol=2.0))
 
 
 def test_per_depth_kernel_shows_its_progress_bar(capsys):
-    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=1e-3, progress=True)
+    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], grid=PerDepthGrid(1e-3), progress=True)
     assert "wavenumber chunks" in capsys.readouterr().err
-    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], tol=1e-3)
+    kernel(fx.sixfold(2.0), 10.0, [1.0, 5.0], grid=PerDepthGrid(1e-3))
     assert "wavenumber chunks" not in capsys.readouterr().err
