@@ -14,7 +14,7 @@ Cases (see the performance issue):
 2. 8-fold symmetric ``j = 1``, ``p = 10``, depth 250, needle at ``m = 0`` with
    footprint 1, depths 1, 5, 10, 20, 50, 100, 200 (and 14 depths), at
    tolerances 1e-4 and 1e-6, through :func:`response.kernel.kernel` with
-   ``tol=`` (one adaptively refined grid per depth) on a window chosen per
+   ``grid=PerDepthGrid(tol)`` (one adaptively refined grid per depth) on a window chosen per
    tolerance, slab residuals checked at ``rtol = tol``.
 3. 12-fold ``j = 1``, ``p = 10``, depths 1, 5, 10, 20, 50 (and 10 depths),
    tolerance 1e-4 (``rtol = tol``), on the window ``tol = 1e-4`` gives; its window does not
@@ -68,7 +68,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
-from response.grids import SpectrumCache, plan_depth_grids  # noqa: E402
+from response.grids import PerDepthGrid, SpectrumCache, UniformGrid, plan_depth_grids  # noqa: E402
 from response.loads import make_load  # noqa: E402
 from response.wavenumbers import solve_wavenumbers  # noqa: E402
 from response.workers import n_workers  # noqa: E402
@@ -317,9 +317,12 @@ def case1(args, rng):
     for nz in (200, 100):
         z = z_all[nz]
         t1, t, K = timed_both(
-            args, lambda w, z=z: kernel(fp, depth, z=z, period=L, dx=L / n_x, workers=w)
+            args,
+            lambda w, z=z: kernel(
+                fp, depth, z=z, grid=UniformGrid(period=L, dx=L / n_x), workers=w
+            ),
         )
-        ref = kernel(fp, depth, z=z, period=2 * L, dx=L / n_x / 2)
+        ref = kernel(fp, depth, z=z, grid=UniformGrid(period=2 * L, dx=L / n_x / 2))
         # Our x points are every second reference point inside |x| < L/2.
         sub = ref.sigma_zz[:, n_x : 3 * n_x : 2]
         err_in = np.abs(K.sigma_zz - sub).max(axis=1) / np.abs(ref.sigma_zz).max(axis=1)
@@ -352,7 +355,7 @@ def _reference(args, tag, fp_ref, depth, z_ref, ref_tol):
 
 def _per_depth_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref):
     fp = fp_base.with_window(*window)
-    kw = dict(w0=1.0, level=0, tol=tol, rtol=tol)
+    kw = dict(w0=1.0, level=0, grid=PerDepthGrid(tol), rtol=tol)
     t1, t, K = timed_both(args, lambda w: kernel(fp, depth, z, workers=w, **kw))
     T = transport(fp)
     where = [int(np.flatnonzero(z_ref == zi)[0]) for zi in z]

@@ -1,21 +1,12 @@
-"""Inverse real FFT along one axis, through pyFFTW with cached plans.
-
-Falls back to :func:`scipy.fft.irfft` when pyFFTW is not importable.
-"""
+"""The one inverse-FFT route: inverse real FFT along one axis, through pyFFTW with cached plans."""
 
 from __future__ import annotations
 
 import numpy as np
+import pyfftw
+import pyfftw.builders
 
-try:
-    import pyfftw
-    import pyfftw.builders
-except ImportError:  # pragma: no cover - exercised only without pyFFTW
-    pyfftw = None
-
-__all__ = ["irfft", "BACKEND"]
-
-BACKEND = "pyfftw" if pyfftw is not None else "scipy"
+__all__ = ["irfft"]
 
 #: FFTW plans keyed by (input shape, n, axis, threads); each plan owns aligned buffers.
 _PLANS: dict[tuple, object] = {}
@@ -34,7 +25,7 @@ def irfft(spectrum: np.ndarray, n: int, axis: int = 0, threads: int = 1) -> np.n
         Transform axis. The last axis of a C-contiguous array is the fast one
         (contiguous transforms; about 3x faster than axis 0 for 200 x 4097).
     threads : int
-        FFTW threads (pyFFTW only).
+        FFTW threads.
 
     Returns
     -------
@@ -42,10 +33,6 @@ def irfft(spectrum: np.ndarray, n: int, axis: int = 0, threads: int = 1) -> np.n
         Same normalisation as :func:`numpy.fft.irfft` (``1/n`` on the inverse).
     """
     spectrum = np.asarray(spectrum, dtype=complex)
-    if pyfftw is None:
-        import scipy.fft
-
-        return scipy.fft.irfft(spectrum, n=n, axis=axis, workers=threads)
     key = (spectrum.shape, n, axis % spectrum.ndim, threads)
     plan = _PLANS.get(key)
     if plan is None:
