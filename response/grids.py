@@ -189,13 +189,13 @@ def starting_period(z, w0: float, factor: float, speed: float = 0.0) -> np.ndarr
 
 
 def centred_profiles(spectrum: np.ndarray, period: float, n_x: int) -> np.ndarray:
-    """``sigma(x_i)``, ``x_i = (i - n_x/2) L / n_x``, from ``sigma_hat(k_j)``, ``j < n_k``, last axis.
+    """Centred ``sigma(x_i)``, ``x_i = (i - n_x/2) L / n_x``, from ``sigma_hat(k_j)``, ``j < n_k``.
 
     ``sigma(x_i) = (1/L) sum_j c_j sigma_hat_j e^{i k_j x_i}`` (``c_j = 2`` except
     at ``k = 0`` and the Nyquist wavenumber), by one inverse real FFT of length
     ``n_x`` (even) along the last axis; the centring shift by ``n_x / 2`` points
-    is the factor ``e^{i pi j} = (-1)^j`` on the spectrum. Wavenumbers beyond
-    ``n_k`` are zero.
+    is the factor ``e^{i pi j} = (-1)^j`` on the spectrum. Wavenumbers (on the
+    last axis) beyond ``n_k`` are zero.
     """
     spectrum = np.asarray(spectrum)
     n_k = spectrum.shape[-1]
