@@ -63,9 +63,9 @@ def _stress_level(T: Transport) -> int:
 
 
 def _traction(T: Transport, g: np.ndarray) -> np.ndarray:
-    flat = T.active[T.down]
-    w = T.f[flat] * T.cos[flat]
-    return np.array([np.sum(w * T.sin[flat] * g), np.sum(w * T.cos[flat] * g)])
+    """``(t_x, t_z) = sum_down f_m n_a cos(theta) g``: the stress weights ``(xz, zz)`` on ``g``."""
+    W = T.stress_weights[:, T.active[T.down]]
+    return np.array([W[1] @ g, W[0] @ g])
 
 
 def make_load(

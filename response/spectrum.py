@@ -503,7 +503,7 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
     list of (k, sigma) per sub-network
     """
     T = win.T
-    weight = T.f * T.cos**2
+    weight = T.stress_weights[0]
     g_full = np.zeros(T.size)
     g_full[T.down] = g
     is_down = T.cos[T.active] > 0
