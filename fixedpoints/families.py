@@ -19,6 +19,7 @@ import numpy as np
 
 from .fixedpoint import FixedPoint
 from .star import Star, fourfold_star, sixfold_star
+from .validate import real, tolerance
 from .window import LOG_DIVERGED, MAX_LEVELS, choose_window
 
 __all__ = ["sixfold", "isotropic", "anisotropic", "eigenvector", "zeta", "normal_form"]
@@ -30,21 +31,6 @@ _ZETA_EPS = 1e-12
 
 #: log of the largest float.
 _LOG_FLOAT_MAX = math.log(np.finfo(float).max)
-
-
-def _finite_real(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    if not math.isfinite(float(value)):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return float(value)
-
-
-def _check_tol(tol: float) -> float:
-    tol = _finite_real(tol, "tol")
-    if not 0 < tol < 1:
-        raise ValueError(f"tol must lie in (0, 1), got {tol}")
-    return tol
 
 
 def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
@@ -69,8 +55,8 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     ``cos(t + 60deg) + cos(t - 60deg) = cos t`` makes every fusion gain equal
     the splitting loss it pairs with, so ``F = 0`` term by term.
     """
-    a = _finite_real(a, "a")
-    theta0 = _finite_real(theta0, "theta0")
+    a = real(a, "a")
+    theta0 = real(theta0, "theta0")
     if a <= 0:
         raise ValueError(f"a must be > 0 (P_down = a), got {a}")
     star = sixfold_star()
@@ -134,10 +120,10 @@ def _log_power(z: float, m: np.ndarray) -> np.ndarray:
 
 def _fourfold(N: int, p: float, s: int, tol: float) -> tuple[Star, float, float]:
     star = fourfold_star(N, s)
-    p = _finite_real(p, "p")
+    p = real(p, "p")
     if p <= 1:
         raise ValueError(f"p must be > 1 (densities p^(-2^m) must decay at large m), got {p}")
-    return star, p, _check_tol(tol)
+    return star, p, tolerance(tol)
 
 
 def _density_issues(P: np.ndarray) -> list[str]:
@@ -300,8 +286,8 @@ def anisotropic(
         raise ValueError(
             f"j must satisfy 1 <= j <= 4N - 1 = {nd - 1} (j = 0 is isotropic()), got {j}"
         )
-    q0 = _finite_real(q0, "q0")
-    x0 = _finite_real(x0, "x0")
+    q0 = real(q0, "q0")
+    x0 = real(x0, "x0")
     if q0 <= 0:
         raise ValueError(f"q0 must be > 0 (q0 = 0 makes the stress diverge), got {q0}")
     if symmetric is not None and not isinstance(symmetric, bool):
@@ -318,7 +304,7 @@ def anisotropic(
             raise ValueError(f"phase mixes a pair only for 1 <= j < 2N = {nd // 2}, got j = {j}")
         phase_used = math.pi / 2
     elif phase is not None:
-        phase_used = _finite_real(phase, "phase")
+        phase_used = real(phase, "phase")
     else:
         phase_used = 0.0 if symmetric in (None, True) else math.pi / 2
     e = eigenvector(star, j, phase_used)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -12,6 +13,8 @@ import scipy.sparse as sp
 
 from .boltzmann import Closure, jacobian, rhs
 from .star import Star
+from .validate import tolerance
+from .window import choose_window
 
 __all__ = ["FixedPoint", "Stress"]
 
@@ -118,6 +121,27 @@ class FixedPoint:
             raise ValueError(f"need m_lo <= m_hi, got m_lo = {m_lo}, m_hi = {m_hi}")
         m = np.arange(int(m_lo), int(m_hi) + 1)
         return dataclasses.replace(self, m=m, P=self.density(m))
+
+    def windowed(self, tol: float) -> FixedPoint:
+        """The same fixed point on the window of levels that ``tol`` picks.
+
+        The window is chosen from the closed form as the constructors do
+        (:func:`fixedpoints.window.choose_window`): it keeps every level whose
+        stress ``f_m max_n P[n, m]`` is at least ``tol`` times the largest at
+        the weak end, and ``min(tol, 1e-6)`` at the strong end. Members with
+        a single level (6-fold) or no usable closed form (inadmissible ones)
+        are returned unchanged.
+
+        Raises
+        ------
+        TypeError, ValueError
+            If ``tol`` is not a number in ``(0, 1)``.
+        """
+        tol = tolerance(tol)
+        if self.star.level_shift == 0 or not self.admissible or self.log_density is None:
+            return self
+        m_lo, m_hi = choose_window(self.log_density, math.log(self.star.xi), tol)
+        return self.with_window(m_lo, m_hi)
 
     def _require_finite(self) -> None:
         if not np.all(np.isfinite(self.P)):

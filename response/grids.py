@@ -42,6 +42,7 @@ x grid, by the one inverse FFT route (:func:`response.fft.irfft`, through
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 
@@ -63,7 +64,9 @@ __all__ = [
     "SpectrumCache",
     "UniformGrid",
     "assemble",
+    "available_memory",
     "centred_profiles",
+    "check_memory",
     "images_estimate",
     "plan_depth_grids",
     "plan_grids",
@@ -186,6 +189,35 @@ def starting_period(z, w0: float, factor: float, speed: float = 0.0) -> np.ndarr
     """
     floor = max(2.0 * float(w0), 2.0)
     return factor * max(1.0, abs(float(speed))) * np.maximum(np.asarray(z, dtype=float), floor)
+
+
+def available_memory() -> int:
+    """Bytes of memory available to this process now (``MemAvailable`` on Linux)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES"))
+
+
+def check_memory(n_bytes: float, what: str, change: str) -> None:
+    """Refuse, before allocating, an array of ``n_bytes`` that would not fit in half the
+    available memory.
+
+    Raises
+    ------
+    ValueError
+        Naming what needs the memory (``what``) and the parameter to change (``change``).
+    """
+    limit = available_memory() / 2
+    if n_bytes > limit:
+        raise ValueError(
+            f"{what} needs {n_bytes / 2**30:.3g} GiB, more than half of the "
+            f"{2 * limit / 2**30:.3g} GiB available; {change}"
+        )
 
 
 def centred_profiles(spectrum: np.ndarray, period: float, n_x: int) -> np.ndarray:
@@ -561,6 +593,11 @@ def plan_depth_grids(
         if np.isfinite(k_cut):
             d = min(d, np.pi / k_cut)  # every band resolves its k-range on the common x grid
         dxs.append(d)
+        check_memory(
+            8.0 * L / d,
+            f"the profile at z = {zi:g} (x-spacing {d:.3g}, period {L:g})",
+            "pass shallower-but-not-tiny depths z, a larger grid dx or a smaller period",
+        )
         grids.append(DepthGrid(float(zi), [Band(L, a, max(n_k, 8))], _n_x(L, d)))
 
     def cover(L: float, k: float) -> int:
@@ -683,6 +720,11 @@ def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid
         dx = min(w0 if w0 > 0 else shallow, shallow, 1.0) / 4.0
     if not dx < L:
         raise ValueError(f"dx must lie in (0, period) = (0, {L:g}), got {dx}")
+    check_memory(
+        8.0 * (L / dx) * 2**grid.doublings * (z.size + 2),
+        f"a uniform grid of period {L:g} and x-spacing {dx:.3g} for {z.size} depths",
+        "pass a larger dx, a smaller period or fewer depths z (or use PerDepthGrid)",
+    )
     n_x = int(2 ** np.ceil(np.log2(L / dx)))
     for attempt in range(grid.doublings + 1):
         band = Band(L * 2.0**attempt, attempt, n_x // 2 + 1)
@@ -767,6 +809,12 @@ def assemble(
     dx = min(min(g.period / g.n_x for g in grids), min(g.bands[0].period for g in grids) / 16)
     period = max(g.period for g in grids)
     n_x = int(round(period / dx))
+    check_memory(
+        8.0 * 4 * len(grids) * n_x,
+        f"the kernel's {len(grids)} profiles on one x grid of {n_x} points "
+        f"(period {period:g}, spacing {dx:.3g})",
+        "pass fewer depths z, a smaller depth, or a larger grid dx",
+    )
     fields = np.zeros((3, len(grids), n_x))
     groups: dict[tuple, list[int]] = {}
     for i, g in enumerate(grids):

@@ -22,11 +22,14 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+import xarray as xr
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
+from fixedpoints.validate import tolerance
 
 from . import plot
 from .grids import DepthGrid, Grid, PerDepthGrid, UniformGrid, assemble, plan_grids
@@ -34,7 +37,10 @@ from .loads import Load, make_load
 from .wavenumbers import WavenumberSolution
 from .workers import n_workers
 
-__all__ = ["Kernel", "KernelErrors", "KernelSettings", "KernelWarning", "kernel"]
+__all__ = ["DEFAULT_TOL", "Kernel", "KernelErrors", "KernelSettings", "KernelWarning", "kernel"]
+
+#: Default accuracy of a kernel: ``sigma_zz`` to 1e-4 of each depth's peak.
+DEFAULT_TOL = 1e-4
 
 
 class KernelWarning(RuntimeWarning):
@@ -133,7 +139,7 @@ class KernelSettings:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Kernel:
     """Stress response of a slab to a top load, per unit transmitted vertical force.
 
@@ -187,6 +193,62 @@ class Kernel:
     spectrum: WavenumberSolution = field(repr=False)
     grids: list[DepthGrid] = field(repr=False)
 
+    def __repr__(self) -> str:
+        z = self.z
+        return (
+            f"<Kernel {self.fixed_point.label}: {self.load.kind} load (level "
+            f"{self.load.level}, w0 {self.load.w0:g}), depth {self.depth:g}, {z.size} depths "
+            f"{z.min():g}..{z.max():g}, {self.x.size} x points over period {self.period:g}, "
+            f"transmitted {self.transmitted:.6g}, largest error {self.errors.largest():.1e}>"
+        )
+
+    def to_xarray(self):
+        """The kernel as an :class:`xarray.Dataset`.
+
+        Coordinates ``x`` and ``z`` (units of ``lambda``); variables
+        ``sigma_zz``, ``sigma_xz``, ``sigma_xx`` (dims ``z, x``; per unit
+        transmitted vertical force, compression positive). The attributes hold
+        the fixed point, the load, ``transmitted``, every error estimate
+        (``error_<name>``) and the settings, as plain numbers and strings, so
+        the dataset saves to netCDF (``ds.to_netcdf(path)``) as it is.
+        """
+        attrs = {
+            "title": f"DFCN stress response kernel: {self.fixed_point.label}",
+            "fixed_point": self.fixed_point.label,
+            "family": self.fixed_point.family,
+            "window_m_lo": int(self.settings.window[0]),
+            "window_m_hi": int(self.settings.window[1]),
+            "load": self.load.kind,
+            "w0": float(self.load.w0),
+            "depth": float(self.depth),
+            "transmitted": float(self.transmitted),
+            "normalisation": "integral sigma_zz dx = 1 at every depth (compression positive)",
+            "grid": repr(self.settings.grid),
+            "period": float(self.settings.period),
+            "dx": float(self.settings.dx),
+            "n_k_solved": int(self.settings.n_k_solved),
+            "rtol": float(self.settings.rtol),
+        }
+        if self.load.level is not None:
+            attrs["load_level"] = int(self.load.level)
+        attrs.update({f"error_{k}": float(v) for k, v in self.errors.to_dict().items()})
+        units = {"units": "1/lambda (per unit transmitted vertical force)"}
+        return xr.Dataset(
+            {
+                name: (("z", "x"), getattr(self, name), dict(units, long_name=label))
+                for name, label in (
+                    ("sigma_zz", "vertical normal stress"),
+                    ("sigma_xz", "shear stress"),
+                    ("sigma_xx", "horizontal normal stress"),
+                )
+            },
+            coords={
+                "x": ("x", self.x, {"units": "lambda", "long_name": "horizontal position"}),
+                "z": ("z", self.z, {"units": "lambda", "long_name": "depth below the top"}),
+            },
+            attrs=attrs,
+        )
+
     def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised)."""
         want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
@@ -230,18 +292,41 @@ def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndar
     return depth, z
 
 
+def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
+    """The fixed point on the window the kernel uses (see :func:`kernel`'s ``window``)."""
+    if not isinstance(fixed_point, FixedPoint):
+        raise TypeError(f"fixed_point must be a FixedPoint, got {type(fixed_point).__name__}")
+    if window not in ("tol", "given"):
+        raise ValueError(f"window must be 'tol' or 'given', got {window!r}")
+    wanted = fixed_point.windowed(tol)
+    if window == "tol":
+        return wanted
+    have, want = fixed_point.m, wanted.m
+    if want[0] < have[0] or want[-1] > have[-1]:
+        warnings.warn(
+            f"{fixed_point.label}: its window m = {have[0]}..{have[-1]} is shorter than the "
+            f"m = {want[0]}..{want[-1]} that tol = {tol:g} asks for; the kernel uses it as "
+            "given (window='tol' re-windows it)",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return fixed_point
+
+
 def kernel(
     fixed_point: FixedPoint,
     depth: float,
     z: np.ndarray | None = None,
     load: str | np.ndarray = "needle",
     *,
+    tol: float = DEFAULT_TOL,
+    window: Literal["tol", "given"] = "tol",
+    grid: Grid | None = None,
     w0: float = 1.0,
     level: int | None = None,
     angle: float = 0.0,
     g_bottom: np.ndarray | None = None,
-    grid: Grid | None = None,
-    rtol: float = 1e-8,
+    rtol: float | None = None,
     progress: bool = False,
     workers: int | None = None,
 ) -> Kernel:
@@ -250,36 +335,48 @@ def kernel(
     Parameters
     ----------
     fixed_point : FixedPoint
-        An admissible fixed point (its window of levels is used as given).
+        An admissible fixed point.
     depth : float
         Slab thickness ``d > 0`` (units of ``lambda``).
     z : array_like, optional
         Depths in ``[0, d]`` at which to report; default 100 depths ``d/100 .. d``.
     load : {"needle", "tilted", "proportional"} or array_like
-        See :func:`response.loads.make_load`.
+        See :func:`response.loads.make_load`. The default needle injects a
+        unit vertical force into the two downward chains nearest the vertical
+        at the strength level ``level``.
+    tol : float
+        Target accuracy of ``sigma_zz``, relative to each depth's peak
+        (default ``1e-4``; docs/tolerances.rst). It sets the window of levels
+        (``window="tol"``), the default grids (``PerDepthGrid(tol)``) and the
+        default residual tolerance of the slab solves (``rtol = tol``).
+    window : {"tol", "given"}
+        ``"tol"`` (default): the fixed point is re-windowed from its closed form
+        at ``tol`` (:meth:`fixedpoints.FixedPoint.windowed`); ``"given"``: its
+        window is used as it is, with a :class:`KernelWarning` if it is shorter
+        than the one ``tol`` picks.
+    grid : UniformGrid or PerDepthGrid, optional
+        The wavenumber grids (:mod:`response.grids`). Default
+        ``PerDepthGrid(tol)``: one grid per depth, refined until its
+        k-truncation and periodic-images estimates are below ``tol``, all the
+        profiles put on one x grid (the largest period, the finest spacing;
+        each depth's profile is zero outside its own period). Shallow depths
+        need large ``k`` but a short period, deep ones a long period but small
+        ``k`` only, so this solves far fewer wavenumbers than one grid that
+        serves every depth. ``UniformGrid(...)`` gives one grid for all depths.
     w0 : float
         Gaussian footprint width (default 1; 0 is a point load, whose
         unsplit chains give spikes at shallow depth that no grid resolves).
     level : int, optional
-        Strength level of a needle/tilted load (default: most stress-carrying).
+        Strength level of a needle/tilted load (default: the most
+        stress-carrying level of the window; 0 is the unit force ``f0``).
     angle : float
         Tilt of a tilted load (radians from the vertical).
     g_bottom : array_like, optional
         Upward-chain values at the bottom (ordered as ``transport(fp).up``);
         default zero, a rigid bottom plate.
-    grid : UniformGrid or PerDepthGrid, optional
-        The wavenumber grids (:mod:`response.grids`). Default ``UniformGrid()``:
-        one grid for every depth, period ``16 max(z, 2 w0, 2)`` doubled (at most
-        3 times) until the periodic images are below ``1e-4`` of the peak.
-        ``PerDepthGrid(tol)`` refines one grid per depth until its
-        k-truncation and periodic-images estimates are below ``tol``, and puts
-        all the profiles on one x grid (the largest period, the finest
-        spacing; each depth's profile is zero outside its own period):
-        shallow depths need large ``k`` but a short period, deep ones a long
-        period but small ``k`` only, so this solves far fewer wavenumbers than
-        one grid that serves every depth.
-    rtol : float
-        Residual tolerance of the per-``k`` slab solutions (warns above it).
+    rtol : float, optional
+        Residual tolerance of the per-``k`` slab solutions (warns above it);
+        default ``tol``.
     progress : bool
         Show a progress bar over wavenumbers.
     workers : int, optional
@@ -290,7 +387,10 @@ def kernel(
     Kernel
     """
     depth, z = _validate_depths(depth, z)
-    grid = UniformGrid() if grid is None else grid
+    tol = tolerance(tol)
+    rtol = tol if rtol is None else tolerance(rtol, "rtol")
+    grid = PerDepthGrid(tol) if grid is None else grid
+    fixed_point = _window(fixed_point, tol, window)
     T = transport(fixed_point)
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
     if g_bottom is not None:

@@ -21,7 +21,7 @@ from fixedpoints.linear import Transport
 
 __all__ = ["Load", "make_load", "LOAD_KINDS"]
 
-LOAD_KINDS = ("needle", "tilted", "proportional")
+LOAD_KINDS = ("needle", "needle-f0", "tilted", "proportional")
 
 
 @dataclass(frozen=True)
@@ -82,9 +82,16 @@ def make_load(
     ----------
     T : Transport
         The transport operator of the fixed point.
-    load : {"needle", "tilted", "proportional"} or array_like
-        ``"needle"``: a vertical force, equal injection into the two downward
-        directions nearest the vertical (``n = 1`` and ``n = n_dirs``).
+    load : {"needle", "needle-f0", "tilted", "proportional"} or array_like
+        ``"needle"``: a vertical force, equal injection (``g = 1/2`` each) into
+        the two downward directions nearest the vertical (``n = 1`` and
+        ``n = n_dirs``) at the strength level ``level``, so the injected
+        vertical force is ``f_m cos^2(theta_1)``. By default ``level`` is the
+        level of the window whose chains carry most of the background stress
+        (``f_m sum_n Pbar[n, m]`` largest): the load then perturbs the chains
+        that carry the state's force, not ones it hardly has. ``"needle-f0"``:
+        the same needle at the level ``m = 0`` (chains of the unit strength
+        ``f0``), whatever ``level`` says.
         ``"tilted"``: the same two chains with weights ``(1 +- t)/2``,
         ``t = tan(angle) / tan(theta_1)``, so that the injected force points
         ``angle`` away from the vertical (towards ``+x`` for ``angle > 0``);
@@ -119,6 +126,8 @@ def make_load(
         if load == "proportional":
             g = fp.P.ravel()[down_flat].copy()
             return Load("proportional", g, w0, None, 0.0, _traction(T, g))
+        if load == "needle-f0":
+            level = 0
         if level is None:
             li = _stress_level(T)
         else:
@@ -129,6 +138,7 @@ def make_load(
             li = int(level - fp.m[0])
         weights = np.array([0.5, 0.5])
         angle = float(angle) if load == "tilted" else 0.0
+        load = "needle" if load == "needle-f0" else load
         if load == "tilted":
             theta1 = star.theta[0]
             if not (np.isfinite(angle) and abs(angle) <= theta1 + 1e-12):

@@ -112,6 +112,7 @@ def test_isotropic_point_is_elliptic_with_one_peak():
         depth,
         z=np.geomspace(2.0, 200.0, 21),
         grid=UniformGrid(period=32768.0, dx=1.0),
+        rtol=1e-8,
     )
     assert K.errors.residual_bc < 1e-10 and K.errors.residual_ode < 1e-10
     near = np.abs(K.x) < depth / 4

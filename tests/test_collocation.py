@@ -246,7 +246,7 @@ def test_kernels_agree_after_inverse_fft(fp, depth, grid):
     from response.fft import irfft
 
     z = np.array([1.0, depth / 2, depth])
-    K = kernel(fp, depth, z=z, grid=grid)
+    K = kernel(fp, depth, z=z, grid=grid, window="given", rtol=1e-8)
     T = transport(fp)
     ld = make_load(T, "needle", w0=1.0)
     n_x = K.x.size

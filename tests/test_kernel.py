@@ -83,7 +83,7 @@ def test_window_enlargement_changes_kernel_less_than_claimed() -> None:
     """
     base = fx.anisotropic(2, 1, 10.0, tol=1e-4)
     z = np.array([2.0, 10.0, 30.0])
-    kw = {"grid": UniformGrid(period=240.0, dx=0.25)}
+    kw = {"grid": UniformGrid(period=240.0, dx=0.25), "window": "given"}
     K1 = kernel(base.with_window(-14, 2), 30.0, z=z, **kw)
     K2 = kernel(base.with_window(-18, 2), 30.0, z=z, **kw)
     diff = np.abs(K1.sigma_zz - K2.sigma_zz).max() / np.abs(K2.sigma_zz).max()
@@ -93,7 +93,7 @@ def test_window_enlargement_changes_kernel_less_than_claimed() -> None:
 
 def test_period_doubling_changes_nothing_for_hyperbolic_kernel() -> None:
     fp = fx.sixfold(2.0)
-    K1 = kernel(fp, 100.0, z=[10.0, 100.0])
+    K1 = kernel(fp, 100.0, z=[10.0, 100.0], grid=UniformGrid())
     K2 = kernel(
         fp, 100.0, z=[10.0, 100.0], grid=UniformGrid(period=2 * K1.period, dx=K1.x[1] - K1.x[0])
     )
@@ -212,9 +212,9 @@ def test_load_on_upward_chains_is_refused(small_8fold: fx.FixedPoint) -> None:
     P = np.zeros_like(small_8fold.P)
     P[3, 5] = 1.0  # theta_4 = 157.5 deg points up
     with pytest.raises(ValueError, match="downward"):
-        kernel(small_8fold, 10.0, load=P)
+        kernel(small_8fold, 10.0, load=P, window="given")
     with pytest.raises(ValueError, match="level"):
-        kernel(small_8fold, 10.0, level=40)
+        kernel(small_8fold, 10.0, level=40, window="given")
 
 
 def test_inadmissible_fixed_point_is_refused() -> None:
