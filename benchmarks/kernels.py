@@ -405,8 +405,8 @@ def case3(args, rng):
     window = (int(base.m[0]), int(base.m[-1]))
     z5 = np.array([1.0, 5, 10, 20, 50])
     z10 = np.sort(np.r_[z5, 2.0, 3, 7, 15, 30])
-    # Window check first (PHYSICS.md): the normalised amplitudes at a few k
-    # against deeper windows.
+    # Window check first (docs/numerics.rst, "Known numerical facts"): the normalised
+    # amplitudes at a few k against deeper windows.
     k = np.array([0.0, 0.03, 0.3, 1.0])
     rows = []
     for lo in (window[0], -20, -30, -40):

@@ -136,6 +136,13 @@ class FixedPoint:
         ------
         TypeError, ValueError
             If ``tol`` is not a number in ``(0, 1)``.
+
+        Examples
+        --------
+        >>> import fixedpoints as fx
+        >>> fp = fx.anisotropic(2, 1, 10.0)  # constructor default tol = 1e-13
+        >>> [int(m) for m in fp.m[[0, -1]]], [int(m) for m in fp.windowed(1e-4).m[[0, -1]]]
+        ([-84, 4], [-24, 3])
         """
         tol = tolerance(tol)
         if self.star.level_shift == 0 or not self.admissible or self.log_density is None:

@@ -1,7 +1,7 @@
 """The operator stage: the linearised transport operator of a fixed point, with x-gradients.
 
 Perturbing ``P = Pbar + u`` with ``u ~ exp(i k x)`` turns
-``(sin th d/dx + cos th d/dz) P = F(P)`` into (docs/physics.md, "Linear response")::
+``(sin th d/dx + cos th d/dz) P = F(P)`` into (docs/physics.rst, "Linear response")::
 
     C du/dz = (J - i k S) u,      C = diag(cos th),  S = diag(sin th),
 

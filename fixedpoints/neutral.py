@@ -1,7 +1,7 @@
 """Neutral directions of a fixed point: the null space of ``J`` and the zero modes of ``A0``.
 
 At a homogeneous fixed point ``Pbar`` the linearised model at ``k = 0`` is
-``C du/dz = J u`` (PHYSICS.md, "Linear response"). Two counts describe its
+``C du/dz = J u`` (docs/physics.rst, "Linear response"). Two counts describe its
 neutral directions:
 
 * ``null_dim = dim ker J``: the homogeneous perturbations that are again

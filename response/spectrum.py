@@ -4,7 +4,7 @@ Perturbations ``u ~ exp(i k x + lambda z)`` of a fixed point obey
 ``M(k) v = lambda v`` (:mod:`fixedpoints.linear`). Force balance makes ``M(0)``
 singular; the eigenvalues that vanish at ``k = 0`` (as many as the zero
 eigenvalues of ``M(0)``, counted with algebraic multiplicity) are the *slow
-modes*. Because ``M(-k) = conj M(k)``, each slow branch behaves as
+modes*. Because ``M(-k) = conj M(k)``, each slow branch behaves as::
 
     lambda(k) = -i c k - D k^2 + O(k^3)      (hyperbolic: Re lambda ~ k^2)
     lambda(k) = -i c k - b |k| + O(k^2)      (elliptic:   Re lambda ~ |k|)

@@ -4,7 +4,7 @@ For each wavenumber ``k`` the problem ``du/dz = M(k) u``, ``u_down(0) = g
 phi_hat(k)``, ``u_up(d) = g_bottom phi_hat(k)`` is solved one independent
 sub-network at a time, and the stress amplitudes
 ``sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n,m](k, z)`` are formed (6-fold
-horizontal chains rebuilt first; docs/numerics.md, "The slab solver"). The
+horizontal chains rebuilt first; docs/numerics.rst, "The slab solver"). The
 operator comes from :mod:`fixedpoints.linear`: its stacks of ``M(k)``, its
 effective stress weights, its sub-networks (:class:`fixedpoints.linear.Block`)
 and its mirror map.

@@ -1,4 +1,4 @@
-"""The 6-fold benchmark (PHYSICS.md) measured on kernels and compared with the spectrum.
+"""The 6-fold benchmark (docs/numerics.rst) measured on kernels and compared with the spectrum.
 
 The slow-mode values themselves, ``c = +-1/sqrt3`` and
 ``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` for ``a`` in {1.2, 1.5, 2, 3, 5} to 1e-7

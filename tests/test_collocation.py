@@ -156,7 +156,7 @@ def test_mesh_widens_from_both_ends():
 
 
 def test_sixfold_deep_slab_conserves_force():
-    """At ``k = 0`` force balance makes ``sigma_zz`` constant in ``z`` (PHYSICS.md).
+    """At ``k = 0`` force balance makes ``sigma_zz`` constant in ``z`` (docs/physics.rst).
 
     Its cost is measured by ``benchmarks/collocation.py``.
     """

@@ -19,7 +19,7 @@ SQRT3 = np.sqrt(3.0)
 
 
 def d_sixfold(a: float) -> float:
-    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` (PHYSICS.md, 6-fold benchmark)."""
+    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` (docs/numerics.rst, the 6-fold closed forms)."""
     return 4 * a**2 / (SQRT3 * (a**4 - 1))
 
 
@@ -150,7 +150,7 @@ def test_needle_excites_the_symmetric_pair_equally():
     s = [m.sigma_zz for m in S]  # mirror images: k -> -k, so conjugates
     assert abs(s[0] - s[1].conjugate()) < 1e-12
     assert abs(s[0].imag) < 1e-5 * abs(s[0])
-    # All of the transmitted vertical force is carried by the slow pair (PHYSICS.md).
+    # All of the transmitted vertical force is carried by the slow pair (docs/numerics.rst).
     assert abs(S.transmitted / ((1 - a**-2) * S.injected_force) - 1) < 1e-9
 
 
