@@ -9,10 +9,15 @@ from .boltzmann import jacobian, rhs
 from .families import anisotropic, eigenvector, isotropic, normal_form, sixfold, zeta
 from .fixedpoint import FixedPoint, Stress
 from .forces import ContactForces, TailFit, contact_forces, peak_level, tail_exponent
+from .linear import Block, MirrorInfo, Transport, transport
 from .neutral import NeutralManifold, SubnetworkNeutral, neutral_manifold
 from .star import Star, fourfold_star, sixfold_star
 
 __all__ = [
+    "Block",
+    "MirrorInfo",
+    "Transport",
+    "transport",
     "ContactForces",
     "FixedPoint",
     "NeutralManifold",

@@ -11,6 +11,7 @@ from .grids import GridWarning, PerDepthGrid, UniformGrid
 from .kernel import Kernel, KernelErrors, KernelSettings, KernelWarning, kernel
 from .loads import Load, make_load
 from .slab import SlabSolution, SlabWarning, solve_slab
+from .spectrum import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from .wavenumbers import WavenumberSolution, solve_wavenumbers
 
 __all__ = [
@@ -23,10 +24,15 @@ __all__ = [
     "PerDepthGrid",
     "SlabSolution",
     "SlabWarning",
+    "SlowMode",
+    "SlowModeWarning",
+    "SlowModes",
     "UniformGrid",
     "WavenumberSolution",
     "kernel",
     "make_load",
     "solve_slab",
+    "slow_modes",
     "solve_wavenumbers",
+    "spectrum",
 ]

@@ -593,12 +593,18 @@ def plan_depth_grids(
         if np.isfinite(k_cut):
             d = min(d, np.pi / k_cut)  # every band resolves its k-range on the common x grid
         dxs.append(d)
-        check_memory(
-            8.0 * L / d,
-            f"the profile at z = {zi:g} (x-spacing {d:.3g}, period {L:g})",
-            "pass shallower-but-not-tiny depths z, a larger grid dx or a smaller period",
-        )
         grids.append(DepthGrid(float(zi), [Band(L, a, max(n_k, 8))], _n_x(L, d)))
+    # The profiles end on one x grid: at least the largest starting period at the finest
+    # spacing, for every depth and all three stresses.
+    L_max = max(g.period for g in grids)
+    n_common = L_max / min(dxs)
+    check_memory(
+        32.0 * z.size * n_common,
+        f"{z.size} profiles on one x grid of at least {n_common:.3g} points (x-spacing "
+        f"{min(dxs):.3g} at z = {z[int(np.argmin(dxs))]:g}, period {L_max:g})",
+        "pass fewer or shallower depths z, no tiny depth (dx = min(w0, z, 1)/4), or a larger "
+        "grid dx",
+    )
 
     def cover(L: float, k: float) -> int:
         return int(np.floor(k * L / (2 * np.pi))) + 1

@@ -64,11 +64,14 @@ as not converged.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from threadpoolctl import threadpool_limits
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
@@ -76,7 +79,7 @@ from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
 
 from .loads import make_load
 
-__all__ = ["SlowMode", "SlowModes", "slow_modes", "spectrum"]
+__all__ = ["MAX_SLOW_LEVELS", "SlowMode", "SlowModeWarning", "SlowModes", "slow_modes", "spectrum"]
 
 _EPS = np.finfo(float).eps
 
@@ -86,6 +89,16 @@ _RESOLVED = 10.0
 _ASYMPTOTIC = 0.1
 #: Fewest ladder points a branch needs for a trusted fit.
 _MIN_POINTS = 4
+
+#: Starting window of ``slow_modes(window="converge")``: the one this stress tolerance picks.
+_START_TOL = 1e-4
+
+#: Most levels of a reference window of ``slow_modes(window="converge")``.
+MAX_SLOW_LEVELS = 64
+
+
+class SlowModeWarning(RuntimeWarning):
+    """The slow modes did not converge in the window of strength levels."""
 
 
 @dataclass(frozen=True)
@@ -532,6 +545,7 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
 def slow_modes(
     fixed_point: FixedPoint,
     *,
+    window: Literal["converge", "given"] = "converge",
     load: str | np.ndarray = "needle",
     extend: int | Sequence[int] = 10,
     k_max: float = 1e-2,
@@ -539,21 +553,33 @@ def slow_modes(
     n_k: int = 14,
     rtol: float = 1e-3,
     rank_rtol: float = DEFAULT_RTOL,
+    max_levels: int = MAX_SLOW_LEVELS,
 ) -> SlowModes:
     """Every slow mode of a fixed point: ``c``, ``D`` or ``b``, kind, side and load amplitude.
 
     Parameters
     ----------
     fixed_point : FixedPoint
-        An admissible fixed point; its own window is the reference.
+        An admissible fixed point.
+    window : {"converge", "given"}, keyword-only
+        ``"converge"`` (default): the window is chosen by the convergence of
+        the slow modes themselves. It starts from the window that
+        ``tol = 1e-4`` picks from the closed form
+        (:meth:`fixedpoints.FixedPoint.windowed`) and is compared with the same
+        window extended by ``extend`` weak levels; while some mode differs
+        (kind, ``c``, ``D`` or ``b`` beyond ``rtol``) the extended window becomes
+        the reference and is extended again, up to ``max_levels`` levels, with a
+        :class:`SlowModeWarning` if the modes still do not agree. ``"given"``:
+        the fixed point's own window is the reference, compared with
+        ``fp.with_window(m_lo - e, m_hi)`` for each ``e`` of ``extend``.
+        The 6-fold model (single level) is trivially converged either way.
     load : str or ndarray, keyword-only
         Top load ``u_down(0) = g`` passed to :func:`response.loads.make_load`
         (point footprint): ``"needle"`` (default; equal injection, 1/2 each,
         into the directions ``1`` and ``n_dirs`` at the level carrying most
         stress ``f_m sum_n P[n, m]``) or a vector over ``Transport.down``.
     extend : int or sequence of int, keyword-only
-        The convergence windows ``fp.with_window(m_lo - e, m_hi)`` for each
-        ``e``; ignored by the 6-fold model (single level, trivially converged).
+        Weak levels added for the comparison (an int for ``window="converge"``).
     k_max, k_min, n_k : keyword-only
         Geometric ladder of ``n_k`` wavenumbers from ``k_max`` down to ``k_min``.
     rtol : float, keyword-only
@@ -562,22 +588,46 @@ def slow_modes(
     rank_rtol : float, keyword-only
         Rank tolerance of :func:`fixedpoints.neutral.neutral_manifold`, which
         counts the zero modes from the growth of ``dim ker M(0)^r``.
+    max_levels : int, keyword-only
+        Most levels of a reference window when ``window="converge"``.
 
     Returns
     -------
     SlowModes
+        On the reference window (``SlowModes.fixed_point``), with every window
+        compared in ``windows``.
 
     Raises
     ------
     ValueError
         For a non-admissible fixed point, a bad ladder, or slow eigenvalues
         not separated from the fast ones at ``k_min``.
+
+    Examples
+    --------
+    >>> import fixedpoints as fx
+    >>> from response import slow_modes
+    >>> S = slow_modes(fx.sixfold(2.0))
+    >>> S.classification, [round(m.c, 6) for m in S.top]
+    ('hyperbolic', [-0.57735, 0.57735])
     """
+    if window not in ("converge", "given"):
+        raise ValueError(f"window must be 'converge' or 'given', got {window!r}")
     if not (0 < k_min < k_max) or n_k < _MIN_POINTS:
         raise ValueError(
             f"need 0 < k_min < k_max and n_k >= {_MIN_POINTS}, got {k_min}, {k_max}, {n_k}"
         )
     ks = np.geomspace(k_max, k_min, int(n_k))
+    # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
+    # loaded machine) than a threaded BLAS.
+    with threadpool_limits(limits=1, user_api="blas"):
+        if window == "given" or not fixed_point.star.level_shift:
+            return _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
+        return _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+
+
+def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
+    """``slow_modes(window="given")``: the own window against each extension."""
     fps = [fixed_point]
     if fixed_point.star.level_shift:
         lo, hi = int(fixed_point.m[0]), int(fixed_point.m[-1])
@@ -585,7 +635,41 @@ def slow_modes(
             if int(e) < 1:
                 raise ValueError(f"window extensions must be >= 1 level, got {e}")
             fps.append(fixed_point.with_window(lo - int(e), hi))
-    wins = [_analyse(fp, ks, rank_rtol) for fp in fps]
+    return _modes([_analyse(fp, ks, rank_rtol) for fp in fps], ks, load, rtol)
+
+
+def _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels) -> SlowModes:
+    """``slow_modes(window="converge")``: extend the weak end until the modes agree."""
+    step = int(extend) if np.ndim(extend) == 0 else -1
+    if step < 1:
+        raise ValueError(f"window='converge' needs one extension step extend >= 1, got {extend}")
+    base = fixed_point.windowed(_START_TOL)
+    wins = [_analyse(base, ks, rank_rtol), _analyse(_extended(base, step), ks, rank_rtol)]
+    while True:
+        S = _modes(wins, ks, load, rtol)
+        if S.converged:
+            return S
+        nxt = _extended(wins[1].T.fixed_point, step)
+        if nxt.n_levels > max_levels:
+            warnings.warn(
+                f"{fixed_point.label}: slow modes still differ between the windows "
+                f"m_lo = {wins[0].T.fixed_point.m[0]} and {wins[1].T.fixed_point.m[0]} "
+                f"(rtol {rtol:g}); a larger window would exceed max_levels = {max_levels}",
+                SlowModeWarning,
+                stacklevel=3,
+            )
+            return S
+        wins = [wins[1], _analyse(nxt, ks, rank_rtol)]
+
+
+def _extended(fp: FixedPoint, step: int) -> FixedPoint:
+    return fp.with_window(int(fp.m[0]) - step, int(fp.m[-1]))
+
+
+def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
+    """The slow modes of the reference window ``wins[0]``, compared with ``wins[1:]``."""
+    fps = [w.T.fixed_point for w in wins]
+    fixed_point = fps[0]
     own = wins[0]
     T = own.T
     ld = make_load(T, load, w0=0.0)

@@ -31,7 +31,7 @@ def j1() -> fx.FixedPoint:
 
 @pytest.fixture(scope="module")
 def j1_modes(j1) -> SlowModes:
-    return slow_modes(j1, extend=5)
+    return slow_modes(j1, window="given", extend=5)
 
 
 @pytest.mark.parametrize("a", [1.2, 1.5, 2.0, 3.0, 5.0])
@@ -112,7 +112,7 @@ def test_convergence_flag_is_honest(j1, j1_modes):
     # confirmed by perturbation theory on each window separately.
     S = j1_modes
     assert S.windows == ((-15, 3), (-20, 3))
-    longer = slow_modes(j1.with_window(-20, 3), extend=())
+    longer = slow_modes(j1.with_window(-20, 3), window="given", extend=())
     for m in S:
         twin = min(longer, key=lambda x: abs(x.c - m.c))  # sub-network labels follow parity
         change = abs(twin.D_pt / m.D_pt - 1)
@@ -120,13 +120,13 @@ def test_convergence_flag_is_honest(j1, j1_modes):
         assert m.converged == (abs(m.D_windows[1] / m.D_windows[0] - 1) <= 1e-3)
         assert abs(m.D_windows[1] / twin.D - 1) < 1e-5
     assert S.converged
-    assert not any(m.converged for m in slow_modes(j1, extend=5, rtol=1e-6))
+    assert not any(m.converged for m in slow_modes(j1, window="given", extend=5, rtol=1e-6))
 
 
 def test_too_short_window_is_not_converged(j1):
     # At m_lo = -10 one zero eigenvalue per sub-network is lifted to ~4e-6, so no
     # ladder point is asymptotic: the fits are flagged unresolved and unconverged.
-    S = slow_modes(j1.with_window(-10, 3), extend=5)
+    S = slow_modes(j1.with_window(-10, 3), window="given", extend=5)
     assert S.zero_modes == (2, 2)
     assert not S.converged
     for m in S:
@@ -136,7 +136,7 @@ def test_too_short_window_is_not_converged(j1):
 
 def test_twelvefold_j1_D_keeps_moving():
     fp = fx.anisotropic(3, 1, 10, tol=1e-6).with_window(-15, 4)
-    S = slow_modes(fp, extend=5, n_k=10)
+    S = slow_modes(fp, window="given", extend=5, n_k=10)
     assert len(S) == 6 and S.classification == "hyperbolic"
     assert not S.converged
     for m in S:
