@@ -5,9 +5,12 @@ phi_hat(k)``, ``u_up(d) = g_bottom phi_hat(k)`` is solved one independent
 sub-network at a time, and the stress amplitudes
 ``sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n,m](k, z)`` are formed (6-fold
 horizontal chains rebuilt first; docs/numerics.md, "The slab solver"). The
-operator comes from :mod:`fixedpoints.linear`: its stacks of ``M(k)``, its
-effective stress weights, its sub-networks (:class:`fixedpoints.linear.Block`)
-and its mirror map.
+operator is anything with the members of :class:`SlabOperator`: its stacks of
+``M(k)``, its effective stress weights, its sub-networks
+(:class:`fixedpoints.linear.Block`) and its mirror map. A fixed point's
+:class:`fixedpoints.linear.Transport` is one, the elastic slab's
+:class:`response.elastic.ElasticOperator` another. ``depth = np.inf`` is a
+half-plane: bounded solutions, the top rows matched on the decaying modes.
 
 The same mode-matching solution as :func:`response.slab.solve_slab` is
 computed for a whole stack of ``k`` at once, because for the small matrices of
@@ -51,19 +54,20 @@ import warnings
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from scipy.linalg import lapack
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
-from fixedpoints.linear import Block, MirrorInfo, Transport
+from fixedpoints.linear import Block, MirrorInfo
 
 from .loads import Load
 from .slab import SlabWarning, solve_slab
 from .workers import n_workers
 
-__all__ = ["FOOTPRINT_CUT", "WavenumberSolution", "solve_wavenumbers"]
+__all__ = ["FOOTPRINT_CUT", "SlabOperator", "WavenumberSolution", "solve_wavenumbers"]
 
 _EPS = np.finfo(float).eps
 _TINY = np.finfo(float).tiny
@@ -73,6 +77,49 @@ FOOTPRINT_CUT = 1e-17
 
 #: Target size (complex entries) of one stacked (chunk, n, n) array.
 _CHUNK_ENTRIES = 1 << 20
+
+
+class SlabOperator(Protocol):
+    """What :func:`solve_wavenumbers` needs of an operator ``du/dz = M(k) u``.
+
+    :class:`fixedpoints.linear.Transport` (force chains) and
+    :class:`response.elastic.ElasticOperator` (plane elasticity) provide it.
+
+    Attributes
+    ----------
+    blocks : tuple of fixedpoints.linear.Block
+        Independent sub-networks: positions ``pos`` into ``u``, the local rows
+        ``top`` prescribed at ``z = 0`` (values ``load.g[g_index]``) and
+        ``bottom`` prescribed at ``z = d`` (values ``g_bottom[up_index]``;
+        unused for ``depth = inf``).
+    mirror : fixedpoints.linear.MirrorInfo
+        How the mirror maps the sub-networks (``MirrorInfo.none`` for none).
+    up : ndarray of int
+        The bottom-prescribed components (``g_bottom`` is ordered as these).
+    """
+
+    @property
+    def blocks(self) -> tuple[Block, ...]: ...
+
+    @property
+    def mirror(self) -> MirrorInfo: ...
+
+    @property
+    def up(self) -> np.ndarray: ...
+
+    def hh_solve(self, k) -> np.ndarray | None:
+        """Algebraic rows eliminated at every ``k`` (passed back as ``X``), or None."""
+        ...
+
+    def matrices(self, k, pos: np.ndarray | None = None, X: np.ndarray | None = None) -> np.ndarray:
+        """``M(k)[pos][:, pos]`` for every ``k`` (scalar or 1-D), shape (nk, n, n), complex."""
+        ...
+
+    def weights(self, k, X: np.ndarray | None = None) -> np.ndarray:
+        """Output weights ``w(k)``, shape (nk, r, n), ``r >= 3``: ``w(k) u`` is
+        ``(sigma_zz, sigma_xz, sigma_xx)`` followed by any further linear
+        functionals of ``u`` (returned in :attr:`WavenumberSolution.extra`)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -100,6 +147,9 @@ class WavenumberSolution:
         eigen-decompositions by size and kind), ``fallback`` (wavenumbers
         solved by :func:`response.slab.solve_slab`), ``workers``,
         ``mirror_reused``, ``real_form``.
+    extra : ndarray, shape (r - 3, nk, nz), complex, or None
+        The operator's output rows after the three stresses (e.g. the elastic
+        displacements); None when its weights have three rows.
     """
 
     k: np.ndarray
@@ -110,6 +160,7 @@ class WavenumberSolution:
     residual_ode: np.ndarray
     methods: np.ndarray
     stats: dict = field(default_factory=dict, compare=False)
+    extra: np.ndarray | None = None
 
 
 def _norm2_estimate(M: np.ndarray, iterations: int = 3) -> np.ndarray:
@@ -362,9 +413,12 @@ def _modal_solution(
 
     ``u(z) = sum_j V_j c_j exp(lambda_j (z - a_j))`` with ``a_j = d`` for
     ``Re lambda_j > 0`` and 0 otherwise (no exponential exceeds one), and
-    ``[V_top E(0); V_bottom E(d)] c = G``. Returns the stress amplitudes of the
-    modes, ``beta = (w_eff V) c`` with shape (nc, 3, n), so that
-    ``sigma(z) = sum_j beta_j exp(lambda_j (z - a_j))``, and the anchors ``a``.
+    ``[V_top E(0); V_bottom E(d)] c = G``; for ``d = inf`` the growing modes
+    get ``c_j = 0`` and only the top rows are matched
+    (:func:`_half_plane_coefficients`; ``G`` then holds the top values only).
+    Returns the output amplitudes of the modes, ``beta = (w_eff V) c`` with
+    shape (nc, r, n), so that ``sigma(z) = sum_j beta_j exp(lambda_j (z - a_j))``,
+    and the anchors ``a``.
 
     ODE residual: ``u' - M u = R y(z)`` with ``R = M V - V Lambda``.
     ``residuals="exact"`` evaluates ``||R y||_F / (||M||_2 ||u||_F)`` over all
@@ -379,26 +433,30 @@ def _modal_solution(
     Returns ``beta, anchor, res_bc, res_ode, bad, ||R||_F^2``.
     """
     n = V.shape[-1]
-    grow = lam.real > 0
-    with np.errstate(under="ignore", over="ignore"):
-        e = np.exp(np.where(grow, -lam, lam) * depth)
-    Et = np.where(grow, e, 1.0)
-    Eb = np.where(grow, 1.0, e)
-    Mm = np.concatenate(
-        [V[:, spec.top, :] * Et[:, None, :], V[:, spec.bottom, :] * Eb[:, None, :]], 1
-    )
-    Mf = _Factors(Mm, max_condition)
-    bad = Mf.bad.copy()
-    c = Mf.solve(G)
-    anchor = np.where(grow, depth, 0.0)
+    finite = np.isfinite(depth)
+    # ||M||_2 is estimated from below (largest column norm refined by power
+    # iteration), which can only make the reported residual larger.
+    scale = _norm2_estimate(M)
+    if finite:
+        grow = lam.real > 0
+        with np.errstate(under="ignore", over="ignore"):
+            e = np.exp(np.where(grow, -lam, lam) * depth)
+        Et = np.where(grow, e, 1.0)
+        Eb = np.where(grow, 1.0, e)
+        Mm = np.concatenate(
+            [V[:, spec.top, :] * Et[:, None, :], V[:, spec.bottom, :] * Eb[:, None, :]], 1
+        )
+        Mf = _Factors(Mm, max_condition)
+        bad = Mf.bad.copy()
+        c = Mf.solve(G)
+        anchor = np.where(grow, depth, 0.0)
+    else:
+        c, bad, anchor = _half_plane_coefficients(V, lam, scale, spec.top, G, z, max_condition)
     R = None
     if residuals == "exact" or r_sq is None or Vf.inv is not None:
         R = M @ V
         R -= V * lam[:, None, :]
         r_sq = _sq_norms(R)
-    # ||M||_2 is estimated from below (largest column norm refined by power
-    # iteration), which can only make the reported residual larger.
-    scale = _norm2_estimate(M)
     beta = (Wv @ V) * c[:, None, :]
     if residuals == "exact":
         out = _depth_sum(np.concatenate([V, R], axis=1) * c[:, None, :], lam, anchor, z)
@@ -422,17 +480,85 @@ def _modal_solution(
                 scale[sub] * np.sqrt(_sq_norms(out[:, :n])) + _TINY
             )
     # Boundary residual, as in solve_slab (identity boundary rows).
-    ends = V @ np.stack([c * Et, c * Eb], axis=2)
-    u0, ud = ends[:, :, 0], ends[:, :, 1]
-    p, q = spec.top.size, spec.bottom.size
-    r_bc = np.sqrt(
-        _sq_norms((u0[:, spec.top] - G[:, :p])[:, :, None])
-        + _sq_norms((ud[:, spec.bottom] - G[:, p:])[:, :, None])
-    )
-    norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None])) + np.sqrt(q * _sq_norms(ud[:, :, None]))
+    p = spec.top.size
+    if finite:
+        ends = V @ np.stack([c * Et, c * Eb], axis=2)
+        u0, ud = ends[:, :, 0], ends[:, :, 1]
+        q = spec.bottom.size
+        r_bc = np.sqrt(
+            _sq_norms((u0[:, spec.top] - G[:, :p])[:, :, None])
+            + _sq_norms((ud[:, spec.bottom] - G[:, p:])[:, :, None])
+        )
+        norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None])) + np.sqrt(q * _sq_norms(ud[:, :, None]))
+    else:
+        # Only the top rows; the kept modes are anchored at z = 0, where E = 1.
+        u0 = (V @ c[:, :, None])[:, :, 0]
+        r_bc = np.sqrt(_sq_norms((u0[:, spec.top] - G)[:, :, None]))
+        norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None]))
     res_bc = r_bc / (norm_bc + np.sqrt(_sq_norms(G[:, :, None])) + _TINY)
     bad |= ~np.isfinite(res_ode) | ~np.isfinite(res_bc) | ~np.all(np.isfinite(beta), axis=(1, 2))
     return beta, anchor, res_bc, res_ode, bad, r_sq
+
+
+def _deepest_evaluated(z: np.ndarray) -> float:
+    """The largest depth at which :func:`_depth_sum_into` evaluates exponentials.
+
+    ``max z``, or on a factorised uniform grid the last depth of the last
+    (padded) block, ``z_0 + (B m - 1) dz``.
+    """
+    blocks = _uniform_blocks(z)
+    if blocks is None:
+        return float(z.max()) if z.size else 0.0
+    dz, B, m = blocks
+    return float(z[0] + (B * m - 1) * dz)
+
+
+def _half_plane_coefficients(
+    V: np.ndarray,
+    lam: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    G: np.ndarray,
+    z: np.ndarray,
+    max_condition: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mode matching of a half-plane (``d = inf``, no bottom rows) for a stack.
+
+    A bounded ``u`` has no growing modes: as in :func:`response.slab.solve_slab`,
+    modes with ``Re lambda_j <= sqrt(eps) ||M||_2`` are kept (anchored at
+    ``z = 0``) and the others get ``c_j = 0``. The top rows on the kept modes,
+
+        V[top, kept] c_kept = G,
+
+    are the matching system: square where ``p = len(top)`` modes are kept;
+    elsewhere the wavenumber is marked bad (sent to ``solve_slab``, which
+    checks the count itself). The growing modes are anchored at the deepest
+    depth the depth sums evaluate (:func:`_deepest_evaluated`), so their
+    exponentials stay ``<= 1`` and meet their zero coefficients as ``0 * e``,
+    never ``0 * inf``.
+
+    Returns
+    -------
+    c : ndarray, shape (nc, n)
+        Mode coefficients (zero on the growing modes).
+    bad : ndarray of bool, shape (nc,)
+        Wrong count of kept modes or ``cond_2 > max_condition``.
+    anchor : ndarray, shape (nc, n)
+        ``a_j`` of ``exp(lambda_j (z - a_j))``.
+    """
+    nc, n = lam.shape
+    p = top.size
+    grow = lam.real > np.sqrt(_EPS) * scale[:, None]
+    bad = grow.sum(axis=1) != n - p
+    # The first p kept modes (all of them where the count is right).
+    kept = np.argsort(grow, axis=1, kind="stable")[:, :p]
+    Mf = _Factors(np.take_along_axis(V[:, top, :], kept[:, None, :], axis=2), max_condition)
+    bad |= Mf.bad
+    c = np.zeros((nc, n), dtype=complex)
+    np.put_along_axis(c, kept, Mf.solve(G), axis=1)
+    c[grow] = 0.0
+    anchor = np.where(grow, _deepest_evaluated(z), 0.0)
+    return c, bad, anchor
 
 
 def _sq_norms(a: np.ndarray) -> np.ndarray:
@@ -442,7 +568,7 @@ def _sq_norms(a: np.ndarray) -> np.ndarray:
 
 
 def solve_wavenumbers(
-    T: Transport,
+    T: SlabOperator,
     load: Load,
     k: np.ndarray,
     z: np.ndarray,
@@ -468,21 +594,31 @@ def solve_wavenumbers(
     matrix with two worker threads on the 2-core machine; about 30 ms with
     OpenBLAS's own two threads).
 
+    A half-plane, ``depth = np.inf``, has no bottom rows: the solution must
+    stay bounded, so the growing modes (``Re lambda > sqrt(eps) ||M||_2``) get
+    zero coefficients and the top rows alone determine the decaying ones,
+    ``V[top, decaying] c = g phi_hat(k)``. A wavenumber where the number of
+    decaying modes is not the number of top rows goes to
+    :func:`response.slab.solve_slab` (which raises if it finds the same).
+
     Parameters
     ----------
-    T : Transport
-        Operator of the fixed point (:func:`fixedpoints.linear.transport`).
+    T : SlabOperator
+        The operator: a fixed point's (:func:`fixedpoints.linear.transport`)
+        or an elastic slab's (:class:`response.elastic.ElasticOperator`).
     load : Load
-        Top load (its footprint multiplies every ``k``).
+        Top load (its footprint multiplies every ``k``); only ``load.g`` and
+        ``load.footprint`` are used.
     k : ndarray
         Wavenumbers.
     z : ndarray
         Depths in ``[0, depth]``.
     depth : float
-        Slab thickness ``d``.
+        Slab thickness ``d > 0``, or ``np.inf`` for a half-plane.
     g_bottom : ndarray, optional
         Values of the upward chains at ``z = d`` (ordered as ``T.up``), with the
-        same footprint; default zero (a rigid bottom plate).
+        same footprint; default zero (a rigid bottom plate). Must be None for
+        ``depth = np.inf``.
     rtol : float
         Residual tolerance: a :class:`response.slab.SlabWarning` reports the
         wavenumbers whose boundary or ODE residual exceeds it.
@@ -526,8 +662,15 @@ def solve_wavenumbers(
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
     depth = float(depth)
+    if not depth > 0:
+        raise ValueError(f"depth must be > 0 (finite, or np.inf for a half-plane), got {depth}")
+    finite = bool(np.isfinite(depth))
+    if not finite and g_bottom is not None:
+        raise ValueError("g_bottom must be None for depth=np.inf (a half-plane has no bottom)")
     nk, nz = k.size, z.size
-    sig = np.zeros((3, nk, nz), dtype=complex)
+    # Output rows: the three stresses and any further rows of the operator's weights.
+    n_out = T.weights(k[:1]).shape[1]
+    sig = np.zeros((n_out, nk, nz), dtype=complex)
     res_bc, res_ode = np.zeros(nk), np.zeros(nk)
     methods = np.full(nk, "skipped", dtype=object)
     phi = load.footprint(k)
@@ -589,13 +732,16 @@ def solve_wavenumbers(
                 # (rounding of the mirror image), so ||R_B|| <= ||R_A|| + sqrt(n) ||D||.
                 D = M - np.conj(M_a[:, p_][:, :, p_])
                 r_sq = (np.sqrt(r_sq_a) + np.sqrt(spec.pos.size * _sq_norms(D))) ** 2
-            G = np.concatenate(
-                [
-                    ph[:, None] * load.g[spec.g_index][None, :],
-                    ph[:, None] * gb[spec.up_index][None, :],
-                ],
-                axis=1,
-            ).astype(complex)
+            if finite:
+                G = np.concatenate(
+                    [
+                        ph[:, None] * load.g[spec.g_index][None, :],
+                        ph[:, None] * gb[spec.up_index][None, :],
+                    ],
+                    axis=1,
+                ).astype(complex)
+            else:
+                G = (ph[:, None] * load.g[spec.g_index][None, :]).astype(complex)
             Wv = Wall[:, :, spec.pos]
             beta, anchor, rb, ro, bad_m, r_sq = _modal_solution(
                 M, lam, V, Vf, depth, z, spec, G, Wv, max_condition, residuals, r_sq, rtol
@@ -656,11 +802,12 @@ def solve_wavenumbers(
             SlabWarning,
             stacklevel=2,
         )
-    return WavenumberSolution(k, *sig, res_bc, res_ode, methods, stats)
+    extra = sig[3:] if n_out > 3 else None
+    return WavenumberSolution(k, *sig[:3], res_bc, res_ode, methods, stats, extra)
 
 
 def _fallback_k(
-    T: Transport,
+    T: SlabOperator,
     load: Load,
     kk: float,
     ph: float,
@@ -678,9 +825,10 @@ def _fallback_k(
     """
     M = T.matrices(kk)[0]
     W = T.weights(kk)[0]
-    sig = np.zeros((3, z.size), dtype=complex)
+    sig = np.zeros((W.shape[0], z.size), dtype=complex)
     rb = ro = 0.0
     used = []
+    finite = np.isfinite(depth)
     for b, spec in enumerate(T.blocks):
         sol = solve_slab(
             M[np.ix_(spec.pos, spec.pos)],
@@ -688,8 +836,8 @@ def _fallback_k(
             z,
             top=spec.top,
             g_top=ph * load.g[spec.g_index],
-            bottom=spec.bottom,
-            g_bottom=ph * gb[spec.up_index],
+            bottom=spec.bottom if finite else None,
+            g_bottom=ph * gb[spec.up_index] if finite else None,
             rtol=rtol,
             method="schur" if b in schur else "auto",
         )
