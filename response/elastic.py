@@ -5,8 +5,11 @@ A slab ``0 <= z <= d`` (``x`` horizontal, ``z`` depth pointing down, top at
 stresses are computed exactly as the force-chain kernels are
 (:mod:`response.kernel`): Fourier transform in ``x``, one linear two-point
 problem ``du/dz = A(k) u`` per wavenumber solved by
-:func:`response.slab.solve_slab`, inverse real FFT. The result can be set beside
-a force-chain kernel on the same grid (same ``period`` and ``n_x``).
+:func:`response.wavenumbers.solve_wavenumbers` on the operator
+:class:`ElasticOperator` (in place of a fixed point's
+:class:`fixedpoints.linear.Transport`), inverse real FFT by
+:func:`response.fft.irfft`. The result can be set beside a force-chain kernel
+on the same grid (same ``period`` and ``n_x``).
 
 Conventions
 -----------
@@ -47,16 +50,22 @@ displacements scale with ``1/E``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
-from scipy.fft import irfft
 
-from .slab import solve_slab
+from fixedpoints.linear import Block, MirrorInfo
+
+from .fft import irfft
+from .loads import Load
+from .wavenumbers import solve_wavenumbers
+from .workers import n_workers
 
 __all__ = [
     "ElasticFourier",
     "ElasticKernel",
+    "ElasticOperator",
     "IsotropicElastic",
     "OrthotropicElastic",
     "characteristic_roots",
@@ -70,10 +79,16 @@ __all__ = [
 #: Prescribed: tractions ``(sigma_xz, sigma_zz)`` on top, ``(U_x, U_z)`` on a rigid bottom.
 _TOP = np.array([2, 3])
 _BOTTOM = np.array([0, 1])
-_G_TOP = np.array([0.0, 1.0])
-#: Rigid slab: above ``|k| d min Re p_j`` of this, the bottom changes the amplitudes by
-#: ``~ e^{-50}`` relative to ``F``, and the half-plane amplitudes are used.
-_BOTTOM_CUT = 50.0
+#: The unit vertical point force on the top: ``(sigma_xz, sigma_zz)(x, 0) = (0, 1) delta(x)``
+#: (``g`` over the top rows ``_TOP``, footprint ``phi_hat = 1``).
+_POINT_FORCE = Load(
+    kind="custom",
+    g=np.array([0.0, 1.0]),
+    w0=0.0,
+    level=None,
+    angle=0.0,
+    injected_force=np.array([0.0, 1.0]),
+)
 
 
 @dataclass(frozen=True)
@@ -258,29 +273,132 @@ def system_matrix(material: Material, k: float) -> np.ndarray:
     (``(a + b z) e^{-|k| z}``); at ``k = 0`` it is nilpotent for every material.
     ``A(-k) = conj A(k)`` makes the kernels real.
     """
-    m = _compliance(material)
-    ik = 1j * float(k)
+    return _system_matrices(_compliance(material), np.array([float(k)]))[0]
+
+
+def _system_matrices(m: OrthotropicElastic, k: np.ndarray) -> np.ndarray:
+    """:func:`system_matrix` for every ``k`` of a 1-D array, shape (nk, 4, 4)."""
+    ik = 1j * k
     r = m.s12 / m.s11
-    return np.array(
-        [
-            [0, -ik, -m.s66, 0],
-            [ik * r, 0, 0, -(m.s11 * m.s22 - m.s12**2) / m.s11],
-            [-(float(k) ** 2) / m.s11, 0, 0, ik * r],
-            [0, 0, -ik, 0],
-        ],
-        dtype=complex,
-    )
+    A = np.zeros((k.size, 4, 4), dtype=complex)
+    A[:, 0, 1] = -ik
+    A[:, 0, 2] = -m.s66
+    A[:, 1, 0] = ik * r
+    A[:, 1, 3] = -(m.s11 * m.s22 - m.s12**2) / m.s11
+    A[:, 2, 0] = -(k**2) / m.s11
+    A[:, 2, 3] = ik * r
+    A[:, 3, 2] = -ik
+    return A
 
 
-def _scaled_matrix(m: OrthotropicElastic, k: float) -> np.ndarray:
-    """``D^-1 A(k) D``, ``D = diag(c/|k|, c/|k|, 1, 1)``, ``c = sqrt(s11 s66)``: entries ~ ``|k|``.
+def _scaled_matrices(m: OrthotropicElastic, k: np.ndarray) -> np.ndarray:
+    """``D^-1 A(k) D`` for each ``k != 0``, ``D = diag(c/|k|, c/|k|, 1, 1)``, shape (nk, 4, 4).
 
-    In these variables ``A = |k| A_1``: the zero-cluster and growth tests of the
-    solver, relative to ``||A||``, see the same matrix at every ``k``.
+    In these variables (``U -> (|k|/c) U``) ``A = |k| A_1(sign k)``, entries
+    ``~ |k|``: the zero-cluster and growth tests of the solver, relative to
+    ``||A||``, see the same matrix at every ``k``; ``c = sqrt(s11 s66)``.
     """
     c = np.sqrt(m.s11 * m.s66)
-    d = np.array([c / abs(k), c / abs(k), 1.0, 1.0])
-    return system_matrix(m, k) * d[None, :] / d[:, None]
+    d = np.ones((k.size, 4))
+    d[:, :2] = (c / np.abs(k))[:, None]
+    return _system_matrices(m, k) * d[:, None, :] / d[:, :, None]
+
+
+class ElasticOperator:
+    r"""The elastic slab as an operator of :func:`response.wavenumbers.solve_wavenumbers`.
+
+    It has the members of :class:`response.wavenumbers.SlabOperator`: per
+    wavenumber ``k != 0`` the balanced system ``du/dz = A_s(k) u`` of the scaled
+    amplitudes ``u = ((|k|/c) U_x, (|k|/c) U_z, sigma_xz, sigma_zz)``,
+    ``A_s = D^-1 A(k) D`` (:func:`system_matrix`, ``D = diag(c/|k|, c/|k|, 1,
+    1)``, ``c = sqrt(s11 s66)``), one sub-network with the tractions
+    ``(sigma_xz, sigma_zz)`` prescribed on top and, for a rigid base, the
+    displacements ``(U_x, U_z)`` at ``z = d``. No mirror symmetry is used and
+    no algebraic rows are eliminated.
+
+    The outputs (:meth:`weights`) are the stresses and the displacements::
+
+        sigma_zz = u_4,  sigma_xz = u_3,
+        sigma_xx = -(i sign(k) c u_1 + s12 u_4) / s11   (= -(i k U_x + s12 sigma_zz) / s11),
+        U_x = (c/|k|) u_1,  U_z = (c/|k|) u_2.
+
+    ``k = 0`` is not an operator wavenumber (``A(0)`` is nilpotent and the
+    scaling singular); :func:`elastic_fourier` sets it in closed form.
+
+    Parameters
+    ----------
+    material : IsotropicElastic or OrthotropicElastic
+    bottom : {"rigid", "infinite"}
+        A rough rigid base at ``z = d`` (``U_x = U_z = 0``), or none (a
+        half-plane, ``depth = np.inf``).
+    """
+
+    def __init__(self, material: Material, bottom: Literal["rigid", "infinite"] = "rigid") -> None:
+        if bottom not in ("rigid", "infinite"):
+            raise ValueError(f"bottom must be 'rigid' or 'infinite', got {bottom!r}")
+        self.compliance = _compliance(material)
+        self.bottom = bottom
+
+    #: Order of ``A(k)``.
+    size = 4
+
+    @property
+    def up(self) -> np.ndarray:
+        """Bottom-prescribed components: ``(U_x, U_z)`` on a rigid base, none in a half-plane."""
+        return _BOTTOM.copy() if self.bottom == "rigid" else np.zeros(0, dtype=int)
+
+    @cached_property
+    def blocks(self) -> tuple[Block, ...]:
+        """One sub-network: top rows ``(sigma_xz, sigma_zz)``, bottom rows :attr:`up`."""
+        up = self.up
+        return (Block(np.arange(self.size), _TOP, up, np.arange(_TOP.size), np.arange(up.size)),)
+
+    @property
+    def mirror(self) -> MirrorInfo:
+        """No mirror map is used (:meth:`fixedpoints.linear.MirrorInfo.none`)."""
+        return MirrorInfo.none(1)
+
+    @staticmethod
+    def _wavenumbers(k) -> np.ndarray:
+        k = np.atleast_1d(np.asarray(k, dtype=float))
+        if k.ndim != 1 or not np.all(np.isfinite(k)) or np.any(k == 0):
+            raise ValueError(f"k must be finite, non-zero wavenumbers (scalar or 1-D), got {k}")
+        return k
+
+    def hh_solve(self, k) -> None:
+        """None: no algebraic rows are eliminated (``sigma_xx`` is an output, :meth:`weights`)."""
+        return None
+
+    def matrices(self, k, pos: np.ndarray | None = None, X: np.ndarray | None = None) -> np.ndarray:
+        """``A_s(k)[pos][:, pos]`` for every ``k``, shape (nk, n, n), complex.
+
+        Parameters
+        ----------
+        k : float or array_like
+            Finite, non-zero wavenumbers.
+        pos : ndarray of int, optional
+            Components (default all four).
+        X : None
+            Unused (:meth:`hh_solve` returns None).
+        """
+        A = _scaled_matrices(self.compliance, self._wavenumbers(k))
+        return A if pos is None else A[:, pos][:, :, pos]
+
+    def weights(self, k, X: np.ndarray | None = None) -> np.ndarray:
+        """Output weights for ``(sigma_zz, sigma_xz, sigma_xx, U_x, U_z)``, shape (nk, 5, 4).
+
+        Rows as in the class docstring; ``X`` is unused.
+        """
+        k = self._wavenumbers(k)
+        m = self.compliance
+        c = np.sqrt(m.s11 * m.s66)
+        w = np.zeros((k.size, 5, 4), dtype=complex)
+        w[:, 0, 3] = 1.0
+        w[:, 1, 2] = 1.0
+        w[:, 2, 0] = -1j * np.sign(k) * c / m.s11
+        w[:, 2, 3] = -m.s12 / m.s11
+        w[:, 3, 0] = w[:, 4, 1] = c / np.abs(k)
+        return w
 
 
 @dataclass(frozen=True)
@@ -341,23 +459,25 @@ def elastic_fourier(
     z: np.ndarray,
     *,
     bottom: Literal["rigid", "infinite"] | None = None,
+    workers: int | None = None,
 ) -> ElasticFourier:
     r"""Amplitudes ``u(k, z)`` of a unit point force on the free top of an elastic slab.
 
-    Per wavenumber ``k != 0``, :func:`response.slab.solve_slab` solves
-    ``du/dz = A(k) u`` (:func:`system_matrix`) with::
+    The wavenumbers ``|k|`` of all ``k != 0`` go through
+    :func:`response.wavenumbers.solve_wavenumbers` on :class:`ElasticOperator`,
+    which solves ``du/dz = A(k) u`` (:func:`system_matrix`) with::
 
         z = 0:  sigma_xz = 0,  sigma_zz = 1          (free surface, unit force)
         z = d:  U_x = U_z = 0                        (bottom="rigid", rough rigid base)
         or      u bounded as z -> inf                (bottom="infinite", depth=np.inf)
 
-    in the balanced variables ``U -> (|k|/c) U``, ``c = sqrt(s11 s66)``, for
-    which ``A = |k| A_1`` with ``A_1`` independent of ``|k|`` (up to
-    ``sign k``). Hence the half-plane amplitudes depend on ``|k| z`` only: they
-    come from one solve at ``|k| = 1`` on the depths ``|k| z``; negative ``k``
-    are complex conjugates. A rigid slab is solved at each ``|k|`` with
-    ``|k| d min Re p_j < 50``; above, the bottom alters the amplitudes by
-    ``O(e^{-50})`` and the half-plane amplitudes are used.
+    in the balanced variables ``U -> (|k|/c) U``, ``c = sqrt(s11 s66)``, where
+    ``A = |k| A_1`` with ``A_1`` independent of ``|k|`` (up to ``sign k``), by
+    DISORT-scaled mode matching: no exponential exceeds one, so a rigid slab
+    with ``|k| d >> 1`` needs no special case. An isotropic material (``A``
+    defective at every ``k``) takes the Schur path of
+    :func:`response.slab.solve_slab` at every ``k``. Negative ``k`` are the
+    complex conjugates of ``|k|`` (``A(-k) = conj A(k)``).
 
     ``k = 0`` (``A(0)`` nilpotent, displacements defined up to rigid motions)
     is set exactly: ``sigma_zz = 1`` (vertical force balance) and
@@ -382,6 +502,8 @@ def elastic_fourier(
         Depths in ``[0, depth]``.
     bottom : {"rigid", "infinite"}, optional
         Default: "rigid" for finite ``depth``, "infinite" for ``np.inf``.
+    workers : int, optional
+        Threads of the wavenumber solve (default: one per usable CPU, at most 8).
 
     Returns
     -------
@@ -392,33 +514,19 @@ def elastic_fourier(
     k = np.atleast_1d(np.asarray(k, dtype=float))
     if k.ndim != 1 or not np.all(np.isfinite(k)):
         raise ValueError("k must be a 1-D array of finite wavenumbers")
-    kk = np.abs(k)
-    nonzero = kk > 0
-    if bottom == "infinite":
-        half = nonzero
-    else:
-        p_min = float(characteristic_roots(m).imag.min())
-        half = kk * depth * p_min >= _BOTTOM_CUT
-    scaled = np.zeros((k.size, z.size, 4), dtype=complex)
-    res_bc = res_ode = 0.0
-    if np.any(half):
-        zeta = np.outer(kk[half], z).ravel()
-        sol = solve_slab(_scaled_matrix(m, 1.0), np.inf, zeta, top=_TOP, g_top=_G_TOP)
-        scaled[half] = sol.u.reshape(-1, z.size, 4)
-        res_bc, res_ode = sol.residual_bc, sol.residual_ode
-    for i in np.flatnonzero(nonzero & ~half):
-        sol = solve_slab(_scaled_matrix(m, kk[i]), depth, z, top=_TOP, g_top=_G_TOP, bottom=_BOTTOM)
-        scaled[i] = sol.u
-        res_bc, res_ode = max(res_bc, sol.residual_bc), max(res_ode, sol.residual_ode)
-    scaled[k < 0] = scaled[k < 0].conj()
+    nonzero = k != 0
+    sol = solve_wavenumbers(
+        ElasticOperator(m, bottom), _POINT_FORCE, np.abs(k[nonzero]), z, depth, workers=workers
+    )
+    u = np.zeros((k.size, z.size, 4), dtype=complex)
+    sigma_xx = np.zeros((k.size, z.size), dtype=complex)
+    u[nonzero, :, 0], u[nonzero, :, 1] = sol.extra
+    u[nonzero, :, 2], u[nonzero, :, 3] = sol.sigma_xz, sol.sigma_zz
+    sigma_xx[nonzero] = sol.sigma_xx
+    negative = k < 0
+    u[negative] = u[negative].conj()
+    sigma_xx[negative] = sigma_xx[negative].conj()
 
-    c = np.sqrt(m.s11 * m.s66)
-    back = np.zeros_like(kk)
-    back[nonzero] = c / kk[nonzero]
-    u = scaled.copy()
-    u[..., :2] *= back[:, None, None]
-    sign = np.sign(k)[:, None]
-    sigma_xx = -(1j * sign * c * scaled[..., 0] + m.s12 * scaled[..., 3]) / m.s11
     zero = ~nonzero
     u[zero, :, 2] = 0.0
     u[zero, :, 3] = 1.0
@@ -429,7 +537,9 @@ def elastic_fourier(
     else:
         u[zero, :, :2] = np.nan
         sigma_xx[zero] = np.sqrt(m.s22 / m.s11)
-    return ElasticFourier(k, z, u, sigma_xx, float(res_bc), float(res_ode))
+    res_bc = float(sol.residual_bc.max(initial=0.0))
+    res_ode = float(sol.residual_ode.max(initial=0.0))
+    return ElasticFourier(k, z, u, sigma_xx, res_bc, res_ode)
 
 
 @dataclass(frozen=True)
@@ -461,18 +571,22 @@ def elastic_kernel(
     period: float,
     n_x: int,
     bottom: Literal["rigid", "infinite"] | None = None,
+    workers: int | None = None,
 ) -> ElasticKernel:
     r"""Stress kernel of an elastic slab under a unit point force, by inverse FFT.
 
-    On the periodic grid ``x_j = (j - n_x // 2) h``, ``h = L / n_x``, with
-    ``k_m = 2 pi m / L`` (``m = 0 .. n_x // 2``)::
+    On the periodic grid ``x_j = (j - s) h``, ``s = n_x // 2``, ``h = L / n_x``,
+    with ``k_m = 2 pi m / L`` (``m = 0 .. n_x // 2``)::
 
-        sigma(x_j, z) = (1/L) sum_{|m| <= n_x/2} sigma_hat(k_m, z) e^{i k_m x_j},
+        sigma(x_j, z) = (1/L) sum_{|m| <= n_x/2} sigma_hat(k_m, z) e^{i k_m x_j}
+                      = (1/h) irfft_j(sigma_hat(k_m, z) e^{-2 pi i m s / n_x}),
 
-    the amplitudes coming from :func:`elastic_fourier` (grid as in
-    :func:`response.kernel.kernel`, so ``period`` and ``n_x`` of a force-chain
-    kernel give the same ``x``). By Poisson summation this is the response to a
-    row of forces spaced by ``L``, truncated at ``|k| <= pi / h``. Errors:
+    one inverse real FFT (:func:`response.fft.irfft`) along ``m``; the
+    centring factor is ``(-1)^m`` for even ``n_x``. The amplitudes come from
+    :func:`elastic_fourier` (grid as in :func:`response.kernel.kernel`, so
+    ``period`` and ``n_x`` of a force-chain kernel give the same ``x``). By
+    Poisson summation this is the response to a row of forces spaced by ``L``,
+    truncated at ``|k| <= pi / h``. Errors:
 
     * truncation: the amplitudes decay as ``e^{-|k| z min Re p_j}``; the error
       relative to the peak is about ``(K/2) e^{-K}``, ``K = pi z min Re p / h``
@@ -495,9 +609,12 @@ def elastic_kernel(
     period : float
         x-period ``L``.
     n_x : int
-        Number of x points (``>= 2``).
+        Number of x points (``>= 2``, even or odd).
     bottom : {"rigid", "infinite"}, optional
         See :func:`elastic_fourier`.
+    workers : int, optional
+        Threads of the wavenumber solve and the FFT (default: one per usable
+        CPU, at most 8).
 
     Returns
     -------
@@ -509,13 +626,17 @@ def elastic_kernel(
     if int(n_x) != n_x or n_x < 2:
         raise ValueError(f"n_x must be an integer >= 2, got {n_x}")
     n_x = int(n_x)
+    threads = n_workers(workers)
     h = period / n_x
-    k = 2.0 * np.pi / period * np.arange(n_x // 2 + 1)
-    f = elastic_fourier(material, k, depth, z, bottom=bottom)
-    zz, xz, xx = (
-        np.fft.fftshift(irfft(s, n_x, axis=0), axes=0).T / h
-        for s in (f.u[..., 3], f.u[..., 2], f.sigma_xx)
-    )
+    m = np.arange(n_x // 2 + 1)
+    k = 2.0 * np.pi / period * m
+    f = elastic_fourier(material, k, depth, z, bottom=bottom, workers=threads)
+    if n_x % 2 == 0:
+        centre = np.where(m % 2, -1.0, 1.0)
+    else:
+        centre = np.exp(-2j * np.pi * ((m * (n_x // 2)) % n_x) / n_x)
+    spectrum = np.stack([f.u[..., 3], f.u[..., 2], f.sigma_xx]).transpose(0, 2, 1)
+    zz, xz, xx = irfft(spectrum * (centre / h), n_x, axis=-1, threads=threads)
     return ElasticKernel((np.arange(n_x) - n_x // 2) * h, f.z, zz, xz, xx)
 
 
