@@ -1,4 +1,8 @@
-"""Plane elasticity through the slab engine: closed forms, deep-slab limits, k = 0, bad input."""
+"""Plane elasticity through the slab engine: closed forms, deep-slab limits, k = 0, bad input.
+
+Also: the elastic slab goes through the force chains' wavenumber solve and FFT, and the
+half-plane path of that solve.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+import fixedpoints as fx
+from fixedpoints.linear import transport
 from response.elastic import (
     ElasticKernel,
+    ElasticOperator,
     IsotropicElastic,
     OrthotropicElastic,
     characteristic_roots,
@@ -17,6 +24,9 @@ from response.elastic import (
     half_plane_kernel,
     system_matrix,
 )
+from response.loads import make_load
+from response.slab import solve_slab
+from response.wavenumbers import solve_wavenumbers
 
 ISO = IsotropicElastic(0.3)
 #: Mildly anisotropic, 2 s12 + s66 > 2 sqrt(s11 s22): mu = i beta_1, i beta_2.
@@ -320,3 +330,108 @@ def test_bad_input_names_the_parameter(make, name):
 def test_material_type_is_checked():
     with pytest.raises(TypeError, match="material"):
         system_matrix("steel", 1.0)
+
+
+# --- one pipeline: the wavenumber solve and the FFT of the force chains ------------------
+
+
+def test_elastic_fourier_goes_through_solve_wavenumbers(monkeypatch):
+    """Every k != 0 (as |k|) is solved by solve_wavenumbers on an ElasticOperator."""
+    import response.elastic as el
+
+    calls = []
+
+    def spy(T, load, k, z, depth, **kw):
+        calls.append((T, np.array(k), depth))
+        return solve_wavenumbers(T, load, k, z, depth, **kw)
+
+    monkeypatch.setattr(el, "solve_wavenumbers", spy)
+    k = np.array([-2.0, 0.0, 0.5, 3.0])
+    for depth in (2.0, np.inf):
+        el.elastic_fourier(MILD, k, depth, np.array([0.0, 1.0]))
+    assert [type(T) for T, _, _ in calls] == [ElasticOperator, ElasticOperator]
+    assert [T.bottom for T, _, _ in calls] == ["rigid", "infinite"]
+    for _, kk, _ in calls:
+        np.testing.assert_array_equal(kk, [2.0, 0.5, 3.0])
+
+
+@pytest.mark.parametrize("material", [MILD, STRONG, ISO])
+def test_elastic_operator_members(material):
+    op = ElasticOperator(material)
+    m = material.compliance if isinstance(material, IsotropicElastic) else material
+    k = np.array([-1.5, 0.2, 3.0])
+    M = op.matrices(k)
+    assert M.shape == (3, 4, 4) and op.hh_solve(k) is None and op.size == 4
+    c = np.sqrt(m.s11 * m.s66)
+    for i, kk in enumerate(k):  # D^-1 A D with D = diag(c/|k|, c/|k|, 1, 1)
+        d = np.array([c / abs(kk), c / abs(kk), 1.0, 1.0])
+        np.testing.assert_allclose(M[i], system_matrix(material, kk) * d / d[:, None], rtol=1e-15)
+    np.testing.assert_array_equal(op.matrices(k, np.array([2, 3])), M[:, 2:, 2:])
+    # weights: stresses and displacements of the scaled u, for a random physical u
+    rng = np.random.default_rng(1)
+    U = rng.normal(size=(3, 4)) + 1j * rng.normal(size=(3, 4))
+    scaled = U.copy()
+    scaled[:, :2] *= (np.abs(k) / c)[:, None]
+    out = (op.weights(k) @ scaled[:, :, None])[..., 0]
+    sxx = -(1j * k * U[:, 0] + m.s12 * U[:, 3]) / m.s11
+    np.testing.assert_allclose(out, np.stack([U[:, 3], U[:, 2], sxx, U[:, 0], U[:, 1]], 1))
+    (block,) = op.blocks
+    np.testing.assert_array_equal(block.top, [2, 3])
+    np.testing.assert_array_equal(block.bottom, op.up)
+    np.testing.assert_array_equal(op.up, [0, 1])
+    assert ElasticOperator(material, "infinite").up.size == 0
+    assert ElasticOperator(material, "infinite").blocks[0].bottom.size == 0
+    with pytest.raises(ValueError, match="k"):
+        op.matrices(np.array([0.0, 1.0]))
+    with pytest.raises(ValueError, match="bottom"):
+        ElasticOperator(material, "soft")
+
+
+@pytest.mark.parametrize("n_x", [64, 63])
+def test_kernel_fft_centring_matches_the_direct_sum(n_x):
+    """irfft with the centring phase = (1/L) sum_m sigma_hat e^{i k_m x_j}, even and odd n_x.
+
+    Measured: 9e-16 of the sigma_zz peak (imaginary part of the direct sum: 6e-17).
+    """
+    z, L = np.array([0.4, 1.5]), 12.0
+    K = elastic_kernel(STRONG, 3.0, z, period=L, n_x=n_x)
+    m = np.arange(-(n_x // 2), n_x // 2 + 1)
+    f = elastic_fourier(STRONG, 2 * np.pi / L * m, 3.0, z)
+    if n_x % 2 == 0:  # the Nyquist term counts once, as its real part (irfft)
+        f.u[[0, -1]] *= 0.5
+        f.sigma_xx[[0, -1]] *= 0.5
+    E = np.exp(1j * 2 * np.pi / L * m[None, :] * K.x[:, None]) / L
+    assert np.allclose(K.x[n_x // 2], 0.0) and K.x.size == n_x
+    for c, s in (("sigma_zz", f.u[..., 3]), ("sigma_xz", f.u[..., 2]), ("sigma_xx", f.sigma_xx)):
+        direct = (E @ s).T
+        assert np.abs(direct.imag).max() < 1e-15
+        err = np.abs(getattr(K, c) - direct.real).max() / np.abs(K.sigma_zz).max()
+        assert err < 1e-14, (c, err)
+
+
+def test_half_plane_solve_wavenumbers_matches_solve_slab_for_force_chains():
+    """depth = inf on a force-chain operator: the eig path agrees with solve_slab.
+
+    Measured: 5e-14 relative (6-fold a = 2, uniform-in-k grid to k = 2.5).
+    """
+    T = transport(fx.sixfold(2.0))
+    ld = make_load(T, "needle", w0=1.0)
+    k = 2 * np.pi / 400 * np.arange(160)
+    z = np.array([0.0, 0.3, 1.0, 4.0, 17.0, 50.0])
+    fast = solve_wavenumbers(T, ld, k, z, np.inf)
+    assert np.all(fast.methods == "eig")
+    assert fast.residual_bc.max() < 1e-14 and fast.residual_ode.max() < 1e-12
+    ref = np.zeros((3, k.size, z.size), dtype=complex)
+    for i, kk in enumerate(k):
+        M, u = T.matrix(kk), np.zeros((z.size, T.size), dtype=complex)
+        for b in T.blocks:
+            g = ld.footprint(kk) * ld.g[b.g_index]
+            u[:, b.pos] = solve_slab(M[np.ix_(b.pos, b.pos)], np.inf, z, top=b.top, g_top=g).u
+        ref[:, i] = T.stress_weights @ (T.rebuild(kk, u.T) if T.horizontal.size else u.T)
+    for j, name in enumerate(COMPONENTS):
+        got = getattr(fast, name)
+        assert np.abs(got - ref[j]).max() < 1e-12 * np.abs(ref[j]).max(), name
+    with pytest.raises(ValueError, match="g_bottom"):
+        solve_wavenumbers(T, ld, k, z, np.inf, g_bottom=np.zeros(T.up.size))
+    with pytest.raises(ValueError, match="depth"):
+        solve_wavenumbers(T, ld, k, z, 0.0)
