@@ -1,4 +1,4 @@
-"""The 6-fold benchmark (PHYSICS.md) measured on kernels and compared with the spectrum.
+"""The 6-fold benchmark (docs/numerics.rst) measured on kernels and compared with the spectrum.
 
 The slow-mode values themselves, ``c = +-1/sqrt3`` and
 ``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` for ``a`` in {1.2, 1.5, 2, 3, 5} to 1e-7
@@ -112,6 +112,7 @@ def test_isotropic_point_is_elliptic_with_one_peak():
         depth,
         z=np.geomspace(2.0, 200.0, 21),
         grid=UniformGrid(period=32768.0, dx=1.0),
+        rtol=1e-8,
     )
     assert K.errors.residual_bc < 1e-10 and K.errors.residual_ode < 1e-10
     near = np.abs(K.x) < depth / 4
