@@ -79,6 +79,10 @@ __all__ = [
 #: Prescribed: tractions ``(sigma_xz, sigma_zz)`` on top, ``(U_x, U_z)`` on a rigid bottom.
 _TOP = np.array([2, 3])
 _BOTTOM = np.array([0, 1])
+#: Rigid slab: above ``|k| d min Re p_j`` of this, the bottom changes the amplitudes by
+#: ``~ e^{-50}`` relative to ``F``, and the half-plane amplitudes are used.
+BOTTOM_CUT = 50.0
+
 #: The unit vertical point force on the top: ``(sigma_xz, sigma_zz)(x, 0) = (0, 1) delta(x)``
 #: (``g`` over the top rows ``_TOP``, footprint ``phi_hat = 1``).
 _POINT_FORCE = Load(
@@ -473,11 +477,14 @@ def elastic_fourier(
 
     in the balanced variables ``U -> (|k|/c) U``, ``c = sqrt(s11 s66)``, where
     ``A = |k| A_1`` with ``A_1`` independent of ``|k|`` (up to ``sign k``), by
-    DISORT-scaled mode matching: no exponential exceeds one, so a rigid slab
-    with ``|k| d >> 1`` needs no special case. An isotropic material (``A``
-    defective at every ``k``) takes the Schur path of
-    :func:`response.slab.solve_slab` at every ``k``. Negative ``k`` are the
-    complex conjugates of ``|k|`` (``A(-k) = conj A(k)``).
+    DISORT-scaled mode matching. Hence the half-plane amplitudes depend on
+    ``|k| z`` only: they come from one solve at ``|k| = 1`` on the depths
+    ``|k| z``. A rigid slab is solved at each ``|k|`` with
+    ``|k| d min Re p_j < BOTTOM_CUT = 50``; above, the bottom alters the
+    amplitudes by ``O(e^{-50})`` and the half-plane amplitudes are used. An
+    isotropic material (``A`` defective at every ``k``) takes the Schur path of
+    :func:`response.slab.solve_slab`. Negative ``k`` are the complex
+    conjugates of ``|k|`` (``A(-k) = conj A(k)``).
 
     ``k = 0`` (``A(0)`` nilpotent, displacements defined up to rigid motions)
     is set exactly: ``sigma_zz = 1`` (vertical force balance) and
@@ -515,14 +522,36 @@ def elastic_fourier(
     if k.ndim != 1 or not np.all(np.isfinite(k)):
         raise ValueError("k must be a 1-D array of finite wavenumbers")
     nonzero = k != 0
-    sol = solve_wavenumbers(
-        ElasticOperator(m, bottom), _POINT_FORCE, np.abs(k[nonzero]), z, depth, workers=workers
-    )
+    kk = np.abs(k)
+    if bottom == "infinite":
+        half = nonzero
+    else:
+        half = kk * depth * float(characteristic_roots(m).imag.min()) >= BOTTOM_CUT
     u = np.zeros((k.size, z.size, 4), dtype=complex)
     sigma_xx = np.zeros((k.size, z.size), dtype=complex)
-    u[nonzero, :, 0], u[nonzero, :, 1] = sol.extra
-    u[nonzero, :, 2], u[nonzero, :, 3] = sol.sigma_xz, sol.sigma_zz
-    sigma_xx[nonzero] = sol.sigma_xx
+    residuals = []
+    if np.any(half):
+        # Half-plane amplitudes depend on |k| z only (A_s(k) = |k| A_1): one solve at
+        # |k| = 1 on the depths |k| z; the displacements carry the factor c/|k|.
+        zeta = np.outer(kk[half], z).ravel()
+        one = solve_wavenumbers(
+            ElasticOperator(m, "infinite"), _POINT_FORCE, np.ones(1), zeta, np.inf, workers=workers
+        )
+        rows = np.stack([one.extra[0], one.extra[1], one.sigma_xz, one.sigma_zz, one.sigma_xx])
+        rows = rows[:, 0].reshape(5, -1, z.size)
+        rows[:2] /= kk[half][None, :, None]
+        u[half] = np.moveaxis(rows[:4], 0, -1)
+        sigma_xx[half] = rows[4]
+        residuals.append(one)
+    slab = nonzero & ~half
+    if np.any(slab):
+        sol = solve_wavenumbers(
+            ElasticOperator(m, bottom), _POINT_FORCE, kk[slab], z, depth, workers=workers
+        )
+        u[slab, :, 0], u[slab, :, 1] = sol.extra
+        u[slab, :, 2], u[slab, :, 3] = sol.sigma_xz, sol.sigma_zz
+        sigma_xx[slab] = sol.sigma_xx
+        residuals.append(sol)
     negative = k < 0
     u[negative] = u[negative].conj()
     sigma_xx[negative] = sigma_xx[negative].conj()
@@ -537,8 +566,8 @@ def elastic_fourier(
     else:
         u[zero, :, :2] = np.nan
         sigma_xx[zero] = np.sqrt(m.s22 / m.s11)
-    res_bc = float(sol.residual_bc.max(initial=0.0))
-    res_ode = float(sol.residual_ode.max(initial=0.0))
+    res_bc = max((float(r.residual_bc.max(initial=0.0)) for r in residuals), default=0.0)
+    res_ode = max((float(r.residual_ode.max(initial=0.0)) for r in residuals), default=0.0)
     return ElasticFourier(k, z, u, sigma_xx, res_bc, res_ode)
 
 

@@ -336,23 +336,28 @@ def test_material_type_is_checked():
 
 
 def test_elastic_fourier_goes_through_solve_wavenumbers(monkeypatch):
-    """Every k != 0 (as |k|) is solved by solve_wavenumbers on an ElasticOperator."""
+    """Every k != 0 is solved by solve_wavenumbers on an ElasticOperator: a rigid slab at each
+    |k| below the bottom cut, a half-plane (and the rigid slab above the cut) once at |k| = 1
+    on the depths |k| z."""
     import response.elastic as el
 
     calls = []
 
     def spy(T, load, k, z, depth, **kw):
-        calls.append((T, np.array(k), depth))
+        calls.append((T, np.array(k), np.array(z), depth))
         return solve_wavenumbers(T, load, k, z, depth, **kw)
 
     monkeypatch.setattr(el, "solve_wavenumbers", spy)
     k = np.array([-2.0, 0.0, 0.5, 3.0])
+    z = np.array([0.0, 1.0])
     for depth in (2.0, np.inf):
-        el.elastic_fourier(MILD, k, depth, np.array([0.0, 1.0]))
-    assert [type(T) for T, _, _ in calls] == [ElasticOperator, ElasticOperator]
-    assert [T.bottom for T, _, _ in calls] == ["rigid", "infinite"]
-    for _, kk, _ in calls:
-        np.testing.assert_array_equal(kk, [2.0, 0.5, 3.0])
+        el.elastic_fourier(MILD, k, depth, z)
+    assert all(type(T) is ElasticOperator for T, *_ in calls)
+    assert [T.bottom for T, *_ in calls] == ["rigid", "infinite"]
+    np.testing.assert_array_equal(calls[0][1], [2.0, 0.5, 3.0])  # |k| d p_min < 50
+    np.testing.assert_array_equal(calls[1][1], [1.0])
+    np.testing.assert_array_equal(calls[1][2], np.outer([2.0, 0.5, 3.0], z).ravel())
+    assert calls[1][3] == np.inf
 
 
 @pytest.mark.parametrize("material", [MILD, STRONG, ISO])
