@@ -15,21 +15,27 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
+from importlib.metadata import version
 from pathlib import Path
+
+import matplotlib
+from tqdm.auto import tqdm
+
+from fixedpoints.linear import transport
+
+from .catalogue import FamilySpec, default_families
+from .loads import make_load
+from .report import FamilyResult, run_family
+from .settings import Settings, default_settings, quick_settings
+from .summary import FamilyRow, save_kernel_npz, write_summary
+from .tables import modes_table, summary_table
 
 SUBCOMMANDS = ("report", "family", "modes", "kernel")
 
-_D = None  # default Settings, filled lazily
-_Q = None  # quick Settings
-
-
-def _defaults():
-    global _D, _Q
-    if _D is None:
-        from .report import default_settings, quick_settings
-
-        _D, _Q = default_settings(), quick_settings()
-    return _D, _Q
+#: The default and the ``--quick`` settings (the defaults the help texts quote).
+DEFAULTS: Settings = default_settings()
+QUICK: Settings = quick_settings()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -109,7 +115,7 @@ def _int_range(name: str, lo: int, hi: int | None = None):
 
 
 def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None:
-    D, Q = _defaults()
+    D, Q = DEFAULTS, QUICK
     g = p.add_argument_group("numerics")
     g.add_argument(
         "--tol",
@@ -205,7 +211,7 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
 
 
 def _add_family_options(p: argparse.ArgumentParser, *, required: bool) -> None:
-    D, _ = _defaults()
+    D = DEFAULTS
     g = p.add_argument_group("family" + ("" if required else " (omit for every default family)"))
     g.add_argument(
         "--a",
@@ -264,7 +270,7 @@ def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommands report, family, modes, kernel)."""
-    D, Q = _defaults()
+    D = DEFAULTS
     top = _Parser(
         prog="dfcn-response",
         formatter_class=_Formatter,
@@ -356,8 +362,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _version() -> str:
     try:
-        from importlib.metadata import version
-
         return version("dfcn")
     except Exception:  # noqa: BLE001
         return "unknown"
@@ -366,11 +370,8 @@ def _version() -> str:
 # --------------------------------------------------------------- resolution
 
 
-def _settings(args, parser):
-    from dataclasses import replace
-
-    D, Q = _defaults()
-    s = Q if getattr(args, "quick", False) else D
+def _settings(args, parser) -> Settings:
+    s = QUICK if getattr(args, "quick", False) else DEFAULTS
     changes = {}
     if getattr(args, "tol", None) is not None:
         changes["tol"] = args.tol
@@ -407,9 +408,7 @@ def _settings(args, parser):
     return replace(s, **changes)
 
 
-def _one_family(args, parser, settings):
-    from .report import FamilySpec
-
+def _one_family(args, parser, settings: Settings) -> FamilySpec | None:
     if args.a is not None and (args.N is not None or args.j is not None):
         parser.error("--a selects the 6-fold model; do not combine it with --N or --j")
     if args.a is None and args.N is None:
@@ -424,13 +423,8 @@ def _one_family(args, parser, settings):
             parser.error(f"--j must be <= 4N - 1 = {4 * args.N - 1} for N = {args.N}, got {j}")
         if j == 0 and args.symmetric is not None:
             parser.error("--symmetric/--antisymmetric need an anisotropic family (--j >= 1)")
-        p = settings.p
-        key = f"{4 * args.N}f-" + (f"j{j}" if j else "iso")
-        if j and args.symmetric is False and j < 2 * args.N:
-            key += "-anti"
-        spec = FamilySpec(
-            4 * args.N, j=j or None, p=p, symmetric=args.symmetric, key=f"{key}-p{p:g}"
-        )
+        spec = FamilySpec(4 * args.N, j=j or None, p=settings.p, symmetric=args.symmetric)
+        spec = replace(spec, key=f"{spec.key}-p{settings.p:g}")
     try:
         spec.build(settings.tol)
     except (ValueError, TypeError) as exc:
@@ -440,12 +434,8 @@ def _one_family(args, parser, settings):
     return spec
 
 
-def _check_load(spec, settings, parser) -> None:
+def _check_load(spec: FamilySpec, settings: Settings, parser) -> None:
     """Reject an impossible load level or tilt before computing anything."""
-    from fixedpoints.linear import transport
-
-    from .loads import make_load
-
     fp = spec.build(settings.tol)
     if not fp.admissible:
         return
@@ -478,12 +468,14 @@ def _out_dir(args, parser, stem: str) -> Path:
 
 
 def _run(
-    specs, settings, *, out, progress: bool, figures: bool = True, compute_kernel: bool = True
-):
-    from tqdm.auto import tqdm
-
-    from .report import run_family
-
+    specs: Sequence[FamilySpec],
+    settings: Settings,
+    *,
+    out: Path | None,
+    progress: bool,
+    figures: bool = True,
+    compute_kernel: bool = True,
+) -> list[FamilyResult]:
     results = []
     bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
     for spec in bar:
@@ -507,8 +499,6 @@ def _command_line(argv: Sequence[str]) -> str:
 
 
 def _cmd_report(args, parser, argv) -> int:
-    from .report import default_families, write_summary
-
     settings = _settings(args, parser)
     specs = default_families(settings.p)
     if args.only:
@@ -532,16 +522,16 @@ def _cmd_report(args, parser, argv) -> int:
     return 0
 
 
-def _print_footer(rows, settings, elapsed, out, paths) -> None:
-    from .report import summary_table
-
+def _print_footer(
+    rows: Sequence[FamilyRow], settings: Settings, elapsed: float, out: Path, paths: dict
+) -> None:
     print(summary_table(rows))
     print(
         f"settings: p = {settings.p:g}, depth = {settings.depth:g} lambda, tol = {settings.tol:g} "
         f"on sigma_zz, load = {settings.load} (w0 = {settings.w0:g} lambda), dx = "
         f"{settings.dx():.3g} lambda" + (" [--quick]" if settings.quick else "")
     )
-    n_ok = sum(r["status"] == "ok" for r in rows)
+    n_ok = sum(r.status == "ok" for r in rows)
     print(f"{_families(len(rows))} ({n_ok} ok) in {elapsed:.1f} s")
     print(f"summary: {paths['json']}  {paths['csv']}")
     print(f"report written to {out.resolve()}")
@@ -552,8 +542,6 @@ def _families(n: int) -> str:
 
 
 def _cmd_family(args, parser, argv) -> int:
-    from .report import save_kernel_npz, write_summary
-
     settings = _settings(args, parser)
     spec = _one_family(args, parser, settings)
     if spec is None:
@@ -569,7 +557,7 @@ def _cmd_family(args, parser, argv) -> int:
         if res.kernel is not None:
             print(f"kernel written to {save_kernel_npz(res.kernel, args.npz)}")
         else:
-            print(f"no kernel to write: {res.row['reason']}")
+            print(f"no kernel to write: {res.row.reason}")
     _print_footer([res.row], settings, elapsed, out, paths)
     return 0
 
@@ -581,8 +569,6 @@ def _check_writable(path: str, parser) -> None:
 
 
 def _cmd_modes(args, parser, argv) -> int:
-    from .report import default_families, modes_table
-
     settings = _settings(args, parser)
     spec = _one_family(args, parser, settings)
     specs = [spec] if spec is not None else default_families(settings.p)
@@ -606,8 +592,6 @@ def _cmd_modes(args, parser, argv) -> int:
 
 
 def _cmd_kernel(args, parser, argv) -> int:
-    from .report import save_kernel_npz, summary_table
-
     settings = _settings(args, parser)
     spec = _one_family(args, parser, settings)
     if spec is None:
@@ -618,7 +602,7 @@ def _cmd_kernel(args, parser, argv) -> int:
     elapsed = time.perf_counter() - t0
     print(summary_table([res.row]))
     if res.kernel is None:
-        print(f"no kernel to write: {res.row['reason']}")
+        print(f"no kernel to write: {res.row.reason}")
     else:
         K = res.kernel
         path = save_kernel_npz(K, args.npz)
@@ -632,8 +616,6 @@ def _cmd_kernel(args, parser, argv) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``dfcn-response``; returns the exit status."""
-    import matplotlib
-
     matplotlib.use("Agg")
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help", "--version"):

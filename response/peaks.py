@@ -76,6 +76,7 @@ resolved on the grid). Scaling laws are fitted by :func:`fit_power_law` and
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, replace
 from typing import Literal
@@ -84,16 +85,25 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit, linear_sum_assignment
 from scipy.signal import find_peaks
 
+from .values import error_line
+
 __all__ = [
+    "FitSummary",
     "LinearFit",
     "Peak",
+    "PeakAnalysis",
+    "PeakExponents",
     "PeakTracks",
     "PowerLawFit",
+    "TrackSummary",
     "WidthMethod",
+    "analyse_peaks",
     "find_peaks_at_depth",
     "fit_linear",
     "fit_power_law",
+    "main_track",
     "track_peaks",
+    "x_extent",
 ]
 
 WidthMethod = Literal["gaussian", "hwhm", "moment"]
@@ -1072,3 +1082,292 @@ def fit_linear(
         residual=float(np.sqrt(np.mean(r**2))),
         n_points=int(z.size),
     )
+
+
+# ------------------------------------------------------------ kernel analysis
+
+
+@dataclass(frozen=True)
+class FitSummary:
+    """A power-law fit of one track, as the report lists it.
+
+    Attributes
+    ----------
+    value, error : float
+        Exponent and its standard error.
+    prefactor : float
+        ``A`` of ``A z^value``.
+    n_points : int
+        Depths used.
+    """
+
+    value: float
+    error: float
+    prefactor: float
+    n_points: int
+
+    @classmethod
+    def of(cls, fit: PowerLawFit) -> FitSummary:
+        """The summary of ``fit``."""
+        return cls(fit.exponent, fit.exponent_error, fit.prefactor, fit.n_points)
+
+
+@dataclass(frozen=True)
+class TrackSummary:
+    """Fits of one peak track (``None`` where a fit failed; why in ``fit_errors``).
+
+    Attributes
+    ----------
+    track : int
+        Index into :attr:`PeakTracks.tracks`.
+    label : str
+        ``"right"``, ``"left"``, ``"central"`` or ``"mixed"``.
+    z_range : tuple of float
+        First and last depth of the track.
+    n_depths : int
+        Depths where the track is present.
+    position, width : FitSummary or None
+        ``|x| = A z^a`` and ``width = B z^b``.
+    drift_c, drift_c_error : float or None
+        Slope of ``x = c z + b`` and its error.
+    D_from_variance, D_from_variance_error : float or None
+        Half the slope of ``width^2 = 2 D z + w^2`` and its error.
+    fit_errors : tuple of str
+        One line per failed fit.
+    """
+
+    track: int
+    label: str
+    z_range: tuple[float, float]
+    n_depths: int
+    position: FitSummary | None = None
+    width: FitSummary | None = None
+    drift_c: float | None = None
+    drift_c_error: float | None = None
+    D_from_variance: float | None = None
+    D_from_variance_error: float | None = None
+    fit_errors: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PeakExponents:
+    """Headline exponents (from the main track) and every track's fits.
+
+    Attributes
+    ----------
+    main_track : int or None
+        The track the headline values come from (see :func:`analyse_peaks`).
+    position_exponent, position_exponent_error : float or None
+        ``|x_peak| ~ z^a`` (None for a central main track).
+    width_exponent, width_exponent_error : float or None
+        ``width ~ z^b``.
+    drift_c, D_from_variance : float or None
+        The main track's drift and variance growth.
+    fit_from_depth : float
+        Fits use depths from here on (where a track has three of them).
+    width_method : str
+        ``"gaussian"`` or ``"hwhm"``.
+    crossover_depth : float
+        See :attr:`PeakTracks.crossover_depth`.
+    n_peaks_deepest : int
+        Maxima at the deepest depth.
+    n_peaks : tuple of int
+        Maxima at every depth.
+    tracks : tuple of TrackSummary
+        Every track's fits.
+    converged : bool
+        The main track's width exponent has an error below 0.05 from three
+        depths or more.
+    """
+
+    main_track: int | None
+    position_exponent: float | None
+    position_exponent_error: float | None
+    width_exponent: float | None
+    width_exponent_error: float | None
+    drift_c: float | None
+    D_from_variance: float | None
+    fit_from_depth: float
+    width_method: str
+    crossover_depth: float
+    n_peaks_deepest: int
+    n_peaks: tuple[int, ...]
+    tracks: tuple[TrackSummary, ...]
+    converged: bool
+
+
+@dataclass(frozen=True, eq=False)
+class PeakAnalysis:
+    """What :func:`analyse_peaks` finds in a kernel.
+
+    Attributes
+    ----------
+    tracks : PeakTracks
+        Tracks on the cropped grid ``|x| <= x_extent``.
+    fits : dict
+        Per track index: ``{"z_min": ..., "position": PowerLawFit, "width":
+        PowerLawFit}`` (the fits that succeeded; for
+        :func:`response.plot.peaks_vs_depth`).
+    exponents : PeakExponents
+        The summary of the fits.
+    x_extent : float
+        Half-width of the x range analysed (and drawn).
+    """
+
+    tracks: PeakTracks
+    fits: dict
+    exponents: PeakExponents
+    x_extent: float
+
+
+def x_extent(x: np.ndarray, sigma: np.ndarray, floor: float = 1e-3) -> float:
+    """Half-width of the x range where the deepest profile exceeds ``floor`` of its maximum.
+
+    Widened by 15 %, at least 5 and at most the grid's ``max |x|``.
+    """
+    deep = np.abs(sigma[-1])
+    big = np.flatnonzero(deep >= floor * deep.max())
+    half = float(np.max(np.abs(x[big]))) if big.size else float(x.max())
+    return min(max(1.15 * half, 5.0), float(np.max(np.abs(x))))
+
+
+def _fit_track(tracks: PeakTracks, t: int, z_lo: float) -> tuple[TrackSummary, dict]:
+    """Fits of track ``t`` from ``z_lo`` on (from its start if it has fewer than 3 depths there)."""
+    present = tracks.tracks[t] >= 0
+    zt = tracks.z[present]
+    z_min = z_lo if np.count_nonzero(zt >= z_lo) >= 3 else None
+    fit_entry: dict = {"z_min": z_min if z_min is not None else float(zt.min())}
+    found: dict[str, FitSummary] = {}
+    errors = []
+    for name, method in (("position", tracks.fit_positions), ("width", tracks.fit_widths)):
+        try:
+            fit = method(t, z_min=z_min)
+            found[name] = FitSummary.of(fit)
+            fit_entry[name] = fit
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            errors.append(f"{name}: {error_line(exc)}")
+    drift = var = None
+    try:
+        drift = tracks.fit_drift(t, z_min=z_min)
+        var = tracks.fit_variance(t, z_min=z_min)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        errors.append(f"drift/variance: {error_line(exc)}")
+    summary = TrackSummary(
+        track=t,
+        label=tracks.labels[t],
+        z_range=(float(zt.min()), float(zt.max())),
+        n_depths=int(present.sum()),
+        position=found.get("position"),
+        width=found.get("width"),
+        drift_c=None if drift is None else drift.slope,
+        drift_c_error=None if drift is None else drift.slope_error,
+        D_from_variance=None if var is None else var.slope / 2,
+        D_from_variance_error=None if var is None else var.slope_error / 2,
+        fit_errors=tuple(errors),
+    )
+    return summary, fit_entry
+
+
+def main_track(tracks: PeakTracks, summaries: tuple[TrackSummary, ...]) -> int | None:
+    """The track the headline exponents come from.
+
+    The highest peak at the deepest depth among the tracks with a width fit
+    (a ``"right"`` one on a tie with its mirror image, then the longest), else
+    the longest track; None without tracks.
+    """
+    if not summaries:
+        return None
+    heights = np.array([tracks.heights(t)[-1] for t in range(len(summaries))])
+    fitted = [t for t, s in enumerate(summaries) if s.width is not None and np.isfinite(heights[t])]
+    if fitted:
+        top = max(heights[t] for t in fitted)
+        best = [t for t in fitted if heights[t] >= (1 - 1e-3) * top]
+        return max(best, key=lambda t: (summaries[t].label == "right", summaries[t].n_depths))
+    return max(range(len(summaries)), key=lambda t: summaries[t].n_depths)
+
+
+def analyse_peaks(
+    x: np.ndarray,
+    z: np.ndarray,
+    sigma_zz: np.ndarray,
+    *,
+    symmetric: bool,
+    elliptic: bool = False,
+    rel_prominence: float = 1e-2,
+    fit_from_depth: float = 0.0,
+) -> PeakAnalysis:
+    """Peak tracks of a kernel and power-law fits of their positions and widths.
+
+    The grid is cropped to ``|x| <= x_extent(x, sigma_zz)``. Widths are Gaussian
+    fits, or half widths at half maximum for elliptic kernels (whose peaks
+    have power-law flanks that a Gaussian fit would misread). Each track is
+    fitted from ``fit_from_depth`` on when it has three depths there, else
+    over its whole length. The headline exponents are those of
+    :func:`main_track` (no position exponent for a central track).
+
+    Parameters
+    ----------
+    x : ndarray, shape (nx,)
+        Uniform grid centred on the load.
+    z : ndarray, shape (nz,)
+        Increasing depths.
+    sigma_zz : ndarray, shape (nz, nx)
+        The kernel.
+    symmetric : bool
+        The kernel is mirror symmetric (tracks linked within right, central
+        and left classes; see :func:`track_peaks`).
+    elliptic : bool
+        Use ``"hwhm"`` widths.
+    rel_prominence : float
+        Smallest peak prominence, relative to the profile maximum.
+    fit_from_depth : float
+        Shallowest depth of the fits.
+
+    Returns
+    -------
+    PeakAnalysis
+    """
+    width_method = "hwhm" if elliptic else "gaussian"
+    half = x_extent(x, sigma_zz)
+    keep = np.abs(x) <= half
+    xs = x[keep]
+    tracks = track_peaks(
+        xs,
+        z,
+        sigma_zz[:, keep],
+        symmetric=symmetric,
+        width_method=width_method,
+        rel_prominence=rel_prominence,
+        centre_tol=max(0.25 * (xs[1] - xs[0]), 1e-9),
+    )
+    summaries, fits = [], {}
+    for t in range(len(tracks.labels)):
+        summary, fits[t] = _fit_track(tracks, t, fit_from_depth)
+        summaries.append(summary)
+    summaries = tuple(summaries)
+    main = main_track(tracks, summaries)
+    head = summaries[main] if main is not None else None
+    pos = head.position if head is not None and head.label != "central" else None
+    width = head.width if head is not None else None
+    exponents = PeakExponents(
+        main_track=main,
+        position_exponent=None if pos is None else pos.value,
+        position_exponent_error=None if pos is None else pos.error,
+        width_exponent=None if width is None else width.value,
+        width_exponent_error=None if width is None else width.error,
+        drift_c=None if head is None else head.drift_c,
+        D_from_variance=None if head is None else head.D_from_variance,
+        fit_from_depth=fit_from_depth,
+        width_method=width_method,
+        crossover_depth=tracks.crossover_depth,
+        n_peaks_deepest=int(tracks.n_peaks[-1]),
+        n_peaks=tuple(int(n) for n in tracks.n_peaks),
+        tracks=summaries,
+        converged=bool(
+            width is not None
+            and math.isfinite(width.error)
+            and width.error < 0.05
+            and width.n_points >= 3
+        ),
+    )
+    return PeakAnalysis(tracks, fits, exponents, half)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 import re
 import subprocess
@@ -15,22 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from response import cli
-from response.report import (
-    FIGURES,
-    REQUIRED_MODE_FIELDS,
-    REQUIRED_ROW_FIELDS,
-    default_families,
-    validate_summary,
-)
+from response import cli, report
+from response.catalogue import default_families
+from response.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.summary import FIGURES, REQUIRED_MODE_FIELDS, REQUIRED_ROW_FIELDS, validate_summary
 
-SQRT3 = math.sqrt(3.0)
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-
-
-def d_sixfold(a: float) -> float:
-    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` (PHYSICS.md, 6-fold benchmark)."""
-    return 4 * a**2 / (SQRT3 * (a**4 - 1))
 
 
 def _script() -> list[str]:
@@ -115,17 +104,19 @@ def test_sixfold_rows_carry_the_closed_form(quick_report):
     for a in (1.5, 2.0, 3.0):
         r = rows[f"6f-a{a:g}"]
         assert r["status"] == "ok" and r["slow_modes"]["classification"] == "hyperbolic"
-        assert r["benchmark"]["c"] == pytest.approx(1 / SQRT3, rel=1e-15)
-        assert r["benchmark"]["D"] == pytest.approx(d_sixfold(a), rel=1e-15)
+        assert r["benchmark"]["c"] == pytest.approx(sixfold_speed(), rel=1e-15)
+        assert r["benchmark"]["D"] == pytest.approx(sixfold_diffusion(a), rel=1e-15)
         modes = r["slow_modes"]["modes"]
         assert len(modes) == 2
-        assert sorted(m["c"] for m in modes) == pytest.approx([-1 / SQRT3, 1 / SQRT3], abs=1e-7)
+        assert sorted(m["c"] for m in modes) == pytest.approx(
+            [-sixfold_speed(), sixfold_speed()], abs=1e-7
+        )
         for m in modes:
-            assert m["D"] == pytest.approx(d_sixfold(a), rel=1e-7)
+            assert m["D"] == pytest.approx(sixfold_diffusion(a), rel=1e-7)
             assert (m["kind"], m["side"], m["converged"]) == ("hyperbolic", "top", True)
         assert r["benchmark"]["D_rel_error"] < 1e-7
         # 1 - a^-2 is the deep-slab value; the quick slab (depth 8) is within a few 1e-3.
-        assert r["transmitted"]["value"] == pytest.approx(1 - a**-2, abs=5e-3)
+        assert r["transmitted"]["value"] == pytest.approx(sixfold_transmitted(a), abs=5e-3)
     iso = rows["6f-a1"]
     assert iso["slow_modes"]["classification"] == "elliptic" and iso["benchmark"]["D"] is None
 
@@ -145,8 +136,8 @@ def test_csv_holds_the_same_rows(quick_report):
         rows = list(csv.DictReader(fh))
     assert [r["key"] for r in rows] == [r["key"] for r in summary["families"]]
     six = next(r for r in rows if r["key"] == "6f-a2")
-    assert float(six["mode0_D"]) == pytest.approx(d_sixfold(2.0), rel=1e-7)
-    assert float(six["benchmark_c"]) == pytest.approx(1 / SQRT3)
+    assert float(six["mode0_D"]) == pytest.approx(sixfold_diffusion(2.0), rel=1e-7)
+    assert float(six["benchmark_c"]) == pytest.approx(sixfold_speed())
     for col in ("null_dim", "transmitted", "width_exponent", "err_force_balance", "window_lo"):
         assert col in rows[0]
 
@@ -243,15 +234,14 @@ def test_no_transmission_is_reported_not_raised(tmp_path):
 
 
 def test_a_failing_family_does_not_stop_the_run(tmp_path, monkeypatch):
-    kernel_module = sys.modules["response.kernel"]
-    real = kernel_module.kernel
+    real = report.kernel
 
     def flaky(fp, *args, **kwargs):
         if fp.params.get("a") == 2.0:
             raise RuntimeError("solver exploded")
         return real(fp, *args, **kwargs)
 
-    monkeypatch.setattr(kernel_module, "kernel", flaky)
+    monkeypatch.setattr(report, "kernel", flaky)
     rc = cli.main(["--quick", "--only", "6f-a2,6f-a3", "--out", str(tmp_path), "--no-progress"])
     rows = _rows(json.loads((tmp_path / "summary.json").read_text()))
     assert rc == 0

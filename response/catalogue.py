@@ -1,0 +1,84 @@
+"""The family catalogue: which fixed point a report family is, and the default report's families."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import fixedpoints as fx
+from fixedpoints.fixedpoint import FixedPoint
+
+__all__ = ["FamilySpec", "default_families"]
+
+
+@dataclass(frozen=True)
+class FamilySpec:
+    """Which fixed point a family is.
+
+    Attributes
+    ----------
+    model : int
+        Number of directions: 6 (the 6-fold star) or ``4N``.
+    j : int or None
+        ``None`` (or 0) for the isotropic point; else the anisotropic family ``j``.
+    a : float or None
+        6-fold ``P_down`` (6-fold only).
+    p : float or None
+        4N-fold ``p > 1`` (4N-fold only).
+    symmetric : bool or None
+        Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
+    key : str
+        Short name, also the family's folder in the report.
+    """
+
+    model: int
+    j: int | None = None
+    a: float | None = None
+    p: float | None = None
+    symmetric: bool | None = None
+    key: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.key:
+            object.__setattr__(self, "key", self._default_key())
+
+    def _default_key(self) -> str:
+        if self.model == 6:
+            return f"6f-a{self.a:g}"
+        base = f"{self.model}f-" + ("iso" if not self.j else f"j{self.j}")
+        if self.j and self.symmetric is False and self.j < self.model // 2:
+            base += "-anti"
+        return base
+
+    @property
+    def N(self) -> int | None:
+        """``N`` of a ``4N``-fold model (``None`` for 6-fold)."""
+        return None if self.model == 6 else self.model // 4
+
+    def build(self, tol: float) -> FixedPoint:
+        """The fixed point, on the window of levels that ``tol`` picks.
+
+        Raises
+        ------
+        ValueError, TypeError
+            For invalid parameters (from the :mod:`fixedpoints` constructors).
+        """
+        if self.model == 6:
+            return fx.sixfold(self.a)
+        if self.model % 4 or self.model < 8:
+            raise ValueError(f"model must be 6 or 4N with N >= 2, got {self.model}")
+        if not self.j:
+            return fx.isotropic(self.N, self.p, tol=tol)
+        return fx.anisotropic(self.N, self.j, self.p, self.symmetric, tol=tol)
+
+
+def default_families(p: float = 10.0) -> list[FamilySpec]:
+    """The default report: 6-fold a = 1, 1.5, 2, 3; every 8-fold family; 12-fold j = 1.
+
+    8-fold: isotropic, symmetric ``j = 1, 2, 3`` and antisymmetric ``j = 4 .. 7``
+    (``j = 2, 4, 6`` are inadmissible at any ``p`` and are listed as skipped).
+    """
+    specs = [FamilySpec(6, a=a) for a in (1.0, 1.5, 2.0, 3.0)]
+    specs.append(FamilySpec(8, p=p))
+    specs += [FamilySpec(8, j=j, p=p) for j in range(1, 8)]
+    specs.append(FamilySpec(12, j=1, p=p))
+    return specs
