@@ -40,7 +40,6 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
 
-from .batch import mirror_info
 from .catalogue import FamilySpec
 from .convergence import window_check
 from .figures import write_figures
@@ -307,7 +306,7 @@ def _kernel_stages(
             K.x,
             K.z,
             K.sigma_zz,
-            symmetric=mirror_info(transport(fp)).symmetric,
+            symmetric=transport(fp).mirror.symmetric,
             elliptic=elliptic,
             rel_prominence=settings.rel_prominence,
             fit_from_depth=settings.fit_from * settings.depth,
