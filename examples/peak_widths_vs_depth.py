@@ -90,6 +90,7 @@ import numpy as np  # noqa: E402
 import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
 from response import kernel  # noqa: E402
+from response.closedforms import sixfold_diffusion  # noqa: E402
 from response.peaks import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 from response.spectrum import slow_modes  # noqa: E402
 
@@ -166,7 +167,7 @@ def cases(quick: bool) -> list[Case]:
         elif a == 1.0:
             d, z_lo, period, dx = 2000.0, 20.0, 32768.0, 1.0
         else:
-            z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_D(a)) / 10.0)
+            z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_diffusion(a)) / 10.0)
             d, period, dx = 10.0 * z_lo, None, None
         z_hi = 10.0 * z_lo
         z = np.geomspace(2.0, z_hi, 9 if quick else 25)
@@ -189,11 +190,6 @@ def cases(quick: bool) -> list[Case]:
         window = fp.with_window(M_LO, int(fp.m[-1]))
         out.append(Case("8-fold", window, d, z, fit, period, dx))
     return out
-
-
-def sixfold_D(a: float) -> float:
-    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` of the 6-fold line (PHYSICS.md), ``a != 1``."""
-    return 4.0 * a**2 / (np.sqrt(3.0) * (a**4 - 1.0))
 
 
 def describe_spectrum(fp: FixedPoint) -> str:

@@ -9,7 +9,7 @@ crossover depth with the scale ``2 D / c^2 = 6 D``.
 
 The printed table lists, per ``a``: ``c`` and ``D`` of the spectrum
 (:func:`response.spectrum.slow_modes`; the closed form
-``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` beside it), the crossover depth
+:func:`response.closedforms.sixfold_diffusion` beside it), the crossover depth
 (:attr:`response.peaks.PeakTracks.crossover_depth` and its bracket), and the
 fits of the right-hand peak over a decade ``[z1, 10 z1]`` past the crossover
 (``z1 = max(20, 30 D)`` rounded up to tens, i.e. five times ``6 D``):
@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from response import Kernel, kernel  # noqa: E402
+from response.closedforms import sixfold_diffusion  # noqa: E402
 from response.peaks import track_peaks  # noqa: E402
 from response.spectrum import slow_modes  # noqa: E402
 
@@ -52,7 +53,7 @@ class Benchmark:
     c, D : float
         Direction and diffusion constant of the right-moving top-controlled slow mode.
     D_formula : float
-        ``4 a^2 / (sqrt3 (a^4 - 1))``.
+        The closed form :func:`response.closedforms.sixfold_diffusion`.
     crossover, bracket
         Crossover depth and its bracket from the peak tracks.
     fit_range : tuple of float
@@ -90,7 +91,7 @@ def run(a: float, quick: bool) -> Benchmark:
     """Spectrum, kernel, peak tracks and fits for the 6-fold point ``a``."""
     fp = fx.sixfold(a)
     mode = max(slow_modes(fp).top, key=lambda m: m.c)
-    D_formula = 4 * a**2 / (np.sqrt(3.0) * (a**4 - 1))
+    D_formula = sixfold_diffusion(a)
     z1 = 10.0 * np.ceil(max(20.0, 30.0 * mode.D) / 10.0)
     if quick:
         z1 /= 5.0

@@ -32,6 +32,7 @@ import pytest
 
 import fixedpoints as fx
 from response import kernel
+from response.closedforms import sixfold_speed
 from response.peaks import track_peaks
 from response.spectrum import slow_modes
 
@@ -80,7 +81,7 @@ def test_drift_and_diffusion_match_the_spectrum(sixfold_a2):
         variance = P.fit_variance(label, z_min=FIT_RANGE[0], z_max=FIT_RANGE[1])
         assert drift.n_points == Z_DEEP.size
         assert abs(drift.slope / mode.c - 1) < TOL_C
-        assert abs(abs(drift.slope) * np.sqrt(3.0) - 1) < TOL_C
+        assert abs(abs(drift.slope) / sixfold_speed() - 1) < TOL_C
         assert abs(variance.slope / (2 * mode.D) - 1) < TOL_SLOPE
         x0.append(-np.sign(drift.slope) * drift.intercept)
     # the mirror image: the same lag x0 (about 1.5) on both sides

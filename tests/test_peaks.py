@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
+from response.closedforms import sixfold_speed
 from response.peaks import (
     Peak,
     find_peaks_at_depth,
@@ -16,7 +17,7 @@ from response.peaks import (
     track_peaks,
 )
 
-C, D, W0 = 1.0 / np.sqrt(3.0), 1.0, 0.5
+C, D, W0 = sixfold_speed(), 1.0, 0.5
 
 
 def gauss(x, a, m, s):
