@@ -11,6 +11,7 @@ from scipy.optimize import brentq, minimize_scalar
 from response.closedforms import sixfold_speed
 from response.peaks import (
     Peak,
+    analyse_peaks,
     find_peaks_at_depth,
     fit_linear,
     fit_power_law,
@@ -336,3 +337,17 @@ def test_bad_input():
     tr = track_peaks(x, z, np.tile(f, (3, 1)))
     with pytest.raises(ValueError, match="track"):
         tr.positions("right")
+
+
+def test_analyse_peaks_headline_from_the_right_track():
+    x = 0.05 * (np.arange(6400) - 3200)
+    z = np.geomspace(0.5, 100.0, 40)
+    res = analyse_peaks(x, z, pair(x, z), symmetric=True, fit_from_depth=10.0)
+    ex = res.exponents
+    assert res.x_extent <= x.max() and res.tracks.labels.count("right") == 1
+    assert ex.tracks[ex.main_track].label == "right" and ex.width_method == "gaussian"
+    assert ex.position_exponent == pytest.approx(1.0, abs=1e-6)
+    assert ex.width_exponent == pytest.approx(0.5, abs=0.01) and ex.converged
+    assert ex.drift_c == pytest.approx(C, rel=1e-6)
+    assert ex.D_from_variance == pytest.approx(D, rel=1e-6)
+    assert set(res.fits[ex.main_track]) == {"z_min", "position", "width"}
