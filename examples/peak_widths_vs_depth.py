@@ -89,8 +89,10 @@ import numpy as np  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
+from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
 from response.closedforms import sixfold_diffusion  # noqa: E402
+from response.grids import PerDepthGrid  # noqa: E402
 from response.peaks import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 from response.spectrum import slow_modes  # noqa: E402
 
@@ -102,6 +104,8 @@ SIXFOLD_A = (1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 EIGHTFOLD_P = 10.0
 #: Weak end of the 8-fold window (the strong end is kept: see the module notes).
 M_LO = -14
+#: Relative accuracy of the kernels (per-depth grids, :class:`response.grids.PerDepthGrid`).
+TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -120,8 +124,8 @@ class Case:
         Depths at which peaks are tracked.
     fit_range : tuple of float
         ``(z_min, z_max)`` of the power-law fits.
-    period, dx : float or None
-        Kernel grid (``None``: the kernel's defaults).
+    dx : float or None
+        Largest x-spacing of the kernel (``None``: the per-depth default).
     """
 
     model: str
@@ -129,7 +133,6 @@ class Case:
     depth: float = 0.0
     z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fit_range: tuple[float, float] = (0.0, 0.0)
-    period: float | None = None
     dx: float | None = None
 
 
@@ -163,15 +166,15 @@ def cases(quick: bool) -> list[Case]:
     out = []
     for a in SIXFOLD_A:
         if quick:
-            d, z_lo, period, dx = (500.0, 5.0, 8192.0, 1.0) if a == 1.0 else (50.0, 5.0, 800.0, 0.5)
+            d, z_lo, dx = (500.0, 5.0, 1.0) if a == 1.0 else (50.0, 5.0, 0.5)
         elif a == 1.0:
-            d, z_lo, period, dx = 2000.0, 20.0, 32768.0, 1.0
+            d, z_lo, dx = 2000.0, 20.0, 1.0
         else:
             z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_diffusion(a)) / 10.0)
-            d, period, dx = 10.0 * z_lo, None, None
+            d, dx = 10.0 * z_lo, None
         z_hi = 10.0 * z_lo
         z = np.geomspace(2.0, z_hi, 9 if quick else 25)
-        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi), period, dx))
+        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi), dx))
     families = [fx.isotropic(2, EIGHTFOLD_P, tol=1e-6)]
     families += [fx.anisotropic(2, j, EIGHTFOLD_P, tol=1e-6) for j in range(1, 8)]
     for fp in families:
@@ -180,15 +183,15 @@ def cases(quick: bool) -> list[Case]:
             continue
         elliptic = fp.family == "isotropic"
         if quick:
-            d, period, dx = 20.0, (128.0 if elliptic else 64.0), 1.0
+            d, dx = 20.0, 1.0
             fit = (2.0, 6.0) if elliptic else (4.0, 20.0)
             z = np.geomspace(2.0, d, 6)
         else:
-            d, period, dx = (100.0, 2048.0, 2.0) if elliptic else (100.0, 512.0, 1.0)
+            d, dx = (100.0, 2.0) if elliptic else (100.0, 1.0)
             fit = (4.0, 30.0) if elliptic else (10.0, 100.0)
             z = np.geomspace(4.0, d, 13)
         window = fp.with_window(M_LO, int(fp.m[-1]))
-        out.append(Case("8-fold", window, d, z, fit, period, dx))
+        out.append(Case("8-fold", window, d, z, fit, dx))
     return out
 
 
@@ -197,12 +200,6 @@ def describe_spectrum(fp: FixedPoint) -> str:
     S = slow_modes(fp, extend=())
     cs = ",".join(f"{m.c:+.2f}" for m in sorted(S.top, key=lambda m: m.c))
     return f"{S.classification} c={cs}" if cs else S.classification
-
-
-def is_mirror_symmetric(sigma: np.ndarray) -> bool:
-    """Whether ``sigma(x) = sigma(-x)`` on the kernel's grid (``x[i] = (i - n/2) dx``)."""
-    scale = np.abs(sigma).max()
-    return bool(np.allclose(sigma[:, 1:], sigma[:, :0:-1], rtol=0.0, atol=1e-8 * scale))
 
 
 def fit_track(P: PeakTracks, t: int, family: str, spectrum: str, fit_range: tuple) -> Row:
@@ -244,7 +241,7 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         spectrum = describe_spectrum(fp)
-        K = kernel(fp, case.depth, z=case.z, period=case.period, dx=case.dx)
+        K = kernel(fp, case.depth, z=case.z, grid=PerDepthGrid(tol=TOL, dx=case.dx))
     P = track_peaks(
         K.x,
         K.z,
@@ -254,7 +251,7 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
         rel_prominence=REL_PROMINENCE,
     )
     order = ("central", "right", "left", "mixed")
-    skip = "left" if is_mirror_symmetric(K.sigma_zz) and "right" in P.labels else ""
+    skip = "left" if transport(fp).mirror.symmetric and "right" in P.labels else ""
     tracks = sorted(
         (t for t, lab in enumerate(P.labels) if lab != skip), key=lambda t: order.index(P.labels[t])
     )

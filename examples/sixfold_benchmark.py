@@ -36,10 +36,13 @@ import numpy as np  # noqa: E402
 import fixedpoints as fx  # noqa: E402
 from response import Kernel, kernel  # noqa: E402
 from response.closedforms import sixfold_diffusion  # noqa: E402
+from response.grids import PerDepthGrid  # noqa: E402
 from response.peaks import track_peaks  # noqa: E402
 from response.spectrum import slow_modes  # noqa: E402
 
 A_VALUES = (1.2, 1.5, 2.0, 3.0, 5.0)
+#: Relative accuracy of the kernels (per-depth grids, :class:`response.grids.PerDepthGrid`).
+TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -97,7 +100,7 @@ def run(a: float, quick: bool) -> Benchmark:
         z1 /= 5.0
     depth = 10.0 * z1
     z = np.union1d(np.geomspace(1.0, depth, 20 if quick else 60), picture_depths(depth))
-    K = kernel(fp, depth, z=z, dx=0.5 if quick else None)
+    K = kernel(fp, depth, z=z, grid=PerDepthGrid(tol=TOL, dx=0.5 if quick else None))
     P = track_peaks(K.x, K.z, K.sigma_zz, symmetric=True, width_method="gaussian")
     drift = P.fit_drift("right", z_min=z1, z_max=depth)
     variance = P.fit_variance("right", z_min=z1, z_max=depth)

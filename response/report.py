@@ -43,6 +43,7 @@ from fixedpoints.neutral import neutral_manifold
 from .catalogue import FamilySpec
 from .convergence import window_check
 from .figures import write_figures
+from .grids import PerDepthGrid, UniformGrid
 from .kernel import Kernel, kernel
 from .peaks import PeakAnalysis, analyse_peaks
 from .settings import Settings
@@ -209,12 +210,6 @@ def _slow(fp: FixedPoint, settings: Settings) -> tuple[SlowModes, SlowModesSumma
     return S, SlowModesSummary.of(S, settings.slow_rtol, load)
 
 
-def _period(settings: Settings, z_max: float, c_max: float, dx: float) -> float:
-    target = settings.period_factor * max(1.0, c_max) * z_max
-    n_x = 2 ** int(math.ceil(math.log2(max(target / dx, 16.0)) - 1e-9))
-    return n_x * dx
-
-
 def _kernel(
     fp: FixedPoint,
     settings: Settings,
@@ -224,38 +219,38 @@ def _kernel(
     progress: bool,
     kernel_fn: Callable,
 ) -> Kernel:
-    """The kernel on the grids ``settings.grids`` asks for (see :mod:`response.settings`)."""
-    if settings.grids not in ("per-depth", "uniform"):
-        raise ValueError(f"grids must be 'per-depth' or 'uniform', got {settings.grids!r}")
+    """The kernel on the grids ``settings.grids`` asks for (see :mod:`response.settings`).
+
+    Uniform grids take the period policy of :class:`response.grids.UniformGrid`
+    with ``settings.period_factor`` and the fastest top-fed peak speed ``c_max``;
+    an elliptic kernel's period is never doubled.
+    """
     dx = settings.dx()
-    common = dict(
+    if settings.grids == "per-depth":
+        grid = PerDepthGrid(tol=settings.tol, dx=dx)
+    elif settings.grids == "uniform":
+        grid = UniformGrid(
+            dx=dx,
+            factor=settings.period_factor,
+            speed=c_max,
+            image_tol=settings.tol,
+            max_doublings=0 if elliptic else settings.max_doublings,
+        )
+    else:
+        raise ValueError(f"grids must be 'per-depth' or 'uniform', got {settings.grids!r}")
+    return kernel_fn(
+        fp,
+        settings.depth,
         z=z,
         load=settings.load,
         w0=settings.w0,
         level=settings.level,
         angle=settings.angle,
+        grid=grid,
         rtol=settings.tol,
         progress=progress,
         workers=settings.workers,
     )
-    if settings.grids == "per-depth":
-        return kernel_fn(fp, settings.depth, dx=dx, tol=settings.tol, **common)
-    period = _period(settings, float(z.max()), c_max, dx)
-    K = None
-    for attempt in range(settings.max_doublings + 1):
-        K = kernel_fn(
-            fp,
-            settings.depth,
-            period=period,
-            dx=dx * (1 + 1e-9),
-            image_tol=settings.tol,
-            **common,
-        )
-        if K.errors["periodic_images"] <= settings.tol or elliptic:
-            break
-        if attempt < settings.max_doublings:
-            period *= 2
-    return K
 
 
 def _kernel_stages(
@@ -280,7 +275,7 @@ def _kernel_stages(
         return
     res.kernel = K
     row.kernel = KernelSummary.of(K)
-    row.errors.update({f"kernel_{k}": v for k, v in K.errors.items()})
+    row.errors.update({f"kernel_{k}": v for k, v in K.errors.to_dict().items()})
     ok, win = _stage(
         row,
         "window_check",
@@ -294,7 +289,7 @@ def _kernel_stages(
         value=K.transmitted,
         slow_modes=row.slow_modes.transmitted_fraction if row.slow_modes else None,
         error=max(
-            K.errors["force_balance"] * abs(K.transmitted),
+            K.errors.force_balance * abs(K.transmitted),
             row.errors.get("transmitted_window", 0.0),
         ),
     )

@@ -3,18 +3,20 @@
 Grids from the tolerance ``tol`` (relative, on ``sigma_zz``). By default
 (``grids="per-depth"``) every depth gets its own wavenumber grid, refined
 until its k-truncation and periodic-images estimates are below ``tol``
-(``kernel(..., tol=tol)``, :mod:`response.grids`), with the x-spacing at
-most ``dx_max``. With ``grids="uniform"`` one grid serves all depths: the
-footprint ``phi_hat(k) = exp(-k^2 w0^2 / 2)`` falls below ``tol`` at
+(:class:`response.grids.PerDepthGrid`), with the x-spacing at most
+``dx_max``. With ``grids="uniform"`` one grid serves all depths
+(:class:`response.grids.UniformGrid`): the footprint
+``phi_hat(k) = exp(-k^2 w0^2 / 2)`` falls below ``tol`` at
 ``k_tol = sqrt(2 ln(1/tol)) / w0``, so ``dx = min(pi / k_tol, dx_max)`` keeps
-the aliasing error below ``tol``; the period is the power of two times ``dx``
-at least ``period_factor * max(1, |c|) * max(z)``, ``c`` the fastest converged
-top-controlled hyperbolic direction within the steepest downward chain. It is
-doubled (at most ``max_doublings`` times, default 0, never for elliptic
-kernels) while the periodic-images estimate exceeds ``tol``. The per-depth
-grids converge where the uniform one does not (the 8-fold isotropic kernel
-carries a third of its force beyond 375 lambda at every depth from z = 5 on,
-and needs a period of 8192 lambda) and solve fewer wavenumbers in all.
+the aliasing error below ``tol``; the period is
+``period_factor * max(1, |c|) * max(z_max, 2 w0, 2)`` (``n_x`` rounded up to
+a power of two), ``c`` the fastest converged top-controlled hyperbolic
+direction within the steepest downward chain. It is doubled (at most
+``max_doublings`` times, default 0, never for elliptic kernels) while the
+periodic-images estimate exceeds ``tol``. The per-depth grids converge where
+the uniform one does not (the 8-fold isotropic kernel carries a third of its
+force beyond 375 lambda at every depth from z = 5 on, and needs a period of
+8192 lambda) and solve fewer wavenumbers in all.
 """
 
 from __future__ import annotations

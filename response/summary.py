@@ -333,7 +333,7 @@ class KernelSummary:
             load=K.load.kind,
             load_level=K.load.level,
             w0=K.load.w0,
-            settings=clean(dict(K.settings)),
+            settings=clean(K.settings.to_dict()),
             solver_stats=clean(dict(getattr(K.spectrum, "stats", {}) or {})),
         )
 
@@ -652,8 +652,8 @@ def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
             "level": K.load.level,
             "angle": K.load.angle,
         },
-        "settings": clean(dict(K.settings)),
-        "errors": clean(dict(K.errors)),
+        "settings": clean(K.settings.to_dict()),
+        "errors": clean(K.errors.to_dict()),
         "units": "lengths in lambda; sigma per unit transmitted vertical force",
     }
     np.savez_compressed(
