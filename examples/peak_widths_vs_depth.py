@@ -9,8 +9,8 @@ For each family the needle kernel ``sigma_zz(x, z)`` (footprint ``w0 = 1``) is
 tracked in depth (:func:`response.peaks.track_peaks`, half width at half maximum,
 maxima of prominence >= 1 % of the profile's maximum). Every track present at
 some depth of the family's fit range gets a line (``left`` tracks are omitted
-where the kernel is mirror symmetric) and, with at least four depths there, is
-fitted over that range by
+where the operator is mirror symmetric, ``Transport.mirror``) and, with at
+least four depths there, is fitted over that range by
 
     |x| = A z^a (position exponent),   width = B z^b (width exponent),
     x = c z - x0 (drift c, for the comparison with the spectrum's directions).
@@ -32,8 +32,8 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
   ``(z/d)^2``); a deep slab keeps it below the prominence threshold.
 * 8-fold: the window cut at the weak end only, ``m = -14 .. m_hi`` (``m_hi`` the
   fixed point's own: 3 for the ``j``-families, 2 for the isotropic point), for
-  the kernels and the spectra alike; depth 100, ``dx = 1``, period 512
-  (isotropic: 2048 and ``dx = 2``), fit over [10, 100] (isotropic: [4, 30],
+  the kernels and the spectra alike; depth 100, ``dx <= 1`` (isotropic:
+  ``dx <= 2``), fit over [10, 100] (isotropic: [4, 30],
   before the central peak merges with the slab-scale humps at ``|x| ~ 0.64 d``).
   Measured for ``j = 1`` against ``m = -30 .. 3`` at depths 10, 50, 100: largest
   kernel error 2e-5, 3e-5, 3e-5 relative to the peak (cutting the strong end
@@ -41,7 +41,9 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
   directions from +-0.03, +-0.84, +-0.91 to +-0.38, +-0.48). The slow-mode
   directions agree with ``m = -20 .. m_hi`` to 1e-3 (relative).
 
-What the full run finds (35 s here):
+Every kernel is on per-depth grids converged to ``TOL = 1e-4``
+(:class:`response.grids.PerDepthGrid`: k-truncation and periodic images
+below it at every depth). What the full run finds (115 s here):
 
 * 6-fold ``a > 1``: drift ``c = 0.577``; position exponents 1.01-1.07 (the peaks
   lag by ``x0 > 0``, so ``|x| = c z - x0`` steepens the log-log slope) and width
@@ -57,16 +59,15 @@ What the full run finds (35 s here):
 * 8-fold ``j = 3``, ``j = 7``: one travelling peak per side (``j = 7``: right
   only); drift 1.13 and 1.12, below the spectrum's 1.19 (``j = 7``: 1.10, 1.19
   merged); for ``j = 3`` the local slope rises with depth, 1.10 over [10, 50],
-  1.17 over [50, 100]. The short second ``right`` tracks (2-3 depths around
-  z ~ 35-60) are weak structure at ``x ~ 180-210``, near the period's edge.
+  1.17 over [50, 100]. The second ``right`` tracks (7 depths, z ~ 9-58,
+  drift -1.13 and -1.21) are weak structure far out that moves inwards.
 * 8-fold ``j = 5`` (not mirror symmetric): one peak near the centre, off to the
   left by at most ~3 (the ``c = +0.03`` mode; its position fit is not a power
   law, exponent -0.46), and from z ~ 45 a side peak with drift -0.85 (the
   ``c = -0.84`` mode) and width exponent 0.52.
-* Notes printed after the table: ``SlabWarning`` for ``a = 1`` (ill-conditioned
-  modal basis at the smallest ``k``, residuals below 1e-10); periodic images
-  at 3 % of the peak for ``j = 3``, 7 (the weak far structure above) and at
-  11 % for the isotropic point (its slab-scale humps).
+* The one note printed after the table: ``SlabWarning`` for ``a = 1``
+  (ill-conditioned modal basis at the smallest ``k``, residuals below 1e-10);
+  no grid or kernel convergence warning.
 
 Run ``python examples/peak_widths_vs_depth.py [--quick] [--out DIR]``; it prints
 the table and writes ``peak_widths_sixfold.png`` and ``peak_widths_eightfold.png``
