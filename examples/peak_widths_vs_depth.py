@@ -9,8 +9,8 @@ For each family the needle kernel ``sigma_zz(x, z)`` (footprint ``w0 = 1``) is
 tracked in depth (:func:`response.peaks.track_peaks`, half width at half maximum,
 maxima of prominence >= 1 % of the profile's maximum). Every track present at
 some depth of the family's fit range gets a line (``left`` tracks are omitted
-where the kernel is mirror symmetric) and, with at least four depths there, is
-fitted over that range by
+where the operator is mirror symmetric, ``Transport.mirror``) and, with at
+least four depths there, is fitted over that range by
 
     |x| = A z^a (position exponent),   width = B z^b (width exponent),
     x = c z - x0 (drift c, for the comparison with the spectrum's directions).
@@ -32,8 +32,8 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
   ``(z/d)^2``); a deep slab keeps it below the prominence threshold.
 * 8-fold: the window cut at the weak end only, ``m = -14 .. m_hi`` (``m_hi`` the
   fixed point's own: 3 for the ``j``-families, 2 for the isotropic point), for
-  the kernels and the spectra alike; depth 100, ``dx = 1``, period 512
-  (isotropic: 2048 and ``dx = 2``), fit over [10, 100] (isotropic: [4, 30],
+  the kernels and the spectra alike; depth 100, ``dx <= 1`` (isotropic:
+  ``dx <= 2``), fit over [10, 100] (isotropic: [4, 30],
   before the central peak merges with the slab-scale humps at ``|x| ~ 0.64 d``).
   Measured for ``j = 1`` against ``m = -30 .. 3`` at depths 10, 50, 100: largest
   kernel error 2e-5, 3e-5, 3e-5 relative to the peak (cutting the strong end
@@ -41,7 +41,9 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
   directions from +-0.03, +-0.84, +-0.91 to +-0.38, +-0.48). The slow-mode
   directions agree with ``m = -20 .. m_hi`` to 1e-3 (relative).
 
-What the full run finds (35 s here):
+Every kernel is on per-depth grids converged to ``TOL = 1e-4``
+(:class:`response.grids.PerDepthGrid`: k-truncation and periodic images
+below it at every depth). What the full run finds (115 s here):
 
 * 6-fold ``a > 1``: drift ``c = 0.577``; position exponents 1.01-1.07 (the peaks
   lag by ``x0 > 0``, so ``|x| = c z - x0`` steepens the log-log slope) and width
@@ -57,16 +59,15 @@ What the full run finds (35 s here):
 * 8-fold ``j = 3``, ``j = 7``: one travelling peak per side (``j = 7``: right
   only); drift 1.13 and 1.12, below the spectrum's 1.19 (``j = 7``: 1.10, 1.19
   merged); for ``j = 3`` the local slope rises with depth, 1.10 over [10, 50],
-  1.17 over [50, 100]. The short second ``right`` tracks (2-3 depths around
-  z ~ 35-60) are weak structure at ``x ~ 180-210``, near the period's edge.
+  1.17 over [50, 100]. The second ``right`` tracks (7 depths, z ~ 9-58,
+  drift -1.13 and -1.21) are weak structure far out that moves inwards.
 * 8-fold ``j = 5`` (not mirror symmetric): one peak near the centre, off to the
   left by at most ~3 (the ``c = +0.03`` mode; its position fit is not a power
   law, exponent -0.46), and from z ~ 45 a side peak with drift -0.85 (the
   ``c = -0.84`` mode) and width exponent 0.52.
-* Notes printed after the table: ``SlabWarning`` for ``a = 1`` (ill-conditioned
-  modal basis at the smallest ``k``, residuals below 1e-10); periodic images
-  at 3 % of the peak for ``j = 3``, 7 (the weak far structure above) and at
-  11 % for the isotropic point (its slab-scale humps).
+* The one note printed after the table: ``SlabWarning`` for ``a = 1``
+  (ill-conditioned modal basis at the smallest ``k``, residuals below 1e-10);
+  no grid or kernel convergence warning.
 
 Run ``python examples/peak_widths_vs_depth.py [--quick] [--out DIR]``; it prints
 the table and writes ``peak_widths_sixfold.png`` and ``peak_widths_eightfold.png``
@@ -89,7 +90,10 @@ import numpy as np  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
+from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
+from response.closedforms import sixfold_diffusion  # noqa: E402
+from response.grids import PerDepthGrid  # noqa: E402
 from response.peaks import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 from response.spectrum import slow_modes  # noqa: E402
 
@@ -101,6 +105,8 @@ SIXFOLD_A = (1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 EIGHTFOLD_P = 10.0
 #: Weak end of the 8-fold window (the strong end is kept: see the module notes).
 M_LO = -14
+#: Relative accuracy of the kernels (per-depth grids, :class:`response.grids.PerDepthGrid`).
+TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -119,8 +125,8 @@ class Case:
         Depths at which peaks are tracked.
     fit_range : tuple of float
         ``(z_min, z_max)`` of the power-law fits.
-    period, dx : float or None
-        Kernel grid (``None``: the kernel's defaults).
+    dx : float or None
+        Largest x-spacing of the kernel (``None``: the per-depth default).
     """
 
     model: str
@@ -128,7 +134,6 @@ class Case:
     depth: float = 0.0
     z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fit_range: tuple[float, float] = (0.0, 0.0)
-    period: float | None = None
     dx: float | None = None
 
 
@@ -162,15 +167,15 @@ def cases(quick: bool) -> list[Case]:
     out = []
     for a in SIXFOLD_A:
         if quick:
-            d, z_lo, period, dx = (500.0, 5.0, 8192.0, 1.0) if a == 1.0 else (50.0, 5.0, 800.0, 0.5)
+            d, z_lo, dx = (500.0, 5.0, 1.0) if a == 1.0 else (50.0, 5.0, 0.5)
         elif a == 1.0:
-            d, z_lo, period, dx = 2000.0, 20.0, 32768.0, 1.0
+            d, z_lo, dx = 2000.0, 20.0, 1.0
         else:
-            z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_D(a)) / 10.0)
-            d, period, dx = 10.0 * z_lo, None, None
+            z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_diffusion(a)) / 10.0)
+            d, dx = 10.0 * z_lo, None
         z_hi = 10.0 * z_lo
         z = np.geomspace(2.0, z_hi, 9 if quick else 25)
-        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi), period, dx))
+        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi), dx))
     families = [fx.isotropic(2, EIGHTFOLD_P, tol=1e-6)]
     families += [fx.anisotropic(2, j, EIGHTFOLD_P, tol=1e-6) for j in range(1, 8)]
     for fp in families:
@@ -179,21 +184,16 @@ def cases(quick: bool) -> list[Case]:
             continue
         elliptic = fp.family == "isotropic"
         if quick:
-            d, period, dx = 20.0, (128.0 if elliptic else 64.0), 1.0
+            d, dx = 20.0, 1.0
             fit = (2.0, 6.0) if elliptic else (4.0, 20.0)
             z = np.geomspace(2.0, d, 6)
         else:
-            d, period, dx = (100.0, 2048.0, 2.0) if elliptic else (100.0, 512.0, 1.0)
+            d, dx = (100.0, 2.0) if elliptic else (100.0, 1.0)
             fit = (4.0, 30.0) if elliptic else (10.0, 100.0)
             z = np.geomspace(4.0, d, 13)
         window = fp.with_window(M_LO, int(fp.m[-1]))
-        out.append(Case("8-fold", window, d, z, fit, period, dx))
+        out.append(Case("8-fold", window, d, z, fit, dx))
     return out
-
-
-def sixfold_D(a: float) -> float:
-    """``D(a) = 4 a^2 / (sqrt3 (a^4 - 1))`` of the 6-fold line (PHYSICS.md), ``a != 1``."""
-    return 4.0 * a**2 / (np.sqrt(3.0) * (a**4 - 1.0))
 
 
 def describe_spectrum(fp: FixedPoint) -> str:
@@ -201,12 +201,6 @@ def describe_spectrum(fp: FixedPoint) -> str:
     S = slow_modes(fp, extend=())
     cs = ",".join(f"{m.c:+.2f}" for m in sorted(S.top, key=lambda m: m.c))
     return f"{S.classification} c={cs}" if cs else S.classification
-
-
-def is_mirror_symmetric(sigma: np.ndarray) -> bool:
-    """Whether ``sigma(x) = sigma(-x)`` on the kernel's grid (``x[i] = (i - n/2) dx``)."""
-    scale = np.abs(sigma).max()
-    return bool(np.allclose(sigma[:, 1:], sigma[:, :0:-1], rtol=0.0, atol=1e-8 * scale))
 
 
 def fit_track(P: PeakTracks, t: int, family: str, spectrum: str, fit_range: tuple) -> Row:
@@ -248,7 +242,7 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         spectrum = describe_spectrum(fp)
-        K = kernel(fp, case.depth, z=case.z, period=case.period, dx=case.dx)
+        K = kernel(fp, case.depth, z=case.z, grid=PerDepthGrid(tol=TOL, dx=case.dx))
     P = track_peaks(
         K.x,
         K.z,
@@ -258,7 +252,7 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
         rel_prominence=REL_PROMINENCE,
     )
     order = ("central", "right", "left", "mixed")
-    skip = "left" if is_mirror_symmetric(K.sigma_zz) and "right" in P.labels else ""
+    skip = "left" if transport(fp).mirror.symmetric and "right" in P.labels else ""
     tracks = sorted(
         (t for t, lab in enumerate(P.labels) if lab != skip), key=lambda t: order.index(P.labels[t])
     )
