@@ -68,6 +68,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
+from response.convergence import window_check  # noqa: E402
 from response.grids import PerDepthGrid, SpectrumCache, UniformGrid, plan_depth_grids  # noqa: E402
 from response.loads import make_load  # noqa: E402
 from response.wavenumbers import solve_wavenumbers  # noqa: E402
@@ -319,10 +320,10 @@ def case1(args, rng):
         t1, t, K = timed_both(
             args,
             lambda w, z=z: kernel(
-                fp, depth, z=z, grid=UniformGrid(period=L, dx=L / n_x), workers=w
+                fp, depth, z=z, grid=UniformGrid(period=L, dx=L / n_x), rtol=1e-8, workers=w
             ),
         )
-        ref = kernel(fp, depth, z=z, grid=UniformGrid(period=2 * L, dx=L / n_x / 2))
+        ref = kernel(fp, depth, z=z, grid=UniformGrid(period=2 * L, dx=L / n_x / 2), rtol=1e-8)
         # Our x points are every second reference point inside |x| < L/2.
         sub = ref.sigma_zz[:, n_x : 3 * n_x : 2]
         err_in = np.abs(K.sigma_zz - sub).max(axis=1) / np.abs(ref.sigma_zz).max(axis=1)
@@ -355,7 +356,7 @@ def _reference(args, tag, fp_ref, depth, z_ref, ref_tol):
 
 def _per_depth_case(args, rng, name, fp_base, window, tol, depth, z, ref, z_ref):
     fp = fp_base.with_window(*window)
-    kw = dict(w0=1.0, level=0, grid=PerDepthGrid(tol), rtol=tol)
+    kw = dict(w0=1.0, level=0, tol=tol, window="given", grid=PerDepthGrid(tol), rtol=tol)
     t1, t, K = timed_both(args, lambda w: kernel(fp, depth, z, workers=w, **kw))
     T = transport(fp)
     where = [int(np.flatnonzero(z_ref == zi)[0]) for zi in z]
@@ -405,28 +406,26 @@ def case3(args, rng):
     window = (int(base.m[0]), int(base.m[-1]))
     z5 = np.array([1.0, 5, 10, 20, 50])
     z10 = np.sort(np.r_[z5, 2.0, 3, 7, 15, 30])
-    # Window check first (docs/numerics.rst, "Known numerical facts"): the normalised
-    # amplitudes at a few k against deeper windows.
-    k = np.array([0.0, 0.03, 0.3, 1.0])
-    rows = []
-    for lo in (window[0], -20, -30, -40):
-        fp = base.with_window(lo, 6)
-        T = transport(fp)
-        s = solve_wavenumbers(T, make_load(T, "needle", w0=1.0, level=0), k, z5, 250.0).sigma_zz
-        rows.append((lo, s / s[0].real.mean()))
-    for (lo, s), (lo2, s2) in zip(rows[:-1], rows[1:], strict=True):
+    ref = _reference(args, "case3", base, 250.0, z10, 1e-9)
+    kernels = [
+        _per_depth_case(args, rng, "3: 12-fold j=1 p=10", base, window, 1e-4, 250.0, z, ref, z10)
+        for z in (z5, z10)
+    ]
+    print(f"    reference: same window {window[0]}..{window[1]}, per-depth grids at tol 1e-9")
+    # The library's window check (docs/numerics.rst, "Known numerical facts"): the
+    # normalised amplitudes on a sample of the kernel's wavenumbers against deeper windows.
+    worst = 0.0
+    for lo in (-20, -30, -40):
+        check = window_check(kernels[0], base.with_window(lo, window[1]), rtol=1e-4)
+        worst = max(worst, check.window_error)
         print(
-            f"    window check: m_lo {lo} -> {lo2} (m_hi 6) changes normalised sigma_hat_zz "
-            f"by up to {np.abs(s - s2).max():.1e}"
+            f"    window check: m_lo {window[0]} -> {lo} changes normalised sigma_hat_zz by up "
+            f"to {check.window_error:.1e} (transmitted by {check.transmitted_error:.1e})"
         )
     print(
-        "    -> the window is NOT converged at 1e-4 for these depths (drift about 1e-3 per 10 "
-        "levels, decaying slowly); accuracy below is against a finer grid on the same window"
+        f"    -> the window is {'NOT ' if worst > 1e-4 else ''}converged at 1e-4 for these "
+        "depths; the accuracy above is against a finer grid on the same window"
     )
-    ref = _reference(args, "case3", base, 250.0, z10, 1e-9)
-    for z in (z5, z10):
-        _per_depth_case(args, rng, "3: 12-fold j=1 p=10", base, window, 1e-4, 250.0, z, ref, z10)
-    print(f"    reference: same window {window[0]}..{window[1]}, per-depth grids at tol 1e-9")
 
 
 def main() -> None:

@@ -198,7 +198,7 @@ def cases(quick: bool) -> list[Case]:
 
 def describe_spectrum(fp: FixedPoint) -> str:
     """Classification and the directions ``c`` of the top-controlled slow modes."""
-    S = slow_modes(fp, extend=())
+    S = slow_modes(fp, window="given", extend=())
     cs = ",".join(f"{m.c:+.2f}" for m in sorted(S.top, key=lambda m: m.c))
     return f"{S.classification} c={cs}" if cs else S.classification
 
@@ -242,7 +242,14 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         spectrum = describe_spectrum(fp)
-        K = kernel(fp, case.depth, z=case.z, grid=PerDepthGrid(tol=TOL, dx=case.dx))
+        K = kernel(
+            fp,
+            case.depth,
+            z=case.z,
+            tol=TOL,
+            window="given",
+            grid=PerDepthGrid(tol=TOL, dx=case.dx),
+        )
     P = track_peaks(
         K.x,
         K.z,

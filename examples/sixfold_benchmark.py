@@ -100,7 +100,7 @@ def run(a: float, quick: bool) -> Benchmark:
         z1 /= 5.0
     depth = 10.0 * z1
     z = np.union1d(np.geomspace(1.0, depth, 20 if quick else 60), picture_depths(depth))
-    K = kernel(fp, depth, z=z, grid=PerDepthGrid(tol=TOL, dx=0.5 if quick else None))
+    K = kernel(fp, depth, z=z, tol=TOL, grid=PerDepthGrid(tol=TOL, dx=0.5 if quick else None))
     P = track_peaks(K.x, K.z, K.sigma_zz, symmetric=True, width_method="gaussian")
     drift = P.fit_drift("right", z_min=z1, z_max=depth)
     variance = P.fit_variance("right", z_min=z1, z_max=depth)

@@ -1,4 +1,4 @@
-"""Closed forms of the mirror-symmetric 6-fold fixed points (PHYSICS.md, "The 6-fold benchmark").
+"""Closed forms of the mirror-symmetric 6-fold fixed points (docs/numerics.rst, slow modes).
 
 For ``P_down = a`` (``a != 1``) the needle response has one slow pair
 ``lambda(k) = -+ i c k - D k^2``, with

@@ -2,7 +2,7 @@
 
 :func:`window_check` recomputes ``sigma_hat_zz(k, z)`` of a kernel on a sample
 of its solved wavenumbers with the fixed point on an extended window (weak
-levels added, PHYSICS.md "Numerical facts") and reports how far the
+levels added, docs/numerics.rst "Known numerical facts") and reports how far the
 normalised amplitudes and the transmitted fraction move.
 """
 

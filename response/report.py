@@ -206,7 +206,7 @@ def _neutral(fp: FixedPoint, ext: FixedPoint | None) -> NeutralSummary:
 
 def _slow(fp: FixedPoint, settings: Settings) -> tuple[SlowModes, SlowModesSummary]:
     load = settings.load if settings.load in ("needle", "proportional") else "needle"
-    S = slow_modes(fp, load=load, extend=settings.extend, rtol=settings.slow_rtol)
+    S = slow_modes(fp, window="given", load=load, extend=settings.extend, rtol=settings.slow_rtol)
     return S, SlowModesSummary.of(S, settings.slow_rtol, load)
 
 
@@ -246,6 +246,8 @@ def _kernel(
         w0=settings.w0,
         level=settings.level,
         angle=settings.angle,
+        tol=settings.tol,
+        window="given",
         grid=grid,
         rtol=settings.tol,
         progress=progress,

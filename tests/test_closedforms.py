@@ -1,4 +1,4 @@
-"""The 6-fold closed forms (PHYSICS.md, "The 6-fold benchmark") and the report's benchmark entry."""
+"""The 6-fold closed forms (docs/numerics.rst) and the report's benchmark entry."""
 
 from __future__ import annotations
 
