@@ -14,7 +14,7 @@ from response.values import clean
 @pytest.fixture(scope="module")
 def eightfold_j1():
     fp = fx.anisotropic(2, 1, 10.0, tol=1e-2)
-    return fp, kernel(fp, 8.0, z=np.array([2.0, 4.0, 8.0]))
+    return fp, kernel(fp, 8.0, z=np.array([2.0, 4.0, 8.0]), window="given")
 
 
 def test_same_window_gives_no_error(eightfold_j1):
