@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .boltzmann import Closure, jacobian, rhs
+from .reprs import ShortRepr
 from .star import Star
 from .validate import tolerance
 from .window import choose_window
@@ -39,8 +40,8 @@ class Stress:
         return np.array([[self.xx, self.xz], [self.xz, self.zz]])
 
 
-@dataclass(frozen=True)
-class FixedPoint:
+@dataclass(frozen=True, repr=False)
+class FixedPoint(ShortRepr):
     """A homogeneous fixed point ``F(P) = 0`` of a DFCN model on a window of levels.
 
     Attributes

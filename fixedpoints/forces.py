@@ -22,14 +22,15 @@ from scipy.special import logsumexp
 
 from .families import eigenvector
 from .fixedpoint import FixedPoint
+from .reprs import ShortRepr
 
 __all__ = ["ContactForces", "TailFit", "contact_forces", "peak_level", "tail_exponent"]
 
 _TINY = np.finfo(float).tiny
 
 
-@dataclass(frozen=True)
-class ContactForces:
+@dataclass(frozen=True, repr=False)
+class ContactForces(ShortRepr):
     """The contact-force distribution ``Pr(f_m)`` of a fixed point on its window.
 
     Attributes

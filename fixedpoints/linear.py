@@ -33,6 +33,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .boltzmann import Closure, jacobian
 from .fixedpoint import FixedPoint
+from .reprs import ShortRepr
 
 __all__ = ["Block", "MirrorInfo", "MIRROR_RTOL", "Transport", "transport"]
 
@@ -40,8 +41,8 @@ __all__ = ["Block", "MirrorInfo", "MIRROR_RTOL", "Transport", "transport"]
 MIRROR_RTOL = 1e-12
 
 
-@dataclass(frozen=True)
-class Block:
+@dataclass(frozen=True, repr=False)
+class Block(ShortRepr):
     """One independent sub-network of the operator and its boundary rows.
 
     Attributes
@@ -126,8 +127,8 @@ def _close(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
     return bool(np.all(np.abs(a - b) <= rtol * np.maximum(np.abs(a), np.abs(b)) + 1e-300))
 
 
-@dataclass(frozen=True)
-class Transport:
+@dataclass(frozen=True, repr=False)
+class Transport(ShortRepr):
     """The operator ``C du/dz = (J - i k S) u`` of a fixed point on its window.
 
     Attributes

@@ -26,6 +26,7 @@ import numpy as np
 
 from .fixedpoint import FixedPoint
 from .linear import transport
+from .reprs import ShortRepr
 
 __all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold"]
 
@@ -33,8 +34,8 @@ __all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold"]
 DEFAULT_RTOL = 1e-10
 
 
-@dataclass(frozen=True)
-class SubnetworkNeutral:
+@dataclass(frozen=True, repr=False)
+class SubnetworkNeutral(ShortRepr):
     """Neutral counts of one independent sub-network.
 
     Attributes
@@ -58,8 +59,8 @@ class SubnetworkNeutral:
         return self.kernel_dims[-1]
 
 
-@dataclass(frozen=True)
-class NeutralManifold:
+@dataclass(frozen=True, repr=False)
+class NeutralManifold(ShortRepr):
     """Dimension of ``ker J`` and number of zero modes of ``A0`` at a fixed point.
 
     Attributes

@@ -59,14 +59,16 @@ import scipy.sparse as sp
 from scipy.optimize import brentq
 from scipy.sparse.linalg import spsolve
 
+from fixedpoints.reprs import ShortRepr
+
 __all__ = ["CollocationSolution", "cheb", "solve_collocation"]
 
 #: Points per subinterval removed for the coarse solve of the error estimate.
 COARSENING = 4
 
 
-@dataclass(frozen=True, eq=False)
-class CollocationSolution:
+@dataclass(frozen=True, eq=False, repr=False)
+class CollocationSolution(ShortRepr):
     """Collocation solution of ``du/dz = M u`` at the requested depths.
 
     Attributes

@@ -56,6 +56,7 @@ from typing import Literal
 import numpy as np
 
 from fixedpoints.linear import Block, MirrorInfo
+from fixedpoints.reprs import ShortRepr
 
 from .fft import irfft
 from .loads import Load
@@ -405,8 +406,8 @@ class ElasticOperator:
         return w
 
 
-@dataclass(frozen=True)
-class ElasticFourier:
+@dataclass(frozen=True, repr=False)
+class ElasticFourier(ShortRepr):
     """Fourier amplitudes of the slab response to a unit point force.
 
     Attributes
@@ -571,8 +572,8 @@ def elastic_fourier(
     return ElasticFourier(k, z, u, sigma_xx, res_bc, res_ode)
 
 
-@dataclass(frozen=True)
-class ElasticKernel:
+@dataclass(frozen=True, repr=False)
+class ElasticKernel(ShortRepr):
     """Stresses ``sigma_ab(x, z)`` of a unit vertical point force (compression positive).
 
     Attributes

@@ -50,6 +50,7 @@ import numpy as np
 from scipy.special import erfc
 
 from fixedpoints.linear import Transport
+from fixedpoints.reprs import ShortRepr
 
 from .fft import irfft
 from .loads import Load
@@ -376,8 +377,8 @@ class Band:
         return 0.5 * erfc((k - self.cut) / self.width)
 
 
-@dataclass
-class DepthGrid:
+@dataclass(repr=False)
+class DepthGrid(ShortRepr):
     """The grid of one depth: one band, or coarse-to-fine bands split smoothly in k.
 
     A single band is the uniform grid ``k_j = 2 pi j / period``. With several

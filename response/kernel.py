@@ -29,6 +29,7 @@ import xarray as xr
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
+from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import tolerance
 
 from . import plot
@@ -86,8 +87,8 @@ class KernelErrors:
         return max(self.to_dict().values())
 
 
-@dataclass(frozen=True)
-class KernelSettings:
+@dataclass(frozen=True, repr=False)
+class KernelSettings(ShortRepr):
     """What a kernel was computed with.
 
     Attributes

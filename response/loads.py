@@ -18,14 +18,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixedpoints.linear import Transport
+from fixedpoints.reprs import ShortRepr
 
 __all__ = ["Load", "make_load", "LOAD_KINDS"]
 
 LOAD_KINDS = ("needle", "needle-f0", "tilted", "proportional")
 
 
-@dataclass(frozen=True)
-class Load:
+@dataclass(frozen=True, repr=False)
+class Load(ShortRepr):
     """A top-surface load.
 
     Attributes

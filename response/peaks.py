@@ -85,6 +85,8 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit, linear_sum_assignment
 from scipy.signal import find_peaks
 
+from fixedpoints.reprs import ShortRepr
+
 from .values import error_line
 
 __all__ = [
@@ -629,8 +631,8 @@ def find_peaks_at_depth(
 # --------------------------------------------------------------------- tracks
 
 
-@dataclass(frozen=True, eq=False)
-class PeakTracks:
+@dataclass(frozen=True, eq=False, repr=False)
+class PeakTracks(ShortRepr):
     """Peaks at every depth, linked into tracks.
 
     Attributes
@@ -1196,8 +1198,8 @@ class PeakExponents:
     converged: bool
 
 
-@dataclass(frozen=True, eq=False)
-class PeakAnalysis:
+@dataclass(frozen=True, eq=False, repr=False)
+class PeakAnalysis(ShortRepr):
     """What :func:`analyse_peaks` finds in a kernel.
 
     Attributes

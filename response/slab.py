@@ -20,6 +20,8 @@ from typing import Literal
 import numpy as np
 from scipy.linalg import expm, schur, solve_sylvester
 
+from fixedpoints.reprs import ShortRepr
+
 __all__ = ["SlabSolution", "SlabWarning", "solve_slab"]
 
 _EPS = np.finfo(float).eps
@@ -30,8 +32,8 @@ class SlabWarning(RuntimeWarning):
     """A slab solution failed a residual or conditioning check."""
 
 
-@dataclass(frozen=True, eq=False)
-class SlabSolution:
+@dataclass(frozen=True, eq=False, repr=False)
+class SlabSolution(ShortRepr):
     """Solution of ``du/dz = A u`` at the requested depths.
 
     Attributes

@@ -76,6 +76,7 @@ from threadpoolctl import threadpool_limits
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
 from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
+from fixedpoints.reprs import ShortRepr
 
 from .loads import make_load
 
@@ -101,8 +102,8 @@ class SlowModeWarning(RuntimeWarning):
     """The slow modes did not converge in the window of strength levels."""
 
 
-@dataclass(frozen=True)
-class SlowMode:
+@dataclass(frozen=True, repr=False)
+class SlowMode(ShortRepr):
     """One slow branch ``lambda(k) -> 0`` of a sub-network.
 
     Attributes
@@ -175,8 +176,8 @@ class SlowMode:
     converged: bool
 
 
-@dataclass(frozen=True)
-class SlowModes:
+@dataclass(frozen=True, repr=False)
+class SlowModes(ShortRepr):
     """All slow modes of a fixed point, with a family-level summary.
 
     Attributes

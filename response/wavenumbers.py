@@ -62,6 +62,7 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from fixedpoints.linear import Block, MirrorInfo
+from fixedpoints.reprs import ShortRepr
 
 from .loads import Load
 from .slab import SlabWarning, solve_slab
@@ -122,8 +123,8 @@ class SlabOperator(Protocol):
         ...
 
 
-@dataclass(frozen=True)
-class WavenumberSolution:
+@dataclass(frozen=True, repr=False)
+class WavenumberSolution(ShortRepr):
     """Stress amplitudes ``sigma_hat_ab(k, z)`` and per-``k`` residuals.
 
     Attributes

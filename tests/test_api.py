@@ -111,3 +111,16 @@ def test_public_names_are_importable_from_the_packages():
         assert hasattr(fx, name), name
     for name in ("kernel", "slow_modes", "Kernel", "SlowModes", "UniformGrid", "PerDepthGrid"):
         assert hasattr(response, name), name
+
+
+def test_result_reprs_are_short():
+    fp = fx.anisotropic(2, 1, 10.0, tol=1e-4)
+    T = fx.transport(fp)
+    K = kernel(fx.sixfold(2.0), 20.0, z=[5.0, 20.0])
+    S = slow_modes(fx.sixfold(2.0))
+    objects = [fp, T, T.blocks[0], fx.neutral_manifold(fp), fx.contact_forces(fp), S, S[0], K]
+    objects += [K.settings, K.errors, K.grids[0], K.load, K.spectrum]
+    for obj in objects:
+        text = repr(obj)
+        assert text.startswith(f"{type(obj).__name__}(") or text.startswith("<Kernel"), text
+        assert "\n" not in text and len(text) < 700, (type(obj).__name__, len(text))
