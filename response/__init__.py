@@ -7,21 +7,53 @@ wavenumber grids (:mod:`response.grids`) -> the kernel in ``x``
 (:mod:`response.kernel`) -> its peaks (:mod:`response.peaks`) -> the report.
 """
 
+from .convergence import WindowCheck, window_check
+from .elastic import (
+    ElasticFourier,
+    ElasticKernel,
+    IsotropicElastic,
+    OrthotropicElastic,
+    elastic_fourier,
+    elastic_kernel,
+    flamant,
+    half_plane_kernel,
+)
 from .grids import GridWarning, PerDepthGrid, UniformGrid
 from .kernel import Kernel, KernelErrors, KernelSettings, KernelWarning, kernel
 from .loads import Load, make_load
+from .peaks import (
+    LinearFit,
+    Peak,
+    PeakAnalysis,
+    PeakTracks,
+    PowerLawFit,
+    analyse_peaks,
+    find_peaks_at_depth,
+    fit_linear,
+    fit_power_law,
+    track_peaks,
+)
 from .slab import SlabSolution, SlabWarning, solve_slab
 from .spectrum import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from .wavenumbers import WavenumberSolution, solve_wavenumbers
 
 __all__ = [
+    "ElasticFourier",
+    "ElasticKernel",
     "GridWarning",
+    "IsotropicElastic",
     "Kernel",
     "KernelErrors",
     "KernelSettings",
     "KernelWarning",
+    "LinearFit",
     "Load",
+    "OrthotropicElastic",
+    "Peak",
+    "PeakAnalysis",
+    "PeakTracks",
     "PerDepthGrid",
+    "PowerLawFit",
     "SlabSolution",
     "SlabWarning",
     "SlowMode",
@@ -29,10 +61,21 @@ __all__ = [
     "SlowModes",
     "UniformGrid",
     "WavenumberSolution",
+    "WindowCheck",
+    "analyse_peaks",
+    "elastic_fourier",
+    "elastic_kernel",
+    "find_peaks_at_depth",
+    "fit_linear",
+    "fit_power_law",
+    "flamant",
+    "half_plane_kernel",
     "kernel",
     "make_load",
-    "solve_slab",
     "slow_modes",
+    "solve_slab",
     "solve_wavenumbers",
     "spectrum",
+    "track_peaks",
+    "window_check",
 ]

@@ -15,6 +15,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from .elastic import flamant
 
 __all__ = ["heatmap", "profiles", "collapse", "peaks_vs_depth"]
 
@@ -24,8 +28,6 @@ _SIGMA_UNIT = r"$\sigma_{zz}$  [per unit transmitted force, $1/\lambda$]"
 def _axes(ax):
     if ax is not None:
         return ax
-    from matplotlib.figure import Figure
-
     return Figure(figsize=(6.4, 4.8)).add_subplot()
 
 
@@ -71,8 +73,6 @@ def heatmap(
         lowest colour.
     title : str, optional
     """
-    from matplotlib.colors import LogNorm
-
     x, z, sigma = _unpack(x, z, sigma)
     ax = _axes(ax)
     if xlim is not None:
@@ -153,8 +153,6 @@ def collapse(
         if z[i] > 0:
             ax.plot(x / z[i], z[i] * sigma[i], label=f"z = {z[i]:g}")
     if elastic:
-        from .elastic import flamant
-
         u = np.linspace(-6.0, 6.0, 1201)
         ax.plot(
             u,
