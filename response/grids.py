@@ -69,6 +69,7 @@ __all__ = [
     "centred_profiles",
     "check_memory",
     "images_estimate",
+    "measure_uniform_images",
     "plan_depth_grids",
     "plan_grids",
     "plan_uniform_grid",
@@ -231,10 +232,10 @@ def centred_profiles(spectrum: np.ndarray, period: float, n_x: int) -> np.ndarra
     last axis) beyond ``n_k`` are zero.
     """
     spectrum = np.asarray(spectrum)
-    n_k = spectrum.shape[-1]
+    m = min(spectrum.shape[-1], n_x // 2 + 1)
+    sign = np.where(np.arange(m) % 2, -1.0, 1.0)
     full = np.zeros(spectrum.shape[:-1] + (n_x // 2 + 1,), dtype=complex)
-    sign = np.where(np.arange(min(n_k, n_x // 2 + 1)) % 2, -1.0, 1.0)
-    full[..., : sign.size] = spectrum[..., : sign.size] * sign
+    np.multiply(spectrum[..., :m], sign, out=full[..., :m])
     return irfft(full, n_x, axis=-1) * (n_x / period)
 
 
@@ -245,6 +246,13 @@ def images_estimate(profile: np.ndarray) -> np.ndarray | float:
     e = max(1, p.shape[-1] // 32)
     out = np.maximum(p[..., :e].max(axis=-1), p[..., -e:].max(axis=-1))
     return float(out) if out.ndim == 0 else out
+
+
+def _rows(rows: np.ndarray) -> np.ndarray | slice:
+    """``rows`` as a slice where they are one ascending run (a view instead of a copy)."""
+    if rows.size and rows[-1] - rows[0] + 1 == rows.size and np.all(np.diff(rows) == 1):
+        return slice(int(rows[0]), int(rows[-1]) + 1)
+    return rows
 
 
 class SpectrumCache:
@@ -311,7 +319,8 @@ class SpectrumCache:
             grown = np.zeros((3, max(need, 2 * self._data.shape[1]), self.z.size), dtype=complex)
             grown[:, : self._n] = self._data[:, : self._n]
             self._data = grown
-        self._data[:, self._n : need] = np.stack([sol.sigma_zz, sol.sigma_xz, sol.sigma_xx])
+        for c, part in enumerate((sol.sigma_zz, sol.sigma_xz, sol.sigma_xx)):
+            self._data[c, self._n : need] = part
         self.residual_bc = np.r_[self.residual_bc, sol.residual_bc]
         self.residual_ode = np.r_[self.residual_ode, sol.residual_ode]
         self.methods = np.r_[self.methods, sol.methods]
@@ -323,12 +332,12 @@ class SpectrumCache:
     def get(self, keys: np.ndarray) -> np.ndarray:
         """``sigma_hat`` (3, len(keys), nz) for known keys."""
         rows = np.array([self.row[int(q)] for q in np.asarray(keys).tolist()], dtype=int)
-        return self._data[:, rows]
+        return self._data[:, _rows(rows)]
 
     def solution(self) -> WavenumberSolution:
         """Everything solved so far, sorted by ``k``, as one :class:`WavenumberSolution`."""
         keys = np.array(sorted(self.row), dtype=np.int64)
-        rows = np.array([self.row[int(q)] for q in keys.tolist()], dtype=int)
+        rows = _rows(np.array([self.row[int(q)] for q in keys.tolist()], dtype=int))
         data = self._data[:, rows]
         stats: dict = {"n_k": int(keys.size), "eig": {}, "fallback": 0, "calls": len(self.calls)}
         for c in self.calls:
@@ -715,8 +724,9 @@ def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid
     Every wavenumber ``k_j = 2 pi j / L``, ``j = 0 .. n_x / 2``, is solved. The
     period doubles (each doubling adds the odd multiples of the new ``dk``)
     while the largest :func:`images_estimate` over the depths, relative to each
-    depth's peak, exceeds ``grid.image_tol``, at most ``grid.doublings`` times;
-    a :class:`GridWarning` says when the estimate still exceeds it.
+    depth's peak, exceeds ``grid.image_tol``, at most ``grid.doublings`` times.
+    The final grid's estimate is measured on the kernel's own profiles
+    (:func:`measure_uniform_images`), which are that grid's profiles.
     """
     z, w0 = cache.z, cache.load.w0
     L = cache.unit
@@ -736,30 +746,34 @@ def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid
     for attempt in range(grid.doublings + 1):
         band = Band(L * 2.0**attempt, attempt, n_x // 2 + 1)
         cache.ensure(band.keys())
+        if attempt == grid.doublings:
+            break  # no doubling left: the images are measured on the kernel's profiles
         zz = centred_profiles(cache.get(band.keys())[0].T, band.period, n_x)
-        images = images_estimate(zz) / np.abs(zz).max(axis=-1)
-        if np.max(images) <= grid.image_tol or attempt == grid.doublings:
+        if np.max(images_estimate(zz) / np.abs(zz).max(axis=-1)) <= grid.image_tol:
             break
         n_x *= 2
-    if np.max(images) > grid.image_tol:
+    return [
+        DepthGrid(float(zi), [band], n_x, k_tail=np.nan, converged=True, dx=band.period / n_x)
+        for zi in z
+    ]
+
+
+def measure_uniform_images(grids: list[DepthGrid], sigma_zz: np.ndarray, image_tol: float) -> None:
+    """Set each uniform grid's ``images`` from its profile ``sigma_zz`` (nz, n_x) on that grid.
+
+    The estimate is :func:`images_estimate` relative to each depth's peak; a
+    :class:`GridWarning` says when the largest exceeds ``image_tol``.
+    """
+    images = images_estimate(sigma_zz) / np.abs(sigma_zz).max(axis=-1)
+    for g, im in zip(grids, np.atleast_1d(images), strict=True):
+        g.images = float(im)
+    if np.max(images) > image_tol:
         warnings.warn(
             f"periodic images at {np.max(images):.2e} of the peak exceed image_tol = "
-            f"{grid.image_tol:.1e} (period {band.period:g}); pass a larger period",
+            f"{image_tol:.1e} (period {grids[0].period:g}); pass a larger period",
             GridWarning,
             stacklevel=3,
         )
-    return [
-        DepthGrid(
-            float(zi),
-            [band],
-            n_x,
-            k_tail=np.nan,
-            images=float(im),
-            converged=True,
-            dx=band.period / n_x,
-        )
-        for zi, im in zip(z, images, strict=True)
-    ]
 
 
 def plan_grids(
@@ -822,14 +836,19 @@ def assemble(
         f"(period {period:g}, spacing {dx:.3g})",
         "pass fewer depths z, a smaller depth, or a larger grid dx",
     )
-    fields = np.zeros((3, len(grids), n_x))
     groups: dict[tuple, list[int]] = {}
     for i, g in enumerate(grids):
         groups.setdefault(tuple((b.period, b.n_k, b.cut, b.width) for b in g.bands), []).append(i)
+    fields = None if len(groups) == 1 else np.zeros((3, len(grids), n_x))
     for members in groups.values():
         g = grids[members[0]]
-        spectra = [np.moveaxis(cache.get(b.keys())[:, :, members], 1, 2) for b in g.bands]
-        parts = _band_profiles(spectra, g, dx)
-        fields[:, members] = sum(_embed(p, n_x) for p in parts) / scale
+        depths = slice(None) if fields is None else members  # one group: every depth, no copy
+        spectra = [np.moveaxis(cache.get(b.keys())[:, :, depths], 1, 2) for b in g.bands]
+        parts = [_embed(p, n_x) for p in _band_profiles(spectra, g, dx)]
+        total = (parts[0] if len(parts) == 1 else sum(parts)) / scale
+        if fields is None:
+            fields = total
+        else:
+            fields[:, members] = total
     x = (np.arange(n_x) - n_x // 2) * dx
     return x, fields, period

@@ -33,7 +33,15 @@ from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import tolerance
 
 from . import plot
-from .grids import DepthGrid, Grid, PerDepthGrid, UniformGrid, assemble, plan_grids
+from .grids import (
+    DepthGrid,
+    Grid,
+    PerDepthGrid,
+    UniformGrid,
+    assemble,
+    measure_uniform_images,
+    plan_grids,
+)
 from .loads import Load, make_load
 from .wavenumbers import WavenumberSolution
 from .workers import n_workers
@@ -430,6 +438,8 @@ def kernel(
         )
     x, fields, L = assemble(cache, grids, scale)
     uniform = isinstance(grid, UniformGrid)
+    if uniform:
+        measure_uniform_images(grids, fields[0], grid.image_tol)
     errors = KernelErrors(
         force_balance=float(np.ptp(transmitted_z) / abs(scale)),
         periodic_images=float(max(g.images for g in grids)),
