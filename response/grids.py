@@ -41,7 +41,6 @@ x grid, by the one inverse FFT route (:func:`response.fft.irfft`, through
 
 from __future__ import annotations
 
-import math
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -51,6 +50,7 @@ from scipy.special import erfc
 
 from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import integer, positive, real, tolerance
 
 from .fft import irfft
 from .loads import Load
@@ -82,17 +82,6 @@ _FINEST = 40
 
 class GridWarning(RuntimeWarning):
     """A per-depth grid did not reach its tolerance within the allowed refinements."""
-
-
-def _positive_or_none(value, name: str) -> float | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a number or None, got {value!r}")
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite length > 0, got {value}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -127,16 +116,14 @@ class UniformGrid:
     speed: float = 0.0
 
     def __post_init__(self) -> None:
-        _positive_or_none(self.period, "period")
-        _positive_or_none(self.dx, "dx")
-        _positive_or_none(self.image_tol, "image_tol")
-        _positive_or_none(self.factor, "factor")
-        number = isinstance(self.speed, int | float | np.integer | np.floating)
-        if not (number and np.isfinite(self.speed)):
-            raise ValueError(f"speed must be a finite number, got {self.speed!r}")
-        m = self.max_doublings
-        if m is not None and (isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 0):
-            raise ValueError(f"max_doublings must be an integer >= 0 or None, got {m!r}")
+        for name in ("period", "dx"):
+            if getattr(self, name) is not None:
+                positive(getattr(self, name), name)
+        positive(self.image_tol, "image_tol")
+        positive(self.factor, "factor")
+        real(self.speed, "speed")
+        if self.max_doublings is not None:
+            integer(self.max_doublings, "max_doublings", lo=0)
 
     @property
     def doublings(self) -> int:
@@ -167,13 +154,10 @@ class PerDepthGrid:
     period: float | None = None
 
     def __post_init__(self) -> None:
-        tol = self.tol
-        if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
-            raise TypeError(f"tol must be a number, got {tol!r}")
-        if not 0 < float(tol) < 1:
-            raise ValueError(f"tol must be a relative error in (0, 1), got {tol!r}")
-        _positive_or_none(self.dx, "dx")
-        _positive_or_none(self.period, "period")
+        tolerance(self.tol)
+        for name in ("period", "dx"):
+            if getattr(self, name) is not None:
+                positive(getattr(self, name), name)
 
 
 #: A grid description: what :func:`plan_grids` and :func:`response.kernel.kernel` accept.
