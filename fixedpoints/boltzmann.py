@@ -57,6 +57,7 @@ def rhs(
     P: np.ndarray,
     below: np.ndarray | None = None,
     above: np.ndarray | None = None,
+    closure: Closure = "truncate",
 ) -> np.ndarray:
     """Right-hand side ``F[n, m](P)`` of the discrete Boltzmann equation.
 
@@ -69,14 +70,31 @@ def rhs(
     below, above : ndarray, shape (n_dirs,), optional
         Background densities at ``m_lo - 1`` and ``m_hi + 1`` (default zero);
         ignored by the 6-fold model, which has no strength ladder.
+    closure : {"truncate", "conservative"}
+        ``"truncate"`` (default): the window sits in the fixed background
+        ``below``/``above``; what is produced outside it is lost. With
+        ``"conservative"`` (``below`` and ``above`` must be None) the window is
+        closed as in :func:`jacobian`: a splitting product that would fall on
+        ``m_lo - 1`` enters ``m_lo + 1`` with weight ``xi^-2``, a fusion
+        product that would fall on ``m_hi + 1`` enters ``m_hi - 1`` with weight
+        ``xi^2``. Then ``sum_{n,m} f_m n_n F[n, m] = 0`` for every ``P``
+        (exact force balance on the window) and :func:`jacobian` with the same
+        closure is the exact derivative. Needs at least two levels.
 
     Returns
     -------
     ndarray, shape (n_dirs, n_levels)
         ``F[n, m]`` as in the module docstring.
     """
+    if closure not in ("truncate", "conservative"):
+        raise ValueError(f"closure must be 'truncate' or 'conservative', got {closure!r}")
     P = _check_P(star, P)
     s, ell = star.s, star.level_shift
+    if closure == "conservative" and ell:
+        if below is not None or above is not None:
+            raise ValueError("the conservative closure takes no background: pass below=above=None")
+        if P.shape[1] < 2:
+            raise ValueError("the conservative closure needs a window of at least 2 levels")
     if ell:
         Pp = np.column_stack([_background(P, below, "below"), P, _background(P, above, "above")])
         higher, lower = Pp[:, 2:], Pp[:, :-2]
@@ -87,13 +105,19 @@ def rhs(
         """``shift(A, d)[n] = A[n + d]`` with directions modulo ``n_dirs``."""
         return np.roll(A, -d, axis=0)
 
-    return (
+    F = (
         -P
         + shift(higher, s)
         + shift(higher, -s)
         + shift(lower, s) * shift(lower, -s)
         - P * (shift(P, -2 * s) + shift(P, 2 * s))
     )
+    if closure == "conservative" and ell:
+        # Splitting of level m_lo: products (n +- s, m_lo - 1) -> (n +- s, m_lo + 1) / xi^2.
+        F[:, 1] += (shift(P[:, 0], s) + shift(P[:, 0], -s)) / star.xi**2
+        # Fusion into m_hi + 1 -> m_hi - 1 with weight xi^2.
+        F[:, -2] += star.xi**2 * shift(P[:, -1], s) * shift(P[:, -1], -s)
+    return F
 
 
 def jacobian(star: Star, P: np.ndarray, closure: Closure = "truncate") -> sp.csr_matrix:

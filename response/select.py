@@ -1,0 +1,228 @@
+"""``dfcn-response select``: which fixed point do plate conditions select? (the nonlinear slab)
+
+Presets are the two top conditions of Socolar (2003, "Remark on boundary
+conditions") for the 8-fold model, with the bottom their reflection through
+the horizontal:
+
+* ``BC1``: ``P[0,5] = P[1,5] = 1``;
+* ``BC2``: ``P[0,1] = P[1,1] = xi^5`` as printed. Under ``f_m = xi^m`` it
+  injects ``xi`` times the vertical force of BC1 (``f_1 xi^5 = xi^6`` against
+  ``f_5 = xi^5`` per chain), not the same force as the paper says;
+* ``BC2-equal``: ``P[0,1] = P[1,1] = xi^4``, the variant that does inject
+  the same force as BC1.
+
+Custom conditions: ``--top "0,5=1 1,5=1"`` (pairs ``n,m=value``; 6-fold
+``n=value``) in the paper's indexing (:mod:`fixedpoints.plates`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+import fixedpoints as fx
+from fixedpoints.nonlinear import NonlinearSlab, SelectionWarning, nonlinear_slab
+from fixedpoints.plates import chain_index
+
+__all__ = ["PRESETS", "add_parser", "injected_stress", "parse_plate", "preset", "run"]
+
+#: Preset names and their top conditions as functions of xi (8-fold model, mirror bottom).
+PRESETS = {
+    "BC1": lambda xi: {(0, 5): 1.0, (1, 5): 1.0},
+    "BC2": lambda xi: {(0, 1): xi**5, (1, 1): xi**5},
+    "BC2-equal": lambda xi: {(0, 1): xi**4, (1, 1): xi**4},
+}
+
+
+def preset(name: str, N: int = 2) -> dict:
+    """The top condition of a preset for the ``4N``-fold model."""
+    if name not in PRESETS:
+        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {name!r}")
+    return PRESETS[name](fx.fourfold_star(N).xi)
+
+
+def injected_stress(star: fx.Star, top: dict) -> float:
+    """Vertical stress ``sum f_m cos^2(theta_n) P[n, m]`` carried by the prescribed top chains."""
+    total = 0.0
+    for key, value in top.items():
+        n, m = key if isinstance(key, tuple) else (key, 0)
+        i = chain_index(star, n)
+        total += star.xi**m * star.cos[i] ** 2 * value
+    return total
+
+
+def parse_plate(text: str, sixfold: bool) -> dict:
+    """``"0,5=1 1,5=1"`` -> ``{(0, 5): 1.0, (1, 5): 1.0}`` (6-fold: ``"0=2 1=2"``)."""
+    out: dict = {}
+    for item in text.replace(";", " ").split():
+        if "=" not in item:
+            raise ValueError(f"plate entries are n,m=value (6-fold n=value), got {item!r}")
+        key, value = item.split("=", 1)
+        parts = [int(v) for v in key.split(",")]
+        if sixfold != (len(parts) == 1) or len(parts) > 2:
+            raise ValueError(f"plate entry {item!r}: give {'n' if sixfold else 'n,m'}=value")
+        out[parts[0] if sixfold else tuple(parts)] = float(value)
+    return out
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``select`` subcommand on the ``dfcn-response`` subparsers."""
+    p = sub.add_parser(
+        "select",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="which fixed point do plate conditions select (nonlinear slab)",
+        description=__doc__.split("\n\n", 1)[1],
+    )
+    p.add_argument("--preset", choices=sorted(PRESETS), help="8-fold paper condition")
+    p.add_argument("--a", type=float, help="6-fold model: top density of chains n = 0, 1")
+    p.add_argument("--N", type=int, default=2, help="4N-fold model [default 2]")
+    p.add_argument("--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2")')
+    p.add_argument(
+        "--bottom",
+        default="mirror",
+        help='"mirror" (default), "absorbing", "reflecting" or a condition like --top',
+    )
+    p.add_argument("--depth", default="50", help="slab depths, comma-separated [default 50]")
+    p.add_argument("--levels", help="window m_lo,m_hi [default from --window-tol]")
+    p.add_argument("--window-tol", type=float, default=1e-4, help="[default 1e-4]")
+    p.add_argument("--h-max", type=float, default=0.5, help="bulk mesh spacing [default 0.5]")
+    p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
+    p.add_argument("--out", default="select", help="folder for figures and select.json")
+    return p
+
+
+def _problem(args, parser):
+    if sum(x is not None for x in (args.preset, args.a, args.top)) != 1:
+        parser.error("give exactly one of --preset, --a (6-fold) or --top")
+    if args.a is not None:
+        star = fx.sixfold_star()
+        top = {0: args.a, 1: args.a}
+    else:
+        star = fx.sixfold_star() if args.top and "," not in args.top else fx.fourfold_star(args.N)
+        top = (
+            preset(args.preset, args.N) if args.preset else parse_plate(args.top, star.n_dirs == 6)
+        )
+    if args.bottom in ("mirror", "reflecting"):
+        bottom = args.bottom
+    elif args.bottom == "absorbing":
+        bottom = None
+    else:
+        bottom = parse_plate(args.bottom, star.n_dirs == 6)
+    return star, top, bottom
+
+
+def _row(r: NonlinearSlab) -> dict:
+    b = r.bulk
+    params = {k: b[k] for k in ("a", "theta0", "j", "p", "x0", "phase") if k in b}
+    return {
+        "depth": r.depth,
+        "status": r.status,
+        "family": b["family"],
+        **params,
+        "distance": b["distance"],
+        "z_nearest": b["z"],
+        "sigma_zz": float(r.sigma_zz[0]),
+        "sigma_xz": float(r.sigma_xz[0]),
+        "drift_zz": r.drift["zz"],
+        "layers": list(r.layers),
+        "messages": list(r.messages),
+        **{
+            k: v
+            for k, v in r.convergence.items()
+            if isinstance(v, int | float) or k.endswith("bulk")
+        },
+    }
+
+
+def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
+    deepest = results[-1]
+    names = []
+    for what in ("densities", "distance"):
+        fig = Figure(figsize=(7, 4.5))
+        deepest.plot(ax=fig.add_subplot(), what=what)
+        path = out / f"{what}_vs_z.png"
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        names.append(path.name)
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.add_subplot()
+    key = "a" if deepest.star.n_dirs == 6 else "p"
+    depths = [r.depth for r in results]
+    ax.plot(depths, [r.bulk.get(key, np.nan) for r in results], "o-", label=key)
+    ax.set_xlabel("slab depth d / lambda")
+    ax.set_ylabel(f"selected {key} (nearest fixed point in the bulk)")
+    ax.set_title(deepest.label.split(" d=")[0], fontsize="small")
+    path = out / "selected_vs_depth.png"
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    names.append(path.name)
+    return names
+
+
+def _levels(text: str | None):
+    if text is None:
+        return None
+    lo, hi = (int(v) for v in text.split(","))
+    return lo, hi
+
+
+def run(args, parser, argv) -> int:
+    """Handler of ``dfcn-response select``."""
+    star, top, bottom = _problem(args, parser)
+    try:
+        depths = [float(v) for v in args.depth.split(",")]
+        levels = _levels(args.levels)
+    except ValueError as err:
+        parser.error(f"--depth and --levels take comma-separated numbers: {err}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stress = injected_stress(star, top)
+    print(f"{star.n_dirs}-fold, top {top}, bottom {args.bottom}")
+    print(f"vertical stress carried by the prescribed top chains: {stress:.6g}")
+    results, rows = [], []
+    for d in depths:
+        t0 = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SelectionWarning)
+            r = nonlinear_slab(
+                star,
+                d,
+                top,
+                bottom,
+                levels=levels,
+                window_tol=args.window_tol,
+                h_max=args.h_max,
+                check=not args.no_check,
+            )
+        row = _row(r) | {"seconds": time.perf_counter() - t0}
+        results.append(r)
+        rows.append(row)
+        key = ("a", "theta0") if star.n_dirs == 6 else ("j", "p", "x0")
+        params = ", ".join(f"{k}={row[k]:.6g}" for k in key if k in row)
+        print(
+            f"d={d:g}: {r.status}; bulk {row['family']} {params}, distance {row['distance']:.3g} "
+            f"at z={row['z_nearest']:.4g}; sigma_zz={row['sigma_zz']:.8g} (drift "
+            f"{row['drift_zz']:.1e}); Newton-relaxation difference "
+            f"{row['methods_difference']:.1e}; {row['seconds']:.1f} s"
+        )
+        for w in caught:
+            print(f"  warning: {w.message}")
+    figures = _figures(out, results)
+    summary = {"model": star.n_dirs, "top": {str(k): v for k, v in top.items()}}
+    summary |= {"bottom": args.bottom, "injected_stress": stress, "results": rows}
+    (out / "select.json").write_text(json.dumps(summary, indent=1, default=_json))
+    print(f"wrote {', '.join(figures)} and select.json to {out}/")
+    return 0
+
+
+def _json(value):
+    if isinstance(value, np.floating | np.integer):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return str(value)

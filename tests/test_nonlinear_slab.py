@@ -1,0 +1,184 @@
+"""The x-independent nonlinear slab (fixedpoints.nonlinear): conservation, two methods,
+refinement, selection, non-uniqueness, and the cross-check with the linear response."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+from fixedpoints.boltzmann import jacobian, rhs
+from fixedpoints.linear import transport
+from fixedpoints.nonlinear import SelectionWarning, closed_fixed_point, nonlinear_slab, slab_mesh
+from fixedpoints.plates import chain_index, mirror_plate, plate_densities
+from response.closedforms import sixfold_transmitted
+from response.loads import make_load
+from response.wavenumbers import solve_wavenumbers
+
+SIX = fx.sixfold_star()
+EIGHT = fx.fourfold_star(2)
+
+
+@pytest.mark.parametrize("N, s", [(2, 1), (3, 1), (3, 2)])
+def test_conservative_closure_balances_force_and_matches_jacobian(N, s):
+    star = fx.fourfold_star(N, s)
+    P = np.random.default_rng(N + s).uniform(0, 2, (star.n_dirs, 6))
+    F = rhs(star, P, closure="conservative")
+    f = star.levels(np.arange(6) - 3)
+    scale = np.sum(np.abs(F) * f)
+    assert abs(np.sum(F * f * star.cos[:, None])) < 1e-14 * scale
+    assert abs(np.sum(F * f * star.sin[:, None])) < 1e-14 * scale
+    # the truncated window leaks force, so the identity above is a real test
+    F_cut = rhs(star, P)
+    assert abs(np.sum(F_cut * f * star.cos[:, None])) > 1e-3 * scale
+    # jacobian(closure="conservative") is the derivative of the closed rhs
+    J = jacobian(star, P, "conservative").toarray()
+    e = 1e-6
+    for k in range(0, P.size, 7):
+        d = np.zeros(P.size)
+        d[k] = e
+        up = rhs(star, P + d.reshape(P.shape), closure="conservative")
+        down = rhs(star, P - d.reshape(P.shape), closure="conservative")
+        assert np.max(np.abs((up - down).ravel() / (2 * e) - J[:, k])) < 1e-8
+
+
+def test_paper_index_map():
+    # paper n = 0, 1: the two downward directions next to the vertical, -+pi/(4N)
+    for star, half in ((SIX, math.pi / 6), (EIGHT, math.pi / 8)):
+        n0, n1 = chain_index(star, 0), chain_index(star, 1)
+        assert math.isclose(star.theta[n1], half) and math.isclose(
+            star.theta[n0], 2 * math.pi - half
+        )
+        assert chain_index(star, star.n_dirs) == n0 and chain_index(star, -1) == star.n_dirs - 2
+    P = plate_densities(EIGHT, {(0, 5): 1.0, (1, 5): 2.0}, np.arange(0, 8), "top")
+    assert P[7, 5] == 1.0 and P[0, 5] == 2.0 and P.sum() == 3.0
+    # mirror through the horizontal: theta -> pi - theta
+    bottom = mirror_plate(EIGHT, P)
+    up = np.flatnonzero(bottom.sum(axis=1))
+    assert sorted(np.round(np.degrees(EIGHT.theta[up]), 6)) == [157.5, 202.5]
+    with pytest.raises(ValueError, match="not ingoing at the top"):
+        plate_densities(EIGHT, {(3, 5): 1.0}, np.arange(0, 8), "top")
+    with pytest.raises(ValueError, match="outside the window"):
+        plate_densities(EIGHT, {(0, 9): 1.0}, np.arange(0, 8), "top")
+    with pytest.raises(TypeError, match="pairs"):
+        plate_densities(EIGHT, {0: 1.0}, np.arange(0, 8), "top")
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="depth must be > 0"):
+        nonlinear_slab(SIX, -1.0, {0: 1.0, 1: 1.0})
+    with pytest.raises(TypeError, match="model must be a Star"):
+        nonlinear_slab("6-fold", 10.0, {0: 1.0})
+    with pytest.raises(ValueError, match="bottom must be"):
+        nonlinear_slab(SIX, 10.0, {0: 1.0}, "sticky")
+    with pytest.raises(ValueError, match="at least one positive"):
+        nonlinear_slab(SIX, 10.0, {0: 0.0})
+    with pytest.raises(ValueError, match="h_min must be <="):
+        slab_mesh(10.0, h_min=1.0, h_max=0.5)
+
+
+def test_sixfold_absorbing_bottom_selects_the_top_density():
+    """Measured: with an absorbing bottom the bulk is the 6-fold point a = b from the
+    top plate on (distance 2e-12); the bottom layer is about 4 lambda thick."""
+    r = nonlinear_slab(SIX, 20.0, {0: 2.0, 1: 2.0})
+    assert r.status == "unique" and r.unique
+    assert r.drift["zz"] < 1e-10 and r.drift["xz"] < 1e-10
+    assert r.convergence["methods_difference"] < 1e-8  # Newton vs relaxation
+    assert r.bulk["family"] == "sixfold"
+    assert r.bulk["a"] == pytest.approx(2.0, abs=1e-9) and abs(r.bulk["theta0"]) < 1e-9
+    # independent: the stress of the selected closed form, (3/4)(2a + 2/a)
+    assert r.sigma_zz[0] == pytest.approx(0.75 * (2 * 2 + 2 / 2), rel=1e-10)
+    assert 2 < r.layers[1] < 8 and r.layers[0] < 0.5
+    assert r.convergence["mesh_error_sigma_zz"] < 1e-10
+    assert r.bulk_fixed_point().params["a"] == pytest.approx(2.0, abs=1e-9)
+    ds = r.to_xarray()
+    assert ds["P"].shape == (r.z.size, 6, 1) and ds.attrs["status"] == "unique"
+
+
+def test_sixfold_mirror_conditions_are_not_unique():
+    """Mirror-image plates: a and 1/a carry the same sigma_zz, and the solution found has
+    a transition layer between them, reported, never returned as the answer."""
+    with pytest.warns(SelectionWarning, match="non-unique"):
+        r = nonlinear_slab(SIX, 10.0, {0: 2.0, 1: 2.0}, "mirror", check=False)
+    assert r.status == "non-unique" and not r.unique
+    assert "transition layer" in r.messages[-1]
+    # measured: a = 1.998 near the top, its mirror image (P_down = 1/a) near the bottom
+    top, bottom = r.nearest["theta0"][[0, -1]]
+    assert abs(top) < 1e-9 and abs(abs(bottom) - math.pi) < 1e-9
+    assert r.nearest["a"][0] == pytest.approx(r.nearest["a"][-1], rel=1e-12)
+    # the Newton matrix is nearly singular: the layer is pinned only exponentially weakly
+    assert r.convergence["sigma_min"] < 1e-6
+    with pytest.raises(ValueError, match="no single fixed point"):
+        r.bulk_fixed_point()
+    assert r.drift["zz"] < 1e-10  # every solution conserves the stresses
+
+
+def test_eightfold_methods_agree_and_mesh_converges():
+    top = {(0, 2): 1.0, (1, 2): 1.0}
+    r = nonlinear_slab(EIGHT, 4.0, top, levels=(-4, 4))
+    assert r.status == "unique"
+    assert r.drift["zz"] < 1e-10 and r.drift["xz"] < 1e-10
+    assert r.convergence["methods_difference"] < 1e-8  # Newton vs relaxation
+    # mesh refinement: twice (in r.convergence) and half the spacing; second order
+    # makes the two differences differ by a factor 4 (measured: 4.0)
+    fine = nonlinear_slab(
+        EIGHT, 4.0, top, levels=(-4, 4), h_min=0.025, h_max=0.25, check=False, relax_check=False
+    )
+    e_coarse = r.convergence["mesh_error_sigma_zz"]
+    e_fine = abs(r.sigma_zz[0] - fine.sigma_zz[0]) / abs(fine.sigma_zz[0])
+    assert 3 < e_coarse / e_fine < 5 and e_fine < 1e-4
+    # window: two weak levels fewer (measured change 3e-3 at m_lo = -4)
+    assert r.convergence["window_error_sigma_zz"] < 1e-2
+
+
+def _needle(fp):
+    star = fp.star
+    g = np.zeros_like(fp.P)
+    level = int(np.argmax((fp.P * fp.f).sum(axis=0)))
+    g[0, level] = g[-1, level] = 0.5
+    return g, float(np.sum(star.cos[:, None] ** 2 * g * fp.f))
+
+
+def _response(fp, depth, levels, eps=1e-4):
+    """d sigma_zz / d (injected force) of the nonlinear slab sitting on fp, central difference."""
+    star = fp.star
+    top = fp.P * (star.cos > 0)[:, None]
+    bottom = fp.P * (star.cos < 0)[:, None]
+    g, injected = _needle(fp)
+    base = nonlinear_slab(star, depth, top, bottom, levels=levels, check=False, relax_check=False)
+    assert base.status == "unique"
+    assert np.max(np.abs(base.P - fp.P[None])) < 1e-10 * fp.P.max()  # it sits on fp
+    kw = {"levels": levels, "check": False, "relax_check": False}
+    plus = nonlinear_slab(star, depth, top + eps * g, bottom, **kw)
+    minus = nonlinear_slab(star, depth, top - eps * g, bottom, **kw)
+    return (plus.sigma_zz[0] - minus.sigma_zz[0]) / (2 * eps * injected), g
+
+
+def _linear_transmitted(fp, g, depth):
+    T = transport(fp)
+    load = make_load(T, g)
+    W = solve_wavenumbers(T, load, np.array([0.0]), np.array([depth]), depth)
+    return W.sigma_zz[0, 0].real / load.injected_force[1]
+
+
+def test_cross_check_sixfold_line():
+    """Measured: 0.7499999998 (nonlinear) against 0.75000000000 (linear, k = 0)."""
+    fp = fx.sixfold(2.0)
+    slope, g = _response(fp, 20.0, None)
+    linear = _linear_transmitted(fp, g, 20.0)
+    assert linear == pytest.approx(sixfold_transmitted(2.0), abs=1e-6)  # deep: 1 - a^-2
+    assert slope == pytest.approx(linear, abs=1e-8)
+
+
+def test_cross_check_eightfold_family():
+    """8-fold j = 1 member on its closed window. Measured difference (nonlinear minus
+    linear transmitted fraction): 5e-6 at d = 10 with the default mesh."""
+    fp = closed_fixed_point(fx.anisotropic(2, 1, 10.0).windowed(1e-2))
+    assert np.max(np.abs(rhs(fp.star, fp.P, closure="conservative"))) < 1e-12 * fp.P.max()
+    levels = (int(fp.m[0]), int(fp.m[-1]))
+    slope, g = _response(fp, 5.0, levels)
+    linear = _linear_transmitted(fp, g, 5.0)
+    assert 0 < linear < 1.5
+    assert slope == pytest.approx(linear, abs=2e-5)
