@@ -353,7 +353,7 @@ def _transition(star: Star, nearest: dict[str, np.ndarray], z: np.ndarray) -> st
     gap = max(1e-2, 10 * max(dist[i1], dist[i2]))
     if not star.level_shift:
         v = [nearest["A"][i] * np.exp(1j * nearest["theta0"][i]) for i in (i1, i2)]
-        differ = abs(v[0] - v[1]) > gap * max(abs(v[0]), abs(v[1]), 1e-3)
+        differ = abs(v[0] - v[1]) > gap  # log P differs by more than gap
         what = [f"a={nearest['a'][i]:.4g}, theta0={nearest['theta0'][i]:.4g}" for i in (i1, i2)]
     else:
         j, p = nearest["j"][[i1, i2]], nearest["p"][[i1, i2]]
@@ -703,7 +703,15 @@ def _refinement(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SelectionWarning)
             other = nonlinear_slab(
-                star, depth, top, bottom, window_tol=window_tol, tol=tol, check=False, **kw
+                star,
+                depth,
+                top,
+                bottom,
+                window_tol=window_tol,
+                tol=tol,
+                check=False,
+                relax_check=False,
+                **kw,
             )
         out[f"{name}_error_sigma_zz"] = float(abs(other.sigma_zz[0] - s_zz) / abs(s_zz))
         out[f"{name}_error_bulk"] = {

@@ -1,0 +1,56 @@
+"""``dfcn-response select`` (response.select): presets, the paper's stress claim, a run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+import fixedpoints as fx
+from response.cli import main
+from response.select import injected_stress, parse_plate, preset
+
+
+def test_presets_and_the_papers_equal_stress_claim():
+    """BC2 as printed injects xi times the vertical force of BC1; BC2-equal the same."""
+    star = fx.fourfold_star(2)
+    xi = star.xi
+    bc1 = injected_stress(star, preset("BC1"))
+    # by hand: two chains at theta = +-pi/8 of strength f_5 = xi^5, density 1
+    assert bc1 == pytest.approx(2 * xi**5 * math.cos(math.pi / 8) ** 2, rel=1e-14)
+    assert injected_stress(star, preset("BC2")) / bc1 == pytest.approx(xi, rel=1e-14)
+    assert injected_stress(star, preset("BC2-equal")) / bc1 == pytest.approx(1.0, rel=1e-14)
+    with pytest.raises(ValueError, match="preset must be one of"):
+        preset("BC3")
+
+
+def test_parse_plate():
+    assert parse_plate("0,5=1 1,5=2.5", sixfold=False) == {(0, 5): 1.0, (1, 5): 2.5}
+    assert parse_plate("0=2;1=3", sixfold=True) == {0: 2.0, 1: 3.0}
+    with pytest.raises(ValueError, match="n,m=value"):
+        parse_plate("0=2", sixfold=False)
+
+
+def test_select_run_writes_figures_and_the_selected_point(tmp_path, capsys):
+    out = tmp_path / "sel"
+    rc = main(["select", "--a", "2", "--bottom", "absorbing", "--depth", "8,12", "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "d=12: unique; bulk sixfold a=2" in text
+    summary = json.loads((out / "select.json").read_text())
+    rows = summary["results"]
+    assert [r["depth"] for r in rows] == [8.0, 12.0]
+    for row in rows:
+        # selected a = the top density; its closed-form stress (3/4)(2a + 2/a)
+        assert row["a"] == pytest.approx(2.0, abs=1e-4)
+        assert row["sigma_zz"] == pytest.approx(0.75 * (2 * 2 + 2 / 2), rel=1e-4)
+        assert row["drift_zz"] < 1e-10
+    for name in ("densities_vs_z.png", "distance_vs_z.png", "selected_vs_depth.png"):
+        assert (out / name).stat().st_size > 1000
+
+
+def test_select_needs_one_condition(capsys):
+    with pytest.raises(SystemExit):
+        main(["select", "--a", "2", "--preset", "BC1"])
+    assert "exactly one of" in capsys.readouterr().err
