@@ -313,12 +313,14 @@ class NonlinearSlab(ShortRepr):
             f = self.star.levels(self.m)
             share = (self.P * f).max(axis=0)
             biggest = np.argsort(share.ravel())[::-1][:8]
+            floor = 1e-8 * float(self.P.max())  # densities below are drawn at the floor
             for flat in biggest:
                 n, k = np.unravel_index(flat, share.shape)
                 name = f"n={(n + 1) % self.star.n_dirs}" + (
                     f", m={self.m[k]}" if self.star.level_shift else ""
                 )
-                ax.semilogy(self.z, np.maximum(self.P[:, n, k], 1e-300), label=name)
+                ax.semilogy(self.z, np.maximum(self.P[:, n, k], floor), label=name)
+            ax.set_ylim(floor, None)
             ax.set_ylabel("density P[n, m] (paper's n)")
             ax.legend(fontsize="small")
         ax.set_xlabel("depth z / lambda")
@@ -336,11 +338,14 @@ def _stresses(star: Star, m: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, ...
 NEAR_TOL = 0.05
 
 
-def _transition(star: Star, nearest: dict[str, np.ndarray], z: np.ndarray) -> str:
+def _transition(star: Star, m: np.ndarray, P: np.ndarray, nearest: dict, z: np.ndarray) -> str:
     """A transition layer between two different fixed points, one in each half of the slab.
 
     Both conservation laws hold across such a layer, so nothing but the
-    (exponentially weak) pull of the plates fixes where it sits. Returns a
+    (exponentially weak) pull of the plates fixes where it sits. The states
+    nearest to a fixed point in the two halves are compared: if they differ
+    (stress-weighted) by more than ``max(1e-2, 10 x`` their distances to
+    their fixed points), they lie near two different fixed points. Returns a
     message, or ``""`` when the two halves approach the same fixed point.
     """
     dist = np.where(np.isfinite(nearest["distance"]), nearest["distance"], np.inf)
@@ -349,30 +354,17 @@ def _transition(star: Star, nearest: dict[str, np.ndarray], z: np.ndarray) -> st
     i2 = int(np.argmin(np.where(~half, dist, np.inf)))
     if not (dist[i1] < NEAR_TOL and dist[i2] < NEAR_TOL):
         return ""
-    # The two must differ by much more than either is from the slab's densities.
-    gap = max(1e-2, 10 * max(dist[i1], dist[i2]))
-    if not star.level_shift:
-        v = [nearest["A"][i] * np.exp(1j * nearest["theta0"][i]) for i in (i1, i2)]
-        differ = abs(v[0] - v[1]) > gap  # log P differs by more than gap
-        what = [f"a={nearest['a'][i]:.4g}, theta0={nearest['theta0'][i]:.4g}" for i in (i1, i2)]
-    else:
-        j, p = nearest["j"][[i1, i2]], nearest["p"][[i1, i2]]
-        x = [nearest["x0"][i] * np.exp(1j * nearest["phase"][i]) for i in (i1, i2)]
-        differ = (
-            j[0] != j[1]
-            or abs(p[0] - p[1]) > gap * p[0]
-            or abs(x[0] - x[1]) > gap * max(abs(x[0]), abs(x[1]), 1e-3)
-        )
-        what = [
-            f"j={int(nearest['j'][i])}, p={nearest['p'][i]:.5g}, x0 e^(i phase)={x[k]:.3g}"
-            for k, i in enumerate((i1, i2))
-        ]
-    if not differ:
+    f = star.levels(m)
+    gap = float(np.sum(f * np.abs(P[i1] - P[i2])) / np.sum(f * P[i1]))
+    if gap <= max(1e-2, 10 * max(dist[i1], dist[i2])):
         return ""
+    keys = ("a", "theta0") if not star.level_shift else ("j", "p", "x0", "phase")
+    what = [", ".join(f"{k}={nearest[k][i]:.4g}" for k in keys) for i in (i1, i2)]
     return (
         f"the slab passes from one fixed point ({what[0]} at z={z[i1]:.3g}) to another "
-        f"({what[1]} at z={z[i2]:.3g}) with the same stresses: the transition layer between them "
-        "can sit anywhere but for an exponentially weak pull of the plates"
+        f"({what[1]} at z={z[i2]:.3g}; the states differ by {gap:.3g}) with the same "
+        "stresses: the transition layer between them can sit anywhere but for an "
+        "exponentially weak pull of the plates"
     )
 
 
@@ -569,7 +561,7 @@ def nonlinear_slab(
                 f"z -> d - z (difference {asym:.3g}): its reflection is a second solution"
             )
     nearest = fit_fixed_points(star, m, P_newton)
-    transition = _transition(star, nearest, z_final)
+    transition = _transition(star, m, P_newton, nearest, z_final)
     if converged_n and transition and status == "unique":
         status = "non-unique"
         messages.append(transition + f" (sigma_min / max|J| = {sigma_min:.2g})")
