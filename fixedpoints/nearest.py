@@ -63,7 +63,8 @@ def fit_fixed_points(star: Star, m: np.ndarray, P: np.ndarray) -> dict[str, np.n
         (``P`` of the downward chains of the mirror-symmetric member with the
         same ``|A|``, i.e. ``exp(A cos 30deg)``), ``A``, ``theta0``; 4N-fold
         ``j`` (0: isotropic), ``p`` (normal form ``q0 = 1``), ``x0`` and
-        ``phase`` (``e_n = sqrt2 cos(j theta_n - phase)``). Depths where no
+        ``phase`` (``e_n = sqrt2 cos(j theta_n - phase)``; for ``j = 2N``,
+        ``e_n = (-1)^n`` and ``phase = pi/2``). Depths where no
         density is positive get ``family = "none"`` and NaN parameters.
     """
     n_z = P.shape[0]
@@ -123,10 +124,14 @@ def fit_fixed_points(star: Star, m: np.ndarray, P: np.ndarray) -> dict[str, np.n
             u = coef[0]
             out["j"][iz] = j or 0
             out["p"][iz] = math.exp(u) if u > 0 else np.nan
-            if j:
+            if j == star.n_dirs // 2:
+                # sqrt2 sin(2N theta_n) = -sqrt2 (-1)^n: the paper's e_n = (-1)^n
+                out["x0"][iz] = -math.sqrt(2) * coef[2] / u if u > 0 else np.nan
+                out["phase"][iz] = math.pi / 2
+            elif j:
                 amp = math.hypot(coef[1], coef[2])
                 out["x0"][iz] = amp / u if u > 0 else np.nan
-                out["phase"][iz] = math.atan2(coef[2], coef[1]) / 1.0
+                out["phase"][iz] = math.atan2(coef[2], coef[1])
             else:
                 out["x0"][iz] = 0.0
                 out["phase"][iz] = 0.0

@@ -263,9 +263,7 @@ class NonlinearSlab(ShortRepr):
         j = int(b["j"])
         if j < 2 * N:
             return anisotropic(N, j, b["p"], phase=b["phase"], x0=b["x0"], s=self.star.s)
-        return anisotropic(
-            N, j, b["p"], x0=b["x0"] * math.cos(b["phase"] - math.pi / 2), s=self.star.s
-        )
+        return anisotropic(N, j, b["p"], x0=b["x0"], s=self.star.s)
 
     def to_xarray(self):
         """The densities, stresses and nearest fixed points as an ``xarray.Dataset`` on ``z``."""
@@ -484,7 +482,9 @@ def nonlinear_slab(
     mesh = {"h_min": h_min, "h_max": h_max}
     z_final = slab_mesh(depth, **mesh)
     M = m.size
-    components = _components(star, M)
+    # A specular plate links each upward chain to a downward one of the other
+    # sub-network (4N-fold): solve them together.
+    components = [np.arange(star.n_dirs * M)] if reflect is not None else _components(star, M)
     label = _label(star, depth, top, bottom)
 
     P_newton = np.zeros((z_final.size, star.n_dirs, M))

@@ -11,6 +11,7 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.linear import transport
+from fixedpoints.nearest import fit_fixed_points
 from fixedpoints.nonlinear import SelectionWarning, closed_fixed_point, nonlinear_slab, slab_mesh
 from fixedpoints.plates import chain_index, mirror_plate, plate_densities
 from response.closedforms import sixfold_transmitted
@@ -182,3 +183,28 @@ def test_cross_check_eightfold_family():
     linear = _linear_transmitted(fp, g, 5.0)
     assert 0 < linear < 1.5
     assert slope == pytest.approx(linear, abs=2e-5)
+
+
+@pytest.mark.parametrize(
+    "fp, expect",
+    [
+        (fx.isotropic(2, 10.0).windowed(1e-4), {"j": 0, "p": 10.0}),
+        (fx.anisotropic(2, 1, 10.0).windowed(1e-4), {"j": 1, "p": 10.0, "x0": 1.0, "phase": 0}),
+        (fx.anisotropic(2, 1, 10.0, phase=0.3, x0=0.5).windowed(1e-4), {"j": 1, "x0": 0.5}),
+        (fx.anisotropic(2, 4, 3.0, x0=0.4).windowed(1e-4), {"j": 4, "p": 3.0, "x0": 0.4}),
+    ],
+)
+def test_nearest_fit_recovers_family_members(fp, expect):
+    fit = fit_fixed_points(fp.star, fp.m, fp.P[None])
+    assert fit["distance"][0] < 1e-10
+    for key, value in expect.items():
+        assert fit[key][0] == pytest.approx(value, abs=1e-8)
+    if "phase" not in expect and expect["j"] == 1:
+        assert fit["phase"][0] == pytest.approx(0.3, abs=1e-8)
+
+
+def test_sixfold_fit_recovers_a_and_theta0():
+    fp = fx.sixfold(2.5, 0.2)
+    fit = fit_fixed_points(fp.star, fp.m, fp.P[None])
+    assert fit["a"][0] == pytest.approx(2.5, rel=1e-12)
+    assert fit["theta0"][0] == pytest.approx(0.2, abs=1e-12) and fit["distance"][0] < 1e-14
