@@ -31,7 +31,17 @@ import fixedpoints as fx
 from fixedpoints.nonlinear import NonlinearSlab, SelectionWarning, nonlinear_slab
 from fixedpoints.plates import chain_index
 
-__all__ = ["PRESETS", "add_parser", "injected_stress", "parse_plate", "preset", "run"]
+from .kernel import Kernel, kernel
+
+__all__ = [
+    "PRESETS",
+    "add_parser",
+    "injected_stress",
+    "parse_plate",
+    "preset",
+    "run",
+    "selected_response",
+]
 
 #: Preset names and their top conditions as functions of xi (8-fold model, mirror bottom).
 PRESETS = {
@@ -56,6 +66,17 @@ def injected_stress(star: fx.Star, top: dict) -> float:
         i = chain_index(star, n)
         total += star.xi**m * star.cos[i] ** 2 * value
     return total
+
+
+def selected_response(slab: NonlinearSlab, depth: float, z=None, **kernel_options) -> Kernel:
+    """The response kernel of the fixed point a slab's bulk selects (:func:`response.kernel`).
+
+    Raises
+    ------
+    ValueError
+        When the slab's answer is not unique (no single fixed point is selected).
+    """
+    return kernel(slab.bulk_fixed_point(), depth, z, **kernel_options)
 
 
 def parse_plate(text: str, sixfold: bool) -> dict:
@@ -94,6 +115,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--window-tol", type=float, default=1e-4, help="[default 1e-4]")
     p.add_argument("--h-max", type=float, default=0.5, help="bulk mesh spacing [default 0.5]")
     p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
+    p.add_argument(
+        "--kernel-depth",
+        type=float,
+        help="also compute the needle kernel of the selected fixed point (deepest slab) "
+        "at this depth and print it",
+    )
     p.add_argument("--out", default="select", help="folder for figures and select.json")
     return p
 
@@ -213,6 +240,12 @@ def run(args, parser, argv) -> int:
         for w in caught:
             print(f"  warning: {w.message}")
     figures = _figures(out, results)
+    if args.kernel_depth is not None:
+        try:
+            K = selected_response(results[-1], args.kernel_depth)
+            print(f"response of the selected state: {K}")
+        except ValueError as err:
+            print(f"no kernel: {err}")
     summary = {"model": star.n_dirs, "top": {str(k): v for k, v in top.items()}}
     summary |= {"bottom": args.bottom, "injected_stress": stress, "results": rows}
     (out / "select.json").write_text(json.dumps(summary, indent=1, default=_json))

@@ -84,7 +84,7 @@ def test_sixfold_absorbing_bottom_selects_the_top_density():
     """Measured: with an absorbing bottom the bulk is the 6-fold point a = b from the
     top plate on (distance 2e-12); the bottom layer is about 4 lambda thick."""
     r = nonlinear_slab(SIX, 20.0, {0: 2.0, 1: 2.0})
-    assert r.status == "unique" and r.unique
+    assert r.status == "unique" and r.unique and r.P.min() >= 0
     assert r.drift["zz"] < 1e-10 and r.drift["xz"] < 1e-10
     assert r.convergence["methods_difference"] < 1e-8  # Newton vs relaxation
     assert r.bulk["family"] == "sixfold"

@@ -34,10 +34,14 @@ def test_parse_plate():
 
 def test_select_run_writes_figures_and_the_selected_point(tmp_path, capsys):
     out = tmp_path / "sel"
-    rc = main(["select", "--a", "2", "--bottom", "absorbing", "--depth", "8,12", "--out", str(out)])
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "8,12", "--out", str(out)]
+    rc = main([*argv, "--kernel-depth", "20"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "d=12: unique; bulk sixfold a=2" in text
+    # the selected state's kernel: 6-fold a = 2 transmits 1 - a^-2 = 0.75
+    assert "response of the selected state: <Kernel 6-fold a=2" in text
+    assert "transmitted 0.75," in text
     summary = json.loads((out / "select.json").read_text())
     rows = summary["results"]
     assert [r["depth"] for r in rows] == [8.0, 12.0]
