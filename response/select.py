@@ -116,6 +116,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--h-max", type=float, default=0.5, help="bulk mesh spacing [default 0.5]")
     p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
     p.add_argument(
+        "--no-relax",
+        action="store_true",
+        help="Newton only: skip the pseudo-transient relaxation and the comparison",
+    )
+    p.add_argument(
         "--kernel-depth",
         type=float,
         help="also compute the needle kernel of the selected fixed point (deepest slab) "
@@ -225,6 +230,7 @@ def run(args, parser, argv) -> int:
                 window_tol=args.window_tol,
                 h_max=args.h_max,
                 check=not args.no_check,
+                relax_check=not args.no_relax,
             )
         row = _row(r) | {"seconds": time.perf_counter() - t0}
         results.append(r)
