@@ -208,3 +208,15 @@ def test_sixfold_fit_recovers_a_and_theta0():
     fit = fit_fixed_points(fp.star, fp.m, fp.P[None])
     assert fit["a"][0] == pytest.approx(2.5, rel=1e-12)
     assert fit["theta0"][0] == pytest.approx(0.2, abs=1e-12) and fit["distance"][0] < 1e-14
+
+
+def test_sixfold_absorbing_bottom_asymmetric_top():
+    """Top P(-30deg) = 2, P(+30deg) = 3: the member whose downward densities are these,
+    log P(+-30deg) = A cos(30deg -+ theta0), solved here by hand."""
+    r = nonlinear_slab(SIX, 20.0, {0: 2.0, 1: 3.0}, check=False)
+    c, s = (math.log(3) + math.log(2)) / (2 * math.cos(math.pi / 6)), math.log(1.5)
+    A, theta0 = math.hypot(c, s), math.atan2(s, c)  # A cos(theta0), A sin(theta0)
+    assert r.status == "unique" and r.convergence["methods_difference"] < 1e-8
+    assert r.bulk["theta0"] == pytest.approx(theta0, abs=1e-9)
+    assert r.bulk["a"] == pytest.approx(math.exp(A * math.cos(math.pi / 6)), rel=1e-9)
+    assert r.sigma_zz[0] == pytest.approx(fx.sixfold(r.bulk["a"], theta0).stress().zz, rel=1e-9)
