@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,8 +113,20 @@ def _remap(z_old: np.ndarray, P_old: np.ndarray, z_new: np.ndarray) -> np.ndarra
     return out.reshape((z_new.size,) + P_old.shape[1:])
 
 
-def _continue(problem_at, star, m, top, bottom, depth, mesh, tol):
-    """Newton with continuation: plate data on a short slab, then depth. Returns ``(P, info)``."""
+def _continue(
+    problem_at: Callable[[np.ndarray, np.ndarray, np.ndarray], BoxProblem],
+    star: Star,
+    m: np.ndarray,
+    top: np.ndarray,
+    bottom: np.ndarray,
+    depth: float,
+    mesh: dict[str, float],
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray, SolveInfo]:
+    """Newton with continuation: plate data on a short slab, then depth.
+
+    Returns the densities, their mesh (the last one reached) and what happened.
+    """
     fp = _start(star, m, top)
     d0 = min(depth, 4.0)
     z = slab_mesh(d0, **mesh)
