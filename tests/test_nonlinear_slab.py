@@ -174,15 +174,16 @@ def test_cross_check_sixfold_line():
 
 
 def test_cross_check_eightfold_family():
-    """8-fold j = 1 member on its closed window. Measured difference (nonlinear minus
-    linear transmitted fraction): 5e-6 at d = 10 with the default mesh."""
+    """8-fold j = 1 member on its closed window m = -11..3. Measured: 0.8587947
+    (nonlinear) against 0.8587952 (linear, k = 0), a difference of 4.4e-7 (the box
+    scheme's mesh error; 5e-6 with the window m = -17..3 at d = 10)."""
     fp = closed_fixed_point(fx.anisotropic(2, 1, 10.0).windowed(1e-2))
     assert np.max(np.abs(rhs(fp.star, fp.P, closure="conservative"))) < 1e-12 * fp.P.max()
     levels = (int(fp.m[0]), int(fp.m[-1]))
     slope, g = _response(fp, 5.0, levels)
     linear = _linear_transmitted(fp, g, 5.0)
     assert 0 < linear < 1.5
-    assert slope == pytest.approx(linear, abs=2e-5)
+    assert slope == pytest.approx(linear, abs=2e-6)
 
 
 @pytest.mark.parametrize(
