@@ -43,6 +43,11 @@ AGREE_TOL = 1e-8
 #: (measured: 3e-4 to 1e-2 for unique solutions with h_max = 0.5 up to d = 50).
 SINGULAR_TOL = 1e-9
 
+#: A transition layer with a Newton matrix below this (sigma_min / max|J|) is free to
+#: move: measured 9e-9 (6-fold mirror plates, d = 10) and 1e-17 (d = 20), against
+#: 2.6e-7 .. 1.6e-5 for the unique 8-fold BC1 slabs of d = 400 .. 50.
+TRANSITION_SINGULAR_TOL = 1e-7
+
 #: A depth is in the bulk when its distance to the nearest fixed point is below this,
 #: or below 10 times the smallest distance anywhere in the slab (the weak-end closure
 #: keeps the 4N-fold bulk a few 1e-3 from every family member).
@@ -216,8 +221,12 @@ class NonlinearSlab(ShortRepr):
         next to each plate where the distance to the nearest fixed point
         exceeds ``max(LAYER_TOL, 10 * bulk["distance"])``.
     status : str
-        ``"unique"``; ``"non-unique"`` (different solutions found, or a
-        mirror-symmetric problem with an asymmetric solution); ``"singular"``
+        ``"unique"``; ``"non-unique"`` (different solutions found, a
+        mirror-symmetric problem with an asymmetric solution, or a transition
+        layer between two fixed points that is free to move); ``"transition"``
+        (the two halves of the slab approach different fixed points, but the
+        Newton matrix is not near-singular: the layer is pinned, and the
+        bulk is not one fixed point); ``"singular"``
         (near-singular Newton matrix: a family of solutions, or one about to
         branch); ``"not converged"``; ``"methods disagree"``.
     messages : tuple of str
@@ -373,8 +382,7 @@ def _transition(star: Star, m: np.ndarray, P: np.ndarray, nearest: dict, z: np.n
     return (
         f"the slab passes from one fixed point ({what[0]} at z={z[i1]:.3g}) to another "
         f"({what[1]} at z={z[i2]:.3g}; the states differ by {gap:.3g}) with the same "
-        "stresses: the transition layer between them can sit anywhere but for an "
-        "exponentially weak pull of the plates"
+        "stresses"
     )
 
 
@@ -575,8 +583,21 @@ def nonlinear_slab(
     nearest = fit_fixed_points(star, m, P_newton)
     transition = _transition(star, m, P_newton, nearest, z_final)
     if converged_n and transition and status == "unique":
-        status = "non-unique"
-        messages.append(transition + f" (sigma_min / max|J| = {sigma_min:.2g})")
+        # Free to move (near-singular Newton matrix): a family. Otherwise the
+        # layer is pinned (by symmetry, say) but the bulk is still not one point.
+        free = sigma_min < TRANSITION_SINGULAR_TOL
+        status = "non-unique" if free else "transition"
+        messages.append(
+            transition
+            + (
+                ": the transition layer between them can sit anywhere but for an "
+                "exponentially weak pull of the plates"
+                if free
+                else ": the layer is pinned (the Newton matrix is not near-singular), "
+                "but no single fixed point is selected"
+            )
+            + f" (sigma_min / max|J| = {sigma_min:.2g})"
+        )
     if converged_n and sigma_min < SINGULAR_TOL and status == "unique":
         status = "singular"
         messages.append(

@@ -104,7 +104,7 @@ def test_sixfold_mirror_conditions_are_not_unique():
     with pytest.warns(SelectionWarning, match="non-unique"):
         r = nonlinear_slab(SIX, 10.0, {0: 2.0, 1: 2.0}, "mirror", check=False)
     assert r.status == "non-unique" and not r.unique
-    assert "transition layer" in r.messages[-1]
+    assert "can sit anywhere" in r.messages[-1]
     # measured: a = 1.998 near the top, its mirror image (P_down = 1/a) near the bottom
     top, bottom = r.nearest["theta0"][[0, -1]]
     assert abs(top) < 1e-9 and abs(abs(bottom) - math.pi) < 1e-9
