@@ -12,14 +12,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .boltzmann import rhs
 from .fixedpoint import FixedPoint
 from .star import Star, fourfold_star, sixfold_star
-from .validate import real, tolerance
+from .validate import boolean, instance, integer, real, tolerance
 from .window import LOG_DIVERGED, MAX_LEVELS, choose_window
 
 __all__ = ["sixfold", "isotropic", "anisotropic", "eigenvector", "zeta", "normal_form"]
@@ -31,6 +33,20 @@ _ZETA_EPS = 1e-12
 
 #: log of the largest float.
 _LOG_FLOAT_MAX = math.log(np.finfo(float).max)
+
+#: Largest spread ``max_n P_n / min_n P_n`` of a 6-fold fixed point. The
+#: operator mixes every density in one matrix, so the smallest is resolved
+#: only to ``eps * spread`` of itself: at a spread of 1e12 (``a = 1e6`` for
+#: ``theta0 = 0``) the slow-mode ``D`` from perturbation theory is still
+#: within 3e-5 of its closed form, at 1e14 (``a = 1e7``) it is off by 6e-3, at
+#: 1e16 by 50 %, and ``a = 1e200`` overflows (measured: docs/tolerances.rst).
+SIXFOLD_MAX_SPREAD = 1e12
+
+#: Largest relative residual ``max |F(P)| / max P`` of a closed-form member on
+#: its window: beyond it the densities are too large for the model to be
+#: evaluated in floating point (a fixed point is ``F = 0`` to rounding,
+#: about 1e-14 when it is representable).
+MAX_RESIDUAL = 1e-8
 
 
 def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
@@ -50,6 +66,17 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     FixedPoint
         On the single level ``m = 0`` (``xi = 1``).
 
+    Raises
+    ------
+    TypeError
+        If ``a`` or ``theta0`` is not a real number.
+    ValueError
+        If ``a <= 0``, or the densities would spread over more than
+        ``SIXFOLD_MAX_SPREAD = 1e12`` (``1e-6 <= a <= 1e6`` for ``theta0 = 0``):
+        beyond it the smallest density is resolved to no better than
+        ``eps * spread`` in the linear operator, so the slow modes and then
+        the kernel lose their accuracy (and ``a = 1e200`` overflows).
+
     Notes
     -----
     ``cos(t + 60deg) + cos(t - 60deg) = cos t`` makes every fusion gain equal
@@ -62,6 +89,18 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     star = sixfold_star()
     A = math.log(a) / math.cos(math.pi / 6)
     logP = A * np.cos(star.theta - theta0)
+    spread = float(np.ptp(logP))
+    if spread > math.log(SIXFOLD_MAX_SPREAD):
+        lim = math.exp(
+            math.log(SIXFOLD_MAX_SPREAD)
+            * math.cos(math.pi / 6)
+            / np.ptp(np.cos(star.theta - theta0))
+        )
+        raise ValueError(
+            f"a must lie in [{1 / lim:.4g}, {lim:.4g}] at theta0 = {theta0:g} (densities "
+            f"spread max P / min P <= {SIXFOLD_MAX_SPREAD:g}; beyond it the smallest density "
+            f"is lost to rounding in the operator), got a = {a:g} (spread exp({spread:.4g}))"
+        )
 
     def log_density(m: np.ndarray) -> np.ndarray:
         return np.repeat(logP[:, None], np.size(m), axis=1)
@@ -80,6 +119,7 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
 
 def zeta(N: int, j: int, s: int = 1) -> float:
     """``zeta_j = 2 cos(j s pi / 2N)``, the eigenvalue of ``e_{n-s} + e_{n+s} = zeta e_n``."""
+    N, j, s = integer(N, "N", lo=2), integer(j, "j"), integer(s, "s", lo=1)
     z = 2.0 * math.cos(j * s * math.pi / (2 * N))
     for exact in (0.0, 1.0, -1.0, 2.0, -2.0):
         if abs(z - exact) < _ZETA_EPS:
@@ -95,7 +135,10 @@ def eigenvector(star: Star, j: int, phase: float) -> np.ndarray:
     ``sqrt(2) sin(j theta_n)`` for ``2N < j < 4N`` (Socolar 2003, Eqs. 3.14-15).
     Components that vanish up to rounding (``|e_n| < 1e-12``) are exact zeros.
     """
+    instance(star, "star", Star)
     nd = star.n_dirs
+    j = integer(j, "j", lo=0, hi=nd - 1)
+    phase = real(phase, "phase")
     n = np.arange(1, nd + 1)
     if j == nd // 2:
         return (-1.0) ** n
@@ -124,6 +167,25 @@ def _fourfold(N: int, p: float, s: int, tol: float) -> tuple[Star, float, float]
     if p <= 1:
         raise ValueError(f"p must be > 1 (densities p^(-2^m) must decay at large m), got {p}")
     return star, p, tolerance(tol)
+
+
+def _residual_issues(fp: FixedPoint) -> list[str]:
+    """The member's residual on its window, when too large for a fixed point of floats."""
+    if not fp.P.size or not np.all(np.isfinite(fp.P)) or not fp.P.max() > 0:
+        return []
+    below, above = fp.background()
+    if not (np.all(np.isfinite(below)) and np.all(np.isfinite(above))):
+        return []
+    with np.errstate(over="ignore", invalid="ignore"):
+        F = rhs(fp.star, fp.P, below, above)
+        r = float(np.max(np.abs(F)) / np.max(fp.P))
+    if not r <= MAX_RESIDUAL:
+        return [
+            f"the closed form is not a fixed point in floating point on its window: "
+            f"max |F(P)| / max P = {r:.3g} > {MAX_RESIDUAL:g} (densities up to "
+            f"{fp.P.max():.3g} are too large to evaluate the model; reduce x0 or p)"
+        ]
+    return []
 
 
 def _density_issues(P: np.ndarray) -> list[str]:
@@ -184,6 +246,8 @@ def _assemble(
     )
     P = fp.density(fp.m)
     issues.extend(_density_issues(P))
+    if not issues:
+        issues.extend(_residual_issues(dataclasses.replace(fp, P=P)))
     return FixedPoint(
         star=star,
         family=family,
@@ -280,8 +344,7 @@ def anisotropic(
     """
     star, p, tol = _fourfold(N, p, s, tol)
     nd = star.n_dirs
-    if isinstance(j, bool) or not isinstance(j, int | np.integer):
-        raise TypeError(f"j must be an integer, got {j!r}")
+    j = integer(j, "j")
     if not 1 <= j <= nd - 1:
         raise ValueError(
             f"j must satisfy 1 <= j <= 4N - 1 = {nd - 1} (j = 0 is isotropic()), got {j}"
@@ -290,8 +353,8 @@ def anisotropic(
     x0 = real(x0, "x0")
     if q0 <= 0:
         raise ValueError(f"q0 must be > 0 (q0 = 0 makes the stress diverge), got {q0}")
-    if symmetric is not None and not isinstance(symmetric, bool):
-        raise TypeError(f"symmetric must be True, False or None, got {symmetric!r}")
+    if symmetric is not None:
+        symmetric = boolean(symmetric, "symmetric")
     if j >= nd // 2:
         if symmetric:
             raise ValueError(
@@ -373,6 +436,8 @@ def normal_form(fp: FixedPoint, *, tol: float = DEFAULT_TOL) -> NormalForm:
         (``zeta <= 0``, ``zeta = 2``, or ``x0 <= 0``), or the normal form's
         ``p`` overflows.
     """
+    instance(fp, "fp", FixedPoint)
+    tol = tolerance(tol)
     if fp.family != "anisotropic":
         raise ValueError(f"normal_form needs an anisotropic member, got {fp.family}")
     prm = fp.params

@@ -14,8 +14,8 @@ import scipy.sparse as sp
 from .boltzmann import Closure, jacobian, rhs
 from .reprs import ShortRepr
 from .star import Star
-from .validate import tolerance
-from .window import choose_window
+from .validate import choice, integer, real_array, tolerance
+from .window import MAX_LEVELS, choose_window
 
 __all__ = ["FixedPoint", "Stress"]
 
@@ -102,7 +102,7 @@ class FixedPoint(ShortRepr):
 
         Values below the smallest normal float are returned as exact zeros.
         """
-        m = np.atleast_1d(np.asarray(m))
+        m = np.atleast_1d(real_array(m, "m", ndim=None))
         if self.log_density is None:
             raise ValueError(f"{self.label}: no closed form is attached to this fixed point")
         with np.errstate(over="ignore", invalid="ignore"):
@@ -112,12 +112,18 @@ class FixedPoint(ShortRepr):
 
     def with_window(self, m_lo: int, m_hi: int) -> FixedPoint:
         """The same fixed point evaluated on the window ``m_lo .. m_hi``."""
+        m_lo, m_hi = integer(m_lo, "m_lo"), integer(m_hi, "m_hi")
         if self.star.level_shift == 0:
             if (m_lo, m_hi) != (0, 0):
-                raise ValueError("the 6-fold model has the single level m = 0")
+                raise ValueError(
+                    f"the 6-fold model has the single level m = 0: m_lo = m_hi = 0, got "
+                    f"m_lo = {m_lo}, m_hi = {m_hi}"
+                )
             return self
-        if not (isinstance(m_lo, int | np.integer) and isinstance(m_hi, int | np.integer)):
-            raise TypeError("m_lo and m_hi must be integers")
+        if m_hi - m_lo >= 2 * MAX_LEVELS:
+            raise ValueError(
+                f"a window holds at most {2 * MAX_LEVELS} levels, got m_lo = {m_lo}, m_hi = {m_hi}"
+            )
         if m_hi < m_lo:
             raise ValueError(f"need m_lo <= m_hi, got m_lo = {m_lo}, m_hi = {m_hi}")
         m = np.arange(int(m_lo), int(m_hi) + 1)
@@ -155,6 +161,13 @@ class FixedPoint(ShortRepr):
         if not np.all(np.isfinite(self.P)):
             raise ValueError(f"{self.label} has non-finite densities: {'; '.join(self.issues)}")
 
+    def _require_admissible(self, what: str) -> None:
+        if not self.admissible:
+            raise ValueError(
+                f"{self.label} is not admissible, so its {what} is meaningless: "
+                + "; ".join(self.issues)
+            )
+
     def background(self) -> tuple[np.ndarray, np.ndarray]:
         """Closed-form densities just outside the window, at ``m_lo - 1`` and ``m_hi + 1``."""
         if self.star.level_shift == 0:
@@ -169,9 +182,11 @@ class FixedPoint(ShortRepr):
         Raises
         ------
         ValueError
-            If the densities are not finite (an undefined member).
+            If the member is not admissible (``issues`` says why: for example
+            densities beyond the float range, where the residual is rounding
+            of huge numbers, not a property of the member).
         """
-        self._require_finite()
+        self._require_admissible("residual")
         below, above = self.background()
         if not (np.all(np.isfinite(below)) and np.all(np.isfinite(above))):
             raise ValueError(f"{self.label}: densities outside the window are not finite")
@@ -180,12 +195,21 @@ class FixedPoint(ShortRepr):
 
     def jacobian(self, closure: Closure = "conservative") -> sp.csr_matrix:
         """Jacobian ``dF/dP`` at the fixed point on its window (see :func:`boltzmann.jacobian`)."""
+        choice(closure, "closure", ("conservative", "truncate"))
         self._require_finite()
         return jacobian(self.star, self.P, closure)
 
     def stress(self) -> Stress:
-        """Stress tensor ``sigma_ab = sum_{n,m} f_m n_a n_b P[n, m]``."""
-        self._require_finite()
+        """Stress tensor ``sigma_ab = sum_{n,m} f_m n_a n_b P[n, m]``.
+
+        Raises
+        ------
+        ValueError
+            If the member is not admissible: its stress diverges or is
+            undefined (``issues`` says why), so the sum over the window is no
+            value of it.
+        """
+        self._require_admissible("stress")
         load = self.P @ self.f
         sx, cz = self.star.sin, self.star.cos
         return Stress(

@@ -13,6 +13,8 @@ from functools import cached_property
 
 import numpy as np
 
+from .validate import integer
+
 __all__ = ["Star", "sixfold_star", "fourfold_star"]
 
 #: |cos theta| below this is treated as exactly horizontal.
@@ -122,15 +124,13 @@ def fourfold_star(N: int, s: int = 1) -> Star:
 
     Raises
     ------
+    TypeError
+        If ``N`` or ``s`` is not an integer.
     ValueError
-        If ``N`` or ``s`` is out of range.
+        If ``N < 2`` or ``s`` is outside ``[1, N)``.
     """
-    if isinstance(N, bool) or not isinstance(N, int | np.integer):
-        raise TypeError(f"N must be an integer >= 2, got {N!r}")
-    if isinstance(s, bool) or not isinstance(s, int | np.integer):
-        raise TypeError(f"s must be an integer with 1 <= s < N, got {s!r}")
-    if N < 2:
-        raise ValueError(f"N must be >= 2 (4N-fold star), got N = {N}")
+    N = integer(N, "N", lo=2)
+    s = integer(s, "s")
     if not 1 <= s < N:
         raise ValueError(f"s must satisfy 1 <= s < N = {N} (alpha = s pi/2N < pi/2), got s = {s}")
-    return Star(n_dirs=4 * int(N), s=int(s), level_shift=1)
+    return Star(n_dirs=4 * N, s=s, level_shift=1)

@@ -3,17 +3,37 @@
 Every public function of :mod:`fixedpoints` and :mod:`response` checks its
 arguments with these helpers, so that a bad value raises a ``TypeError``
 (wrong type: strings and ``bool`` are not numbers; numpy scalars and 0-d
-arrays are) or a ``ValueError`` (out of range) whose message names the
-parameter, the allowed range and the value given.
+arrays are) or a ``ValueError`` (out of range, not finite, inconsistent with
+another parameter) whose message names the parameter, the allowed range and
+the value given.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["integer", "positive", "real", "tolerance"]
+__all__ = [
+    "boolean",
+    "choice",
+    "instance",
+    "integer",
+    "interval",
+    "nonnegative",
+    "positive",
+    "real",
+    "real_array",
+    "tolerance",
+]
+
+
+def _scalar(value: object) -> object:
+    """A 0-d array as its scalar; anything else unchanged."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()]
+    return value
 
 
 def real(value: object, name: str) -> float:
@@ -26,8 +46,7 @@ def real(value: object, name: str) -> float:
     ValueError
         If it is not finite.
     """
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]
+    value = _scalar(value)
     if isinstance(value, bool | np.bool_) or not isinstance(
         value, int | float | np.integer | np.floating
     ):
@@ -35,6 +54,32 @@ def real(value: object, name: str) -> float:
     if not math.isfinite(float(value)):
         raise ValueError(f"{name} must be finite, got {value}")
     return float(value)
+
+
+def interval(
+    value: object,
+    name: str,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    *,
+    open_lo: bool = False,
+    open_hi: bool = False,
+    why: str = "",
+) -> float:
+    """``value`` as a finite float in the interval from ``lo`` to ``hi`` (see :func:`real`).
+
+    ``open_lo`` / ``open_hi`` exclude the ends; ``why`` (optional) is appended
+    to the message to say what the range means.
+    """
+    value = real(value, name)
+    above = value > lo if open_lo else value >= lo
+    below = value < hi if open_hi else value <= hi
+    if not (above and below):
+        left = "(" if open_lo else "["
+        right = ")" if open_hi else "]"
+        reason = f" ({why})" if why else ""
+        raise ValueError(f"{name} must lie in {left}{lo:g}, {hi:g}{right}{reason}, got {value!r}")
+    return value
 
 
 def positive(value: object, name: str) -> float:
@@ -45,20 +90,121 @@ def positive(value: object, name: str) -> float:
     return value
 
 
+def nonnegative(value: object, name: str) -> float:
+    """``value`` as a finite float ``>= 0`` (see :func:`real`)."""
+    value = real(value, name)
+    if not value >= 0:
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return value
+
+
 def tolerance(value: object, name: str = "tol") -> float:
-    """A relative tolerance in ``(0, 1)`` (see :func:`real`)."""
+    """A relative tolerance in ``(0, 1)`` (see :func:`real`; ``numpy.float32`` accepted)."""
     value = real(value, name)
     if not 0 < value < 1:
         raise ValueError(f"{name} must lie in (0, 1), got {value}")
     return value
 
 
-def integer(value: object, name: str, lo: int | None = None) -> int:
-    """``value`` as an int ``>= lo`` (numpy integers accepted, ``bool`` and floats refused)."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]
+def integer(value: object, name: str, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as an int in ``[lo, hi]`` (numpy integers accepted; ``bool``, floats refused)."""
+    value = _scalar(value)
     if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if lo is not None and hi is not None and not lo <= value <= hi:
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {value}")
     if lo is not None and value < lo:
         raise ValueError(f"{name} must be an integer >= {lo}, got {value}")
+    if hi is not None and value > hi:
+        raise ValueError(f"{name} must be an integer <= {hi}, got {value}")
     return int(value)
+
+
+def boolean(value: object, name: str) -> bool:
+    """``value`` as a bool (``numpy.bool_`` accepted; numbers and strings refused)."""
+    value = _scalar(value)
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
+
+
+def choice(value: object, name: str, options: Sequence[object]) -> object:
+    """``value`` if it is one of ``options`` (compared with ``==``, strings only to strings)."""
+    for option in options:
+        if type(value) is type(option) and value == option:
+            return value
+    raise ValueError(f"{name} must be one of {tuple(options)}, got {value!r}")
+
+
+def instance(value: object, name: str, types: type | tuple[type, ...]) -> object:
+    """``value`` if it is an instance of ``types``, else a ``TypeError`` naming them."""
+    if not isinstance(value, types):
+        wanted = types if isinstance(types, tuple) else (types,)
+        names = " or ".join(t.__name__ for t in wanted)
+        raise TypeError(f"{name} must be a {names}, got {type(value).__name__} {value!r}")
+    return value
+
+
+def real_array(
+    value: object,
+    name: str,
+    *,
+    ndim: int | None = 1,
+    shape: tuple[int, ...] | None = None,
+    nonempty: bool = True,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+) -> np.ndarray:
+    """``value`` as a finite float array (a scalar becomes a 1-element array when ``ndim = 1``).
+
+    Parameters
+    ----------
+    value : array_like
+        Real numbers (a list, tuple or array; ``bool`` and string entries are refused).
+    name : str
+        Parameter name for the messages.
+    ndim : int, optional
+        Required number of dimensions (None: any).
+    shape : tuple of int, optional
+        Required shape.
+    nonempty : bool
+        Refuse an empty array.
+    lo, hi : float
+        Every entry must lie in ``[lo, hi]``.
+
+    Raises
+    ------
+    TypeError
+        For non-numeric, boolean or complex entries.
+    ValueError
+        For the wrong shape, an empty array, non-finite entries or entries out of range.
+    """
+    if isinstance(value, str | bytes) or value is None:
+        raise TypeError(
+            f"{name} must be an array of real numbers, got {type(value).__name__} {value!r}"
+        )
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested sequences
+        raise ValueError(f"{name} must be a rectangular array of real numbers: {exc}") from None
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(
+            f"{name} must hold real numbers, got an array of dtype {arr.dtype} ({value!r})"
+        )
+    arr = arr.astype(float)
+    if ndim == 1 and arr.ndim == 0:
+        arr = arr[None]
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must be a {ndim}-D array, got shape {arr.shape}")
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f"{name} must have shape {tuple(shape)}, got shape {arr.shape}")
+    if nonempty and arr.size == 0:
+        raise ValueError(f"{name} must not be empty")
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0]
+        raise ValueError(f"{name} must be finite, got an entry {bad}")
+    if arr.size and (arr.min() < lo or arr.max() > hi):
+        raise ValueError(
+            f"{name} must lie in [{lo:g}, {hi:g}], got entries from {arr.min():g} to {arr.max():g}"
+        )
+    return arr

@@ -242,8 +242,8 @@ def test_unrepresentable_densities_are_reported():
     [
         (lambda: fx.isotropic(2, 1.0), ValueError, "p must be > 1"),
         (lambda: fx.anisotropic(2, 1, 0.5), ValueError, "p must be > 1"),
-        (lambda: fx.isotropic(1, 2.0), ValueError, "N must be >= 2"),
-        (lambda: fx.anisotropic(1, 1, 2.0), ValueError, "N must be >= 2"),
+        (lambda: fx.isotropic(1, 2.0), ValueError, "N must be an integer >= 2"),
+        (lambda: fx.anisotropic(1, 1, 2.0), ValueError, "N must be an integer >= 2"),
         (lambda: fx.isotropic(2.0, 2.0), TypeError, "N must be an integer"),
         (lambda: fx.anisotropic(2, 0, 2.0), ValueError, "j must satisfy 1 <= j <= 4N - 1"),
         (lambda: fx.anisotropic(2, 8, 2.0), ValueError, "j must satisfy 1 <= j <= 4N - 1"),
