@@ -70,6 +70,7 @@ __all__ = [
     "check_memory",
     "images_estimate",
     "measure_uniform_images",
+    "measure_uniform_k_tail",
     "plan_depth_grids",
     "plan_grids",
     "plan_uniform_grid",
@@ -758,6 +759,33 @@ def measure_uniform_images(grids: list[DepthGrid], sigma_zz: np.ndarray, image_t
             GridWarning,
             stacklevel=3,
         )
+
+
+def measure_uniform_k_tail(cache: SpectrumCache, grids: list[DepthGrid], peaks: np.ndarray) -> None:
+    """Set each uniform grid's ``k_tail``: the part of the spectrum beyond its Nyquist ``k``.
+
+    A uniform grid keeps every wavenumber up to the Nyquist one of its
+    x-spacing, ``pi / dx``; what lies beyond is lost. The omitted part of the
+    inverse transform, ``(2/L) sum_{k_j > pi/dx} |sigma_hat_zz(k_j, z)|``, is
+    estimated as for the per-depth grids (the load's footprint in closed form
+    times the slab's transfer, extrapolated geometrically from the envelope of
+    its last quarter; :func:`_k_check`), relative to each depth's peak
+    ``peaks`` (same units as the spectrum). It is about ``1e-30`` or less when
+    the footprint is negligible at ``pi / dx`` and of order one when ``dx`` is
+    comparable to the load's width ``w0`` (a point load, ``w0 = 0``, is never
+    resolved).
+    """
+    band = grids[0].bands[0]
+    s = cache.get(band.keys())[0]  # (n_k, nz)
+    w0 = cache.load.w0
+    k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
+    cut_index = (
+        int(np.floor(k_cut * band.period / (2 * np.pi))) + 1 if np.isfinite(k_cut) else 1 << 62
+    )
+    for i, g in enumerate(grids):
+        peak = float(peaks[i])
+        err, _, _ = _k_check(s[:, i], band.period, peak, 0.0, cut_index, cache.load.footprint)
+        g.k_tail = float(err / peak) if peak > 0 else np.inf
 
 
 def plan_grids(

@@ -20,6 +20,7 @@ depth because the conservative closure keeps force balance exact.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass, field
 from typing import Literal
@@ -30,9 +31,17 @@ import xarray as xr
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import tolerance
+from fixedpoints.validate import (
+    boolean,
+    choice,
+    instance,
+    positive,
+    real_array,
+    tolerance,
+)
 
 from . import plot
+from .convergence import window_check
 from .grids import (
     DepthGrid,
     Grid,
@@ -40,16 +49,44 @@ from .grids import (
     UniformGrid,
     assemble,
     measure_uniform_images,
+    measure_uniform_k_tail,
     plan_grids,
 )
-from .loads import Load, make_load
+from .loads import Load, make_load, vertical_magnitude
 from .wavenumbers import WavenumberSolution
 from .workers import n_workers
 
-__all__ = ["DEFAULT_TOL", "Kernel", "KernelErrors", "KernelSettings", "KernelWarning", "kernel"]
+__all__ = [
+    "DEFAULT_TOL",
+    "MIN_INJECTED",
+    "MIN_TRANSMITTED",
+    "WINDOW_EXTEND",
+    "WINDOW_SAMPLE",
+    "Kernel",
+    "KernelErrors",
+    "KernelSettings",
+    "KernelWarning",
+    "kernel",
+]
 
 #: Default accuracy of a kernel: ``sigma_zz`` to 1e-4 of each depth's peak.
 DEFAULT_TOL = 1e-4
+
+#: Weak levels added to the window for the window-convergence check (as the report does).
+WINDOW_EXTEND = 10
+
+#: Solved wavenumbers (besides ``k = 0``) the window check recomputes.
+WINDOW_SAMPLE = 8
+
+#: Smallest transmitted fraction ``|integral sigma_zz dx| / t_z`` a kernel is
+#: normalised by. Below it the kernel per unit transmitted force magnifies the
+#: response by more than 1e6: the 6-fold ``a = 0.5`` slab (``transmitted`` 1.4e-11,
+#: none in the closed form) gave a "kernel" of minimum -371 against a peak of 147.
+MIN_TRANSMITTED = 1e-6
+
+#: A load injects no vertical force when ``|t_z|`` is below this fraction of
+#: ``sum_down f cos^2(theta) |g|`` (``load = [1, -1]`` gives 5.6e-16).
+MIN_INJECTED = 1e-9
 
 
 class KernelWarning(RuntimeWarning):
@@ -71,9 +108,18 @@ class KernelErrors:
     residual_bc, residual_ode : float
         Largest slab residuals over all wavenumbers.
     k_tail : float or None
-        Per-depth grids: the largest estimated k-truncation error, relative to
-        the peak. None on a uniform grid, which keeps every wavenumber up to
-        the Nyquist one of its spacing.
+        The largest estimated k-truncation error of any depth, relative to
+        its peak: per-depth grids, what their refinement leaves beyond their
+        last wavenumber; a uniform grid, the part of the spectrum beyond the
+        Nyquist wavenumber ``pi / dx`` of its x-spacing
+        (:func:`response.grids.measure_uniform_k_tail`; it is what shows an
+        x-spacing too coarse for the load).
+    window : float or None
+        How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
+        on a sample of the solved wavenumbers) when ``WINDOW_EXTEND`` weak
+        levels are added to the window (:func:`response.convergence.window_check`);
+        0 for the 6-fold model (a single level, no truncation); **None when it
+        was not checked** (``kernel(..., check_window=False)``).
     """
 
     force_balance: float
@@ -81,17 +127,25 @@ class KernelErrors:
     residual_bc: float
     residual_ode: float
     k_tail: float | None = None
+    window: float | None = None
+
+    @property
+    def window_checked(self) -> bool:
+        """Whether the window convergence was checked (``window`` is not None)."""
+        return self.window is not None
 
     def to_dict(self) -> dict[str, float]:
-        """The estimates by name (``k_tail`` only where it was estimated)."""
+        """The estimates by name (``k_tail`` and ``window`` only where they were estimated)."""
         out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
         if self.k_tail is not None:
             out["k_tail"] = self.k_tail
+        if self.window is not None:
+            out["window"] = self.window
         out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
         return out
 
     def largest(self) -> float:
-        """The largest of the estimates."""
+        """The largest of the estimates (the window's only where it was checked)."""
         return max(self.to_dict().values())
 
 
@@ -165,10 +219,16 @@ class Kernel:
     z : ndarray, shape (nz,)
         Depths.
     sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nz, nx)
-        Stresses normalised so that ``integral sigma_zz dx = 1`` at every depth.
+        Stresses normalised so that ``integral sigma_zz dx = 1`` at every depth
+        (unless ``normalised`` is False).
     transmitted : float
         Transmitted over injected vertical force,
-        ``integral sigma_zz dx / sum_down f cos^2(theta) g``.
+        ``integral sigma_zz dx / sum_down f cos^2(theta) g``; NaN (with a
+        :class:`KernelWarning`) when the load injects no vertical force.
+    normalised : bool
+        True: the stresses are per unit transmitted vertical force
+        (``integral sigma_zz dx = 1``). False (``kernel(..., normalise=False)``):
+        they are the response to the load as given, per unit footprint area.
     period : float
         x-period ``L`` of the common x grid.
     k : ndarray
@@ -201,14 +261,18 @@ class Kernel:
     settings: KernelSettings
     spectrum: WavenumberSolution = field(repr=False)
     grids: list[DepthGrid] = field(repr=False)
+    normalised: bool = True
 
     def __repr__(self) -> str:
         z = self.z
+        checked = "" if self.errors.window_checked else " (window not checked)"
+        norm = "" if self.normalised else ", not normalised"
         return (
             f"<Kernel {self.fixed_point.label}: {self.load.kind} load (level "
             f"{self.load.level}, w0 {self.load.w0:g}), depth {self.depth:g}, {z.size} depths "
             f"{z.min():g}..{z.max():g}, {self.x.size} x points over period {self.period:g}, "
-            f"transmitted {self.transmitted:.6g}, largest error {self.errors.largest():.1e}>"
+            f"transmitted {self.transmitted:.6g}{norm}, largest error "
+            f"{self.errors.largest():.1e}{checked}>"
         )
 
     def to_xarray(self):
@@ -231,7 +295,12 @@ class Kernel:
             "w0": float(self.load.w0),
             "depth": float(self.depth),
             "transmitted": float(self.transmitted),
-            "normalisation": "integral sigma_zz dx = 1 at every depth (compression positive)",
+            "normalisation": (
+                "integral sigma_zz dx = 1 at every depth (compression positive)"
+                if self.normalised
+                else "none: the response to the load as given, per unit footprint area"
+            ),
+            "window_checked": int(self.errors.window_checked),
             "grid": repr(self.settings.grid),
             "period": float(self.settings.period),
             "dx": float(self.settings.dx),
@@ -288,25 +357,25 @@ class Kernel:
 
 
 def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndarray]:
-    depth = float(depth)
-    if not (np.isfinite(depth) and depth > 0):
-        raise ValueError(f"depth must be a finite slab thickness > 0, got {depth}")
+    depth = positive(depth, "depth")
     if z is None:
         z = np.linspace(depth / 100, depth, 100)
-    z = np.atleast_1d(np.asarray(z, dtype=float))
-    if z.ndim != 1 or z.size == 0 or not np.all(np.isfinite(z)):
-        raise ValueError("z must be a non-empty 1-D array of finite depths")
+    z = real_array(z, "z")
     if np.any((z < 0) | (z > depth)):
-        raise ValueError(f"z must lie in [0, depth] = [0, {depth}], got [{z.min()}, {z.max()}]")
+        raise ValueError(
+            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
+        )
     return depth, z
 
 
 def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
     """The fixed point on the window the kernel uses (see :func:`kernel`'s ``window``)."""
-    if not isinstance(fixed_point, FixedPoint):
-        raise TypeError(f"fixed_point must be a FixedPoint, got {type(fixed_point).__name__}")
-    if window not in ("tol", "given"):
-        raise ValueError(f"window must be 'tol' or 'given', got {window!r}")
+    instance(fixed_point, "fixed_point", FixedPoint)
+    choice(window, "window", ("tol", "given"))
+    if not fixed_point.admissible:
+        raise ValueError(
+            f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
+        )
     wanted = fixed_point.windowed(tol)
     if window == "tol":
         return wanted
@@ -338,6 +407,8 @@ def kernel(
     rtol: float | None = None,
     progress: bool = False,
     workers: int | None = None,
+    check_window: bool = True,
+    normalise: bool = True,
 ) -> Kernel:
     """Stress response kernel of a slab ``0 <= z <= depth`` to a top load.
 
@@ -390,10 +461,55 @@ def kernel(
         Show a progress bar over wavenumbers.
     workers : int, optional
         Threads for the wavenumber solves (default: one per usable CPU, at most 8).
+    check_window : bool
+        Check the convergence in the window of strength levels the way the
+        report does (:func:`response.convergence.window_check`): the
+        normalised ``sigma_hat_zz`` is recomputed on ``WINDOW_SAMPLE + 1``
+        of the solved wavenumbers with ``WINDOW_EXTEND = 10`` weak levels
+        added, its largest change is ``errors.window``, and a
+        :class:`KernelWarning` says when it exceeds ``tol``. Default on: it
+        costs a few eigen-decompositions of the larger operator (measured in
+        docs/tolerances.rst), nothing for the 6-fold model. ``False`` (or a
+        ``g_bottom``, which the check does not carry over) leaves
+        ``errors.window = None``, flagged "window not checked" in the repr.
+    normalise : bool
+        Default True: the stresses are per unit transmitted vertical force,
+        ``integral sigma_zz dx = 1``. A ``ValueError`` refuses a load that
+        injects no vertical force (``|t_z| < MIN_INJECTED sum f cos^2 |g|``,
+        for example ``load=[1, -1]``) and a slab that transmits less than
+        ``MIN_TRANSMITTED = 1e-6`` of it (the 6-fold ``a < 1``, whose slow
+        modes are controlled from the bottom): there the kernel per unit
+        transmitted force is no meaningful quantity. False: the stresses are
+        the response to the load as given, per unit footprint area, and
+        ``transmitted`` is NaN (with a :class:`KernelWarning`) when no vertical
+        force is injected.
 
     Returns
     -------
     Kernel
+
+    Raises
+    ------
+    TypeError
+        For an argument of the wrong type (``fixed_point`` not a
+        :class:`~fixedpoints.FixedPoint`, a number given as a string or
+        ``bool``, ``grid`` not a grid description, ...).
+    ValueError
+        For an argument out of range or inconsistent with another (``depth
+        <= 0``, ``z`` outside ``[0, depth]``, ``tol`` outside ``(0, 1)``, a
+        ``level`` outside the window, ``g_bottom`` of the wrong shape, an
+        inadmissible fixed point) and, with ``normalise``, for a load or slab
+        that transmits no vertical force (above).
+
+    Warns
+    -----
+    KernelWarning
+        When force balance is broken (spread over depth above 1e-8), a uniform
+        grid's x-spacing leaves more than ``tol`` of the spectrum beyond its
+        Nyquist wavenumber (``errors.k_tail``), or the window is not converged
+        to ``tol`` (``errors.window``).
+    GridWarning
+        When a grid stops short of its tolerances.
 
     Examples
     --------
@@ -409,51 +525,38 @@ def kernel(
     depth, z = _validate_depths(depth, z)
     tol = tolerance(tol)
     rtol = tol if rtol is None else tolerance(rtol, "rtol")
-    grid = PerDepthGrid(tol) if grid is None else grid
+    grid = (
+        PerDepthGrid(tol) if grid is None else instance(grid, "grid", (UniformGrid, PerDepthGrid))
+    )
+    progress = boolean(progress, "progress")
+    check_window = boolean(check_window, "check_window")
+    normalise = boolean(normalise, "normalise")
+    workers = n_workers(workers)
     fixed_point = _window(fixed_point, tol, window)
     T = transport(fixed_point)
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
     if g_bottom is not None:
-        g_bottom = np.asarray(g_bottom, dtype=float)
-        if g_bottom.shape != (T.up.size,) or not np.all(np.isfinite(g_bottom)):
-            raise ValueError(f"g_bottom must be a finite vector over the {T.up.size} upward chains")
+        g_bottom = real_array(g_bottom, "g_bottom", shape=(T.up.size,))
     cache, grids = plan_grids(
-        grid,
-        T,
-        ld,
-        z,
-        depth,
-        g_bottom=g_bottom,
-        rtol=rtol,
-        workers=n_workers(workers),
-        progress=progress,
+        grid, T, ld, z, depth, g_bottom=g_bottom, rtol=rtol, workers=workers, progress=progress
     )
-    spec = cache.solution()
-    transmitted_z = cache.get(np.array([0]))[0, 0].real
-    scale = float(transmitted_z.mean())
-    if not abs(scale) > 1e-12 * abs(ld.injected_force[1]):
-        raise ValueError(
-            f"{fixed_point.label}: the load transmits no vertical force "
-            f"(integral sigma_zz dx = {scale:.3e}), so no normalised kernel exists"
-        )
+    spec = cache.get(np.array([0]))
+    transmitted_z = spec[0, 0].real
+    scale, fraction, force_scale = _normalisation(fixed_point, ld, T, transmitted_z, normalise)
     x, fields, L = assemble(cache, grids, scale)
     uniform = isinstance(grid, UniformGrid)
     if uniform:
         measure_uniform_images(grids, fields[0], grid.image_tol)
+        measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
+    spec = cache.solution()
     errors = KernelErrors(
-        force_balance=float(np.ptp(transmitted_z) / abs(scale)),
+        force_balance=float(np.ptp(transmitted_z) / force_scale),
         periodic_images=float(max(g.images for g in grids)),
         residual_bc=float(spec.residual_bc.max(initial=0.0)),
         residual_ode=float(spec.residual_ode.max(initial=0.0)),
-        k_tail=None if uniform else float(max(g.k_tail for g in grids)),
+        k_tail=float(max(g.k_tail for g in grids)),
     )
-    if errors.force_balance > 1e-8:
-        warnings.warn(
-            f"{fixed_point.label}: integral sigma_zz dx varies by {errors.force_balance:.2e} "
-            "(relative) over depth; force balance is broken",
-            KernelWarning,
-            stacklevel=2,
-        )
+    _warn_errors(fixed_point, ld, errors, tol, grid, grids)
     settings = KernelSettings(
         grid=grid,
         period=L,
@@ -467,7 +570,7 @@ def kernel(
         subnetworks=tuple(len(b) for b in T.subnetworks),
         rtol=rtol,
     )
-    return Kernel(
+    K = Kernel(
         fixed_point=fixed_point,
         load=ld,
         depth=depth,
@@ -476,11 +579,106 @@ def kernel(
         sigma_zz=fields[0],
         sigma_xz=fields[1],
         sigma_xx=fields[2],
-        transmitted=float(scale / ld.injected_force[1]),
+        transmitted=fraction,
         period=L,
         k=spec.k,
         errors=errors,
         settings=settings,
         spectrum=spec,
         grids=grids,
+        normalised=normalise,
+    )
+    if check_window and g_bottom is None:
+        K = _check_window(K, tol, rtol, workers)
+    return K
+
+
+def _normalisation(
+    fixed_point: FixedPoint, ld: Load, T, transmitted_z: np.ndarray, normalise: bool
+) -> tuple[float, float, float]:
+    """``(scale, fraction, force_scale)``: what the fields are divided by, the transmitted
+    fraction (NaN without injected vertical force) and the force the spread over depth
+    is measured against.
+
+    Raises
+    ------
+    ValueError
+        With ``normalise``, when the load injects no vertical force or the slab
+        transmits less than ``MIN_TRANSMITTED`` of it.
+    """
+    raw = float(transmitted_z.mean())
+    t_z = float(ld.injected_force[1])
+    size = vertical_magnitude(T, ld)
+    no_force = not abs(t_z) > MIN_INJECTED * size
+    fraction = np.nan if no_force else raw / t_z
+    if normalise:
+        if no_force:
+            raise ValueError(
+                f"{fixed_point.label}: the load transmits no vertical force: it injects none "
+                f"(t_z = {t_z:.3g}, "
+                f"{abs(t_z) / size:.2g} of sum f cos^2(theta) |g| = {size:.3g}), so no kernel "
+                "per unit transmitted force exists; pass normalise=False for the response to "
+                "the load as given"
+            )
+        if not abs(fraction) >= MIN_TRANSMITTED:
+            raise ValueError(
+                f"{fixed_point.label}: the slab transmits no vertical force to normalise by: "
+                f"the transmitted fraction {fraction:.3g} of the injected force is below "
+                f"MIN_TRANSMITTED = {MIN_TRANSMITTED:g} (the kernel per unit transmitted force "
+                f"would magnify the response {1 / max(abs(fraction), 1e-300):.2g} times); pass "
+                "normalise=False for the response per unit footprint area"
+            )
+        return raw, fraction, abs(raw)
+    if no_force:
+        warnings.warn(
+            f"{fixed_point.label}: the load injects no vertical force (t_z = {t_z:.3g}); "
+            "transmitted is NaN, the stresses are the response to the load as given",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return 1.0, fraction, max(abs(raw), size)
+
+
+def _warn_errors(
+    fixed_point: FixedPoint, ld: Load, errors: KernelErrors, tol: float, grid, grids
+) -> None:
+    """A :class:`KernelWarning` for broken force balance or a uniform grid's too coarse dx."""
+    if errors.force_balance > 1e-8:
+        warnings.warn(
+            f"{fixed_point.label}: integral sigma_zz dx varies by {errors.force_balance:.2e} "
+            "(relative) over depth; force balance is broken",
+            KernelWarning,
+            stacklevel=3,
+        )
+    if isinstance(grid, UniformGrid) and not errors.k_tail <= tol:
+        dx = grids[0].dx
+        warnings.warn(
+            f"{fixed_point.label}: the x-spacing dx = {dx:.3g} is too coarse for the load: the "
+            f"spectrum beyond the Nyquist wavenumber pi/dx = {np.pi / dx:.3g} is estimated at "
+            f"{errors.k_tail:.2e} of the peak (> tol = {tol:g}); pass a smaller dx"
+            + (" (a point load, w0 = 0, is resolved by no dx)" if ld.w0 == 0 else ""),
+            KernelWarning,
+            stacklevel=3,
+        )
+
+
+def _check_window(K: Kernel, tol: float, rtol: float, workers: int) -> Kernel:
+    """``K`` with ``errors.window`` set from :func:`response.convergence.window_check`
+    (``WINDOW_EXTEND`` weak levels added), warning when it exceeds ``tol``."""
+    fp = K.fixed_point
+    ext = None
+    if fp.star.level_shift:
+        ext = fp.with_window(int(fp.m[0]) - WINDOW_EXTEND, int(fp.m[-1]))
+    check = window_check(K, ext, n_sample=WINDOW_SAMPLE, rtol=rtol, workers=workers)
+    if check.window_error > tol:
+        warnings.warn(
+            f"{fp.label}: the window m = {fp.m[0]}..{fp.m[-1]} is not converged: adding "
+            f"{WINDOW_EXTEND} weak levels moves sigma_hat_zz by {check.window_error:.2e} of its "
+            f"peak (> tol = {tol:g}); pass the fixed point on a wider window (window='given') "
+            "or a smaller tol",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return dataclasses.replace(
+        K, errors=dataclasses.replace(K.errors, window=float(check.window_error))
     )

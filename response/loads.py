@@ -19,8 +19,9 @@ import numpy as np
 
 from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import choice, instance, integer, nonnegative, real, real_array
 
-__all__ = ["Load", "make_load", "LOAD_KINDS"]
+__all__ = ["Load", "make_load", "vertical_magnitude", "LOAD_KINDS"]
 
 LOAD_KINDS = ("needle", "needle-f0", "tilted", "proportional")
 
@@ -69,6 +70,13 @@ def _traction(T: Transport, g: np.ndarray) -> np.ndarray:
     return np.array([W[1] @ g, W[0] @ g])
 
 
+def vertical_magnitude(T: Transport, load: Load) -> float:
+    """``sum_down f_m cos^2(theta) |g|``: the vertical force the load's chains would
+    inject if none cancelled (what ``injected_force`` is small or not against)."""
+    W = T.stress_weights[:, T.active[T.down]]
+    return float(W[0] @ np.abs(load.g))
+
+
 def make_load(
     T: Transport,
     load: str | np.ndarray = "needle",
@@ -110,20 +118,24 @@ def make_load(
 
     Raises
     ------
+    TypeError
+        For a ``T`` that is no :class:`~fixedpoints.linear.Transport`, or a
+        number (``w0``, ``level``, ``angle``) or load entry of the wrong type.
     ValueError
         For an unknown kind, a level outside the window, an impossible tilt,
         a negative or non-finite ``w0``, NaN in a load, or a load on upward or
         horizontal chains.
     """
+    instance(T, "T", Transport)
     fp, star = T.fixed_point, T.fixed_point.star
-    w0 = float(w0)
-    if not (np.isfinite(w0) and w0 >= 0):
-        raise ValueError(f"w0 must be a finite footprint width >= 0, got {w0}")
+    w0 = nonnegative(w0, "w0")
+    angle = real(angle, "angle")
+    if level is not None:
+        level = integer(level, "level")
     M = fp.n_levels
     down_flat = T.active[T.down]
     if isinstance(load, str):
-        if load not in LOAD_KINDS:
-            raise ValueError(f"load must be one of {LOAD_KINDS} or an array, got {load!r}")
+        choice(load, "load", LOAD_KINDS)
         if load == "proportional":
             g = fp.P.ravel()[down_flat].copy()
             return Load("proportional", g, w0, None, 0.0, _traction(T, g))
@@ -138,7 +150,7 @@ def make_load(
                 )
             li = int(level - fp.m[0])
         weights = np.array([0.5, 0.5])
-        angle = float(angle) if load == "tilted" else 0.0
+        angle = angle if load == "tilted" else 0.0
         load = "needle" if load == "needle-f0" else load
         if load == "tilted":
             theta1 = star.theta[0]
@@ -156,9 +168,7 @@ def make_load(
         g = full[down_flat]
         return Load(load, g, w0, int(fp.m[li]), angle, _traction(T, g))
 
-    arr = np.asarray(load, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("load contains NaN or infinite values")
+    arr = real_array(load, "load", ndim=None)
     if arr.ndim == 1:
         if arr.shape != (T.down.size,):
             raise ValueError(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
+from fixedpoints.validate import integer
 
 __all__ = ["n_workers"]
 
@@ -17,8 +17,10 @@ def n_workers(workers: int | None = None) -> int:
 
     Raises
     ------
+    TypeError
+        If ``workers`` is not an integer (or None).
     ValueError
-        If ``workers`` is not an integer ``>= 1`` (or None).
+        If it is ``< 1``.
     """
     if workers is None:
         try:
@@ -26,6 +28,4 @@ def n_workers(workers: int | None = None) -> int:
         except AttributeError:  # pragma: no cover - not on Linux
             cpus = os.cpu_count() or 1
         return max(1, min(cpus, MAX_DEFAULT))
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
-    return int(workers)
+    return integer(workers, "workers", lo=1)

@@ -192,7 +192,7 @@ def test_slab_solver_handles_each_k_at_depth_1000() -> None:
         ({"depth": -1.0}, "depth"),
         ({"depth": np.nan}, "depth"),
         ({"depth": 10.0, "z": [0.0, 11.0]}, "z must lie"),
-        ({"depth": 10.0, "load": np.array([np.nan, 1.0])}, "NaN"),
+        ({"depth": 10.0, "load": np.array([np.nan, 1.0])}, "load must be finite"),
         ({"depth": 10.0, "w0": -1.0}, "w0"),
         ({"depth": 10.0, "load": "sideways"}, "load must be"),
         ({"depth": 10.0, "load": "tilted", "angle": 1.0}, "angle"),
