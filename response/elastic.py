@@ -57,6 +57,7 @@ import numpy as np
 
 from fixedpoints.linear import Block, MirrorInfo
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import choice, integer, positive, real, real_array
 
 from .fft import irfft
 from .loads import Load
@@ -118,9 +119,7 @@ class OrthotropicElastic:
 
     def __post_init__(self) -> None:
         for name in ("s11", "s22", "s12", "s66"):
-            value = getattr(self, name)
-            if not np.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value}")
+            value = real(getattr(self, name), name)
             if name != "s12" and not value > 0:
                 raise ValueError(f"{name} must be > 0 (positive-definite compliance), got {value}")
         if not self.s12**2 < self.s11 * self.s22:
@@ -154,8 +153,10 @@ class OrthotropicElastic:
             If the 3-D normal compliance ``[[s11, s12, s13], [s12, s22, s23],
             [s13, s23, s33]]`` is not positive definite, or ``s66 <= 0``.
         """
+        named = dict(s11=s11, s22=s22, s33=s33, s12=s12, s13=s13, s23=s23, s66=s66)
+        s11, s22, s33, s12, s13, s23, s66 = (real(v, name) for name, v in named.items())
         S = np.array([[s11, s12, s13], [s12, s22, s23], [s13, s23, s33]], dtype=float)
-        if not np.all(np.isfinite(S)) or not np.all(np.linalg.eigvalsh(S) > 0):
+        if not np.all(np.linalg.eigvalsh(S) > 0):
             raise ValueError(
                 "compliance (s11, s22, s33, s12, s13, s23) must be finite and positive definite"
             )
@@ -183,12 +184,10 @@ class IsotropicElastic:
     E: float = 1.0
 
     def __post_init__(self) -> None:
-        if not -1.0 < self.nu < 0.5:
+        if not -1.0 < real(self.nu, "nu") < 0.5:
             raise ValueError(f"nu must lie in (-1, 0.5), got {self.nu}")
-        if self.plane not in ("strain", "stress"):
-            raise ValueError(f"plane must be 'strain' or 'stress', got {self.plane!r}")
-        if not (np.isfinite(self.E) and self.E > 0):
-            raise ValueError(f"E must be finite and > 0, got {self.E}")
+        choice(self.plane, "plane", ("strain", "stress"))
+        positive(self.E, "E")
 
     @property
     def compliance(self) -> OrthotropicElastic:
@@ -437,23 +436,22 @@ class ElasticFourier(ShortRepr):
 def _validate_geometry(
     depth: float, z: np.ndarray, bottom: str | None
 ) -> tuple[float, np.ndarray, str]:
+    if not (isinstance(depth, float | np.floating) and depth == np.inf):
+        depth = positive(depth, "depth")  # finite, or np.inf for a half-plane
     depth = float(depth)
-    if not depth > 0:
-        raise ValueError(f"depth must be > 0 (finite, or np.inf for a half-plane), got {depth}")
     if bottom is None:
         bottom = "rigid" if np.isfinite(depth) else "infinite"
-    if bottom not in ("rigid", "infinite"):
-        raise ValueError(f"bottom must be 'rigid' or 'infinite', got {bottom!r}")
+    choice(bottom, "bottom", ("rigid", "infinite"))
     if (bottom == "infinite") == bool(np.isfinite(depth)):
         raise ValueError(
             f"bottom={bottom!r} does not fit depth={depth}: 'rigid' needs a finite depth, "
             "'infinite' needs depth=np.inf"
         )
-    z = np.atleast_1d(np.asarray(z, dtype=float))
-    if z.ndim != 1 or z.size == 0 or not np.all(np.isfinite(z)):
-        raise ValueError("z must be a non-empty 1-D array of finite depths")
+    z = real_array(z, "z")
     if np.any((z < 0) | (z > depth)):
-        raise ValueError(f"z must lie in [0, depth] = [0, {depth}]")
+        raise ValueError(
+            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
+        )
     return depth, z, bottom
 
 
@@ -519,9 +517,7 @@ def elastic_fourier(
     """
     m = _compliance(material)
     depth, z, bottom = _validate_geometry(depth, z, bottom)
-    k = np.atleast_1d(np.asarray(k, dtype=float))
-    if k.ndim != 1 or not np.all(np.isfinite(k)):
-        raise ValueError("k must be a 1-D array of finite wavenumbers")
+    k = real_array(k, "k")
     nonzero = k != 0
     kk = np.abs(k)
     if bottom == "infinite":
@@ -650,12 +646,8 @@ def elastic_kernel(
     -------
     ElasticKernel
     """
-    period = float(period)
-    if not (np.isfinite(period) and period > 0):
-        raise ValueError(f"period must be finite and > 0, got {period}")
-    if int(n_x) != n_x or n_x < 2:
-        raise ValueError(f"n_x must be an integer >= 2, got {n_x}")
-    n_x = int(n_x)
+    period = positive(period, "period")
+    n_x = integer(n_x, "n_x", lo=2)
     threads = n_workers(workers)
     h = period / n_x
     m = np.arange(n_x // 2 + 1)
@@ -671,12 +663,12 @@ def elastic_kernel(
 
 
 def _closed_form_grid(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    x = np.atleast_1d(np.asarray(x, dtype=float))
-    z = np.atleast_1d(np.asarray(z, dtype=float))
-    if x.ndim != 1 or z.ndim != 1 or not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
-        raise ValueError("x and z must be 1-D arrays of finite values")
+    x = real_array(x, "x")
+    z = real_array(z, "z")
     if not np.all(z > 0):
-        raise ValueError("z must be > 0 (the closed forms are singular at the surface)")
+        raise ValueError(
+            f"z must be > 0 (the closed forms are singular at the surface), got min z = {z.min():g}"
+        )
     return x, z
 
 

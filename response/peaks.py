@@ -86,6 +86,7 @@ from scipy.optimize import OptimizeWarning, curve_fit, linear_sum_assignment
 from scipy.signal import find_peaks
 
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import boolean, choice, interval, nonnegative, positive, real_array
 
 from .values import error_line
 
@@ -225,13 +226,10 @@ def _check_options(
     width_method: str, rel_prominence: float, overlap: float, shoulders: bool
 ) -> None:
     """Validate the options of :func:`find_peaks_at_depth`."""
-    if width_method not in _WIDTH_METHODS:
-        raise ValueError(f"width_method must be one of {_WIDTH_METHODS}, got {width_method!r}")
-    if not 0.0 <= rel_prominence < 1.0:
-        raise ValueError(f"rel_prominence must be in [0, 1), got {rel_prominence}")
-    if not 0.0 <= overlap <= 1.0:
-        raise ValueError(f"overlap must be in [0, 1], got {overlap}")
-    if shoulders and width_method != "gaussian":
+    choice(width_method, "width_method", _WIDTH_METHODS)
+    interval(rel_prominence, "rel_prominence", 0.0, 1.0, open_hi=True)
+    interval(overlap, "overlap", 0.0, 1.0)
+    if boolean(shoulders, "shoulders") and width_method != "gaussian":
         raise ValueError("shoulders=True requires width_method='gaussian'")
 
 
@@ -607,8 +605,9 @@ def find_peaks_at_depth(
         Non-uniform or non-increasing ``x``, mismatched shapes, NaN/inf, or an
         invalid option.
     """
-    x = np.asarray(x, dtype=float)
-    f = np.asarray(profile, dtype=float)
+    x = real_array(x, "x")
+    f = real_array(profile, "profile", ndim=None)
+    periodic = boolean(periodic, "periodic")
     h = _check_grid(x)
     if f.shape != x.shape:
         raise ValueError(f"profile shape {f.shape} does not match x shape {x.shape}")
@@ -885,9 +884,11 @@ def track_peaks(
     ValueError
         Bad grids, ``sigma`` not of shape ``(len(z), len(x))``, NaN/inf, bad options.
     """
-    x = np.asarray(x, dtype=float)
-    z = np.asarray(z, dtype=float)
-    sigma = np.asarray(sigma, dtype=float)
+    x = real_array(x, "x")
+    z = real_array(z, "z")
+    sigma = real_array(sigma, "sigma", ndim=2)
+    periodic = boolean(periodic, "periodic")
+    symmetric = boolean(symmetric, "symmetric")
     h = _check_grid(x)
     if z.ndim != 1 or z.size < 1:
         raise ValueError(f"z must be 1-D and non-empty, got shape {z.shape}")
@@ -899,12 +900,8 @@ def track_peaks(
         raise ValueError(f"sigma shape {sigma.shape} is not (len(z), len(x)) = {(z.size, x.size)}")
     if not np.all(np.isfinite(sigma)):
         raise ValueError("sigma contains NaN or inf")
-    tol = 0.25 * h if centre_tol is None else float(centre_tol)
-    if not tol >= 0:
-        raise ValueError(f"centre_tol must be >= 0, got {centre_tol}")
-    jump = np.inf if max_jump is None else float(max_jump)
-    if not jump > 0:
-        raise ValueError(f"max_jump must be > 0, got {max_jump}")
+    tol = 0.25 * h if centre_tol is None else nonnegative(centre_tol, "centre_tol")
+    jump = np.inf if max_jump is None else positive(max_jump, "max_jump")
 
     peaks = tuple(
         find_peaks_at_depth(
@@ -960,8 +957,8 @@ def _check_xy(
     z: np.ndarray, y: np.ndarray, sigma_y: np.ndarray | None, name_z: str = "z"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Validate fit data: equal 1-D shapes, at least 3 finite points, positive errors."""
-    z = np.asarray(z, dtype=float)
-    y = np.asarray(y, dtype=float)
+    z = real_array(z, name_z)
+    y = real_array(y, "y")
     if z.ndim != 1 or y.shape != z.shape:
         raise ValueError(f"{name_z} and y must be 1-D of equal length, got {z.shape}, {y.shape}")
     if z.size < 3:
@@ -970,7 +967,7 @@ def _check_xy(
         raise ValueError(f"{name_z} or y contains NaN or inf")
     s = None
     if sigma_y is not None:
-        s = np.asarray(sigma_y, dtype=float)
+        s = real_array(sigma_y, "sigma_y")
         if s.shape != z.shape:
             raise ValueError(f"sigma_y shape {s.shape} does not match {z.shape}")
         if not (np.all(np.isfinite(s)) and np.all(s > 0)):
@@ -1027,6 +1024,7 @@ def fit_power_law(
         Shapes, fewer than 3 points, NaN/inf, or non-positive ``z``, ``y``, ``sigma_y``.
     """
     z, y, s = _check_xy(z, y, sigma_y)
+    absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
     if np.any(z <= 0):
         raise ValueError("z must be positive for a power-law fit")
     if np.any(y <= 0):
@@ -1075,6 +1073,7 @@ def fit_linear(
         Shapes, fewer than 3 points, NaN/inf, non-positive ``sigma_y``.
     """
     z, y, s = _check_xy(z, y, sigma_y)
+    absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
     p, cov, r = _weighted_line(z, y, s, absolute_sigma)
     return LinearFit(
         slope=float(p[1]),
@@ -1329,7 +1328,13 @@ def analyse_peaks(
     -------
     PeakAnalysis
     """
-    width_method = "hwhm" if elliptic else "gaussian"
+    x = real_array(x, "x")
+    z = real_array(z, "z")
+    sigma_zz = real_array(sigma_zz, "sigma_zz", ndim=2, shape=(z.size, x.size))
+    symmetric = boolean(symmetric, "symmetric")
+    width_method = "hwhm" if boolean(elliptic, "elliptic") else "gaussian"
+    interval(rel_prominence, "rel_prominence", 0.0, 1.0, open_hi=True)
+    fit_from_depth = nonnegative(fit_from_depth, "fit_from_depth")
     half = x_extent(x, sigma_zz)
     keep = np.abs(x) <= half
     xs = x[keep]

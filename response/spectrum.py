@@ -77,6 +77,7 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
 from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import choice, instance, integer, positive, real_array, tolerance
 
 from .loads import make_load
 
@@ -141,7 +142,12 @@ class SlowMode(ShortRepr):
         Ladder points both resolved and asymptotic.
     resolved : bool
         ``n_fit >= 4``; otherwise the fit used the best 4 points and its
-        values are not to be trusted.
+        values are not to be trusted. Where perturbation theory applies
+        (``D_pt`` finite), an unresolved mode takes ``kind``, ``power = 2``,
+        ``c`` and ``D`` from it instead (with a :class:`SlowModeWarning`): for
+        the 6-fold ``a >= 3e4`` the slow ``Re lambda = -D k^2`` stays below the
+        rounding floor ``10 e0`` of ``M(0)`` wherever the branch is asymptotic
+        (``D ~ 2.3 / a^2``, ``e0 ~ eps a``), so no ladder resolves it.
     windows : tuple of (int, int)
         ``(m_lo, m_hi)`` of every window used, the fixed point's own first.
     c_windows, D_windows, b_windows : tuple of float
@@ -265,8 +271,9 @@ def spectrum(fixed_point: FixedPoint, k: float | Sequence[float] | np.ndarray) -
     ndarray, complex
         Shape ``(n,)`` for a scalar ``k``, ``(len(k), n)`` otherwise.
     """
+    instance(fixed_point, "fixed_point", FixedPoint)
+    ks = real_array(k, "k", ndim=None).ravel()
     T = transport(fixed_point)
-    ks = np.atleast_1d(np.asarray(k, dtype=float))
     out = np.empty((ks.size, T.size), dtype=complex)
     for i, kk in enumerate(ks):
         lam = np.concatenate([np.linalg.eigvals(_block(T, kk, s)) for s in T.subnetworks])
@@ -612,19 +619,54 @@ def slow_modes(
     >>> S.classification, [round(m.c, 6) for m in S.top]
     ('hyperbolic', [-0.57735, 0.57735])
     """
-    if window not in ("converge", "given"):
-        raise ValueError(f"window must be 'converge' or 'given', got {window!r}")
-    if not (0 < k_min < k_max) or n_k < _MIN_POINTS:
+    instance(fixed_point, "fixed_point", FixedPoint)
+    if not fixed_point.admissible:
         raise ValueError(
-            f"need 0 < k_min < k_max and n_k >= {_MIN_POINTS}, got {k_min}, {k_max}, {n_k}"
+            f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
         )
-    ks = np.geomspace(k_max, k_min, int(n_k))
+    choice(window, "window", ("converge", "given"))
+    k_max, k_min = positive(k_max, "k_max"), positive(k_min, "k_min")
+    if not k_min < k_max:
+        raise ValueError(f"need k_min < k_max, got k_min = {k_min:g}, k_max = {k_max:g}")
+    n_k = integer(n_k, "n_k", lo=_MIN_POINTS)
+    rtol, rank_rtol = tolerance(rtol, "rtol"), tolerance(rank_rtol, "rank_rtol")
+    max_levels = integer(max_levels, "max_levels", lo=2)
+    if np.ndim(extend) == 0:
+        extend = integer(extend, "extend", lo=1)
+    else:
+        extend = [integer(e, "extend", lo=1) for e in extend]
+    ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
-            return _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
-        return _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+            S = _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
+        else:
+            S = _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+    _warn_unresolved(S)
+    return S
+
+
+def _warn_unresolved(S: SlowModes) -> None:
+    """A :class:`SlowModeWarning` naming the modes no ladder point resolved."""
+    bad = [m for m in S.modes if not m.resolved]
+    if not bad:
+        return
+    pt = all(np.isfinite(m.D_pt) for m in bad)
+    warnings.warn(
+        f"{S.fixed_point.label}: {len(bad)} slow mode(s) (c = "
+        f"{', '.join(f'{m.c:.4g}' for m in bad)}) not resolved on the ladder k = "
+        f"{bad[0].k[-1]:.3g}..{bad[0].k[0]:.3g}: |Re lambda| stays below 10 times the "
+        f"rounding floor of M(0) (e0 = {max(S.zero_floor):.3g}) wherever the branch is "
+        "asymptotic; "
+        + (
+            "kind, c and D are taken from perturbation theory (D_pt)"
+            if pt
+            else "their kind and D or b are not reliable"
+        ),
+        SlowModeWarning,
+        stacklevel=3,
+    )
 
 
 def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
@@ -695,6 +737,9 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
             pairs = _match_branches(own.branches[s].lam, win.branches[t].lam)
             per_window.append((t, pairs))
         for j, fit in enumerate(own.fits[s]):
+            if fit.n_fit < _MIN_POINTS and np.isfinite(D_pt[j]):
+                # No point resolved: the fit is rounding noise, perturbation theory is not.
+                fit = _Fit(2.0, float(c_pt[j]), float(D_pt[j]), np.nan, fit.n_fit)
             fits, kinds = [fit], [_kind(own.sides[s][j], fit)]
             for win, (t, pairs) in zip(wins[1:], per_window, strict=True):
                 if j in pairs:
