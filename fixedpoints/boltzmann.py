@@ -26,6 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .star import Star
+from .validate import choice, instance, real_array
 
 __all__ = ["rhs", "jacobian", "Closure"]
 
@@ -37,14 +38,15 @@ _TINY = np.finfo(float).tiny
 def _background(P: np.ndarray, edge: np.ndarray | None, name: str) -> np.ndarray:
     if edge is None:
         return np.zeros(P.shape[0])
-    edge = np.asarray(edge, dtype=float)
+    edge = real_array(edge, name, ndim=None)
     if edge.shape != (P.shape[0],):
         raise ValueError(f"{name} must have shape ({P.shape[0]},), got {edge.shape}")
     return edge
 
 
 def _check_P(star: Star, P: np.ndarray) -> np.ndarray:
-    P = np.asarray(P, dtype=float)
+    instance(star, "star", Star)
+    P = real_array(P, "P", ndim=None)
     if P.ndim != 2 or P.shape[0] != star.n_dirs or P.shape[1] < 1:
         raise ValueError(f"P must have shape ({star.n_dirs}, n_levels >= 1), got {P.shape}")
     if star.level_shift == 0 and P.shape[1] != 1:
@@ -129,8 +131,7 @@ def jacobian(star: Star, P: np.ndarray, closure: Closure = "truncate") -> sp.csr
     block below is one process with its stoichiometry, so force balance holds
     column by column.
     """
-    if closure not in ("truncate", "conservative"):
-        raise ValueError(f"closure must be 'truncate' or 'conservative', got {closure!r}")
+    choice(closure, "closure", ("truncate", "conservative"))
     P = _check_P(star, P)
     nd, M = P.shape
     s, ell, xi = star.s, star.level_shift, star.xi

@@ -23,6 +23,7 @@ from scipy.special import logsumexp
 from .families import eigenvector
 from .fixedpoint import FixedPoint
 from .reprs import ShortRepr
+from .validate import instance, integer
 
 __all__ = ["ContactForces", "TailFit", "contact_forces", "peak_level", "tail_exponent"]
 
@@ -120,6 +121,7 @@ def contact_forces(fp: FixedPoint) -> ContactForces:
     >>> round(fit.beta, 12)
     2.0
     """
+    instance(fp, "fp", FixedPoint)
     if fp.star.level_shift == 0:
         raise ValueError("contact_forces needs a 4N-fold fixed point: the 6-fold model has xi = 1")
     if not fp.admissible:
@@ -177,6 +179,9 @@ def tail_exponent(
     with ``gamma = log zeta_1 / log xi = 1``, which biases the slope by about
     ``e_max f^(gamma - beta)``; fit far out (small ``tol`` or a wide window).
     """
+    instance(cf, "cf", ContactForces)
+    m_min = None if m_min is None else integer(m_min, "m_min")
+    m_max = None if m_max is None else integer(m_max, "m_max")
     log_w = cf.log_probability + np.log(cf.spacing) - math.log(cf.n_dirs)
     use = np.ones(cf.m.size, dtype=bool)
     if m_min is None:
@@ -235,6 +240,7 @@ def peak_level(fp: FixedPoint) -> np.ndarray:
     >>> fx.peak_level(fx.anisotropic(2, 1, 10.0)).round(3)
     array([-1.228, -3.772,    nan,    nan,    nan,    nan, -3.772, -1.228])
     """
+    instance(fp, "fp", FixedPoint)
     if fp.star.level_shift == 0:
         raise ValueError("peak_level needs a 4N-fold fixed point: the 6-fold model has no levels")
     nan = np.full(fp.star.n_dirs, np.nan)

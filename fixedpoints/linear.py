@@ -34,6 +34,7 @@ from scipy.sparse.csgraph import connected_components
 from .boltzmann import Closure, jacobian
 from .fixedpoint import FixedPoint
 from .reprs import ShortRepr
+from .validate import choice, instance
 
 __all__ = ["Block", "MirrorInfo", "MIRROR_RTOL", "Transport", "transport"]
 
@@ -382,6 +383,8 @@ def transport(fp: FixedPoint, closure: Closure = "conservative") -> Transport:
     ValueError
         If the fixed point is not admissible.
     """
+    instance(fp, "fp", FixedPoint)
+    choice(closure, "closure", ("conservative", "truncate"))
     if not fp.admissible:
         raise ValueError(f"{fp.label} is not admissible: {'; '.join(fp.issues)}")
     star, M = fp.star, fp.n_levels

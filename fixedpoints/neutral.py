@@ -27,6 +27,7 @@ import numpy as np
 from .fixedpoint import FixedPoint
 from .linear import transport
 from .reprs import ShortRepr
+from .validate import instance, tolerance
 
 __all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold"]
 
@@ -188,10 +189,8 @@ def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralMa
     >>> nm.null_dim, nm.zero_modes, nm.kernel_dims
     (2, 4, (2, 4))
     """
-    if isinstance(rtol, bool) or not isinstance(rtol, int | float | np.floating):
-        raise TypeError(f"rtol must be a real number in (0, 1), got {type(rtol).__name__}")
-    if not 0 < rtol < 1:
-        raise ValueError(f"rtol must lie in (0, 1), got {rtol}")
+    instance(fp, "fp", FixedPoint)
+    rtol = tolerance(rtol, "rtol")
     T = transport(fp)
     A0 = T.matrix(0.0)
     ranks = _RankLog(float(rtol))

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.linalg import expm, schur, solve_sylvester
 
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import choice, positive, real_array
 
 __all__ = ["SlabSolution", "SlabWarning", "solve_slab"]
 
@@ -269,16 +270,20 @@ def solve_slab(
     if not np.all(np.isfinite(A)):
         raise ValueError("A must be finite (no NaN or inf)")
     n = A.shape[0]
+    if not (isinstance(depth, float | np.floating) and depth == np.inf):
+        depth = positive(depth, "depth")  # finite, or np.inf for a half-space
     depth = float(depth)
-    if not depth > 0:
-        raise ValueError(f"depth must be > 0 (finite or np.inf), got {depth}")
-    z = np.asarray(z, dtype=float)
-    if z.ndim != 1 or not np.all(np.isfinite(z)) or np.any((z < 0) | (z > depth)):
-        raise ValueError(f"z must be a 1-D array of finite depths in [0, {depth}]")
-    if not rtol > 0:
-        raise ValueError(f"rtol must be > 0, got {rtol}")
-    if method not in ("auto", "eig", "schur"):
-        raise ValueError(f"method must be 'auto', 'eig' or 'schur', got {method!r}")
+    z = real_array(z, "z", nonempty=False)
+    if np.any((z < 0) | (z > depth)):
+        raise ValueError(
+            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
+        )
+    rtol = positive(rtol, "rtol")
+    choice(method, "method", ("auto", "eig", "schur"))
+    max_basis_condition = positive(max_basis_condition, "max_basis_condition")
+    max_condition = positive(max_condition, "max_condition")
+    central_width = positive(central_width, "central_width")
+    zero_tol = positive(zero_tol, "zero_tol")
     finite = np.isfinite(depth)
     if not finite and (bottom is not None or g_bottom is not None):
         raise ValueError("bottom and g_bottom must be None for depth=inf")

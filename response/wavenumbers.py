@@ -63,6 +63,7 @@ from tqdm.auto import tqdm
 
 from fixedpoints.linear import Block, MirrorInfo
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import boolean, choice, integer, positive, real_array
 
 from .loads import Load
 from .slab import SlabWarning, solve_slab
@@ -651,8 +652,12 @@ def solve_wavenumbers(
     -------
     WavenumberSolution
     """
-    if residuals not in ("bound", "exact"):
-        raise ValueError(f"residuals must be 'bound' or 'exact', got {residuals!r}")
+    choice(residuals, "residuals", ("bound", "exact"))
+    rtol = positive(rtol, "rtol")
+    use_mirror = boolean(use_mirror, "use_mirror")
+    progress = boolean(progress, "progress")
+    if chunk is not None:
+        chunk = integer(chunk, "chunk", lo=1)
     if max_basis_condition is None:
         # The eig-path solution carries an error of about cond(V) eps; allow
         # what the requested residual level tolerates with a safety factor of
@@ -660,11 +665,15 @@ def solve_wavenumbers(
         # gives), so a loose rtol does not send nearly-defective ladders
         # (12-fold strong levels) to the slow Schur path at every k.
         max_basis_condition = max(1e6, 1e-3 * rtol / _EPS)
-    k = np.asarray(k, dtype=float)
-    z = np.asarray(z, dtype=float)
+    k = real_array(k, "k", nonempty=False)
+    if not (isinstance(depth, float | np.floating) and depth == np.inf):
+        depth = positive(depth, "depth")  # finite, or np.inf for a half-plane
     depth = float(depth)
-    if not depth > 0:
-        raise ValueError(f"depth must be > 0 (finite, or np.inf for a half-plane), got {depth}")
+    z = real_array(z, "z")
+    if np.any((z < 0) | (z > depth)):
+        raise ValueError(
+            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
+        )
     finite = bool(np.isfinite(depth))
     if not finite and g_bottom is not None:
         raise ValueError("g_bottom must be None for depth=np.inf (a half-plane has no bottom)")

@@ -123,9 +123,11 @@ def test_truncated_strong_end_makes_the_rank_decision_delicate():
 
 def test_bad_input_is_refused():
     fp = fx.sixfold(2.0)
-    for rtol in (0.0, 1.0, -1e-3, math.nan):
+    for rtol in (0.0, 1.0, -1e-3):
         with pytest.raises(ValueError, match=r"rtol must lie in \(0, 1\)"):
             fx.neutral_manifold(fp, rtol=rtol)
+    with pytest.raises(ValueError, match="rtol must be finite"):
+        fx.neutral_manifold(fp, rtol=math.nan)
     with pytest.raises(TypeError, match="rtol must be a real number"):
         fx.neutral_manifold(fp, rtol="1e-10")
     with pytest.raises(ValueError, match="not admissible"):

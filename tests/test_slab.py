@@ -274,7 +274,7 @@ _OK = {"top": [0], "g_top": [1.0], "bottom": [1]}
         ((np.array([[np.nan, 0], [0, 1]]), 1.0, [0.0]), _OK, "A must be finite"),
         ((_A, 0.0, [0.0]), _OK, "depth must be > 0"),
         ((_A, -1.0, [0.0]), _OK, "depth must be > 0"),
-        ((_A, 1.0, [0.0, 1.5]), _OK, r"z must be .* in \[0, 1.0\]"),
+        ((_A, 1.0, [0.0, 1.5]), _OK, r"z must lie in \[0, depth\] = \[0, 1\]"),
         ((_A, 1.0, [np.nan]), _OK, "z must be"),
         ((_A, 1.0, [0.0]), {**_OK, "g_top": [np.inf]}, "g_top must be finite"),
         ((_A, 1.0, [0.0]), {**_OK, "g_bottom": [np.nan]}, "g_bottom must be finite"),

@@ -138,10 +138,13 @@ def test_worker_threads_give_the_single_thread_result_exactly():
     np.testing.assert_array_equal(three.residual_ode, one.residual_ode)
 
 
-@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
-def test_invalid_workers_raise(workers):
+@pytest.mark.parametrize(
+    ("workers", "error"),
+    [(0, ValueError), (-1, ValueError), (1.5, TypeError), (True, TypeError), ("2", TypeError)],
+)
+def test_invalid_workers_raise(workers, error):
     T = transport(fx.sixfold(2.0))
-    with pytest.raises(ValueError, match="workers"):
+    with pytest.raises(error, match="workers"):
         solve_wavenumbers(T, make_load(T, "needle"), K6[:4], Z_RAGGED, 50.0, workers=workers)
 
 
