@@ -1,0 +1,444 @@
+"""Bad input to the public API, by class: type, finiteness, range, consistency, numerical trouble.
+
+Every case names the parameter in the message it expects (docs/tolerances.rst, "What is
+checked"). The classes are separate test functions so that ``pytest --collect-only -q``
+counts the cases per class. The calls are refused before any slab is solved, except in
+the numerical-trouble class, whose cases compute small kernels.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+from fixedpoints.linear import transport
+from response import (
+    IsotropicElastic,
+    KernelWarning,
+    OrthotropicElastic,
+    PerDepthGrid,
+    SlowModeWarning,
+    UniformGrid,
+    analyse_peaks,
+    elastic_kernel,
+    find_peaks_at_depth,
+    fit_linear,
+    fit_power_law,
+    flamant,
+    half_plane_kernel,
+    kernel,
+    make_load,
+    slow_modes,
+    spectrum,
+    track_peaks,
+    window_check,
+)
+from response.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+
+FP6 = fx.sixfold(2.0)
+FP8 = fx.anisotropic(2, 1, 10.0, tol=1e-4)
+T6 = transport(FP6)
+T8 = transport(FP8)
+ISO = IsotropicElastic(0.3)
+X = np.linspace(-10.0, 10.0, 81)
+Z = np.array([1.0, 2.0, 3.0])
+SIGMA = np.exp(-0.5 * (X[None, :] / Z[:, None]) ** 2)
+ZF, YF = np.array([1.0, 2.0, 4.0, 8.0]), np.array([1.0, 1.5, 2.1, 2.9])
+
+
+@pytest.fixture(scope="module")
+def k6():
+    """A cheap 6-fold kernel (0.1 s) for the checks that take one."""
+    return kernel(FP6, 10.0, z=[5.0, 10.0])
+
+
+def _call(case, k6):
+    return case(k6) if case.__code__.co_argcount else case()
+
+
+TYPE = {
+    "sixfold a str": lambda: fx.sixfold("2"),
+    "sixfold a bool": lambda: fx.sixfold(True),
+    "sixfold a None": lambda: fx.sixfold(None),
+    "sixfold theta0 str": lambda: fx.sixfold(2.0, "0"),
+    "isotropic N float": lambda: fx.isotropic(2.0, 10.0),
+    "isotropic N bool": lambda: fx.isotropic(True, 10.0),
+    "isotropic p str": lambda: fx.isotropic(2, "10"),
+    "isotropic s float": lambda: fx.isotropic(3, 10.0, s=1.0),
+    "isotropic tol str": lambda: fx.isotropic(2, 10.0, tol="1e-4"),
+    "anisotropic j float": lambda: fx.anisotropic(2, 1.0, 10.0),
+    "anisotropic symmetric int": lambda: fx.anisotropic(2, 1, 10.0, symmetric=1),
+    "anisotropic q0 str": lambda: fx.anisotropic(2, 1, 10.0, q0="1"),
+    "anisotropic x0 None": lambda: fx.anisotropic(2, 1, 10.0, x0=None),
+    "anisotropic phase list": lambda: fx.anisotropic(2, 1, 10.0, phase=[0.1]),
+    "zeta N float": lambda: fx.zeta(2.0, 1),
+    "eigenvector star": lambda: fx.eigenvector("star", 1, 0.0),
+    "with_window m_lo float": lambda: FP8.with_window(-3.0, 2),
+    "windowed tol str": lambda: FP8.windowed("1e-4"),
+    "density m str": lambda: FP8.density("0"),
+    "normal_form fp": lambda: fx.normal_form("fp"),
+    "transport fp": lambda: fx.transport(None),
+    "neutral_manifold fp": lambda: fx.neutral_manifold(None),
+    "neutral_manifold rtol str": lambda: fx.neutral_manifold(FP6, rtol="1e-10"),
+    "contact_forces fp": lambda: fx.contact_forces(None),
+    "tail_exponent cf": lambda: fx.tail_exponent(None),
+    "peak_level fp": lambda: fx.peak_level(None),
+    "rhs star": lambda: fx.rhs(None, FP6.P),
+    "rhs P str": lambda: fx.rhs(FP6.star, "P"),
+    "kernel fixed_point None": lambda: kernel(None, 10.0),
+    "kernel depth None": lambda: kernel(FP6, None),
+    "kernel depth str": lambda: kernel(FP6, "10"),
+    "kernel depth bool": lambda: kernel(FP6, True),
+    "kernel z str": lambda: kernel(FP6, 10.0, z="5"),
+    "kernel z complex": lambda: kernel(FP6, 10.0, z=[5 + 1j]),
+    "kernel tol bool": lambda: kernel(FP6, 10.0, tol=True),
+    "kernel tol str": lambda: kernel(FP6, 10.0, tol="1e-4"),
+    "kernel w0 str": lambda: kernel(FP6, 10.0, w0="1"),
+    "kernel level float": lambda: kernel(FP6, 10.0, level=0.0),
+    "kernel angle str": lambda: kernel(FP6, 10.0, load="tilted", angle="0.1"),
+    "kernel grid str": lambda: kernel(FP6, 10.0, grid="uniform"),
+    "kernel progress int": lambda: kernel(FP6, 10.0, progress=1),
+    "kernel workers float": lambda: kernel(FP6, 10.0, workers=1.5),
+    "kernel rtol str": lambda: kernel(FP6, 10.0, rtol="1e-4"),
+    "kernel check_window str": lambda: kernel(FP6, 10.0, check_window="yes"),
+    "kernel normalise int": lambda: kernel(FP6, 10.0, normalise=0),
+    "kernel g_bottom str": lambda: kernel(FP6, 10.0, g_bottom="0"),
+    "kernel load None": lambda: kernel(FP6, 10.0, load=None),
+    "kernel load bool array": lambda: kernel(FP6, 10.0, load=[True, False]),
+    "make_load T": lambda: make_load("T"),
+    "make_load w0 str": lambda: make_load(T6, w0="1"),
+    "UniformGrid dx str": lambda: UniformGrid(dx="1"),
+    "UniformGrid period bool": lambda: UniformGrid(period=True),
+    "UniformGrid max_doublings float": lambda: UniformGrid(max_doublings=1.5),
+    "PerDepthGrid tol str": lambda: PerDepthGrid("1e-4"),
+    "slow_modes fixed_point": lambda: slow_modes(None),
+    "slow_modes k_max str": lambda: slow_modes(FP6, k_max="1"),
+    "slow_modes n_k float": lambda: slow_modes(FP6, n_k=14.0),
+    "slow_modes extend float": lambda: slow_modes(FP8, extend=1.5),
+    "spectrum fixed_point": lambda: spectrum(None, 0.1),
+    "spectrum k str": lambda: spectrum(FP6, "0.1"),
+    "window_check kernel": lambda: window_check(None, None),
+    "window_check extended str": lambda k6: window_check(k6, "fp"),
+    "window_check n_sample float": lambda k6: window_check(k6, None, n_sample=2.5),
+    "find_peaks profile str": lambda: find_peaks_at_depth(X, "profile"),
+    "find_peaks periodic int": lambda: find_peaks_at_depth(X, SIGMA[0], periodic=1),
+    "track_peaks symmetric str": lambda: track_peaks(X, Z, SIGMA, symmetric="no"),
+    "analyse_peaks symmetric None": lambda: analyse_peaks(X, Z, SIGMA, symmetric=None),
+    "analyse_peaks x None": lambda: analyse_peaks(None, Z, SIGMA, symmetric=True),
+    "fit_power_law y str": lambda: fit_power_law(ZF, ["a", "b", "c", "d"]),
+    "fit_linear absolute_sigma int": lambda: fit_linear(ZF, YF, absolute_sigma=1),
+    "IsotropicElastic nu str": lambda: IsotropicElastic("0.3"),
+    "OrthotropicElastic s66 str": lambda: OrthotropicElastic(1.0, 1.0, 0.0, "1"),
+    "elastic_kernel period str": lambda: elastic_kernel(ISO, 10.0, [1.0], period="10", n_x=64),
+    "elastic_kernel n_x float": lambda: elastic_kernel(ISO, 10.0, [1.0], period=10.0, n_x=64.0),
+    "elastic_kernel material": lambda: elastic_kernel("iso", 10.0, [1.0], period=10.0, n_x=64),
+    "flamant x str": lambda: flamant("x", [1.0]),
+    "half_plane_kernel z None": lambda: half_plane_kernel(ISO, [0.0], None),
+}
+
+FINITE = {
+    "sixfold a nan": lambda: fx.sixfold(math.nan),
+    "sixfold a inf": lambda: fx.sixfold(math.inf),
+    "sixfold theta0 nan": lambda: fx.sixfold(2.0, math.nan),
+    "isotropic p inf": lambda: fx.isotropic(2, math.inf),
+    "anisotropic q0 nan": lambda: fx.anisotropic(2, 1, 10.0, q0=math.nan),
+    "anisotropic x0 inf": lambda: fx.anisotropic(2, 1, 10.0, x0=math.inf),
+    "anisotropic tol nan": lambda: fx.anisotropic(2, 1, 10.0, tol=math.nan),
+    "density m nan": lambda: FP8.density([math.nan]),
+    "kernel depth nan": lambda: kernel(FP6, math.nan),
+    "kernel depth inf": lambda: kernel(FP6, math.inf),
+    "kernel z nan": lambda: kernel(FP6, 10.0, z=[math.nan, 5.0]),
+    "kernel w0 nan": lambda: kernel(FP6, 10.0, w0=math.nan),
+    "kernel w0 inf": lambda: kernel(FP6, 10.0, w0=math.inf),
+    "kernel angle nan": lambda: kernel(FP6, 10.0, load="tilted", angle=math.nan),
+    "kernel tol nan": lambda: kernel(FP6, 10.0, tol=math.nan),
+    "kernel rtol nan": lambda: kernel(FP6, 10.0, rtol=math.nan),
+    "kernel load nan": lambda: kernel(FP6, 10.0, load=[math.nan, 1.0]),
+    "kernel g_bottom inf": lambda: kernel(FP6, 10.0, g_bottom=[math.inf, 0.0]),
+    "UniformGrid dx inf": lambda: UniformGrid(dx=math.inf),
+    "UniformGrid speed nan": lambda: UniformGrid(speed=math.nan),
+    "PerDepthGrid tol nan": lambda: PerDepthGrid(math.nan),
+    "slow_modes k_max inf": lambda: slow_modes(FP6, k_max=math.inf),
+    "slow_modes rtol nan": lambda: slow_modes(FP6, rtol=math.nan),
+    "spectrum k nan": lambda: spectrum(FP6, [math.nan]),
+    "find_peaks profile nan": lambda: find_peaks_at_depth(X, np.where(X > 0, np.nan, 1.0)),
+    "analyse_peaks sigma inf": lambda: analyse_peaks(X, Z, SIGMA * np.inf, symmetric=True),
+    "fit_power_law y nan": lambda: fit_power_law(ZF, [1.0, math.nan, 2.0, 3.0]),
+    "IsotropicElastic nu nan": lambda: IsotropicElastic(math.nan),
+    "IsotropicElastic E inf": lambda: IsotropicElastic(0.3, E=math.inf),
+    "flamant x nan": lambda: flamant([math.nan], [1.0]),
+    "elastic_kernel period inf": lambda: elastic_kernel(ISO, 10.0, [1.0], period=math.inf, n_x=64),
+}
+
+RANGE = {
+    "sixfold a 0": lambda: fx.sixfold(0.0),
+    "sixfold a negative": lambda: fx.sixfold(-1.0),
+    "sixfold a 1e7 (spread)": lambda: fx.sixfold(1e7),
+    "sixfold a 1e-7 (spread)": lambda: fx.sixfold(1e-7),
+    "isotropic N 1": lambda: fx.isotropic(1, 10.0),
+    "isotropic p 1": lambda: fx.isotropic(2, 1.0),
+    "isotropic s >= N": lambda: fx.isotropic(2, 10.0, s=2),
+    "isotropic tol 0": lambda: fx.isotropic(2, 10.0, tol=0.0),
+    "anisotropic j 0": lambda: fx.anisotropic(2, 0, 10.0),
+    "anisotropic j 4N": lambda: fx.anisotropic(2, 8, 10.0),
+    "anisotropic q0 0": lambda: fx.anisotropic(2, 1, 10.0, q0=0.0),
+    "anisotropic tol 1": lambda: fx.anisotropic(2, 1, 10.0, tol=1.0),
+    "eigenvector j 4N": lambda: fx.eigenvector(fx.fourfold_star(2), 8, 0.0),
+    "with_window 6-fold level 1": lambda: FP6.with_window(0, 1),
+    "with_window too wide": lambda: FP8.with_window(-1000, 5),
+    "jacobian closure": lambda: FP8.jacobian("open"),
+    "transport closure": lambda: fx.transport(FP8, "open"),
+    "kernel depth 0": lambda: kernel(FP6, 0.0),
+    "kernel depth negative": lambda: kernel(FP6, -1.0),
+    "kernel tol 0": lambda: kernel(FP6, 10.0, tol=0.0),
+    "kernel tol 1.5": lambda: kernel(FP6, 10.0, tol=1.5),
+    "kernel w0 negative": lambda: kernel(FP6, 10.0, w0=-1.0),
+    "kernel rtol 2": lambda: kernel(FP6, 10.0, rtol=2.0),
+    "kernel workers 0": lambda: kernel(FP6, 10.0, workers=0),
+    "kernel window": lambda: kernel(FP6, 10.0, window="wide"),
+    "kernel load kind": lambda: kernel(FP6, 10.0, load="sideways"),
+    "kernel level outside window": lambda: kernel(FP8, 10.0, level=99),
+    "kernel tilted angle": lambda: kernel(FP6, 10.0, load="tilted", angle=1.0),
+    "UniformGrid max_doublings -1": lambda: UniformGrid(max_doublings=-1),
+    "UniformGrid dx 0": lambda: UniformGrid(dx=0.0),
+    "UniformGrid image_tol 0": lambda: UniformGrid(image_tol=0.0),
+    "UniformGrid factor negative": lambda: UniformGrid(factor=-1.0),
+    "PerDepthGrid tol 1": lambda: PerDepthGrid(1.0),
+    "PerDepthGrid period negative": lambda: PerDepthGrid(1e-4, period=-8.0),
+    "slow_modes n_k 2": lambda: slow_modes(FP6, n_k=2),
+    "slow_modes k_min 0": lambda: slow_modes(FP6, k_min=0.0),
+    "slow_modes extend 0": lambda: slow_modes(FP8, extend=0),
+    "slow_modes window": lambda: slow_modes(FP6, window="wide"),
+    "slow_modes max_levels 1": lambda: slow_modes(FP8, max_levels=1),
+    "window_check rtol 0": lambda k6: window_check(k6, None, rtol=0.0),
+    "find_peaks rel_prominence 1.5": lambda: find_peaks_at_depth(X, SIGMA[0], rel_prominence=1.5),
+    "find_peaks overlap negative": lambda: find_peaks_at_depth(X, SIGMA[0], overlap=-0.1),
+    "find_peaks width_method": lambda: find_peaks_at_depth(X, SIGMA[0], width_method="fwhm"),
+    "find_peaks x 3 points": lambda: find_peaks_at_depth(X[:3], SIGMA[0, :3]),
+    "analyse_peaks fit_from_depth negative": lambda: analyse_peaks(
+        X, Z, SIGMA, symmetric=True, fit_from_depth=-1.0
+    ),
+    "fit_power_law z negative": lambda: fit_power_law(-ZF, YF),
+    "IsotropicElastic nu 0.5": lambda: IsotropicElastic(0.5),
+    "IsotropicElastic plane": lambda: IsotropicElastic(0.3, plane="shell"),
+    "IsotropicElastic E 0": lambda: IsotropicElastic(0.3, E=0.0),
+    "OrthotropicElastic s11 0": lambda: OrthotropicElastic(0.0, 1.0, 0.0, 1.0),
+    "elastic_kernel n_x 1": lambda: elastic_kernel(ISO, 10.0, [1.0], period=10.0, n_x=1),
+    "elastic_kernel depth negative": lambda: elastic_kernel(ISO, -1.0, [1.0], period=10.0, n_x=64),
+    "flamant z 0": lambda: flamant([0.0], [0.0]),
+}
+
+CONSISTENCY = {
+    "kernel z beyond depth": lambda: kernel(FP6, 10.0, z=[5.0, 11.0]),
+    "kernel z negative": lambda: kernel(FP6, 10.0, z=[-1.0, 5.0]),
+    "kernel z empty": lambda: kernel(FP6, 10.0, z=[]),
+    "kernel z 2-D": lambda: kernel(FP6, 10.0, z=[[5.0, 10.0]]),
+    "kernel g_bottom shape": lambda: kernel(FP6, 10.0, g_bottom=[0.0, 0.0, 0.0]),
+    "kernel load vector shape": lambda: kernel(FP6, 10.0, load=[1.0, 1.0, 1.0]),
+    "kernel load on upward chains": lambda: kernel(FP6, 10.0, load=np.eye(6, 1, -2)),
+    "kernel load zero": lambda: kernel(FP6, 10.0, load=[0.0, 0.0]),
+    "kernel inadmissible": lambda: kernel(fx.anisotropic(2, 2, 10.0), 10.0),
+    "kernel uniform dx >= period": lambda: kernel(
+        FP6, 10.0, z=[10.0], grid=UniformGrid(period=4.0, dx=8.0)
+    ),
+    "with_window m_hi < m_lo": lambda: FP8.with_window(2, -3),
+    "anisotropic symmetric for j = 2N": lambda: fx.anisotropic(2, 4, 10.0, symmetric=True),
+    "anisotropic phase for j > 2N": lambda: fx.anisotropic(2, 5, 10.0, phase=0.1),
+    "normal_form of isotropic": lambda: fx.normal_form(fx.isotropic(2, 10.0)),
+    "rhs P shape": lambda: fx.rhs(FP6.star, np.ones((4, 1))),
+    "slow_modes k_min > k_max": lambda: slow_modes(FP6, k_min=1e-1, k_max=1e-2),
+    "slow_modes inadmissible": lambda: slow_modes(fx.anisotropic(2, 2, 10.0)),
+    "window_check None for 4N-fold": lambda: window_check(
+        kernel(
+            FP8.with_window(-4, 2),
+            5.0,
+            z=[5.0],
+            window="given",
+            check_window=False,
+            grid=UniformGrid(period=32.0, dx=1.0),
+        ),
+        None,
+    ),
+    "window_check narrower window": lambda k6: window_check(k6, FP8),
+    "track_peaks z not increasing": lambda: track_peaks(X, Z[::-1], SIGMA),
+    "track_peaks sigma shape": lambda: track_peaks(X, Z, SIGMA[:, :-1]),
+    "analyse_peaks sigma shape": lambda: analyse_peaks(X, Z[:2], SIGMA, symmetric=True),
+    "find_peaks x not uniform": lambda: find_peaks_at_depth(X**3, SIGMA[0]),
+    "fit_linear length": lambda: fit_linear(ZF, YF[:3]),
+    "OrthotropicElastic not positive definite": lambda: OrthotropicElastic(1.0, 1.0, 2.0, 1.0),
+    "elastic_kernel infinite bottom, finite depth": lambda: elastic_kernel(
+        ISO, 10.0, [1.0], period=10.0, n_x=64, bottom="infinite"
+    ),
+    "elastic_kernel z beyond depth": lambda: elastic_kernel(ISO, 10.0, [11.0], period=10.0, n_x=64),
+}
+
+
+def _params(cases: dict) -> list:
+    return [pytest.param(case, id=name) for name, case in cases.items()]
+
+
+@pytest.mark.parametrize("case", _params(TYPE))
+def test_type(case, k6):
+    """Wrong types (strings, ``bool``, None, complex, objects) raise ``TypeError``."""
+    with pytest.raises(TypeError, match=r"must be|must hold"):
+        _call(case, k6)
+
+
+@pytest.mark.parametrize("case", _params(FINITE))
+def test_finiteness(case, k6):
+    """NaN and inf raise ``ValueError`` naming the parameter."""
+    with pytest.raises(ValueError, match=r"finite|NaN|inf"):
+        _call(case, k6)
+
+
+@pytest.mark.parametrize("case", _params(RANGE))
+def test_range(case, k6):
+    """Values outside the allowed range raise ``ValueError`` saying the range."""
+    with pytest.raises(ValueError, match=r"must|need|single level|at most"):
+        _call(case, k6)
+
+
+@pytest.mark.parametrize("case", _params(CONSISTENCY))
+def test_consistency(case, k6):
+    """Parameters that contradict each other (or the fixed point) raise ``ValueError``."""
+    with pytest.raises(ValueError):
+        _call(case, k6)
+
+
+def test_messages_name_the_parameter_the_range_and_the_value():
+    with pytest.raises(TypeError, match=r"depth must be a real number, got NoneType None"):
+        kernel(FP6, None)
+    with pytest.raises(ValueError, match=r"z must lie in \[0, depth\] = \[0, 10\], .* 11"):
+        kernel(FP6, 10.0, z=[5.0, 11.0])
+    with pytest.raises(ValueError, match=r"max_doublings must be an integer >= 0, got -1"):
+        UniformGrid(max_doublings=-1)
+    with pytest.raises(ValueError, match=r"a must lie in \[1e-06, 1e\+06\] .* got a = 1e\+200"):
+        fx.sixfold(1e200)
+
+
+def test_numpy_scalars_and_zero_d_arrays_are_numbers():
+    K = kernel(
+        fx.sixfold(np.float64(2.0)),
+        np.array(10.0),
+        z=np.array([5.0, 10.0], dtype=np.float32),
+        tol=np.float32(1e-4),
+        w0=np.float32(1.0),
+        workers=np.int64(1),
+    )
+    assert K.settings.rtol == pytest.approx(1e-4, rel=1e-6)
+    assert K.transmitted == pytest.approx(sixfold_transmitted(2.0), abs=1e-5)
+    assert fx.anisotropic(np.int64(2), np.int32(1), np.float32(10.0)).admissible
+
+
+# ------------------------------------------------------------ numerical trouble
+
+
+def _numerical_cases():
+    return {
+        "sixfold overflow refused": (lambda: fx.sixfold(1e200), ValueError, "spread"),
+        "slab transmits too little": (
+            lambda: kernel(fx.sixfold(0.5), 20.0, z=[10.0, 20.0]),
+            ValueError,
+            "transmits no vertical force to normalise by",
+        ),
+        "load injects no vertical force": (
+            lambda: kernel(FP6, 10.0, z=[5.0, 10.0], load=[1.0, -1.0]),
+            ValueError,
+            "injects none",
+        ),
+        "divergent stress refused": (
+            lambda: fx.anisotropic(2, 4, 10.0).stress(),
+            ValueError,
+            "stress diverges",
+        ),
+        "residual of an unrepresentable member refused": (
+            lambda: fx.anisotropic(2, 1, 10.0, x0=1e3).residual(),
+            ValueError,
+            "not admissible",
+        ),
+    }
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "match"),
+    [pytest.param(*v, id=k) for k, v in _numerical_cases().items()],
+)
+def test_numerical_trouble_refused(call, error, match):
+    with pytest.raises(error, match=match):
+        call()
+
+
+def test_numerical_trouble_coarse_dx_warns_and_bounds_the_error():
+    """``dx = 5`` for a unit-width load: 6 % and 11 % off (measured against ``dx = 0.156`` on
+    the same period), which the beyond-Nyquist estimate must cover."""
+    with pytest.warns(KernelWarning, match="too coarse"):
+        coarse = kernel(FP6, 10.0, z=[5.0, 10.0], grid=UniformGrid(dx=5.0))
+    fine = kernel(FP6, 10.0, z=[5.0, 10.0], grid=UniformGrid(period=coarse.period, dx=0.15625))
+    idx = np.searchsorted(fine.x, coarse.x)
+    np.testing.assert_allclose(fine.x[idx], coarse.x)
+    true = np.abs(coarse.sigma_zz - fine.sigma_zz[:, idx]).max(axis=1)
+    true /= np.abs(fine.sigma_zz).max(axis=1)
+    assert np.all(true > 0.05)  # the case is really wrong
+    estimates = np.array([g.k_tail for g in coarse.grids])
+    assert np.all(estimates >= true) and coarse.errors.k_tail == estimates.max()
+    assert fine.errors.k_tail < 1e-12  # resolved: nothing of the footprint beyond pi/dx
+
+
+def test_numerical_trouble_unconverged_window_warns_with_the_true_change():
+    """``m_lo = -6`` for the 8-fold ``j = 1`` member: adding 10 weak levels moves the kernel by
+    1.6e-3 of its peak (measured, same grid); ``errors.window`` must say so."""
+    short = FP8.with_window(-6, 2)
+    grid = UniformGrid(period=64.0, dx=0.5)
+    with pytest.warns(KernelWarning, match="not converged"):
+        K = kernel(short, 10.0, z=[5.0, 10.0], window="given", grid=grid)
+    wide = kernel(
+        FP8.with_window(-16, 2), 10.0, z=[5.0, 10.0], window="given", grid=grid, check_window=False
+    )
+    change = np.abs(K.sigma_zz - wide.sigma_zz).max() / np.abs(wide.sigma_zz).max()
+    assert change > 1e-3 and K.errors.window == pytest.approx(change, rel=0.3)
+    assert wide.errors.window is None and "window not checked" in repr(wide)
+    assert "window" not in wide.errors.to_dict()
+
+
+def test_numerical_trouble_unnormalised_kernels():
+    """``normalise=False``: the raw response, with NaN ``transmitted`` flagged by a warning."""
+    with pytest.warns(KernelWarning, match="injects no vertical force"):
+        K = kernel(FP6, 10.0, z=[5.0, 10.0], load=[1.0, -1.0], normalise=False)
+    assert math.isnan(K.transmitted) and not K.normalised
+    assert np.all(np.isfinite(K.sigma_zz))
+    # Zero net vertical force at every depth (force balance), to rounding of the raw response.
+    dx = K.x[1] - K.x[0]
+    assert np.abs(K.sigma_zz.sum(axis=1) * dx).max() < 1e-12 * np.abs(K.sigma_zz).max()
+    raw = kernel(FP6, 10.0, z=[5.0, 10.0], normalise=False)
+    norm = kernel(FP6, 10.0, z=[5.0, 10.0])
+    np.testing.assert_allclose(raw.sigma_zz, norm.sigma_zz * raw.transmitted * 0.75, atol=1e-12)
+
+
+def test_numerical_trouble_point_load_works():
+    """``w0 = 0`` (documented as a point load) is computed: its unsplit chains give spikes that
+    no grid resolves, which a warning says; the transmitted force is still the closed form."""
+    with pytest.warns(KernelWarning, match="point load"):
+        K = kernel(FP6, 10.0, z=[2.0, 10.0], w0=0.0, grid=UniformGrid(period=64.0, dx=0.25))
+    assert K.errors.k_tail == math.inf
+    assert np.all(np.isfinite(K.sigma_zz))
+    assert K.transmitted == pytest.approx(sixfold_transmitted(2.0), rel=1e-5)
+
+
+def test_numerical_trouble_unresolved_slow_modes_use_perturbation_theory():
+    """6-fold ``a = 1e6``: ``D = 2.3e-12`` is below the rounding floor on every ladder point;
+    the modes must still be the closed-form hyperbolic pair (``D_pt`` within 3e-5, measured)."""
+    with pytest.warns(SlowModeWarning, match="not resolved"):
+        S = slow_modes(fx.sixfold(1e6))
+    assert S.classification == "hyperbolic"
+    np.testing.assert_allclose(S.directions, [-sixfold_speed(), sixfold_speed()], atol=1e-9)
+    for m in S.modes:
+        assert m.kind == "hyperbolic" and not m.resolved
+        assert m.D == pytest.approx(sixfold_diffusion(1e6), rel=1e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SlowModeWarning)
+        resolved = slow_modes(fx.sixfold(2.0))
+    assert all(m.resolved for m in resolved.modes)
