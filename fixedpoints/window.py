@@ -13,6 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .validate import positive, tolerance
+
 __all__ = ["choose_window", "MAX_LEVELS", "LOG_DIVERGED", "STRONG_TOL"]
 
 #: Hard cap on the number of levels searched on either side of the peak.
@@ -57,12 +59,30 @@ def choose_window(
         going down where the level stress is still ``>= tol`` times its maximum.
         A family whose densities diverge at the weak end is cut where some
         density exceeds ``e^200`` (the family reports that it diverges).
+
+    Raises
+    ------
+    TypeError
+        If ``log_density`` is not callable or ``log_xi``, ``tol`` are not numbers.
+    ValueError
+        If ``log_xi <= 0``, ``tol`` is outside ``(0, 1)``, ``log_density`` returns
+        the wrong shape, or no level has a finite, representable density.
     """
+    if not callable(log_density):
+        raise TypeError(f"log_density must be callable, got {type(log_density).__name__}")
+    log_xi = positive(log_xi, "log_xi")
+    tol = tolerance(tol)
     log_tol = np.log(tol)
     log_strong = np.log(min(tol, STRONG_TOL))
     ms = np.arange(-MAX_LEVELS, MAX_LEVELS + 1)
     with np.errstate(over="ignore", invalid="ignore"):
-        logP = np.max(log_density(ms), axis=0)
+        values = np.asarray(log_density(ms), dtype=float)
+        if values.ndim != 2 or values.shape[1] != ms.size:
+            raise ValueError(
+                f"log_density(m) must return shape (n_dirs, len(m)) = (n, {ms.size}), "
+                f"got {values.shape}"
+            )
+        logP = np.max(values, axis=0)
         logS = logP + ms * log_xi
     finite = np.isfinite(logS) & (logP < LOG_DIVERGED)
     if not finite.any():
