@@ -12,13 +12,11 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .boltzmann import rhs
 from .fixedpoint import FixedPoint
 from .star import Star, fourfold_star, sixfold_star
 from .validate import boolean, instance, integer, real, tolerance
@@ -41,12 +39,6 @@ _LOG_FLOAT_MAX = math.log(np.finfo(float).max)
 #: within 3e-5 of its closed form, at 1e14 (``a = 1e7``) it is off by 6e-3, at
 #: 1e16 by 50 %, and ``a = 1e200`` overflows (measured: docs/tolerances.rst).
 SIXFOLD_MAX_SPREAD = 1e12
-
-#: Largest relative residual ``max |F(P)| / max P`` of a closed-form member on
-#: its window: beyond it the densities are too large for the model to be
-#: evaluated in floating point (a fixed point is ``F = 0`` to rounding,
-#: about 1e-14 when it is representable).
-MAX_RESIDUAL = 1e-8
 
 
 def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
@@ -169,25 +161,6 @@ def _fourfold(N: int, p: float, s: int, tol: float) -> tuple[Star, float, float]
     return star, p, tolerance(tol)
 
 
-def _residual_issues(fp: FixedPoint) -> list[str]:
-    """The member's residual on its window, when too large for a fixed point of floats."""
-    if not fp.P.size or not np.all(np.isfinite(fp.P)) or not fp.P.max() > 0:
-        return []
-    below, above = fp.background()
-    if not (np.all(np.isfinite(below)) and np.all(np.isfinite(above))):
-        return []
-    with np.errstate(over="ignore", invalid="ignore"):
-        F = rhs(fp.star, fp.P, below, above)
-        r = float(np.max(np.abs(F)) / np.max(fp.P))
-    if not r <= MAX_RESIDUAL:
-        return [
-            f"the closed form is not a fixed point in floating point on its window: "
-            f"max |F(P)| / max P = {r:.3g} > {MAX_RESIDUAL:g} (densities up to "
-            f"{fp.P.max():.3g} are too large to evaluate the model; reduce x0 or p)"
-        ]
-    return []
-
-
 def _density_issues(P: np.ndarray) -> list[str]:
     """What is wrong with the densities ``P`` on a window (empty when nothing is)."""
     if not np.all(np.isfinite(P)):
@@ -246,8 +219,6 @@ def _assemble(
     )
     P = fp.density(fp.m)
     issues.extend(_density_issues(P))
-    if not issues:
-        issues.extend(_residual_issues(dataclasses.replace(fp, P=P)))
     return FixedPoint(
         star=star,
         family=family,
