@@ -28,3 +28,4 @@ def test_readme_examples_run_in_order():
     # Per-depth grids: every depth's estimates below tol.
     K8 = namespace["K8"]
     assert max(K8.errors.k_tail, K8.errors.periodic_images) < 1e-4
+    assert K8.errors.window < 1e-4
