@@ -35,6 +35,7 @@ from fixedpoints.validate import (
     boolean,
     choice,
     instance,
+    integer,
     positive,
     real_array,
     tolerance,
@@ -329,6 +330,7 @@ class Kernel:
 
     def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised)."""
+        i = integer(i, "i", lo=0, hi=self.z.size - 1)
         want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
         j = np.searchsorted(self.k, want * (1 - 1e-12))
         if not np.allclose(self.k[j], want, rtol=1e-12, atol=0):
