@@ -767,25 +767,43 @@ def measure_uniform_k_tail(cache: SpectrumCache, grids: list[DepthGrid], peaks: 
     A uniform grid keeps every wavenumber up to the Nyquist one of its
     x-spacing, ``pi / dx``; what lies beyond is lost. The omitted part of the
     inverse transform, ``(2/L) sum_{k_j > pi/dx} |sigma_hat_zz(k_j, z)|``, is
-    estimated as for the per-depth grids (the load's footprint in closed form
-    times the slab's transfer, extrapolated geometrically from the envelope of
-    its last quarter; :func:`_k_check`), relative to each depth's peak
-    ``peaks`` (same units as the spectrum). It is about ``1e-30`` or less when
-    the footprint is negligible at ``pi / dx`` and of order one when ``dx`` is
-    comparable to the load's width ``w0`` (a point load, ``w0 = 0``, is never
-    resolved).
+    estimated as ``(2/L) sum_j phi(k_j) |t_late| rho^(j - n + 1)`` up to the
+    footprint's cut: the load's footprint ``phi`` in closed form times the
+    slab's transfer ``t = |sigma_hat| / phi``, extrapolated geometrically from
+    the envelope ``t_late`` of its last quarter (:func:`_tail_estimate`). A
+    transfer that does not decay there (``rho >= 1``: the unsplit chains reach
+    shallow depths undamped at every ``k``) is taken as constant at its
+    envelope, bounded by the footprint alone; a point load (``w0 = 0``) then has
+    ``k_tail = inf``. Relative to each depth's peak ``peaks`` (same units as
+    the spectrum). It is rounding (or 0) when the footprint is negligible at
+    ``pi / dx`` and of order one when ``dx`` is comparable to ``w0``.
     """
     band = grids[0].bands[0]
-    s = cache.get(band.keys())[0]  # (n_k, nz)
+    s = np.abs(cache.get(band.keys())[0])  # (n_k, nz)
+    n = s.shape[0]
+    dk = 2.0 * np.pi / band.period
     w0 = cache.load.w0
     k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
-    cut_index = (
-        int(np.floor(k_cut * band.period / (2 * np.pi))) + 1 if np.isfinite(k_cut) else 1 << 62
-    )
+    phi = cache.load.footprint(dk * np.arange(n))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(phi[:, None] > 0, s / phi[:, None], 0.0)
+    if np.isfinite(k_cut):
+        j = np.arange(n, max(n, int(np.floor(k_cut / dk)) + 1))
+    else:
+        j = np.arange(n, n + 1_000_000)
+    with np.errstate(under="ignore"):
+        phi_beyond = cache.load.footprint(dk * j)
     for i, g in enumerate(grids):
         peak = float(peaks[i])
-        err, _, _ = _k_check(s[:, i], band.period, peak, 0.0, cut_index, cache.load.footprint)
-        g.k_tail = float(err / peak) if peak > 0 else np.inf
+        _, late, rho = _tail_estimate(t[:, i], window=0.25)
+        if late == 0 or j.size == 0:
+            omitted = 0.0
+        elif rho >= 1 and not np.isfinite(k_cut):
+            omitted = np.inf
+        else:
+            with np.errstate(under="ignore"):
+                omitted = float(np.sum(phi_beyond * late * min(rho, 1.0) ** (j - n + 1.0)))
+        g.k_tail = float(2.0 / band.period * omitted / peak) if peak > 0 else np.inf
 
 
 def plan_grids(

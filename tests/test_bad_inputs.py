@@ -390,6 +390,26 @@ def test_numerical_trouble_coarse_dx_warns_and_bounds_the_error():
     assert fine.errors.k_tail < 1e-12  # resolved: nothing of the footprint beyond pi/dx
 
 
+@pytest.mark.parametrize("dx", [2.0, 1.0])
+def test_numerical_trouble_k_tail_follows_the_true_error(dx):
+    """Measured: at ``dx = 1.25`` (``2.0`` rounded to a power of two) the true errors are
+    4.7e-3, 1.1e-7 against estimates 5.5e-3, 5.2e-7; at ``dx = 0.625`` 5.4e-8, 3e-15 against
+    3.6e-8, 2e-14 (the reference spacing is 16 times finer, on the same period)."""
+    z = [1.0, 10.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", KernelWarning)
+        coarse = kernel(FP6, 10.0, z=z, grid=UniformGrid(dx=dx))
+    grid = UniformGrid(period=coarse.period, dx=coarse.settings.dx / 16)
+    fine = kernel(FP6, 10.0, z=z, grid=grid)
+    idx = np.searchsorted(fine.x, coarse.x)
+    true = np.abs(coarse.sigma_zz - fine.sigma_zz[:, idx]).max(axis=1)
+    true /= np.abs(fine.sigma_zz).max(axis=1)
+    estimates = np.array([g.k_tail for g in coarse.grids])
+    big = true > 1e-12
+    ratio = estimates[big] / true[big]
+    assert np.all((ratio > 0.5) & (ratio < 10)), ratio
+
+
 def test_numerical_trouble_unconverged_window_warns_with_the_true_change():
     """``m_lo = -6`` for the 8-fold ``j = 1`` member: adding 10 weak levels moves the kernel by
     1.6e-3 of its peak (measured, same grid); ``errors.window`` must say so."""
