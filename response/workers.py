@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-__all__ = ["n_workers"]
+__all__ = ["n_workers", "usable_cpus"]
 
 #: Most threads used by default (beyond this the chunks get too small to pay off).
 MAX_DEFAULT = 8
@@ -21,11 +21,15 @@ def n_workers(workers: int | None = None) -> int:
         If ``workers`` is not an integer ``>= 1`` (or None).
     """
     if workers is None:
-        try:
-            cpus = len(os.sched_getaffinity(0))
-        except AttributeError:  # pragma: no cover - not on Linux
-            cpus = os.cpu_count() or 1
-        return max(1, min(cpus, MAX_DEFAULT))
+        return min(usable_cpus(), MAX_DEFAULT)
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1 or None, got {workers!r}")
     return int(workers)
+
+
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the system has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1

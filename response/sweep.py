@@ -1,0 +1,678 @@
+"""Sweeps over 4N-fold families and parameters: one fixed point per case, any executor, resumable.
+
+A *case* is one fixed point, described by a :class:`response.catalogue.FamilySpec`
+(``model = 4N``, family ``j``, ``p``). :func:`sweep` runs every case of the
+grid ``N x j x p`` through the public API, each in a call of
+:func:`run_case`:
+
+1. the fixed point (:meth:`FamilySpec.build`); a case whose parameters the
+   constructors refuse (``j > 4N - 1``) is *invalid*, one whose member has
+   ``issues`` (``zeta_j = 0`` at ``j = N``, ``|zeta_j| < 1``, ...) is
+   *inadmissible*: both are kept in the result with the reason, never dropped;
+2. its slow modes (:func:`response.slow_modes`): the classification
+   (hyperbolic, elliptic, ill-posed, mixed, bottom-controlled), and each mode's
+   ``c``, ``D`` or ``b``, kind, controlling side, power of ``k`` and
+   convergence between windows;
+3. optionally (``quantities=("modes", "kernel")``) the kernel
+   (:func:`response.kernel`) on ``n_z`` geometric depths ``1 .. depth`` and its
+   peaks (:func:`response.analyse_peaks`): number of maxima and their
+   directions ``x/z`` at the deepest depth, width and position exponents.
+
+The cases run on any :class:`concurrent.futures.Executor` (by default a
+process pool over the usable CPUs; a Dask cluster through
+``distributed.Client(...).get_executor()``). Each finished case is written to
+``store`` (:mod:`response.sweep_store`) as it arrives, so a sweep that was
+killed resumes where it stopped; a case that raised is reported with status
+``"error"`` and its reason, and is not stored, so the next run tries it again.
+The result is an :class:`xarray.Dataset` with one dimension per swept
+parameter (see :func:`sweep`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import sys
+import time
+import warnings
+from collections.abc import Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from tqdm.auto import tqdm
+
+from fixedpoints.linear import transport
+from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import integer, positive, real, tolerance
+
+from .catalogue import FamilySpec
+from .kernel import kernel
+from .peaks import analyse_peaks
+from .spectrum import MAX_SLOW_LEVELS, slow_modes
+from .sweep_store import case_path, load_case, save_case
+from .values import error_line
+from .workers import usable_cpus
+
+__all__ = [
+    "KINDS",
+    "QUANTITIES",
+    "STATUSES",
+    "ModeRecord",
+    "SweepRecord",
+    "SweepSettings",
+    "records_to_dataset",
+    "run_case",
+    "sweep",
+    "sweep_cases",
+]
+
+#: What a case can compute: the slow modes always, the kernel and its peaks on request.
+QUANTITIES = ("modes", "kernel")
+#: ``status`` of a case.
+STATUSES = ("ok", "inadmissible", "invalid", "error")
+#: Response types (:attr:`response.spectrum.SlowModes.classification`).
+KINDS = ("hyperbolic", "elliptic", "ill-posed", "mixed", "bottom-controlled")
+
+_NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """What every case of a sweep computes, and how (see :func:`sweep` for each field)."""
+
+    quantities: tuple[str, ...] = ("modes",)
+    tol: float = 1e-4
+    window: str = "converge"
+    extend: int = 10
+    rtol: float = 1e-3
+    max_levels: int = MAX_SLOW_LEVELS
+    depth: float = 100.0
+    n_z: int = 12
+
+    def depths(self) -> np.ndarray:
+        """The kernel's depths: ``n_z`` geometric from 1 to ``depth``."""
+        return np.geomspace(1.0, self.depth, self.n_z)
+
+
+@dataclass(frozen=True, repr=False)
+class ModeRecord(ShortRepr):
+    """One slow mode of a case (the fields of :class:`response.SlowMode` a sweep keeps)."""
+
+    subnetwork: int
+    side: str
+    kind: str
+    power: float
+    c: float
+    D: float
+    b: float
+    converged: bool
+    n_fit: int
+
+
+@dataclass(frozen=True, repr=False)
+class SweepRecord(ShortRepr):
+    """What one case of a sweep found.
+
+    Attributes
+    ----------
+    key : str
+        The case's name (also its file name in the store).
+    N, j : int
+        ``4N``-fold model, family ``j`` (0: isotropic).
+    p : float
+        The family parameter ``p``.
+    status : {"ok", "inadmissible", "invalid", "error"}
+        ``"invalid"``: the constructors refuse the parameters; ``"inadmissible"``:
+        the member has ``issues``; ``"error"``: a computation raised.
+    reason : str
+        Why the status is not ``"ok"`` (empty otherwise).
+    label : str
+        The fixed point's label.
+    stress_ratio : float
+        ``sigma_xx / sigma_zz`` of the fixed point on its window.
+    classification : str
+        One of :data:`KINDS` (empty where not computed).
+    n_modes, n_top : int
+        Slow modes, and those controlled from the top (-1 where not computed).
+    converged : bool
+        Every slow mode agrees between windows (:attr:`response.SlowModes.converged`).
+    window : tuple of int
+        ``(m_lo, m_hi)`` of the slow modes' reference window.
+    transmitted_modes : float
+        Vertical force carried by the slow modes over the injected one.
+    modes : tuple of ModeRecord
+        Every slow mode, in the order of :func:`response.slow_modes`.
+    kernel_transmitted, kernel_error : float
+        The kernel's transmitted fraction and largest error estimate
+        (:meth:`response.KernelErrors.largest`); NaN without a kernel.
+    kernel_converged : bool
+        ``kernel_error <= tol``.
+    n_peaks : int
+        Maxima of ``sigma_zz`` at the deepest depth (-1 without a kernel).
+    peak_x_over_z : tuple of float
+        Their positions over the depth, increasing.
+    width_exponent, width_exponent_error, position_exponent, position_exponent_error : float
+        The main peak track's ``width ~ z^b`` and ``|x| ~ z^a`` (NaN where not fitted).
+    peaks_converged : bool
+        :attr:`response.peaks.PeakExponents.converged`.
+    warnings : tuple of str
+        Every distinct warning the case raised, ``"Category: message"``.
+    seconds : float
+        Wall time of the case.
+    """
+
+    key: str
+    N: int
+    j: int
+    p: float
+    status: str
+    reason: str = ""
+    label: str = ""
+    stress_ratio: float = _NAN
+    classification: str = ""
+    n_modes: int = -1
+    n_top: int = -1
+    converged: bool = False
+    window: tuple[int, int] = (0, 0)
+    transmitted_modes: float = _NAN
+    modes: tuple[ModeRecord, ...] = ()
+    kernel_transmitted: float = _NAN
+    kernel_error: float = _NAN
+    kernel_converged: bool = False
+    n_peaks: int = -1
+    peak_x_over_z: tuple[float, ...] = ()
+    width_exponent: float = _NAN
+    width_exponent_error: float = _NAN
+    position_exponent: float = _NAN
+    position_exponent_error: float = _NAN
+    peaks_converged: bool = False
+    warnings: tuple[str, ...] = ()
+    seconds: float = _NAN
+
+    @classmethod
+    def from_dict(cls, fields: dict[str, Any]) -> SweepRecord:
+        """The record back from its stored fields (:mod:`response.sweep_store`)."""
+        out = dict(fields)
+        out["modes"] = tuple(ModeRecord(**m) for m in out.get("modes", ()))
+        for name in ("window", "peak_x_over_z", "warnings"):
+            if name in out:
+                out[name] = tuple(out[name])
+        return cls(**out)
+
+
+def sweep_cases(
+    N: Iterable[int], j: Iterable[int], p: Iterable[float], symmetric: bool | None = None
+) -> list[FamilySpec]:
+    """The cases of the grid ``N x j x p``, in that order (``j = 0``: the isotropic point)."""
+    return [
+        FamilySpec(
+            4 * n,
+            j=jj or None,
+            p=pp,
+            symmetric=symmetric if jj else None,
+            key=f"{4 * n}f-{f'j{jj}' if jj else 'iso'}-p{pp:g}",
+        )
+        for n, jj, pp in itertools.product(N, j, p)
+    ]
+
+
+def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
+    """Compute one case (see the module notes); never raises for a failing computation.
+
+    Parameters
+    ----------
+    spec : FamilySpec
+        A 4N-fold family at one ``p``.
+    settings : SweepSettings
+        What to compute.
+
+    Returns
+    -------
+    SweepRecord
+        A failure of any stage gives ``status = "error"`` with its reason;
+        what was computed before it is kept.
+    """
+    t0 = time.perf_counter()
+    head = {"key": spec.key, "N": spec.N, "j": spec.j or 0, "p": float(spec.p)}
+    try:
+        fp = spec.build(settings.tol)
+    except (ValueError, TypeError) as exc:
+        return SweepRecord(**head, status="invalid", reason=error_line(exc), seconds=_since(t0))
+    if not fp.admissible:
+        return SweepRecord(
+            **head,
+            status="inadmissible",
+            reason="; ".join(fp.issues),
+            label=fp.label,
+            seconds=_since(t0),
+        )
+    found: dict[str, Any] = {"label": fp.label}
+    status, reason = "ok", ""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            stress = fp.stress()
+            found["stress_ratio"] = stress.xx / stress.zz
+            S = slow_modes(
+                fp,
+                window=settings.window,
+                extend=settings.extend,
+                rtol=settings.rtol,
+                max_levels=settings.max_levels,
+            )
+            found.update(_modes_fields(S))
+            if "kernel" in settings.quantities:
+                found.update(_kernel_fields(fp, S.classification == "elliptic", settings))
+        except Exception as exc:  # noqa: BLE001 - recorded in the case
+            status, reason = "error", error_line(exc)
+    notes = dict.fromkeys(_warning_line(w) for w in caught)
+    return SweepRecord(
+        **head,
+        status=status,
+        reason=reason,
+        **found,
+        warnings=tuple(notes),
+        seconds=_since(t0),
+    )
+
+
+def _warning_line(w: warnings.WarningMessage) -> str:
+    return f"{w.category.__name__}: {str(w.message).splitlines()[0]}"
+
+
+def _since(t0: float) -> float:
+    return time.perf_counter() - t0
+
+
+def _modes_fields(S) -> dict[str, Any]:
+    injected = S.injected_force
+    return {
+        "classification": S.classification,
+        "n_modes": len(S),
+        "n_top": len(S.top),
+        "converged": S.converged,
+        "window": tuple(int(m) for m in S.windows[0]),
+        "transmitted_modes": S.transmitted.real / injected if injected else _NAN,
+        "modes": tuple(
+            ModeRecord(
+                subnetwork=int(m.subnetwork),
+                side=m.side,
+                kind=m.kind,
+                power=float(m.power),
+                c=float(m.c),
+                D=float(m.D),
+                b=float(m.b),
+                converged=bool(m.converged),
+                n_fit=int(m.n_fit),
+            )
+            for m in S
+        ),
+    }
+
+
+def _kernel_fields(fp, elliptic: bool, settings: SweepSettings) -> dict[str, Any]:
+    K = kernel(fp, settings.depth, z=settings.depths(), tol=settings.tol, workers=1)
+    A = analyse_peaks(
+        K.x, K.z, K.sigma_zz, symmetric=transport(fp).mirror.symmetric, elliptic=elliptic
+    )
+    e = A.exponents
+    deepest = [pk.position / K.z[-1] for pk in A.tracks.peaks[-1] if pk.kind == "maximum"]
+
+    def value(v: float | None) -> float:
+        return _NAN if v is None else float(v)
+
+    return {
+        "kernel_transmitted": float(K.transmitted),
+        "kernel_error": float(K.errors.largest()),
+        "kernel_converged": bool(K.errors.largest() <= settings.tol),
+        "n_peaks": int(e.n_peaks_deepest),
+        "peak_x_over_z": tuple(sorted(float(x) for x in deepest)),
+        "width_exponent": value(e.width_exponent),
+        "width_exponent_error": value(e.width_exponent_error),
+        "position_exponent": value(e.position_exponent),
+        "position_exponent_error": value(e.position_exponent_error),
+        "peaks_converged": bool(e.converged),
+    }
+
+
+def sweep(
+    N: int | Sequence[int],
+    j: int | Sequence[int] = 0,
+    p: float | Sequence[float] = 10.0,
+    *,
+    symmetric: bool | None = None,
+    quantities: Sequence[str] = ("modes",),
+    tol: float = 1e-4,
+    window: str = "converge",
+    extend: int = 10,
+    rtol: float = 1e-3,
+    max_levels: int = MAX_SLOW_LEVELS,
+    depth: float = 100.0,
+    n_z: int = 12,
+    executor: Executor | None = None,
+    store: str | Path | None = None,
+    progress: bool = False,
+) -> xr.Dataset:
+    """Slow modes (and kernels) of every 4N-fold family of the grid ``N x j x p``.
+
+    Parameters
+    ----------
+    N : int or sequence of int
+        ``N >= 2`` of the ``4N``-fold models.
+    j : int or sequence of int
+        Families, ``j >= 0`` (0: the isotropic point; else as in
+        :func:`fixedpoints.anisotropic`). A ``j > 4N - 1`` is an *invalid*
+        case of that ``N``, flagged, not an error.
+    p : float or sequence of float
+        ``p > 1``.
+    symmetric : bool or None, keyword-only
+        Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
+    quantities : sequence of {"modes", "kernel"}, keyword-only
+        ``("modes",)`` (default) or ``("modes", "kernel")``.
+    tol : float, keyword-only
+        Window tolerance of the fixed points (``tol=`` of the constructors)
+        and the kernel's ``tol`` (:func:`response.kernel`).
+    window, extend, rtol, max_levels : keyword-only
+        Passed to :func:`response.slow_modes` (``window="given"`` keeps the
+        window that ``tol`` picks, compared with one extended by ``extend``
+        weak levels).
+    depth : float, keyword-only
+        Kernel depth ``d > 1`` (units of ``lambda``).
+    n_z : int, keyword-only
+        Kernel depths, geometric from 1 to ``depth`` (at least 3, for the fits).
+    executor : concurrent.futures.Executor, keyword-only
+        Runs :func:`run_case` on each case not in the store. Default: a
+        process pool with one process per usable CPU, shut down at the end.
+    store : path, keyword-only
+        Folder keeping one file per finished case (:mod:`response.sweep_store`);
+        cases found there with the same settings are not recomputed.
+    progress : bool, keyword-only
+        A tqdm progress bar over the cases (on stderr).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``N``, ``j``, ``p`` (and ``mode``, ``peak`` for the padded
+        per-mode and per-peak values); see :func:`records_to_dataset`.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For invalid arguments (each names the parameter, its range and the
+        value given).
+
+    Examples
+    --------
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> from response.sweep import sweep
+    >>> with ThreadPoolExecutor(1) as ex:
+    ...     ds = sweep(2, [2, 9], 10.0, executor=ex)  # j = 2 = N: zeta_j = 0; j = 9 > 4N - 1
+    >>> [str(s) for s in ds.status.values.ravel()]
+    ['inadmissible', 'invalid']
+    """
+    Ns = _values(N, "N", lambda v, name: integer(v, name, lo=2))
+    js = _values(j, "j", lambda v, name: integer(v, name, lo=0))
+    ps = _values(p, "p", _p_value)
+    if symmetric is not None and not isinstance(symmetric, bool):
+        raise TypeError(f"symmetric must be True, False or None, got {symmetric!r}")
+    settings = SweepSettings(
+        quantities=_quantities(quantities),
+        tol=tolerance(tol),
+        window=_window(window),
+        extend=integer(extend, "extend", lo=1),
+        rtol=tolerance(rtol, "rtol"),
+        max_levels=integer(max_levels, "max_levels", lo=2),
+        depth=_depth(depth),
+        n_z=integer(n_z, "n_z", lo=3),
+    )
+    if executor is not None and not isinstance(executor, Executor):
+        raise TypeError(
+            f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}"
+        )
+    specs = sweep_cases(Ns, js, ps, symmetric)
+    root = None if store is None else Path(store)
+    paths = [None if root is None else case_path(root, s.key, (s, settings)) for s in specs]
+    records: dict[int, SweepRecord] = {}
+    for i, path in enumerate(paths):
+        fields = None if path is None else load_case(path)
+        if fields is not None:
+            records[i] = SweepRecord.from_dict(fields)
+    todo = [i for i in range(len(specs)) if i not in records]
+    _run(specs, paths, todo, settings, executor, records, progress)
+    return records_to_dataset([records[i] for i in range(len(specs))], Ns, js, ps, settings)
+
+
+def _run(specs, paths, todo, settings, executor, records, progress) -> None:
+    """Run the cases ``todo`` on ``executor``, storing each as it finishes."""
+    bar = tqdm(
+        total=len(specs),
+        initial=len(specs) - len(todo),
+        desc="sweep",
+        unit="case",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    if not todo:
+        bar.close()
+        return
+    own = executor is None
+    pool = ProcessPoolExecutor(max_workers=min(usable_cpus(), len(todo))) if own else executor
+    finished = False
+    try:
+        futures = {pool.submit(run_case, specs[i], settings): i for i in todo}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            rec = fut.result()
+            records[i] = rec
+            if paths[i] is not None and rec.status != "error":
+                save_case(paths[i], rec)
+            bar.set_postfix_str(f"{rec.key} {rec.classification or rec.status}")
+            bar.update()
+        finished = True
+    finally:
+        bar.close()
+        if own:
+            pool.shutdown(wait=finished, cancel_futures=not finished)
+
+
+def _values(value, name: str, check) -> tuple:
+    vals = list(value) if isinstance(value, Sequence | np.ndarray) else [value]
+    if not vals:
+        raise ValueError(f"{name} must hold at least one value, got {value!r}")
+    out = tuple(check(v, name) for v in vals)
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} must not repeat a value, got {list(out)}")
+    return out
+
+
+def _p_value(value, name: str) -> float:
+    v = real(value, name)
+    if not v > 1:
+        raise ValueError(f"{name} must be > 1, got {v}")
+    return v
+
+
+def _depth(value) -> float:
+    v = positive(value, "depth")
+    if not v > 1:
+        raise ValueError(f"depth must be > 1 (the kernel depths run from 1 to depth), got {v}")
+    return v
+
+
+def _window(value) -> str:
+    if value not in ("converge", "given"):
+        raise ValueError(f"window must be 'converge' or 'given', got {value!r}")
+    return value
+
+
+def _quantities(value) -> tuple[str, ...]:
+    vals = (value,) if isinstance(value, str) else tuple(value)
+    bad = [q for q in vals if q not in QUANTITIES]
+    if bad or "modes" not in vals:
+        raise ValueError(
+            f"quantities must be ('modes',) or ('modes', 'kernel'), got {tuple(vals)!r}"
+        )
+    return tuple(q for q in QUANTITIES if q in vals)
+
+
+# ------------------------------------------------------------------ dataset
+
+_CASE_VARS: dict[str, tuple[str, str, str]] = {
+    # name: (record field, kind of value, description)
+    "status": (
+        "status",
+        "str",
+        "ok, inadmissible (member has issues), invalid "
+        "(parameters refused) or error (a computation raised)",
+    ),
+    "reason": ("reason", "str", "why the status is not ok"),
+    "label": ("label", "str", "the fixed point"),
+    "stress_ratio": ("stress_ratio", "float", "sigma_xx / sigma_zz of the fixed point"),
+    "kind": ("classification", "str", "response type: " + ", ".join(KINDS)),
+    "n_modes": ("n_modes", "count", "slow modes (eigenvalues of M(k) that vanish at k = 0)"),
+    "n_top": ("n_top", "count", "slow modes controlled from the top"),
+    "converged": ("converged", "bool", "every slow mode agrees between windows"),
+    "transmitted_modes": (
+        "transmitted_modes",
+        "float",
+        "vertical force carried by the slow modes / injected",
+    ),
+    "seconds": ("seconds", "float", "wall time of the case"),
+}
+
+_KERNEL_VARS: dict[str, tuple[str, str, str]] = {
+    "transmitted": ("kernel_transmitted", "float", "kernel's transmitted vertical force fraction"),
+    "kernel_error": ("kernel_error", "float", "largest error estimate of the kernel (relative)"),
+    "kernel_converged": ("kernel_converged", "bool", "kernel_error <= tol"),
+    "n_peaks": ("n_peaks", "count", "maxima of sigma_zz at the deepest depth"),
+    "width_exponent": ("width_exponent", "float", "main peak track: width ~ z^b"),
+    "width_exponent_error": ("width_exponent_error", "float", "standard error of width_exponent"),
+    "position_exponent": ("position_exponent", "float", "main peak track: |x| ~ z^a"),
+    "position_exponent_error": (
+        "position_exponent_error",
+        "float",
+        "standard error of position_exponent",
+    ),
+    "peaks_converged": ("peaks_converged", "bool", "width exponent error < 0.05 from >= 3 depths"),
+}
+
+_MODE_VARS: dict[str, tuple[str, str, str]] = {
+    "c": ("c", "float", "peak direction x/z: Im lambda = -c k + ..."),
+    "D": ("D", "float", "Re lambda = -D k^2 + ... (hyperbolic)"),
+    "b": ("b", "float", "Re lambda = -b |k| + ... (elliptic)"),
+    "mode_kind": ("kind", "str", "hyperbolic, elliptic or ill-posed"),
+    "mode_side": ("side", "str", "boundary that controls the mode: top or bottom"),
+    "mode_power": ("power", "float", "fitted p of |Re lambda| ~ k^p"),
+    "mode_converged": ("converged", "bool", "c and D or b agree between windows"),
+    "mode_subnetwork": ("subnetwork", "count", "sub-network of the mode"),
+}
+
+_MISSING = {"float": _NAN, "count": -1, "bool": False, "str": ""}
+_DTYPES = {"float": np.float64, "count": np.int32, "bool": np.bool_, "str": object}
+
+
+def records_to_dataset(
+    records: Sequence[SweepRecord],
+    N: Sequence[int],
+    j: Sequence[int],
+    p: Sequence[float],
+    settings: SweepSettings,
+) -> xr.Dataset:
+    """The records of the grid ``N x j x p`` (in that order) as an :class:`xarray.Dataset`.
+
+    Per case (dims ``N, j, p``): ``status`` and ``reason``, ``label``,
+    ``stress_ratio``, ``kind``, ``n_modes``, ``n_top``, ``converged``,
+    ``transmitted_modes``, ``window_m_lo``, ``window_m_hi``, ``seconds``;
+    per slow mode (dims ``N, j, p, mode``, padded to the most modes of any
+    case): ``c``, ``D``, ``b``, ``mode_kind``, ``mode_side``, ``mode_power``,
+    ``mode_converged``, ``mode_subnetwork``; with the kernel also
+    ``transmitted``, ``kernel_error``, ``kernel_converged``, ``n_peaks``,
+    ``width_exponent(_error)``, ``position_exponent(_error)``,
+    ``peaks_converged`` and ``peak_x_over_z`` (dims ``N, j, p, peak``).
+    Where a value is missing (a case not ok, a padded mode) floats are NaN,
+    counts -1, flags False and strings empty; ``status`` says why. Every
+    variable has a ``long_name``; the settings are attributes, so
+    ``ds.to_netcdf(path)`` works as it is.
+    """
+    shape = (len(N), len(j), len(p))
+    if len(records) != math.prod(shape):
+        raise ValueError(f"need {math.prod(shape)} records for the grid, got {len(records)}")
+    grid = np.empty(shape, dtype=object)
+    for i, rec in enumerate(records):
+        grid[np.unravel_index(i, shape)] = rec
+    dims = ("N", "j", "p")
+    data: dict[str, Any] = {}
+
+    def fill(spec: dict) -> None:
+        for name, (field, kind, text) in spec.items():
+            arr = np.empty(shape, dtype=_DTYPES[kind])
+            for idx, rec in np.ndenumerate(grid):
+                arr[idx] = getattr(rec, field)
+            data[name] = (dims, _typed(arr, kind), {"long_name": text})
+
+    fill(_CASE_VARS)
+    for end, pos in (("lo", 0), ("hi", 1)):
+        arr = np.array(
+            [r.window[pos] if r.n_modes >= 0 else -1 for r in grid.ravel()], dtype=np.int32
+        ).reshape(shape)
+        data[f"window_m_{end}"] = (dims, arr, {"long_name": f"m_{end} of the slow modes' window"})
+
+    n_mode = max([1] + [len(r.modes) for r in records])
+    for name, (field, kind, text) in _MODE_VARS.items():
+        arr = np.full((*shape, n_mode), _MISSING[kind], dtype=_DTYPES[kind])
+        for idx, rec in np.ndenumerate(grid):
+            for m, mode in enumerate(rec.modes):
+                arr[(*idx, m)] = getattr(mode, field)
+        data[name] = ((*dims, "mode"), _typed(arr, kind), {"long_name": text})
+
+    if "kernel" in settings.quantities:
+        fill(_KERNEL_VARS)
+        n_peak = max([1] + [len(r.peak_x_over_z) for r in records])
+        arr = np.full((*shape, n_peak), _NAN)
+        for idx, rec in np.ndenumerate(grid):
+            arr[idx][: len(rec.peak_x_over_z)] = rec.peak_x_over_z
+        data["peak_x_over_z"] = (
+            (*dims, "peak"),
+            arr,
+            {"long_name": "maxima of sigma_zz at the deepest depth: x / z, increasing"},
+        )
+
+    coords = {
+        "N": ("N", np.asarray(N, dtype=np.int32), {"long_name": "4N-fold model"}),
+        "j": ("j", np.asarray(j, dtype=np.int32), {"long_name": "family j (0: isotropic)"}),
+        "p": ("p", np.asarray(p, dtype=float), {"long_name": "family parameter p"}),
+        "n_dirs": ("N", 4 * np.asarray(N, dtype=np.int32), {"long_name": "directions 4N"}),
+        "mode": ("mode", np.arange(n_mode, dtype=np.int32)),
+    }
+    if "kernel" in settings.quantities:
+        coords["peak"] = ("peak", np.arange(data["peak_x_over_z"][1].shape[-1], dtype=np.int32))
+    attrs = {
+        "title": "DFCN sweep: slow modes"
+        + (" and kernels" if "kernel" in settings.quantities else "")
+        + " of 4N-fold families",
+        "dfcn_version": _version(),
+        "missing_values": "float NaN, count -1, flag False (0), string empty; see status/reason",
+        "n_cases": len(records),
+        "n_ok": sum(r.status == "ok" for r in records),
+    }
+    for f in dataclasses.fields(settings):
+        v = getattr(settings, f.name)
+        attrs[f.name] = ",".join(v) if isinstance(v, tuple) else v
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _typed(arr: np.ndarray, kind: str) -> np.ndarray:
+    return arr
+
+
+def _version() -> str:
+    try:
+        return version("dfcn")
+    except Exception:  # noqa: BLE001
+        return "unknown"
