@@ -543,6 +543,7 @@ _CASE_VARS: dict[str, tuple[str, str, str]] = {
         "float",
         "vertical force carried by the slow modes / injected",
     ),
+    "warnings": ("warnings", "str", "every distinct warning of the case, ' | '-separated"),
     "seconds": ("seconds", "float", "wall time of the case"),
 }
 
@@ -613,7 +614,8 @@ def records_to_dataset(
         for name, (field, kind, text) in spec.items():
             arr = np.empty(shape, dtype=_DTYPES[kind])
             for idx, rec in np.ndenumerate(grid):
-                arr[idx] = getattr(rec, field)
+                v = getattr(rec, field)
+                arr[idx] = " | ".join(v) if isinstance(v, tuple) else v
             data[name] = (dims, _typed(arr, kind), {"long_name": text})
 
     fill(_CASE_VARS)

@@ -1,0 +1,268 @@
+"""response.sweep: values against direct calls, flagged cases, netCDF, resume, executors.
+
+The cases are 8-fold members on the small windows that ``tol = 1e-3`` picks,
+compared with one window extended by 2 weak levels (a few seconds each). The
+resume tests replace ``slow_modes`` inside the sweep by a counter that hands
+back the direct results, so they count recomputed cases at no cost.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import fixedpoints as fx
+import response.sweep as sweep_mod
+from fixedpoints.linear import transport
+from response import analyse_peaks, kernel, slow_modes
+from response.sweep import sweep
+
+#: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
+GRID = {"N": 2, "j": [1, 2, 9], "p": [3.0, 10.0]}
+#: Small windows: the ones tol = 1e-3 picks, checked against 2 more weak levels.
+CHEAP = {"tol": 1e-3, "window": "given", "extend": 2}
+
+
+def _modes(N: int, j: int, p: float):
+    return slow_modes(fx.anisotropic(N, j, p, tol=CHEAP["tol"]), window="given", extend=2)
+
+
+@pytest.fixture(scope="module")
+def direct():
+    """slow_modes of the admissible cases, called directly."""
+    return {(2, 1, p): _modes(2, 1, p) for p in GRID["p"]}
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """The module's sweep (two threads) and its store."""
+    store = tmp_path_factory.mktemp("sweep-store")
+    with ThreadPoolExecutor(2) as ex:
+        ds = sweep(**GRID, **CHEAP, executor=ex, store=store)
+    return ds, store
+
+
+def _values(ds: xr.Dataset) -> xr.Dataset:
+    return ds.drop_vars(["seconds"])
+
+
+def test_values_equal_direct_slow_modes(swept, direct):
+    ds, _ = swept
+    assert dict(ds.sizes) == {"N": 1, "j": 3, "p": 2, "mode": 6}
+    for (N, j, p), S in direct.items():
+        case = ds.sel(N=N, j=j, p=p)
+        assert str(case.status.values) == "ok"
+        assert str(case.kind.values) == S.classification
+        assert int(case.n_modes) == len(S) and int(case.n_top) == len(S.top)
+        assert bool(case.converged) == S.converged
+        assert (int(case.window_m_lo), int(case.window_m_hi)) == S.windows[0]
+        for m, mode in enumerate(S.modes):
+            for var, value in (
+                ("c", mode.c),
+                ("D", mode.D),
+                ("b", mode.b),
+                ("mode_power", mode.power),
+            ):
+                np.testing.assert_allclose(case[var].values[m], value, rtol=1e-12, atol=0)
+            assert str(case.mode_kind.values[m]) == mode.kind
+            assert str(case.mode_side.values[m]) == mode.side
+            assert bool(case.mode_converged.values[m]) == mode.converged
+        stress = S.fixed_point.stress()
+        np.testing.assert_allclose(float(case.stress_ratio), stress.xx / stress.zz, rtol=1e-14)
+    # Both kinds of response occur on this grid (the p = 3 member is mixed).
+    assert {str(ds.kind.sel(N=2, j=1, p=p).values) for p in GRID["p"]} == {"mixed", "hyperbolic"}
+
+
+def test_inadmissible_and_invalid_cases_are_flagged(swept):
+    ds, _ = swept
+    for p in GRID["p"]:
+        bad = ds.sel(N=2, j=2, p=p)
+        assert str(bad.status.values) == "inadmissible"
+        assert str(bad.reason.values) == "; ".join(fx.anisotropic(2, 2, p).issues)
+        invalid = ds.sel(N=2, j=9, p=p)
+        assert str(invalid.status.values) == "invalid"
+        assert "j must satisfy 1 <= j <= 4N - 1 = 7" in str(invalid.reason.values)
+        for case in (bad, invalid):
+            assert np.all(np.isnan(case.c.values)) and np.isnan(float(case.stress_ratio))
+            assert int(case.n_modes) == -1 and str(case.kind.values) == ""
+    assert ds.attrs["n_cases"] == 6 and ds.attrs["n_ok"] == 2
+
+
+def test_netcdf_round_trip(swept, tmp_path):
+    ds, _ = swept
+    path = tmp_path / "sweep.nc"
+    ds.to_netcdf(path)
+    back = xr.load_dataset(path)
+    xr.testing.assert_identical(back, ds)
+    assert back.converged.dtype == bool and back.n_modes.dtype == np.int32
+
+
+def _counting(monkeypatch, direct, fail=None):
+    """Replace the sweep's slow_modes by a counter returning the direct results."""
+    calls = []
+
+    def fake(fp, **kwargs):
+        key = (fp.params["N"], fp.params["j"], fp.params["p"])
+        calls.append(key)
+        if fail is not None:
+            fail(key, len(calls))
+        return direct[key]
+
+    monkeypatch.setattr(sweep_mod, "slow_modes", fake)
+    return calls
+
+
+def test_resume_recomputes_only_missing_cases(swept, direct, monkeypatch, tmp_path):
+    ds, store = swept
+    copy = tmp_path / "store"
+    shutil.copytree(store, copy)
+    files = sorted(copy.glob("*.json"))
+    assert len(files) == 6  # every case, the flagged ones included
+    calls = _counting(monkeypatch, direct)
+    with ThreadPoolExecutor(1) as ex:
+        again = sweep(**GRID, **CHEAP, executor=ex, store=copy)
+    assert calls == []
+    xr.testing.assert_identical(again, ds)
+    # One deleted, one corrupt case file: exactly those two are recomputed.
+    (copy / next(f.name for f in files if f.name.startswith("8f-j1-p3."))).unlink()
+    (copy / next(f.name for f in files if f.name.startswith("8f-j2-p10."))).write_text("{trunc")
+    with ThreadPoolExecutor(1) as ex:
+        again = sweep(**GRID, **CHEAP, executor=ex, store=copy)
+    assert calls == [(2, 1, 3.0)]  # the inadmissible j = 2 case needs no slow modes
+    xr.testing.assert_identical(_values(again), _values(ds))
+    assert len(list(copy.glob("*.json"))) == 6 and not list(copy.glob("*.tmp"))
+    # Other settings: nothing stored applies.
+    with ThreadPoolExecutor(1) as ex:
+        sweep(**GRID, **CHEAP, rtol=2e-3, executor=ex, store=copy)
+    assert sorted(calls[1:]) == sorted(direct)
+
+
+class _Killed(BaseException):
+    """A sweep killed from outside (not an error of a case)."""
+
+
+def test_killed_sweep_resumes_where_it_stopped(direct, monkeypatch, tmp_path):
+    def kill_second(key, n):
+        if n == 2:
+            raise _Killed
+
+    calls = _counting(monkeypatch, direct, fail=kill_second)
+    with pytest.raises(_Killed), ThreadPoolExecutor(1) as ex:
+        sweep(**GRID, **CHEAP, executor=ex, store=tmp_path)
+    # One thread runs the cases in order: j = 1 at p = 3 finished, p = 10 was killed (the
+    # flagged cases after it may or may not have been stored before the sweep stopped).
+    assert calls == [(2, 1, 3.0), (2, 1, 10.0)]
+    kept = {f.name.split(".")[0] for f in tmp_path.glob("*.json")}
+    assert "8f-j1-p3" in kept and "8f-j1-p10" not in kept
+    calls.clear()
+    with ThreadPoolExecutor(1) as ex:
+        ds = sweep(**GRID, **CHEAP, executor=ex, store=tmp_path)
+    assert calls == [(2, 1, 10.0)]  # the killed case and the cheap flagged ones
+    assert list(ds.status.values.ravel()).count("ok") == 2
+
+
+def test_failed_case_is_reported_and_retried(direct, monkeypatch, tmp_path):
+    def fail_p10(key, n):
+        if key[2] == 10.0:
+            raise RuntimeError("no convergence")
+
+    calls = _counting(monkeypatch, direct, fail=fail_p10)
+    with ThreadPoolExecutor(1) as ex:
+        ds = sweep(2, 1, [3.0, 10.0], **CHEAP, executor=ex, store=tmp_path)
+    case = ds.sel(N=2, j=1, p=10.0)
+    assert str(case.status.values) == "error"
+    assert str(case.reason.values) == "RuntimeError: no convergence"
+    assert np.all(np.isnan(case.c.values))
+    assert len(list(tmp_path.glob("*.json"))) == 1  # the failed case is not kept
+    calls = _counting(monkeypatch, direct)
+    with ThreadPoolExecutor(1) as ex:
+        ds = sweep(2, 1, [3.0, 10.0], **CHEAP, executor=ex, store=tmp_path)
+    assert calls == [(2, 1, 10.0)]
+    assert str(ds.status.sel(N=2, j=1, p=10.0).values) == "ok"
+
+
+def test_store_writes_are_atomic(monkeypatch, tmp_path):
+    from response import sweep_store
+
+    def broken_dump(obj, fh):
+        fh.write('{"key": ')
+        raise OSError("disk full")
+
+    monkeypatch.setattr(sweep_store.json, "dump", broken_dump)
+    with pytest.raises(OSError, match="disk full"), ThreadPoolExecutor(1) as ex:
+        sweep(2, 2, 10.0, **CHEAP, executor=ex, store=tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_process_pool_gives_the_same_values(swept, direct, monkeypatch):
+    # The counter hands back the direct results in a forked worker; in a spawned one the
+    # real slow_modes runs, with the same values.
+    ds, _ = swept
+    _counting(monkeypatch, direct)
+    with ProcessPoolExecutor(1) as ex:
+        one = sweep(2, 1, 10.0, **CHEAP, executor=ex)
+    xr.testing.assert_equal(_values(one), _values(ds).sel(j=[1], p=[10.0]))
+
+
+def test_dask_executor_gives_the_same_values(swept, direct, monkeypatch):
+    distributed = pytest.importorskip(
+        "distributed", reason='the Dask executor needs the dask extra: pip install -e ".[dask]"'
+    )
+    ds, _ = swept
+    calls = _counting(monkeypatch, direct)  # the in-process cluster runs in this process
+    with distributed.Client(processes=False, n_workers=1, dashboard_address=None) as client:
+        one = sweep(2, 1, 10.0, **CHEAP, executor=client.get_executor())
+    assert calls == [(2, 1, 10.0)]
+    xr.testing.assert_equal(_values(one), _values(ds).sel(j=[1], p=[10.0]))
+
+
+def test_kernel_quantities_equal_direct_calls():
+    settings = {"depth": 20.0, "n_z": 5}
+    with ThreadPoolExecutor(1) as ex:
+        ds = sweep(2, 1, 10.0, quantities=("modes", "kernel"), **CHEAP, **settings, executor=ex)
+    case = ds.sel(N=2, j=1, p=10.0)
+    fp = fx.anisotropic(2, 1, 10.0, tol=CHEAP["tol"])
+    K = kernel(fp, 20.0, z=np.geomspace(1, 20, 5), tol=CHEAP["tol"], workers=1)
+    A = analyse_peaks(K.x, K.z, K.sigma_zz, symmetric=transport(fp).mirror.symmetric)
+    np.testing.assert_allclose(float(case.transmitted), K.transmitted, rtol=1e-12)
+    np.testing.assert_allclose(float(case.width_exponent), A.exponents.width_exponent, rtol=1e-12)
+    assert int(case.n_peaks) == A.exponents.n_peaks_deepest
+    maxima = sorted(pk.position / 20.0 for pk in A.tracks.peaks[-1] if pk.kind == "maximum")
+    np.testing.assert_allclose(case.peak_x_over_z.values[: len(maxima)], maxima, atol=1e-15)
+    assert bool(case.kernel_converged) == (K.errors.largest() <= CHEAP["tol"])
+    # Independent route: the force the slow modes carry (k -> 0 amplitudes) is the kernel's
+    # transmitted fraction; measured 4e-5 apart on these windows.
+    assert math.isclose(float(case.transmitted), float(case.transmitted_modes), rel_tol=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"N": 1}, ValueError, "N must be an integer >= 2, got 1"),
+        ({"N": 2.0}, TypeError, "N must be an integer"),
+        ({"N": [2, 2]}, ValueError, "N must not repeat a value"),
+        ({"N": 2, "j": []}, ValueError, "j must hold at least one value"),
+        ({"N": 2, "p": 1.0}, ValueError, "p must be > 1, got 1.0"),
+        ({"N": 2, "quantities": ("kernel",)}, ValueError, "quantities must be"),
+        ({"N": 2, "window": "all"}, ValueError, "window must be 'converge' or 'given'"),
+        ({"N": 2, "depth": 0.5}, ValueError, "depth must be > 1"),
+        ({"N": 2, "n_z": 2}, ValueError, "n_z must be an integer >= 3, got 2"),
+        ({"N": 2, "tol": 2.0}, ValueError, "tol must lie in"),
+        ({"N": 2, "executor": 4}, TypeError, "executor must be a concurrent.futures.Executor"),
+    ],
+)
+def test_bad_arguments_name_the_parameter(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        sweep(**kwargs)
+
+
+def test_store_file_is_plain_json(swept):
+    _, store = swept
+    fields = json.loads(next(store.glob("8f-j1-p10.*.json")).read_text())
+    assert fields["status"] == "ok" and len(fields["modes"]) == 6
