@@ -24,6 +24,7 @@ from tqdm.auto import tqdm
 
 from fixedpoints.linear import transport
 
+from . import sweep_cli
 from .catalogue import FamilySpec, default_families
 from .loads import make_load
 from .report import FamilyResult, run_family
@@ -31,7 +32,7 @@ from .settings import Settings, default_settings, quick_settings
 from .summary import FamilyRow, save_kernel_npz, write_summary
 from .tables import modes_table, summary_table
 
-SUBCOMMANDS = ("report", "family", "modes", "kernel")
+SUBCOMMANDS = ("report", "family", "modes", "kernel", "sweep")
 
 #: The default and the ``--quick`` settings (the defaults the help texts quote).
 DEFAULTS: Settings = default_settings()
@@ -292,12 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
             "--N 3 --j 1]\n"
             "  kernel   write one kernel to .npz                dfcn-response kernel --a 2 "
             "--npz k.npz\n"
+            "  sweep    slow modes over N x j x p, phase maps   dfcn-response sweep --quick\n"
             "exit status: 0 when the run finished (failed families are recorded in the "
             "summary),\n2 for invalid options."
         ),
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
-    sub = top.add_subparsers(dest="command", metavar="{report,family,modes,kernel}")
+    sub = top.add_subparsers(dest="command", metavar="{report,family,modes,kernel,sweep}")
 
     rep = sub.add_parser(
         "report",
@@ -357,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     ker.add_argument(
         "--npz", metavar="FILE", default="kernel.npz", help="output file [default kernel.npz]"
     )
+    sweep_cli.add_parser(sub, _Formatter)
     return top
 
 
@@ -628,6 +631,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "family": _cmd_family,
         "modes": _cmd_modes,
         "kernel": _cmd_kernel,
+        "sweep": sweep_cli.run,
     }[args.command]
     try:
         return handler(args, sub, argv)

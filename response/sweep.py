@@ -399,7 +399,8 @@ def sweep(
     -------
     xarray.Dataset
         Dimensions ``N``, ``j``, ``p`` (and ``mode``, ``peak`` for the padded
-        per-mode and per-peak values); see :func:`records_to_dataset`.
+        per-mode and per-peak values); see :func:`records_to_dataset`. The
+        attribute ``n_from_store`` counts the cases read from ``store``.
 
     Raises
     ------
@@ -445,7 +446,9 @@ def sweep(
             records[i] = SweepRecord.from_dict(fields)
     todo = [i for i in range(len(specs)) if i not in records]
     _run(specs, paths, todo, settings, executor, records, progress)
-    return records_to_dataset([records[i] for i in range(len(specs))], Ns, js, ps, settings)
+    ds = records_to_dataset([records[i] for i in range(len(specs))], Ns, js, ps, settings)
+    ds.attrs["n_from_store"] = len(specs) - len(todo)
+    return ds
 
 
 def _run(specs, paths, todo, settings, executor, records, progress) -> None:

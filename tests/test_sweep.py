@@ -21,6 +21,7 @@ import fixedpoints as fx
 import response.sweep as sweep_mod
 from fixedpoints.linear import transport
 from response import analyse_peaks, kernel, slow_modes
+from response.cli import main
 from response.sweep import sweep
 
 #: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
@@ -127,15 +128,16 @@ def test_resume_recomputes_only_missing_cases(swept, direct, monkeypatch, tmp_pa
     calls = _counting(monkeypatch, direct)
     with ThreadPoolExecutor(1) as ex:
         again = sweep(**GRID, **CHEAP, executor=ex, store=copy)
-    assert calls == []
-    xr.testing.assert_identical(again, ds)
+    assert calls == [] and again.attrs["n_from_store"] == 6
+    xr.testing.assert_identical(again, ds.assign_attrs(n_from_store=6))
     # One deleted, one corrupt case file: exactly those two are recomputed.
     (copy / next(f.name for f in files if f.name.startswith("8f-j1-p3."))).unlink()
     (copy / next(f.name for f in files if f.name.startswith("8f-j2-p10."))).write_text("{trunc")
     with ThreadPoolExecutor(1) as ex:
         again = sweep(**GRID, **CHEAP, executor=ex, store=copy)
     assert calls == [(2, 1, 3.0)]  # the inadmissible j = 2 case needs no slow modes
-    xr.testing.assert_identical(_values(again), _values(ds))
+    assert again.attrs["n_from_store"] == 4
+    xr.testing.assert_equal(_values(again), _values(ds))
     assert len(list(copy.glob("*.json"))) == 6 and not list(copy.glob("*.tmp"))
     # Other settings: nothing stored applies.
     with ThreadPoolExecutor(1) as ex:
@@ -266,3 +268,54 @@ def test_store_file_is_plain_json(swept):
     _, store = swept
     fields = json.loads(next(store.glob("8f-j1-p10.*.json")).read_text())
     assert fields["status"] == "ok" and len(fields["modes"]) == 6
+
+
+#: The module sweep's grid and settings as command-line options.
+CLI_GRID = ["--N", "2", "--j", "1,2,9", "--p", "3,10", "--tol", "1e-3", "--window", "given"]
+
+
+def test_cli_writes_dataset_and_figure_from_the_store(swept, tmp_path, capsys):
+    ds, store = swept
+    copy = tmp_path / "cases"
+    shutil.copytree(store, copy)
+    argv = ["sweep", *CLI_GRID, "--extend", "2", "--out", str(tmp_path), "--no-progress"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "6 cases (2 ok; 6 read from" in out  # the default store is OUT/cases
+    assert "8f-j2-p10       inadmissible  zeta_j = 0" in out
+    assert "8f-j1-p3        ok            mixed" in out
+    back = xr.load_dataset(tmp_path / "sweep.nc")
+    xr.testing.assert_equal(back, ds)
+    assert back.attrs["command"] == "dfcn-response " + " ".join(argv)
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--N", "1"], "argument --N: N must be comma-separated integers >= 2, got '1'"),
+        (["--j", "1,-1"], "argument --j: j must be comma-separated integers >= 0"),
+        (["--p", "3,3"], "argument --p: p must not repeat a value, got '3,3'"),
+        (["--p", "1"], "argument --p: p must be comma-separated finite numbers > 1"),
+        (["--tol", "2"], "argument --tol: tol must be a number in (0, 1), got 2"),
+        (["--nz", "2"], "argument --nz: nz must be an integer >= 3, got 2"),
+        (["--depth", "1"], "argument --depth: depth must be a finite number > 1, got 1"),
+        (["--window", "all"], "argument --window: invalid choice: 'all'"),
+        (["--workers", "2", "--dask", "local"], "not allowed with argument --workers"),
+    ],
+)
+def test_cli_bad_options_exit_2_with_one_line(options, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", *options])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_cli_unwritable_out_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", "--quick", "--out", str(blocker / "sub")])
+    assert exit_.value.code == 2
+    assert "cannot write to --out" in capsys.readouterr().err

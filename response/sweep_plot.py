@@ -1,0 +1,129 @@
+"""Figures of a sweep (:func:`response.sweep.sweep`): phase maps and slow modes against ``N``.
+
+Each function takes the sweep's :class:`xarray.Dataset` and an optional
+``ax=``, and returns the Axes it drew into (a new
+:class:`matplotlib.figure.Figure` without ``ax``; no pyplot).
+:func:`sweep_figure` puts them together: one phase map per ``j``, then ``c``
+and ``D`` of the top-controlled slow modes against ``N``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
+
+from .sweep import KINDS
+
+__all__ = ["modes_against_n", "phase_map", "sweep_figure"]
+
+#: Colour of each response type, then of a case that is not ok.
+KIND_COLOURS = {
+    "hyperbolic": "#4477aa",
+    "elliptic": "#ee6677",
+    "ill-posed": "#ccbb44",
+    "mixed": "#aa3377",
+    "bottom-controlled": "#66ccee",
+    "not computed": "#dddddd",
+}
+
+_LABELS = {"c": r"$c = x/z$ of top-controlled modes", "D": r"$D$ of top-controlled modes"}
+
+
+def _axes(ax):
+    return ax if ax is not None else Figure(figsize=(5.0, 4.0)).add_subplot()
+
+
+def phase_map(ds: xr.Dataset, j: int, ax=None):
+    """Response type over ``(N, p)`` for family ``j``, with the peak count in each cell.
+
+    Cells are coloured by ``kind`` (:data:`KIND_COLOURS`); a case that is not
+    ok is grey and says why (``inadm.``, ``invalid``, ``error``). The text in a
+    cell is the number of maxima at the deepest depth (when the sweep computed
+    kernels) and ``?`` when a slow mode did not converge between windows.
+    """
+    ax = _axes(ax)
+    case = ds.sel(j=j)
+    names = [*KINDS, "not computed"]
+    kinds = np.asarray(case.kind.transpose("p", "N").values, dtype=str)
+    status = np.asarray(case.status.transpose("p", "N").values, dtype=str)
+    index = np.vectorize(lambda k: names.index(k) if k in KINDS else len(KINDS))(kinds)
+    cmap = ListedColormap([KIND_COLOURS[n] for n in names])
+    norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, cmap.N)
+    ax.imshow(index, cmap=cmap, norm=norm, origin="lower", aspect="auto")
+    converged = case.converged.transpose("p", "N").values
+    peaks = case.n_peaks.transpose("p", "N").values if "n_peaks" in case else None
+    for (ip, iN), st in np.ndenumerate(status):
+        if st != "ok":
+            text = {"inadmissible": "inadm."}.get(st, st)
+        else:
+            text = "" if peaks is None or peaks[ip, iN] < 0 else f"{peaks[ip, iN]} pk"
+            text += "" if converged[ip, iN] else "?"
+        ax.text(iN, ip, text, ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(ds.sizes["N"]), [f"{int(n)}" for n in ds.N.values])
+    ax.set_yticks(range(ds.sizes["p"]), [f"{p:g}" for p in ds.p.values])
+    ax.set_xlabel(r"$N$ ($4N$-fold model)")
+    ax.set_ylabel(r"$p$")
+    ax.set_title(f"j = {j}" if j else "isotropic (j = 0)")
+    return ax
+
+
+def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
+    """``c`` or ``D`` of every top-controlled slow mode against ``N``, one marker per ``(j, p)``.
+
+    Filled markers: converged between windows; open: not converged.
+    """
+    if quantity not in _LABELS:
+        raise ValueError(f"quantity must be 'c' or 'D', got {quantity!r}")
+    ax = _axes(ax)
+    markers = "osD^v<>ph*"
+    for n_line, (j, p) in enumerate((j, p) for j in ds.j.values for p in ds.p.values):
+        case = ds.sel(j=j, p=p)
+        top = (case.mode_side == "top").values
+        N = np.broadcast_to(ds.N.values[:, None], top.shape)
+        values = case[quantity].values
+        ok = top & np.isfinite(values)
+        if not ok.any():
+            continue
+        conv = case.mode_converged.values
+        colour = f"C{n_line % 10}"
+        marker = markers[n_line % len(markers)]
+        label = f"j = {j}, p = {p:g}"
+        for sel, face in ((ok & conv, colour), (ok & ~conv, "none")):
+            ax.plot(N[sel], values[sel], marker, mfc=face, mec=colour, label=label, ls="none")
+            label = None
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel(r"$N$ ($4N$-fold model)")
+    ax.set_ylabel(_LABELS[quantity])
+    if quantity == "D":
+        finite = ds.D.values[np.isfinite(ds.D.values)]
+        if finite.size and np.all(finite > 0):
+            ax.set_yscale("log")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, title="open: not converged", title_fontsize=7)
+    return ax
+
+
+def sweep_figure(ds: xr.Dataset, path: str | Path | None = None, *, dpi: int = 110) -> Figure:
+    """One phase map per ``j`` (:func:`phase_map`), then ``c`` and ``D`` against ``N``.
+
+    Saved to ``path`` when given.
+    """
+    n_j = ds.sizes["j"]
+    cols = n_j + 2
+    fig = Figure(figsize=(3.6 * cols, 3.8), layout="constrained")
+    axes = fig.subplots(1, cols, squeeze=False)[0]
+    for ax, j in zip(axes, ds.j.values, strict=False):
+        phase_map(ds, int(j), ax=ax)
+    modes_against_n(ds, "c", ax=axes[n_j])
+    modes_against_n(ds, "D", ax=axes[n_j + 1])
+    handles = [Patch(color=c, label=k) for k, c in KIND_COLOURS.items()]
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
