@@ -5,6 +5,8 @@ transport operator (:mod:`fixedpoints.linear`) -> the slab solved at every
 wavenumber (:mod:`response.wavenumbers`, on :mod:`response.slab`) -> the
 wavenumber grids (:mod:`response.grids`) -> the kernel in ``x``
 (:mod:`response.kernel`) -> its peaks (:mod:`response.peaks`) -> the report.
+:func:`sweep` (:mod:`response.sweeps`) runs the slow modes and kernels of many
+fixed points on any executor.
 """
 
 from .convergence import WindowCheck, window_check
@@ -35,6 +37,7 @@ from .peaks import (
 )
 from .slab import SlabSolution, SlabWarning, solve_slab
 from .spectrum import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
+from .sweeps import SweepRecord, SweepSettings, sweep
 from .wavenumbers import WavenumberSolution, solve_wavenumbers
 
 __all__ = [
@@ -59,6 +62,8 @@ __all__ = [
     "SlowMode",
     "SlowModeWarning",
     "SlowModes",
+    "SweepRecord",
+    "SweepSettings",
     "UniformGrid",
     "WavenumberSolution",
     "WindowCheck",
@@ -76,6 +81,7 @@ __all__ = [
     "solve_slab",
     "solve_wavenumbers",
     "spectrum",
+    "sweep",
     "track_peaks",
     "window_check",
 ]

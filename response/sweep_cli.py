@@ -2,7 +2,7 @@
 
 The subcommand of :mod:`response.cli` (which registers it with
 :func:`add_parser` and dispatches to :func:`run`). It calls
-:func:`response.sweep.sweep` with a tqdm progress bar, keeps every finished
+:func:`response.sweep` with a tqdm progress bar, keeps every finished
 case under ``--store`` (default ``OUT/cases``: the same command with the
 same ``--out`` resumes a killed run), and writes ``OUT/sweep.nc`` and
 ``OUT/sweep.png`` (:func:`response.sweep_plot.sweep_figure`).
@@ -22,8 +22,8 @@ import numpy as np
 import xarray as xr
 
 from .spectrum import MAX_SLOW_LEVELS
-from .sweep import sweep
 from .sweep_plot import sweep_figure
+from .sweeps import sweep
 
 __all__ = ["DEFAULTS", "QUICK", "add_parser", "run"]
 

@@ -1,4 +1,4 @@
-"""Figures of a sweep (:func:`response.sweep.sweep`): phase maps and slow modes against ``N``.
+"""Figures of a sweep (:func:`response.sweep`): phase maps and slow modes against ``N``.
 
 Each function takes the sweep's :class:`xarray.Dataset` and an optional
 ``ax=``, and returns the Axes it drew into (a new
@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from .sweep import KINDS
+from .sweeps import KINDS
 
 __all__ = ["modes_against_n", "phase_map", "sweep_figure"]
 

@@ -1,4 +1,4 @@
-"""response.sweep: values against direct calls, flagged cases, netCDF, resume, executors.
+"""Sweeps (response.sweep, dfcn-response sweep): direct calls, flags, netCDF, resume, executors.
 
 The cases are 8-fold members on the small windows that ``tol = 1e-3`` picks,
 compared with one window extended by 2 weak levels (a few seconds each). The
@@ -18,11 +18,10 @@ import pytest
 import xarray as xr
 
 import fixedpoints as fx
-import response.sweep as sweep_mod
+import response.sweeps as sweep_mod
 from fixedpoints.linear import transport
-from response import analyse_peaks, kernel, slow_modes
+from response import analyse_peaks, kernel, slow_modes, sweep
 from response.cli import main
-from response.sweep import sweep
 
 #: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
 GRID = {"N": 2, "j": [1, 2, 9], "p": [3.0, 10.0]}

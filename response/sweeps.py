@@ -411,7 +411,7 @@ def sweep(
     Examples
     --------
     >>> from concurrent.futures import ThreadPoolExecutor
-    >>> from response.sweep import sweep
+    >>> from response import sweep
     >>> with ThreadPoolExecutor(1) as ex:
     ...     ds = sweep(2, [2, 9], 10.0, executor=ex)  # j = 2 = N: zeta_j = 0; j = 9 > 4N - 1
     >>> [str(s) for s in ds.status.values.ravel()]
