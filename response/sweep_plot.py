@@ -16,7 +16,6 @@ import xarray as xr
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
-from matplotlib.ticker import MaxNLocator
 
 from .sweeps import KINDS
 
@@ -97,7 +96,9 @@ def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
         for sel, face in ((ok & conv, colour), (ok & ~conv, "none")):
             ax.plot(N[sel], values[sel], marker, mfc=face, mec=colour, label=label, ls="none")
             label = None
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    Ns = ds.N.values
+    ax.set_xticks(Ns, [f"{int(n)}" for n in Ns])
+    ax.set_xlim(Ns.min() - 0.5, Ns.max() + 0.5)
     ax.set_xlabel(r"$N$ ($4N$-fold model)")
     ax.set_ylabel(_LABELS[quantity])
     if quantity == "D":

@@ -318,3 +318,22 @@ def test_cli_unwritable_out_exits_2(tmp_path, capsys):
         main(["sweep", "--quick", "--out", str(blocker / "sub")])
     assert exit_.value.code == 2
     assert "cannot write to --out" in capsys.readouterr().err
+
+
+def test_phase_map_colours_each_case_by_its_kind(swept):
+    from matplotlib.figure import Figure
+
+    from response.sweep_plot import KIND_COLOURS, modes_against_n, phase_map
+
+    ds, _ = swept
+    ax = Figure().add_subplot()
+    assert phase_map(ds, 1, ax=ax) is ax
+    names = list(KIND_COLOURS)
+    cells = np.asarray(ax.images[0].get_array())  # rows p = 3, 10; one column N = 2
+    assert [names[int(i)] for i in cells[:, 0]] == [str(k) for k in ds.kind.sel(N=2, j=1).values]
+    assert ax.get_xlabel() and ax.get_ylabel()
+    ax = phase_map(ds, 2)
+    assert [t.get_text() for t in ax.texts] == ["inadm.", "inadm."]
+    assert modes_against_n(ds, "D").get_ylabel() == r"$D$ of top-controlled modes"
+    with pytest.raises(ValueError, match="quantity must be 'c' or 'D', got 'b'"):
+        modes_against_n(ds, "b")
