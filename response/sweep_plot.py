@@ -17,7 +17,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .sweeps import KINDS
+from .sweep_dataset import KINDS
 
 __all__ = ["modes_against_n", "phase_map", "sweep_figure"]
 
@@ -75,12 +75,14 @@ def phase_map(ds: xr.Dataset, j: int, ax=None):
 def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
     """``c`` or ``D`` of every top-controlled slow mode against ``N``, one marker per ``(j, p)``.
 
-    Filled markers: converged between windows; open: not converged.
+    Filled markers: converged between windows; open: not converged. ``D`` is on
+    a logarithmic axis when every value drawn is positive.
     """
     if quantity not in _LABELS:
         raise ValueError(f"quantity must be 'c' or 'D', got {quantity!r}")
     ax = _axes(ax)
     markers = "osD^v<>ph*"
+    drawn = []
     for n_line, (j, p) in enumerate((j, p) for j in ds.j.values for p in ds.p.values):
         case = ds.sel(j=j, p=p)
         top = (case.mode_side == "top").values
@@ -89,6 +91,7 @@ def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
         ok = top & np.isfinite(values)
         if not ok.any():
             continue
+        drawn.append(values[ok])
         conv = case.mode_converged.values
         colour = f"C{n_line % 10}"
         marker = markers[n_line % len(markers)]
@@ -96,15 +99,13 @@ def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
         for sel, face in ((ok & conv, colour), (ok & ~conv, "none")):
             ax.plot(N[sel], values[sel], marker, mfc=face, mec=colour, label=label, ls="none")
             label = None
+    if quantity == "D" and drawn and np.all(np.concatenate(drawn) > 0):
+        ax.set_yscale("log")
     Ns = ds.N.values
     ax.set_xticks(Ns, [f"{int(n)}" for n in Ns])
     ax.set_xlim(Ns.min() - 0.5, Ns.max() + 0.5)
     ax.set_xlabel(r"$N$ ($4N$-fold model)")
     ax.set_ylabel(_LABELS[quantity])
-    if quantity == "D":
-        finite = ds.D.values[np.isfinite(ds.D.values)]
-        if finite.size and np.all(finite > 0):
-            ax.set_yscale("log")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, title="open: not converged", title_fontsize=7)
     return ax
