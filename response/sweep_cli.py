@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -235,27 +236,42 @@ def _executor(args, parser, stack: ExitStack) -> Executor:
     return client.get_executor()
 
 
+def _resume_hint(store: Path) -> None:
+    """Said when the sweep stops early (interrupted, or a worker died)."""
+    done = len(list(store.glob("*.json")))
+    print(
+        f"dfcn-response sweep: stopped; {done} finished cases are kept in {store}: the same "
+        "command resumes from them",
+        file=sys.stderr,
+    )
+
+
 def run(args, parser, argv: Sequence[str]) -> int:
     """Run ``dfcn-response sweep`` (parsed ``args``); returns the exit status."""
     out = _folder(Path(args.out or f"dfcn-sweep-{time.strftime('%Y%m%d-%H%M%S')}"), "--out", parser)
     store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
     t0 = time.perf_counter()
     with ExitStack() as stack:
-        ds = sweep(
-            _option(args, "N"),
-            _option(args, "j"),
-            _option(args, "p"),
-            quantities=("modes", "kernel") if args.kernel else ("modes",),
-            tol=_option(args, "tol"),
-            window=_option(args, "window"),
-            extend=_option(args, "extend"),
-            max_levels=args.max_levels,
-            depth=_option(args, "depth"),
-            n_z=_option(args, "nz"),
-            executor=_executor(args, parser, stack),
-            store=store,
-            progress=not args.no_progress,
-        )
+        executor = _executor(args, parser, stack)
+        try:
+            ds = sweep(
+                _option(args, "N"),
+                _option(args, "j"),
+                _option(args, "p"),
+                quantities=("modes", "kernel") if args.kernel else ("modes",),
+                tol=_option(args, "tol"),
+                window=_option(args, "window"),
+                extend=_option(args, "extend"),
+                max_levels=args.max_levels,
+                depth=_option(args, "depth"),
+                n_z=_option(args, "nz"),
+                executor=executor,
+                store=store,
+                progress=not args.no_progress,
+            )
+        except BaseException:
+            _resume_hint(store)
+            raise
     elapsed = time.perf_counter() - t0
     ds.attrs["command"] = " ".join(["dfcn-response", *argv])
     nc, png = out / "sweep.nc", out / "sweep.png"

@@ -337,3 +337,15 @@ def test_phase_map_colours_each_case_by_its_kind(swept):
     assert modes_against_n(ds, "D").get_ylabel() == r"$D$ of top-controlled modes"
     with pytest.raises(ValueError, match="quantity must be 'c' or 'D', got 'b'"):
         modes_against_n(ds, "b")
+
+
+def test_cli_interrupted_says_how_to_resume(monkeypatch, tmp_path, capsys):
+    import response.sweep_cli as sweep_cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_cli, "sweep", interrupted)
+    assert main(["sweep", "--quick", "--out", str(tmp_path), "--workers", "1"]) == 130
+    err = capsys.readouterr().err
+    assert f"0 finished cases are kept in {tmp_path / 'cases'}: the same command resumes" in err
