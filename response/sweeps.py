@@ -383,6 +383,9 @@ def sweep(
     executor : concurrent.futures.Executor, keyword-only
         Runs :func:`run_case` on each case not in the store. Default: a
         process pool with one process per usable CPU, shut down at the end.
+        Each case records the warnings it raised; on threads (a thread pool,
+        an in-process Dask cluster) Python's warning capture is shared, so a
+        warning may land in a neighbouring case's record.
     store : path, keyword-only
         Folder keeping one file per finished case (:mod:`response.sweep_store`);
         cases found there with the same settings are not recomputed.
@@ -434,6 +437,8 @@ def sweep(
         )
     specs = sweep_cases(Ns, js, ps, symmetric)
     root = None if store is None else Path(store)
+    if root is not None:
+        root.mkdir(parents=True, exist_ok=True)
     paths = [None if root is None else case_path(root, s.key, (s, settings)) for s in specs]
     records: dict[int, SweepRecord] = {}
     for i, path in enumerate(paths):
