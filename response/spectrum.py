@@ -80,7 +80,16 @@ from fixedpoints.reprs import ShortRepr
 
 from .loads import make_load
 
-__all__ = ["MAX_SLOW_LEVELS", "SlowMode", "SlowModeWarning", "SlowModes", "slow_modes", "spectrum"]
+__all__ = [
+    "K_VALID_RTOL",
+    "MAX_SLOW_LEVELS",
+    "SlowMode",
+    "SlowModeWarning",
+    "SlowModes",
+    "slow_modes",
+    "spectrum",
+    "validity_range",
+]
 
 _EPS = np.finfo(float).eps
 
@@ -96,6 +105,9 @@ _START_TOL = 1e-4
 
 #: Most levels of a reference window of ``slow_modes(window="converge")``.
 MAX_SLOW_LEVELS = 64
+
+#: Relative agreement of a branch with its small-``k`` expansion that defines ``SlowMode.k_valid``.
+K_VALID_RTOL = 0.1
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -151,6 +163,12 @@ class SlowMode(ShortRepr):
     converged : bool
         All windows agree on the kind, on ``c`` (absolute ``rtol``) and on
         ``D`` or ``b`` (relative ``rtol``), and every fit is resolved.
+    k_valid : float
+        Range of validity of the expansion: the largest ``k`` up to which the
+        tracked branch matches ``-i c k - D k^2`` (``-i c k - b |k|`` when
+        ``power < 3/2``) to :data:`K_VALID_RTOL` (:func:`validity_range`);
+        ``k[0]`` (the ladder's largest ``k``) when it holds on the whole ladder,
+        0 when it fails already at the smallest ``k``.
     """
 
     subnetwork: int
@@ -174,6 +192,7 @@ class SlowMode(ShortRepr):
     b_windows: tuple[float, ...]
     kind_windows: tuple[str, ...]
     converged: bool
+    k_valid: float
 
 
 @dataclass(frozen=True, repr=False)
@@ -429,6 +448,68 @@ def _kind(side: str, fit: _Fit) -> str:
     if not ok:
         return "ill-posed"
     return "elliptic" if fit.power < 1.5 else "hyperbolic"
+
+
+def validity_range(
+    k: np.ndarray,
+    lam: np.ndarray,
+    c: float,
+    rate: float,
+    power: float,
+    floor: float = 0.0,
+    rtol: float = K_VALID_RTOL,
+) -> float:
+    """Largest ``k`` up to which a slow branch follows its small-``k`` expansion.
+
+    The expansion is ``q(k) = -i c k - D k^2`` (``power >= 3/2``, ``rate = D``)
+    or ``q(k) = -i c k - b k`` (``rate = b``). A ladder point agrees when
+
+        |Re lambda - Re q| <= rtol |Re lambda| + 10 e0   and
+        |Im lambda - Im q| <= rtol |lambda|    + 10 e0,
+
+    ``e0 = floor`` being the size the zero eigenvalues have in floating point
+    (the fits absorb it as a constant). Going up from the smallest ``k``, the
+    result is where the ratio of error to allowance first reaches one,
+    interpolated linearly in ``log k`` between the bracketing ladder points.
+
+    Parameters
+    ----------
+    k : ndarray
+        The ladder (any order, positive).
+    lam : ndarray, complex
+        The branch ``lambda(k)`` on the ladder.
+    c, rate, power : float
+        The fitted coefficients (:class:`SlowMode` ``c``, ``D`` or ``b``, ``power``).
+    floor : float
+        Zero-eigenvalue floor ``e0``.
+    rtol : float
+        Relative agreement (default :data:`K_VALID_RTOL`).
+
+    Returns
+    -------
+    float
+        ``max(k)`` when every point agrees, 0 when the smallest does not, or
+        NaN when ``c`` or ``rate`` is not finite.
+    """
+    if not (np.isfinite(c) and np.isfinite(rate)):
+        return float("nan")
+    order = np.argsort(k)
+    k, lam = np.asarray(k, dtype=float)[order], np.asarray(lam)[order]
+    q = -1j * c * k - rate * k ** (1 if power < 1.5 else 2)
+    slack = 10.0 * floor + _EPS * np.abs(lam)
+    ratio = np.maximum(
+        np.abs(lam.real - q.real) / (rtol * np.abs(lam.real) + slack),
+        np.abs(lam.imag - q.imag) / (rtol * np.abs(lam) + slack),
+    )
+    bad = np.flatnonzero(ratio > 1.0)
+    if not bad.size:
+        return float(k[-1])
+    i = int(bad[0])
+    if i == 0:
+        return 0.0
+    lo, hi = np.log(ratio[i - 1]) if ratio[i - 1] > 0 else -np.inf, np.log(ratio[i])
+    t = 0.0 if np.isinf(lo) else lo / (lo - hi)
+    return float(np.exp(np.log(k[i - 1]) + t * (np.log(k[i]) - np.log(k[i - 1]))))
 
 
 @dataclass(frozen=True)
@@ -734,6 +815,9 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
                     b_windows=tuple(f.b for f in fits),
                     kind_windows=tuple(kinds),
                     converged=bool(converged),
+                    k_valid=validity_range(
+                        ks, own.branches[s].lam[:, j], fit.c, fit.rate, fit.power, own.floors[s]
+                    ),
                 )
             )
     modes.sort(key=lambda m: (m.subnetwork, m.side != "top", m.c))

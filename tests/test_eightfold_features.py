@@ -1,0 +1,194 @@
+"""Features of the 8-fold kernels explained in docs/physics.rst, *What the 8-fold kernels show*.
+
+Each test checks one claim of that section at a small size where the claim
+survives; the values measured at the report's sizes are quoted there. The
+tolerances come from the errors measured at these sizes (quoted next to each).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+from fixedpoints.linear import transport
+from response import solve_wavenumbers
+from response.loads import make_load
+from response.spectrum import K_VALID_RTOL, slow_modes, spectrum, validity_range
+
+#: Sum of the speeds of the down-going (top) and up-going (bottom) slow modes of
+#: one sub-network of the 8-fold j = 7 member at p = 10: 1.0969 + 1.1886.
+J7_ROUND_TRIP = 1.0969 + 1.1886
+
+
+def _second_moment(fp: fx.FixedPoint, depth: float, z: list[float]) -> np.ndarray:
+    """``integral x^2 sigma_zz dx / integral sigma_zz dx`` at depths ``z``, from the curvature of
+    ``sigma_hat_zz`` at ``k = 0`` (``sigma_hat(k) = M0 - k^2 M2 / 2 + O(k^4)``)."""
+    T = transport(fp)
+    load = make_load(T, "needle", w0=0.0)
+    k = 0.01 / depth**1.5  # k^2 M2 ~ 1e-5: far below the k^4 term and far above rounding
+    W = solve_wavenumbers(T, load, np.array([0.0, k]), np.asarray(z, float), depth, rtol=1e-8)
+    s = W.sigma_zz.real
+    return 2.0 * (1.0 - s[1] / s[0]) / k**2
+
+
+@pytest.fixture(scope="module")
+def iso() -> fx.FixedPoint:
+    return fx.isotropic(2, 10.0, tol=1e-4)
+
+
+def test_isotropic_halo_variance_grows_like_depth_cubed(iso):
+    """The halo's variance is 0.24 d^3 at every depth: width ~ d^(3/2), not ~ d, and not ~ z.
+
+    Measured M2 / d^3 (z = d/2): 0.2480 (d = 50), 0.2393 (200), 0.2370 (800); at z = 10
+    it differs by 0.7 % (d = 50) and 0.4 % (d = 200). An elliptic slab with no length
+    but d would give M2 ~ d^2, a ratio 16 between these depths, not 62.
+    """
+    m50 = _second_moment(iso, 50.0, [10.0, 25.0])
+    m200 = _second_moment(iso, 200.0, [10.0, 100.0])
+    assert np.all((0.23 < m50 / 50**3) & (m50 / 50**3 < 0.26))
+    assert np.all((0.23 < m200 / 200**3) & (m200 / 200**3 < 0.25))
+    assert 55.0 < m200[1] / m50[1] < 70.0  # d^3: 64 less the 1/d correction; d^2 would be 16
+    assert abs(m50[0] / m50[1] - 1) < 0.015 and abs(m200[0] / m200[1] - 1) < 0.008
+
+
+def test_isotropic_halo_is_independent_of_p(iso):
+    """M2 / d^3 is the same at p = 3 and p = 10 (measured 0.24224 and 0.24228 at d = 100)."""
+    m3 = _second_moment(fx.isotropic(2, 3.0, tol=1e-4), 100.0, [50.0])
+    m10 = _second_moment(iso, 100.0, [50.0])
+    assert abs(m3[0] / m10[0] - 1) < 1e-3
+
+
+def test_sixfold_elliptic_point_has_no_halo():
+    """The 6-fold a = 1 point also has a Jordan block at k = 0 but its variance grows like d^2
+    (measured M2 / d^2 at z = d/2: 0.9689 at d = 100, 0.9706 at d = 200)."""
+    fp = fx.sixfold(1.0)
+    m100 = _second_moment(fp, 100.0, [50.0])[0] / 100**2
+    m200 = _second_moment(fp, 200.0, [100.0])[0] / 200**2
+    assert abs(m200 / m100 - 1) < 0.01
+
+
+def test_validity_range_closed_form():
+    """``lambda = -i c k - D k^2 - a k^4`` leaves its expansion at ``a k^2 = rtol (D + a k^2)``."""
+    k = np.geomspace(1e-1, 1e-5, 200)
+    c, D, a = 2.0, 3.0, 5e4
+    lam = -1j * c * k - D * k**2 - a * k**4
+    expected = np.sqrt(K_VALID_RTOL * D / (a * (1 - K_VALID_RTOL)))
+    assert validity_range(k, lam, c, D, 2.0) == pytest.approx(expected, rel=1e-3)
+    assert validity_range(k, -1j * c * k - D * k**2, c, D, 2.0) == k.max()
+    assert validity_range(k, lam, c, 10 * D, 2.0) == 0.0
+    assert np.isnan(validity_range(k, lam, c, np.nan, 2.0))
+
+
+def test_j7_fast_mode_holds_only_below_1e_4():
+    """The c = 32.8 mode of 8-fold j = 7 obeys -i c k - D k^2 only for k < 1.1e-4; the c = 1.1
+    modes on the whole ladder. Checked on eigenvalues computed directly (``spectrum``): just
+    below ``k_valid`` one eigenvalue is within 10 % of the expansion, at 2 k_valid none is."""
+    fp = fx.anisotropic(2, 7, 10.0, tol=1e-4)
+    S = slow_modes(fp, window="given", extend=(2,))
+    fast = [m for m in S.modes if abs(m.c) > 10]
+    assert len(fast) == 2 and all(abs(abs(m.c) - 32.818) < 1e-2 for m in fast)
+    assert all(m.k_valid == max(m.k) for m in S.modes if abs(m.c) < 10)
+    m = next(m for m in fast if m.side == "top")
+    assert 0.8e-4 < m.k_valid < 1.5e-4  # measured 1.111e-4
+    for k, inside in ((0.9 * m.k_valid, True), (2.0 * m.k_valid, False)):
+        q = -1j * m.c * k - m.D * k**2
+        lam = spectrum(fp, k)
+        best = lam[np.argmin(np.abs(lam - q))]
+        ok_re = abs(best.real - q.real) <= K_VALID_RTOL * abs(best.real)
+        ok_im = abs(best.imag - q.imag) <= K_VALID_RTOL * abs(best)
+        assert (ok_re and ok_im) == inside
+
+
+def _profile(fp, depth, z, x, *, period, w0, k_max):
+    """``sigma_zz(x, z)`` per unit transmitted force by the direct Fourier sum over
+    ``k = 2 pi j / period <= k_max`` (a broad footprint ``w0`` makes the cut harmless).
+
+    A half-plane (``depth = inf``) has neutral modes at ``k = 0`` that no bounded solution
+    can sort, so its ``k = 0`` term is taken from the slab of depth ``period / 8``: it only
+    shifts the profile by a constant of the order of the difference of the two forces.
+    """
+    T = transport(fp)
+    load = make_load(T, "needle", w0=w0)
+    k = np.arange(0.0, k_max, 2 * np.pi / period)
+    z = np.atleast_1d(z)
+    if np.isinf(depth):
+        s0 = solve_wavenumbers(T, load, k[:1], z, period / 8, rtol=1e-8).sigma_zz
+        s = np.concatenate([s0, solve_wavenumbers(T, load, k[1:], z, depth, rtol=1e-8).sigma_zz])
+    else:
+        s = solve_wavenumbers(T, load, k, z, depth, rtol=1e-8).sigma_zz
+    s = s * load.footprint(k)[:, None]
+    weights = np.where(k == 0, 1.0, 2.0)
+    prof = (weights[:, None, None] * s[:, :, None] * np.exp(1j * np.outer(k, x))[:, None, :]).real
+    return prof.sum(axis=0) / period / s[0].real[:, None]
+
+
+def _stripe(x, prof, x_min):
+    """Position of the largest local maximum of ``prof`` beyond ``x_min``."""
+    inner = (prof[1:-1] > prof[:-2]) & (prof[1:-1] > prof[2:]) & (x[1:-1] > x_min)
+    i = np.flatnonzero(inner)
+    return x[1:-1][i[np.argmax(prof[1:-1][i])]] if i.size else np.nan
+
+
+@pytest.fixture(scope="module")
+def j7() -> fx.FixedPoint:
+    return fx.anisotropic(2, 7, 10.0, tol=1e-4)
+
+
+def test_j7_second_stripe_is_a_bottom_reflection(j7):
+    """The second stripe meets the surface at (c_top + |c_bottom|) d + Delta, and a half-plane
+    has nothing there.
+
+    Measured surface intercepts (z = 1, footprint 4, period 8 d): 70.4 (d = 25) and 130.2
+    (d = 50), a slope of 2.39 against 1.0969 + 1.1886 = 2.2855 (report kernels, footprint 1:
+    2.36 from d = 50 to 100, 2.34 from 100 to 200). The half-plane has no stripe there, only a
+    smooth background (0.17 of the stripe's height, varying by 0.07 of it over x = 50..90).
+    """
+    x = np.arange(0.0, 200.0, 0.25)
+    opts = dict(w0=4.0, k_max=0.6)
+    s25 = _profile(j7, 25.0, 1.0, x, period=200.0, **opts)[0]
+    s50 = _profile(j7, 50.0, 1.0, x, period=400.0, **opts)[0]
+    half = _profile(j7, np.inf, 1.0, x, period=200.0, **opts)[0]
+    x25, x50 = _stripe(x, s25, 30.0), _stripe(x, s50, 60.0)
+    slope = (x50 - x25) / 25.0
+    assert J7_ROUND_TRIP - 0.05 < slope < J7_ROUND_TRIP + 0.2
+    assert 5.0 < x25 - J7_ROUND_TRIP * 25 < 20.0  # the offset Delta (docs)
+    i = np.argmin(np.abs(x - x25))
+    assert half[i] < 0.25 * s25[i]  # measured 0.17: a smooth background, no stripe
+    inside = (x > 50.0) & (x < 90.0)
+    assert np.ptp(half[inside]) < 0.15 * s25[i]  # measured 0.07: flat where the slab peaks
+
+
+@pytest.mark.parametrize("j", [5, 7])
+def test_antisymmetric_force_balance_at_every_depth(j):
+    """The transmitted force is the same at every depth, and the first moment
+    ``integral x sigma_zz dx`` grows in z at the rate ``integral sigma_xz dx`` (force balance
+    d_z sigma_zz + d_x sigma_xz = 0 in x-moments).
+
+    Measured at d = 25: force spread 2e-14, first-moment rate against sigma_xz 3e-9 (j = 5)
+    and 1e-8 (j = 7), relative.
+    """
+    fp = fx.anisotropic(2, j, 10.0, tol=1e-4)
+    T = transport(fp)
+    load = make_load(T, "needle", w0=0.0)
+    z = np.array([0.0, 2.0, 5.0, 12.5, 20.0, 25.0])
+    k = 1e-5
+    W = solve_wavenumbers(T, load, np.array([0.0, k]), z, 25.0, rtol=1e-8)
+    force = W.sigma_zz[0].real
+    assert np.ptp(force) <= 1e-12 * abs(force[0])
+    first = -W.sigma_zz[1].imag / k  # sigma_hat(k) = M0 - i k M1 + ...
+    shear = W.sigma_xz[0].real
+    assert np.ptp(shear) <= 1e-12 * abs(force[0])
+    rate = np.diff(first) / np.diff(z)
+    assert np.max(np.abs(rate - shear[0])) <= 1e-6 * abs(shear[0])
+    assert abs(shear[0]) > 0.1 * abs(force[0])  # antisymmetric: a real sideways force
+
+
+def test_j5_kernel_has_negative_lobes():
+    """sigma_zz of the j = 5 kernel is negative on one side (measured -0.16 of the peak at
+    d = 100, z >= 16, report settings); here at d = 25, z = 12.5 with
+    footprint 1.5: -0.138 (footprint 1: -0.152)."""
+    fp = fx.anisotropic(2, 5, 10.0, tol=1e-4)
+    x = np.arange(-50.0, 50.0, 0.5)
+    prof = _profile(fp, 25.0, 12.5, x, period=100.0, w0=1.5, k_max=2.5)[0]
+    assert prof.min() < -0.1 * prof.max()
