@@ -7,7 +7,31 @@ from dataclasses import dataclass
 import fixedpoints as fx
 from fixedpoints.fixedpoint import FixedPoint
 
-__all__ = ["FamilySpec", "default_families"]
+__all__ = ["FEATURES", "FamilySpec", "default_families"]
+
+#: What the features of a family's figures are, keyed by :attr:`FamilySpec.key`: one line
+#: each, drawn under the family's figures and listed under the summary table. The numbers
+#: and their evidence are in docs/physics.rst, "What the 8-fold kernels show" (p = 10).
+FEATURES: dict[str, str] = {
+    "8f-iso": (
+        "halo: the true linear response of this degenerate point (where the j-families "
+        "branch off), not an artefact; its variance is 0.24 d^3 at every depth, so its width "
+        "grows like d^1.5 and not with z: the width exponent fits the near peak only"
+    ),
+    "8f-j3": (
+        "outer stripes: bottom reflections, back up along the bottom-controlled |c| = 1.19, "
+        "1.10 modes; the c = 32.8 mode holds only for k < 1.1e-4 and makes no peak"
+    ),
+    "8f-j5": (
+        "negative lobes: a perturbation of a pre-stressed state lowers sigma_zz where it "
+        "depletes background chains; the total force is the same at every depth"
+    ),
+    "8f-j7": (
+        "second stripe: bottom reflection, up along the bottom-controlled modes c = -1.19, "
+        "-1.10, meeting the surface at 2.29 d + 13..27; c = 32.8 holds only for k < 1.1e-4 "
+        "(0.3 % of the force, no peak)"
+    ),
+}
 
 
 @dataclass(frozen=True)

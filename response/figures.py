@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
 from . import plot
+from .catalogue import FEATURES
 from .kernel import Kernel
 from .peaks import PeakAnalysis
 from .summary import FIGURES
@@ -26,6 +28,9 @@ def write_figures(
     dpi: int = 110,
 ) -> dict[str, str]:
     """Draw :data:`response.summary.FIGURES` into ``out_dir / key``.
+
+    A family with an entry in :data:`response.catalogue.FEATURES` gets that line, saying
+    what its features are, under each figure.
 
     Parameters
     ----------
@@ -53,6 +58,7 @@ def write_figures(
     folder.mkdir(parents=True, exist_ok=True)
     label = K.fixed_point.label
     xlim = peaks.x_extent
+    note = FEATURES.get(key, "")
     files = {}
     for name in FIGURES:
         fig = Figure(figsize=(6.4, 4.8))
@@ -65,8 +71,12 @@ def write_figures(
             plot.collapse(K.x, K.z, K.sigma_zz, depths, ax=ax, directions=directions, title=label)
         else:
             plot.peaks_vs_depth(peaks.tracks, peaks.fits, ax=ax, title=label)
+        bottom = 0.11
+        if note:
+            fig.text(0.01, 0.005, textwrap.fill(note, 110), fontsize=6.5, va="bottom")
+            bottom = 0.17
         fig.subplots_adjust(
-            left=0.14, right=0.97 if name != "heatmap" else 0.99, bottom=0.11, top=0.93
+            left=0.14, right=0.97 if name != "heatmap" else 0.99, bottom=bottom, top=0.93
         )
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=dpi)

@@ -212,6 +212,7 @@ class ModeSummary:
     c_windows: tuple[float, ...]
     D_windows: tuple[float, ...]
     b_windows: tuple[float, ...]
+    k_valid: float | None = None  # SlowMode.k_valid: where the expansion holds
 
     @classmethod
     def of(cls, m: SlowMode) -> ModeSummary:
@@ -232,6 +233,7 @@ class ModeSummary:
             tuple(m.c_windows),
             tuple(m.D_windows),
             tuple(m.b_windows),
+            m.k_valid,
         )
 
 

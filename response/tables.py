@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from .catalogue import FEATURES
 from .summary import FamilyRow, SlowModesSummary
 from .values import finite
 
@@ -110,6 +111,10 @@ def summary_table(rows: Sequence[FamilyRow]) -> str:
     if notes:
         out.append("reasons:")
         out += notes
+    features = [f"  {r.key}: {FEATURES[r.key]}" for r in rows if r.key in FEATURES]
+    if features:
+        out.append("features (docs/physics.rst, 'What the 8-fold kernels show'):")
+        out += features
     return "\n".join(out)
 
 

@@ -68,6 +68,24 @@ def test_sixfold_elliptic_point_has_no_halo():
     assert abs(m200 / m100 - 1) < 0.01
 
 
+def test_near_isotropic_members_cross_over_to_d_squared(iso):
+    """Anisotropic j = 1 members near the isotropic point show the halo's d^3 law below a
+    crossover depth and the hyperbolic d^2 law beyond it, so the halo is the limit, at the
+    point where the families branch, of their own response.
+
+    Measured M2 / d^3 at d = 25: 0.2387 (x0 = 0.03) against 0.2590 (isotropic); M2 / d^2 of
+    x0 = 0.1 at z = d/2: 6.123 (d = 400), 6.216 (d = 1600), while the isotropic one grows 4x.
+    """
+    near = fx.anisotropic(2, 1, 10.0, x0=0.03, tol=1e-4)
+    assert (
+        abs(_second_moment(near, 25.0, [12.5])[0] / _second_moment(iso, 25.0, [12.5])[0] - 1) < 0.15
+    )
+    far = fx.anisotropic(2, 1, 10.0, x0=0.1, tol=1e-4)
+    m400 = _second_moment(far, 400.0, [200.0])[0] / 400**2
+    m1600 = _second_moment(far, 1600.0, [800.0])[0] / 1600**2
+    assert abs(m1600 / m400 - 1) < 0.03
+
+
 def test_validity_range_closed_form():
     """``lambda = -i c k - D k^2 - a k^4`` leaves its expansion at ``a k^2 = rtol (D + a k^2)``."""
     k = np.geomspace(1e-1, 1e-5, 200)
@@ -165,8 +183,8 @@ def test_antisymmetric_force_balance_at_every_depth(j):
     ``integral x sigma_zz dx`` grows in z at the rate ``integral sigma_xz dx`` (force balance
     d_z sigma_zz + d_x sigma_xz = 0 in x-moments).
 
-    Measured at d = 25: force spread 2e-14, first-moment rate against sigma_xz 3e-9 (j = 5)
-    and 1e-8 (j = 7), relative.
+    Measured at d = 25: force spread 2.6e-14 (j = 5) and 1.7e-14 (j = 7); first-moment rate
+    against sigma_xz 2.1e-8 (j = 5) and 1.5e-7 (j = 7), relative (the k = 1e-5 difference).
     """
     fp = fx.anisotropic(2, j, 10.0, tol=1e-4)
     T = transport(fp)
