@@ -15,7 +15,8 @@ Writes into ``--out`` (default ``docs/figures``):
   the two down-going slow-mode directions and the bottom reflection
   ``x = c_top d + |c_bottom| (d - z)`` drawn; the surface intercepts at ``d = 50, 100, 200``.
 * ``eightfold_j5_lobes.png``: ``sigma_zz`` profiles of the ``j = 5`` kernel at ``d = 100``
-  with their negative lobes, and ``integral sigma_zz dx`` against depth.
+  with their negative lobes and the depth the negative-force slow mode predicts, and
+  ``integral sigma_zz dx`` against depth.
 
 and prints the numbers quoted in docs/physics.rst. Full size: about 6 minutes on the
 project's 2-core machine (heavily shared: load average 10). ``--quick`` uses
@@ -174,6 +175,11 @@ def lobes_figure(out: Path, d: float, tol: float) -> None:
         p = K.sigma_zz[i]
         ax.plot(K.x, p / p.max(), label=f"z = {z[i]:.0f}")
     ax.axhline(0, color="k", lw=0.6)
+    # The lobe as the slow mode of negative force: its Gaussian's height over the main one's.
+    lobe, main, _ = sorted(slow_modes(fp, window="given", extend=(2,)).top, key=lambda m: -m.c)
+    depth = (lobe.sigma_zz.real / np.sqrt(lobe.D)) / (main.sigma_zz.real / np.sqrt(main.D))
+    ax.axhline(depth, color="k", ls=":", lw=0.8)
+    ax.text(-1.15 * d, depth - 0.06, f"slow mode c = {lobe.c:.3f}: {depth:.3f}", fontsize=8)
     ax.set_xlim(-1.2 * d, 1.2 * d)
     ax.set_xlabel("x")
     ax.set_ylabel(r"$\sigma_{zz} / \max \sigma_{zz}$")
@@ -187,7 +193,8 @@ def lobes_figure(out: Path, d: float, tol: float) -> None:
     fig.savefig(out / "eightfold_j5_lobes.png", dpi=110)
     plt.close(fig)
     ratio = (K.sigma_zz.min(axis=1) / K.sigma_zz.max(axis=1)).min()
-    print(f"8-fold j = 5, d = {d:g}: min/max of sigma_zz over depths {ratio:.3f}; ", end="")
+    print(f"8-fold j = 5, d = {d:g}: min/max of sigma_zz over depths {ratio:.3f} ", end="")
+    print(f"(slow mode c = {lobe.c:.4f}, force {lobe.sigma_zz.real:.4f}: {depth:.3f}); ", end="")
     print(f"|integral sigma_zz dx - 1| <= {np.max(np.abs(force - 1)):.1e} at every depth")
 
 

@@ -23,8 +23,9 @@ FEATURES: dict[str, str] = {
         "1.10 modes; the c = 32.8 mode holds only for k < 1.1e-4 and makes no peak"
     ),
     "8f-j5": (
-        "negative lobes: a perturbation of a pre-stressed state lowers sigma_zz where it "
-        "depletes background chains; the total force is the same at every depth"
+        "negative lobe: the slow mode c = 0.91 (D = 3.0) starts with negative vertical force "
+        "(-0.064 of the injected 0.60): the kernel perturbs a pre-stressed state; the lobe is "
+        "-0.157 of the peak at every depth, and the total force is the same at every depth"
     ),
     "8f-j7": (
         "second stripe: bottom reflection, up along the bottom-controlled modes c = -1.19, "

@@ -77,6 +77,7 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
 from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import real, tolerance
 
 from .loads import make_load
 
@@ -456,13 +457,14 @@ def validity_range(
     c: float,
     rate: float,
     power: float,
+    *,
     floor: float = 0.0,
     rtol: float = K_VALID_RTOL,
 ) -> float:
     """Largest ``k`` up to which a slow branch follows its small-``k`` expansion.
 
     The expansion is ``q(k) = -i c k - D k^2`` (``power >= 3/2``, ``rate = D``)
-    or ``q(k) = -i c k - b k`` (``rate = b``). A ladder point agrees when
+    or ``q(k) = -i c k - b k`` (``rate = b``). A ladder point agrees when::
 
         |Re lambda - Re q| <= rtol |Re lambda| + 10 e0   and
         |Im lambda - Im q| <= rtol |lambda|    + 10 e0,
@@ -480,17 +482,30 @@ def validity_range(
         The branch ``lambda(k)`` on the ladder.
     c, rate, power : float
         The fitted coefficients (:class:`SlowMode` ``c``, ``D`` or ``b``, ``power``).
-    floor : float
-        Zero-eigenvalue floor ``e0``.
-    rtol : float
-        Relative agreement (default :data:`K_VALID_RTOL`).
+    floor : float, keyword-only
+        Zero-eigenvalue floor ``e0 >= 0``.
+    rtol : float, keyword-only
+        Relative agreement in ``(0, 1)`` (default :data:`K_VALID_RTOL`).
 
     Returns
     -------
     float
         ``max(k)`` when every point agrees, 0 when the smallest does not, or
-        NaN when ``c`` or ``rate`` is not finite.
+        NaN when ``c`` or ``rate`` is not finite (no expansion to compare with).
+
+    Raises
+    ------
+    ValueError
+        For ``rtol`` outside ``(0, 1)``, a negative ``floor``, or ``k`` and ``lam``
+        of different lengths.
     """
+    rtol = tolerance(rtol, "rtol")
+    if not real(floor, "floor") >= 0:
+        raise ValueError(f"floor must be >= 0, got {floor}")
+    if np.shape(k) != np.shape(lam):
+        raise ValueError(
+            f"k and lam must have the same shape, got {np.shape(k)} and {np.shape(lam)}"
+        )
     if not (np.isfinite(c) and np.isfinite(rate)):
         return float("nan")
     order = np.argsort(k)
@@ -816,7 +831,12 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
                     kind_windows=tuple(kinds),
                     converged=bool(converged),
                     k_valid=validity_range(
-                        ks, own.branches[s].lam[:, j], fit.c, fit.rate, fit.power, own.floors[s]
+                        ks,
+                        own.branches[s].lam[:, j],
+                        fit.c,
+                        fit.rate,
+                        fit.power,
+                        floor=own.floors[s],
                     ),
                 )
             )

@@ -96,6 +96,10 @@ def test_validity_range_closed_form():
     assert validity_range(k, -1j * c * k - D * k**2, c, D, 2.0) == k.max()
     assert validity_range(k, lam, c, 10 * D, 2.0) == 0.0
     assert np.isnan(validity_range(k, lam, c, np.nan, 2.0))
+    with pytest.raises(ValueError, match="rtol"):
+        validity_range(k, lam, c, D, 2.0, rtol=1.5)
+    with pytest.raises(ValueError, match="floor"):
+        validity_range(k, lam, c, D, 2.0, floor=-1.0)
 
 
 def test_j7_fast_mode_holds_only_below_1e_4():
@@ -202,11 +206,26 @@ def test_antisymmetric_force_balance_at_every_depth(j):
     assert abs(shear[0]) > 0.1 * abs(force[0])  # antisymmetric: a real sideways force
 
 
-def test_j5_kernel_has_negative_lobes():
-    """sigma_zz of the j = 5 kernel is negative on one side (measured -0.16 of the peak at
-    d = 100, z >= 16, report settings); here at d = 25, z = 12.5 with
-    footprint 1.5: -0.138 (footprint 1: -0.152)."""
+def test_j5_negative_lobe_is_a_slow_mode_of_negative_force():
+    """The j = 5 lobe is the top-controlled slow mode c = 0.912, whose needle amplitude is
+    negative; with the main mode (c = 0.030) it predicts the lobe's depth relative to the peak
+    at every depth, (sigma_3 / sqrt(D_3)) / (sigma_2 / sqrt(D_2)) = -0.157 (two Gaussians of
+    variance 2 D z). Measured: -0.159 at z = d = 25 (footprint 1.5; -0.138 at z = 12.5, where
+    the peaks still overlap); -0.158 to -0.162 for z >= 16 at d = 100 (report settings)."""
     fp = fx.anisotropic(2, 5, 10.0, tol=1e-4)
+    S = slow_modes(fp, window="given", extend=(2,))
+    lobe, main, side = sorted(S.top, key=lambda m: -m.c)
+    assert lobe.c == pytest.approx(0.9117, abs=1e-3) and lobe.sigma_zz.real < 0
+    # The three top modes carry the transmitted force: their amplitudes (half-space, k -> 0)
+    # against the slab's k = 0 solve at d = 25 (measured 0.46190 and 0.46193).
+    T = transport(fp)
+    load = make_load(T, "needle", w0=0.0)
+    slab = solve_wavenumbers(T, load, np.array([0.0]), np.array([0.0]), 25.0).sigma_zz[0, 0]
+    fraction = slab.real / load.injected_force[1]
+    assert S.transmitted.real / S.injected_force == pytest.approx(fraction, rel=1e-3)
+    predicted = (lobe.sigma_zz.real / np.sqrt(lobe.D)) / (main.sigma_zz.real / np.sqrt(main.D))
+    assert predicted == pytest.approx(-0.157, abs=2e-3)
     x = np.arange(-50.0, 50.0, 0.5)
-    prof = _profile(fp, 25.0, 12.5, x, period=100.0, w0=1.5, k_max=2.5)[0]
-    assert prof.min() < -0.1 * prof.max()
+    prof = _profile(fp, 25.0, 25.0, x, period=100.0, w0=1.5, k_max=2.5)[0]
+    assert prof.min() / prof.max() == pytest.approx(predicted, rel=0.05)
+    assert x[np.argmin(prof)] > 0 > side.c  # the lobe is on the side opposite the side peak
