@@ -6,7 +6,7 @@ Writes into ``--out`` (default ``docs/figures``):
   ``z = d/2`` against ``k d^(3/2)`` for several slab depths (one curve: the halo's lateral
   scale is ``d^(3/2)``). Right, the variance ``M2 = -sigma_hat''(0) / sigma_hat(0)`` over
   ``d^3`` against ``d`` (``p = 3, 10``; ``z = 10`` and ``d/2``), and the 6-fold ``a = 1``
-  point's ``M2 / d^2`` for contrast.
+  point's ``M2 / d^3`` for contrast (it falls like ``1/d``).
 * ``eightfold_fast_mode.png``: the ``c = 32.8`` branch of the 8-fold ``j = 7`` member. Its
   phase speed ``-Im lambda / k`` and ``-Re lambda / k^2`` along the tracked branch against
   the constants ``c`` and ``D`` of its small-``k`` expansion, with ``SlowMode.k_valid``
@@ -82,7 +82,7 @@ def halo_figure(out: Path, depths: list[float]) -> None:
             print(f"  p = {p:g}  d = {d:6g}  M2/d^3 = {row[0]:.4f} (z = 10)  {row[1]:.4f} (d/2)")
     six = np.array([second_moment(fx.sixfold(1.0), d, [d / 2])[0] / d**2 for d in depths])
     print("  6-fold a = 1: M2/d^2 =", " ".join(f"{v:.4f}" for v in six))
-    bx.semilogx(depths, six / 4, "^-", label=r"6-fold a = 1: $M_2 / (4 d^2)$")
+    bx.semilogx(depths, six / np.array(depths), "^-", label=r"6-fold a = 1 ($M_2 \propto d^2$)")
     bx.set_xticks(depths, [f"{d:g}" for d in depths])
     bx.minorticks_off()
     bx.set_xlabel("slab depth d")
