@@ -52,6 +52,56 @@ def test_isotropic_halo_variance_grows_like_depth_cubed(iso):
     assert abs(m50[0] / m50[1] - 1) < 0.015 and abs(m200[0] / m200[1] - 1) < 0.008
 
 
+def _modal_parts(T, g: np.ndarray, k: float, depth: float, z: np.ndarray, n_slow: int):
+    """``sigma_hat_zz(k, z)`` of the slab split into its slow top-controlled, slow
+    bottom-controlled and fast (boundary-layer) eigenmodes, summed over sub-networks, by an
+    eigen-decomposition of each sub-network's ``M(k)`` with decaying modes referred to
+    ``z = 0`` and growing ones to ``z = depth`` (no exponential above one)."""
+    M = T.matrix(k)
+    weight = T.stress_weights[0][T.active]
+    down = T.cos[T.active] > 0
+    g_full = np.zeros(T.size)
+    g_full[T.down] = g
+    parts = np.zeros((3, z.size), dtype=complex)
+    for sub in T.subnetworks:
+        lam, V = np.linalg.eig(M[np.ix_(sub, sub)])
+        grow = lam.real > 0
+        at_top = np.exp(np.where(grow, -lam * depth, 0.0))
+        at_bottom = np.exp(np.where(grow, 0.0, lam * depth))
+        A = np.vstack([V[down[sub]] * at_top, V[~down[sub]] * at_bottom])
+        rhs = np.concatenate([g_full[sub][down[sub]], np.zeros(np.sum(~down[sub]))])
+        amp = np.linalg.solve(A, rhs.astype(complex)) * (weight[sub] @ V)
+        ez = np.exp(np.where(grow, lam * (z[:, None] - depth), lam * z[:, None]))
+        slow = np.zeros(lam.size, dtype=bool)
+        slow[np.argsort(np.abs(lam))[:n_slow]] = True
+        for i, mask in enumerate((slow & ~grow, slow & grow, ~slow)):
+            parts[i] += (ez * amp)[:, mask].sum(axis=1)
+    return parts
+
+
+def test_isotropic_halo_is_made_by_the_slow_modes_of_both_plates(iso):
+    """The halo (small k) is all slow modes: the boundary layers add below 1e-4 of
+    sigma_hat(0) for k <= 1e-2, and top- and bottom-controlled pairs carry equal shares.
+
+    Measured at d = 100 (z = 10, 50), relative to sigma_hat(0): the split reproduces
+    solve_wavenumbers to 1.3e-11; the fast part is below 7e-9 up to k = 1e-2; the top and
+    bottom shares (both sub-networks) are 0.4994 and 0.4994 at k = 1e-4, 0.446 at 1e-3.
+    """
+    T = transport(iso)
+    load = make_load(T, "needle", w0=0.0)
+    z = np.array([10.0, 50.0])
+    ks = np.array([1e-4, 1e-3, 1e-2])
+    W = solve_wavenumbers(T, load, np.concatenate([[0.0], ks]), z, 100.0, rtol=1e-8)
+    s0 = W.sigma_zz[0].real
+    n_slow = 4  # zero modes of M(0) per sub-network (neutral_manifold, Jordan block)
+    for i, k in enumerate(ks):
+        top, bottom, fast = _modal_parts(T, load.g, k, 100.0, z, n_slow) / s0
+        assert np.allclose(top + bottom + fast, W.sigma_zz[i + 1] / s0, rtol=0, atol=1e-8)
+        assert np.max(np.abs(fast)) < 1e-4
+        if k < 2e-4:
+            assert np.allclose(top.real, bottom.real, rtol=0, atol=2e-3)
+
+
 def test_isotropic_halo_is_independent_of_p(iso):
     """M2 / d^3 is the same at p = 3 and p = 10 (measured 0.24224 and 0.24228 at d = 100)."""
     m3 = _second_moment(fx.isotropic(2, 3.0, tol=1e-4), 100.0, [50.0])
