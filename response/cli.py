@@ -3,8 +3,35 @@
 With no arguments it runs the default report (see README, "The default
 report"). Subcommands: ``report`` (the default), ``family`` (one family with
 chosen parameters), ``modes`` (the slow-mode table only) and ``kernel``
-(write one kernel to ``.npz``). Invalid options give a one-line error and exit
-status 2. This is the only module of the package that prints.
+(write one kernel to ``.npz``). This is the only module of the package that
+prints.
+
+Every option is checked before anything is computed: its type (a number is a
+number), finiteness, range (the ranges in :data:`RANGES`, quoted by
+``--help``), its consistency with the other options (``--depths`` within
+``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only with a tilted load,
+...), and that the output paths can be written. A bad one gives one line on
+stderr naming the option, the allowed range and the value given.
+
+The report folder (``--out``) must be new or empty, or an earlier report's
+(one holding its summary.json): that one is refused unless ``--overwrite`` is
+given, and then everything the earlier report wrote is removed before the run
+starts (:mod:`response.reportdir`); any other non-empty folder is refused.
+summary.json and summary.csv are rewritten (atomically) before and after every
+family, with the run's status (``running``, ``complete``, ``interrupted``,
+``failed``; :mod:`response.summary`); the folder of a family that was being
+computed when the run stopped is removed.
+
+Exit status (:data:`EXIT_STATUS`):
+
+- 0: the run finished (families that failed are recorded in the summary);
+- 1: the run failed: an error outside the families' own stages, or an output
+  file could not be written (one line on stderr; summary.json says
+  ``failed`` where it could still be written);
+- 2: invalid options, or an output path that cannot be used (nothing is
+  computed, nothing is written);
+- 130: interrupted by SIGINT (Ctrl-C), 143: terminated by SIGTERM (the
+  summary says ``interrupted`` and holds every family that finished).
 """
 
 from __future__ import annotations
@@ -12,24 +39,32 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
+import signal
 import sys
+import tempfile
+import threading
 import time
-from collections.abc import Sequence
-from dataclasses import replace
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from importlib.metadata import version
 from pathlib import Path
 
 import matplotlib
 from tqdm.auto import tqdm
 
+from fixedpoints import validate
 from fixedpoints.linear import transport
 
 from .catalogue import FamilySpec, default_families
 from .loads import make_load
 from .report import FamilyResult, run_family
+from .reportdir import ReportFolderError, prepare_report_folder
 from .settings import Settings, default_settings, quick_settings
 from .summary import FamilyRow, save_kernel_npz, write_summary
 from .tables import modes_table, summary_table
+from .values import error_line
 
 SUBCOMMANDS = ("report", "family", "modes", "kernel")
 
@@ -50,68 +85,109 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         super().__init__(prog, max_help_position=30, width=100)
 
 
-# ------------------------------------------------------------------ parsing
+# ---------------------------------------------------- validation at the door
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 2, 130, 143
+
+#: Exit statuses of ``dfcn-response`` (see the module notes).
+EXIT_STATUS: dict[int, str] = {
+    EXIT_OK: "the run finished (failed families are recorded in the summary)",
+    EXIT_FAILED: "the run failed, or an output file could not be written",
+    EXIT_USAGE: "invalid options or an unusable output path (nothing computed)",
+    EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); the summary holds what finished",
+    EXIT_SIGTERM: "terminated by SIGTERM; the summary holds what finished",
+}
 
 
-def _positive(name: str, strict: bool = True):
+@dataclass(frozen=True)
+class Range:
+    """The allowed values of a numeric option: ``lo .. hi``, each end open or closed."""
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __contains__(self, v: float) -> bool:
+        lo_ok = self.lo is None or (v > self.lo if self.lo_open else v >= self.lo)
+        hi_ok = self.hi is None or (v < self.hi if self.hi_open else v <= self.hi)
+        return lo_ok and hi_ok
+
+    def __str__(self) -> str:
+        if self.hi is None:
+            return f"{'>' if self.lo_open else '>='} {self.lo:g}"
+        if self.lo is None:
+            return f"{'<' if self.hi_open else '<='} {self.hi:g}"
+        left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
+        return f"in {left}{self.lo:g}, {self.hi:g}{right}"
+
+
+#: The ranges of the numeric options. Beyond them the computation is not sound or
+#: not meaningful: 6-fold a outside [1e-2, 1e2] gives slow modes off the closed form
+#: D(a) by 1e-3 (a = 1e-3) to 8e-3 (a = 1e3), a misclassified pair at 1e4 and an
+#: overflow at 1e300; 4N-fold p = 1000 gives an ill-posed 8-fold j = 1 pair with a
+#: transmitted fraction above 1; tol below 1e-10 is below the slab residuals
+#: (2e-10), above 0.1 no result; N = 8 (32-fold) still takes 15 s for its slow modes
+#: at --quick; larger depth, n_z or w0 only cost time and memory (the kernel refuses
+#: arrays beyond half the available memory).
+RANGES: dict[str, Range] = {
+    "a": Range(1e-2, 1e2),
+    "p": Range(1.0, 100.0, lo_open=True),
+    "N": Range(2, 8),
+    "j": Range(0, None),
+    "tol": Range(1e-10, 0.1),
+    "depth": Range(0.0, 1e4, lo_open=True),
+    "w0": Range(0.0, 100.0),
+    "angle": Range(-90.0, 90.0),
+    "level": Range(-1000, 1000),
+    "nz": Range(2, 1000),
+    "max-doublings": Range(0, 4),
+    "workers": Range(1, 64),
+}
+
+
+def _number(name: str, *, integer: bool = False, unit: str = "") -> Callable[[str], float]:
+    """An argparse ``type=``: the text as a finite number (int or float) in ``RANGES[name]``.
+
+    The error (argparse prefixes ``argument --name:``) says what is allowed and
+    what was given; the type and finiteness checks are those of
+    :mod:`fixedpoints.validate`.
+    """
+    rng = RANGES[name]
+    allowed = f"{'an integer' if integer else 'a number'} {rng}{f' {unit}' if unit else ''}"
+
     def conv(text: str) -> float:
         try:
-            v = float(text)
+            v = int(text) if integer else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v) or (v <= 0 if strict else v < 0):
-            raise argparse.ArgumentTypeError(
-                f"{name} must be a finite number {'>' if strict else '>='} 0, got {text}"
-            )
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}") from None
+        try:
+            v = validate.integer(v, name) if integer else validate.real(v, name)
+        except (TypeError, ValueError):
+            msg = f"must be a finite {allowed[2:]}, got {text}"
+            raise argparse.ArgumentTypeError(msg) from None
+        if v not in rng:
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text}")
         return v
 
     return conv
-
-
-def _tol(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"tol must be a number, got {text!r}") from None
-    if not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"tol must lie in (0, 1), got {text}")
-    return v
-
-
-def _p(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"p must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 1):
-        raise argparse.ArgumentTypeError(f"p must be a finite number > 1, got {text}")
-    return v
 
 
 def _depths(text: str) -> tuple[float, ...]:
+    """Comma-separated depths, each a number in ``RANGES["depth"]``; sorted, duplicates merged."""
+    conv = _number("depth", unit="lambda")
+    parts = [t for t in text.replace(" ", "").split(",") if t]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"must be comma-separated depths, got {text!r}")
     try:
-        vals = tuple(float(t) for t in text.replace(" ", "").split(",") if t)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"depths must be comma-separated numbers, got {text!r}"
-        ) from None
-    if not vals or not all(math.isfinite(v) and v > 0 for v in vals):
-        raise argparse.ArgumentTypeError(f"depths must be positive numbers, got {text!r}")
+        vals = [conv(t) for t in parts]
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"each depth {exc} (in {text!r})") from None
     return tuple(sorted(set(vals)))
 
 
-def _int_range(name: str, lo: int, hi: int | None = None):
-    def conv(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if v < lo or (hi is not None and v > hi):
-            bound = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-            raise argparse.ArgumentTypeError(f"{name} must be an integer {bound}, got {text}")
-        return v
-
-    return conv
+def _help_range(name: str) -> str:
+    return str(RANGES[name])
 
 
 def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None:
@@ -119,11 +195,12 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
     g = p.add_argument_group("numerics")
     g.add_argument(
         "--tol",
-        type=_tol,
+        type=_number("tol"),
         metavar="TOL",
         help=f"relative tolerance on sigma_zz: picks the window of strength levels (tol= of "
         f"the fixed-point constructors), bounds aliasing (sets dx) and periodic images, and "
-        f"sets the convergence flags [dimensionless; default {D.tol:g}, --quick {Q.tol:g}]",
+        f"sets the convergence flags [dimensionless, {_help_range('tol')}; default {D.tol:g}, "
+        f"--quick {Q.tol:g}]",
     )
     g.add_argument(
         "--quick",
@@ -136,38 +213,40 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
         return
     g.add_argument(
         "--depth",
-        type=_positive("depth"),
+        type=_number("depth", unit="lambda"),
         metavar="D",
-        help=f"slab thickness d [lambda; default {D.depth:g}, --quick {Q.depth:g}]",
+        help=f"slab thickness d [lambda, {_help_range('depth')}; default {D.depth:g}, "
+        f"--quick {Q.depth:g}]",
     )
     g.add_argument(
         "--depths",
         type=_depths,
         metavar="Z1,Z2,..",
-        help="depths of the profile and collapse plots, each <= depth [lambda; default "
-        f"{','.join(f'{d:g}' for d in D.depths)}]",
+        help=f"depths of the profile and collapse plots [lambda, each {_help_range('depth')} "
+        f"and <= depth; default {','.join(f'{d:g}' for d in D.depths)}]",
     )
     g.add_argument(
         "--nz",
-        type=_int_range("nz", 2),
+        type=_number("nz", integer=True),
         metavar="N",
         help=f"number of uniformly spaced depths d/N..d of the heat map (geometrically spaced "
-        f"depths from {D.z_min:g} are added for the fits) [default {D.n_z}]",
+        f"depths from {D.z_min:g} are added for the fits) [integer {RANGES['nz']}; "
+        f"default {D.n_z}]",
     )
     g.add_argument(
         "--max-doublings",
-        type=_int_range("max-doublings", 0, 4),
+        type=_number("max-doublings", integer=True),
         metavar="N",
-        help=f"uniform grids: period doublings allowed while the periodic-images estimate "
-        f"exceeds tol (not for elliptic kernels) [default {D.max_doublings}, "
-        f"--quick {Q.max_doublings}]",
+        help=f"--grids uniform only: period doublings allowed while the periodic-images "
+        f"estimate exceeds tol (not for elliptic kernels) [integer {RANGES['max-doublings']}; "
+        f"default {D.max_doublings}, --quick {Q.max_doublings}]",
     )
     g.add_argument(
         "--workers",
-        type=_int_range("workers", 1, 64),
+        type=_number("workers", integer=True),
         metavar="N",
         help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
-        "[default: one per usable CPU, at most 8]",
+        f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8]",
     )
     g.add_argument(
         "--grids",
@@ -189,23 +268,25 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
         "--w0",
         "--footprint",
         dest="w0",
-        type=_positive("w0", strict=False),
+        type=_number("w0", unit="lambda"),
         metavar="W",
         help=f"Gaussian footprint width (standard deviation) of the load; 0 = point load "
-        f"[lambda; default {D.w0:g}]",
+        f"[lambda, {_help_range('w0')}; default {D.w0:g}]",
     )
     ld.add_argument(
         "--angle",
-        type=float,
+        type=_number("angle", unit="degrees"),
         metavar="DEG",
-        help="tilt of a tilted load from the vertical, towards +x; |angle| <= theta_1, the "
-        "needle chains' angle (30 deg 6-fold, 45/N deg 4N-fold) [degrees; default 0]",
+        help="--load tilted only: tilt of the load from the vertical, towards +x; |angle| <= "
+        "theta_1, the needle chains' angle (30 deg 6-fold, 45/N deg 4N-fold) [degrees, "
+        f"{_help_range('angle')}; default 0]",
     )
     ld.add_argument(
         "--level",
-        type=int,
+        type=_number("level", integer=True),
         metavar="M",
-        help="strength level m of a needle or tilted load [integer; default: the level "
+        help="needle or tilted load only: strength level m of the load, within the fixed "
+        f"point's window of levels [integer {_help_range('level')}; default: the level "
         "carrying most stress]",
     )
 
@@ -215,29 +296,30 @@ def _add_family_options(p: argparse.ArgumentParser, *, required: bool) -> None:
     g = p.add_argument_group("family" + ("" if required else " (omit for every default family)"))
     g.add_argument(
         "--a",
-        type=_positive("a"),
+        type=_number("a"),
         metavar="A",
         help="6-fold model with P_down = a (a = 1 isotropic; a < 1 transmits no force) "
-        "[dimensionless; no default]",
+        f"[dimensionless, {_help_range('a')}; no default]",
     )
     g.add_argument(
         "--N",
-        type=_int_range("N", 2),
+        type=_number("N", integer=True),
         metavar="N",
-        help="4N-fold model (N = 2: 8-fold, N = 3: 12-fold) [integer >= 2; no default]",
+        help=f"4N-fold model (N = 2: 8-fold, N = 3: 12-fold) [integer {RANGES['N']}; no default]",
     )
     g.add_argument(
         "--j",
-        type=_int_range("j", 0),
+        type=_number("j", integer=True),
         metavar="J",
         help="anisotropic family j of the 4N-fold model, 1 <= j <= 4N-1 (j < 2N symmetric, "
         "j >= 2N antisymmetric, as in Socolar 2003); 0 = the isotropic point [default 0]",
     )
     g.add_argument(
         "--p",
-        type=_p,
+        type=_number("p"),
         metavar="P",
-        help=f"4N-fold parameter p > 1 (P = p^(-2^m) ...) [dimensionless; default {D.p:g}]",
+        help=f"4N-fold parameter p (P = p^(-2^m) ...) [dimensionless, {_help_range('p')}; "
+        f"default {D.p:g}]",
     )
     sym = g.add_mutually_exclusive_group()
     sym.add_argument(
@@ -262,8 +344,15 @@ def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
         g.add_argument(
             "--out",
             metavar="DIR",
-            help="report folder (created; files in it are overwritten) "
+            help="report folder: new or empty, or an earlier report's with --overwrite "
             "[default ./dfcn-report-YYYYmmdd-HHMMSS]",
+        )
+        g.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="replace the earlier report in --out (everything its summary.json lists is "
+            "removed first); without it such a folder is refused, and a non-empty folder "
+            "that holds no report always is",
         )
     g.add_argument("--no-progress", action="store_true", help="do not show progress bars")
 
@@ -292,8 +381,8 @@ def build_parser() -> argparse.ArgumentParser:
             "--N 3 --j 1]\n"
             "  kernel   write one kernel to .npz                dfcn-response kernel --a 2 "
             "--npz k.npz\n"
-            "exit status: 0 when the run finished (failed families are recorded in the "
-            "summary),\n2 for invalid options."
+            "exit status:\n"
+            + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items())
         ),
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
@@ -308,9 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     g = rep.add_argument_group("families")
     g.add_argument(
         "--p",
-        type=_p,
+        type=_number("p"),
         metavar="P",
-        help=f"p of every 4N-fold family [dimensionless; default {D.p:g}]",
+        help=f"p of every 4N-fold family [dimensionless, {_help_range('p')}; default {D.p:g}]",
     )
     g.add_argument(
         "--only",
@@ -331,7 +420,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_family_options(fam, required=True)
     _add_run_options(fam)
     _add_output(fam)
-    fam.add_argument("--npz", metavar="FILE", help="also write the kernel to this .npz file")
+    fam.add_argument(
+        "--npz",
+        metavar="FILE",
+        help="also write the kernel to this .npz file (as for 'kernel --npz'; checked before "
+        "the computation)",
+    )
 
     mod = sub.add_parser(
         "modes",
@@ -355,7 +449,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(ker)
     _add_output(ker, out=False)
     ker.add_argument(
-        "--npz", metavar="FILE", default="kernel.npz", help="output file [default kernel.npz]"
+        "--npz",
+        metavar="FILE",
+        default="kernel.npz",
+        help="output file, overwritten if it exists ('.npz' is appended if missing; its folder "
+        "must exist) [default kernel.npz]",
     )
     return top
 
@@ -371,6 +469,7 @@ def _version() -> str:
 
 
 def _settings(args, parser) -> Settings:
+    """The settings the options ask for, checked for consistency between options."""
     s = QUICK if getattr(args, "quick", False) else DEFAULTS
     changes = {}
     if getattr(args, "tol", None) is not None:
@@ -385,7 +484,9 @@ def _settings(args, parser) -> Settings:
     if depths is not None:
         bad = [z for z in depths if z > d]
         if bad:
-            parser.error(f"--depths must be <= depth = {d:g}, got {bad[0]:g}")
+            parser.error(
+                f"argument --depths: each depth must be <= --depth = {d:g}, got {bad[0]:g}"
+            )
         changes["depths"] = depths
     elif depth is not None:
         changes["depths"] = tuple(sorted({z for z in s.depths if z <= d} | {d}))
@@ -402,33 +503,62 @@ def _settings(args, parser) -> Settings:
         if v is not None:
             changes[attr] = v
     if getattr(args, "angle", None) is not None:
-        if not math.isfinite(args.angle):
-            parser.error(f"--angle must be finite, got {args.angle}")
         changes["angle"] = math.radians(args.angle)
-    return replace(s, **changes)
+    settings = replace(s, **changes)
+    if getattr(args, "angle", None) is not None and settings.load != "tilted":
+        parser.error(
+            f"argument --angle: applies to --load tilted only, got --angle {args.angle:g} "
+            f"with --load {settings.load}"
+        )
+    if getattr(args, "level", None) is not None and settings.load == "proportional":
+        parser.error(
+            f"argument --level: applies to --load needle or tilted only, got --level "
+            f"{args.level} with --load proportional"
+        )
+    if getattr(args, "max_doublings", None) is not None and settings.grids != "uniform":
+        parser.error(
+            f"argument --max-doublings: applies to --grids uniform only, got "
+            f"--max-doublings {args.max_doublings} with --grids {settings.grids}"
+        )
+    return settings
 
 
 def _one_family(args, parser, settings: Settings) -> FamilySpec | None:
-    if args.a is not None and (args.N is not None or args.j is not None):
-        parser.error("--a selects the 6-fold model; do not combine it with --N or --j")
-    if args.a is None and args.N is None:
-        return None
+    """The family --a or --N/--j/--p ask for (None if neither is given), checked up front."""
     if args.a is not None:
+        others = [f"--{n}" for n in ("N", "j", "p") if getattr(args, n) is not None]
         if args.symmetric is not None:
-            parser.error("--symmetric/--antisymmetric apply to 4N-fold families only")
+            others.append("--symmetric/--antisymmetric")
+        if others:
+            parser.error(
+                f"argument --a: selects the 6-fold model; do not combine it with {others[0]} "
+                "(4N-fold options)"
+            )
         spec = FamilySpec(6, a=args.a)
+    elif args.N is None:
+        given = [f"--{n}" for n in ("j",) if getattr(args, n) is not None]
+        if args.symmetric is not None:
+            given.append("--symmetric/--antisymmetric")
+        if given:
+            parser.error(f"argument {given[0]}: needs --N (the 4N-fold model)")
+        return None
     else:
         j = args.j or 0
         if j > 4 * args.N - 1:
-            parser.error(f"--j must be <= 4N - 1 = {4 * args.N - 1} for N = {args.N}, got {j}")
+            parser.error(
+                f"argument --j: must be an integer in [0, 4N - 1] = [0, {4 * args.N - 1}] for "
+                f"--N {args.N}, got {j}"
+            )
         if j == 0 and args.symmetric is not None:
-            parser.error("--symmetric/--antisymmetric need an anisotropic family (--j >= 1)")
+            parser.error(
+                "argument --symmetric/--antisymmetric: needs an anisotropic family (--j >= 1)"
+            )
         spec = FamilySpec(4 * args.N, j=j or None, p=settings.p, symmetric=args.symmetric)
         spec = replace(spec, key=f"{spec.key}-p{settings.p:g}")
     try:
         spec.build(settings.tol)
-    except (ValueError, TypeError) as exc:
-        parser.error(str(exc))
+    except (ValueError, TypeError, ArithmeticError) as exc:
+        parser.error(error_line(exc) if isinstance(exc, ArithmeticError) else str(exc))
     if getattr(args, "level", None) is not None or settings.load == "tilted":
         _check_load(spec, settings, parser)
     return spec
@@ -439,32 +569,151 @@ def _check_load(spec: FamilySpec, settings: Settings, parser) -> None:
     fp = spec.build(settings.tol)
     if not fp.admissible:
         return
+    T = transport(fp)
     try:
-        make_load(
-            transport(fp), settings.load, w0=settings.w0, level=settings.level, angle=settings.angle
-        )
+        make_load(T, settings.load, w0=settings.w0, level=settings.level, angle=settings.angle)
     except ValueError as exc:
-        hint = " (--angle is given in degrees)" if settings.load == "tilted" else ""
-        parser.error(f"{exc}{hint}")
+        if settings.load == "tilted" and "angle" in str(exc):
+            theta1 = math.degrees(fp.star.theta[0])
+            parser.error(
+                f"argument --angle: must satisfy |angle| <= theta_1 = {theta1:.6g} degrees "
+                f"(the needle chains' direction of {spec.key}), got "
+                f"{math.degrees(settings.angle):g}"
+            )
+        name = "--level" if "level" in str(exc) else "--load"
+        parser.error(f"argument {name}: {spec.key}: {exc}")
+
+
+def _only(args, parser, specs: Sequence[FamilySpec]) -> list[FamilySpec]:
+    """The families --only names (all of ``specs`` without it)."""
+    if args.only is None:
+        return list(specs)
+    keys = [k for k in args.only.replace(" ", "").split(",") if k]
+    known = {s.key for s in specs}
+    if not keys:
+        parser.error(f"argument --only: must name at least one family, got {args.only!r}")
+    unknown = [k for k in keys if k not in known]
+    if unknown:
+        known_list = ", ".join(sorted(known))
+        parser.error(f"argument --only: unknown family {unknown[0]!r} (known: {known_list})")
+    return [s for s in specs if s.key in keys]
 
 
 def _out_dir(args, parser, stem: str) -> Path:
+    """The report folder, checked and cleared up front (see :mod:`response.reportdir`)."""
     out = (
         Path(args.out)
         if getattr(args, "out", None)
         else Path(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}")
     )
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
+        return prepare_report_folder(out, overwrite=args.overwrite)
+    except ReportFolderError as exc:
+        parser.error(f"argument --out: {exc}")
+
+
+def _npz_path(path: str, parser) -> Path:
+    """The ``.npz`` file ``path`` names (numpy adds the suffix), checked to be writable now.
+
+    The folder must exist; a file is created and removed in it, and an
+    existing target must be a file that can be opened for writing, so that a
+    bad path fails before the computation, not after it.
+    """
+    target = Path(path).expanduser()
+    if target.is_dir():
+        parser.error(f"argument --npz: cannot write {path!r}: it is a folder")
+    if target.suffix != ".npz":
+        target = target.with_name(target.name + ".npz")
+    parent = target.parent
+    try:
+        if not parent.is_dir():
+            raise NotADirectoryError(f"folder {str(parent)!r} does not exist")
+        if target.is_dir():
+            raise IsADirectoryError(f"{str(target)!r} is a folder")
+        if target.exists():
+            with target.open("ab"):
+                pass
+        else:
+            with tempfile.TemporaryFile(dir=parent):
+                pass
     except OSError as exc:
-        parser.error(f"cannot write to --out {str(out)!r}: {exc.strerror or exc}")
-    return out
+        parser.error(f"argument --npz: cannot write {path!r}: {exc.strerror or exc}")
+    return target
 
 
 # ------------------------------------------------------------------ running
+
+
+class _Terminated(BaseException):
+    """Raised in the main thread by SIGTERM, so that the run stops like on Ctrl-C."""
+
+
+@contextmanager
+def _sigterm_stops_the_run() -> Iterator[None]:
+    """SIGTERM raises :class:`_Terminated` while the command runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise _Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait while the final summary is written (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
+
+
+@dataclass
+class _Run:
+    """A run of families: what finished, the run's status and the exit status it gives."""
+
+    specs: Sequence[FamilySpec]
+    settings: Settings
+    out: Path | None
+    command: str
+    rows: list[FamilyRow]
+    results: list[FamilyResult]
+    status: str = "running"
+    reason: str | None = None
+    code: int = EXIT_OK
+    elapsed: float = 0.0
+
+    @property
+    def finished_rows(self) -> list[FamilyRow]:
+        return [r for r in self.rows if r.finished]
+
+    def save(self) -> dict[str, Path] | None:
+        """Write summary.json and summary.csv (atomically) when there is a report folder."""
+        if self.out is None:
+            return None
+        return write_summary(
+            self.out,
+            self.rows,
+            self.settings,
+            self.elapsed,
+            self.command,
+            status=self.status,
+            reason=self.reason,
+        )
+
+    def stop(self, status: str, reason: str, code: int) -> None:
+        self.status, self.reason, self.code = status, reason, code
 
 
 def _run(
@@ -473,15 +722,38 @@ def _run(
     *,
     out: Path | None,
     progress: bool,
+    command: str = "",
     figures: bool = True,
     compute_kernel: bool = True,
-) -> list[FamilyResult]:
-    results = []
-    bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
-    for spec in bar:
-        bar.set_postfix_str(spec.key)
-        results.append(
-            run_family(
+) -> _Run:
+    """Run ``specs`` one by one, the summary rewritten before and after each (see module notes).
+
+    Never raises for an interrupt or a failure: the returned run says what
+    finished, its status and its exit status. A family being computed when
+    the run stops gets the row status ``interrupted`` or ``failed`` and its
+    folder is removed; the families after it are ``not-run``.
+    """
+    pending = "not started (the run is in progress)"
+    run = _Run(
+        specs,
+        settings,
+        out,
+        command,
+        rows=[FamilyRow.unfinished(s, "not-run", pending) for s in specs],
+        results=[],
+    )
+    t0 = time.perf_counter()
+    current = None
+    try:
+        run.save()
+        bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
+        for i, spec in enumerate(bar):
+            bar.set_postfix_str(spec.key)
+            current = i
+            run.rows[i] = FamilyRow.unfinished(spec, "running", "being computed")
+            run.elapsed = time.perf_counter() - t0
+            run.save()
+            res = run_family(
                 spec,
                 settings,
                 out_dir=out,
@@ -489,52 +761,95 @@ def _run(
                 compute_kernel=compute_kernel,
                 progress=progress,
             )
-        )
-    bar.close()
-    return results
+            run.results.append(res)
+            run.rows[i] = res.row
+            current = None
+            run.elapsed = time.perf_counter() - t0
+            run.save()
+        bar.close()
+        run.status = "complete"
+    except KeyboardInterrupt:
+        run.stop("interrupted", "interrupted by SIGINT", EXIT_SIGINT)
+    except _Terminated:
+        run.stop("interrupted", "terminated by SIGTERM", EXIT_SIGTERM)
+    except Exception as exc:  # noqa: BLE001 - recorded in the summary, one line on stderr
+        run.stop("failed", error_line(exc), EXIT_FAILED)
+    with _signals_held():
+        run.elapsed = time.perf_counter() - t0
+        if current is not None:
+            spec = specs[current]
+            run.reason = f"{run.reason} while computing {spec.key}"
+            status = "failed" if run.status == "failed" else "interrupted"
+            run.rows[current] = FamilyRow.unfinished(spec, status, run.reason)
+            if out is not None:
+                shutil.rmtree(out / spec.key, ignore_errors=True)
+        for i, row in enumerate(run.rows):
+            if row.status == "not-run":
+                run.rows[i] = FamilyRow.unfinished(
+                    specs[i], "not-run", f"not started: the run was {run.status}"
+                )
+        if run.status != "complete" or out is not None:
+            _save_final(run)
+    return run
+
+
+def _save_final(run: _Run) -> None:
+    """Write the final summary; a write error makes the run ``failed`` (exit status 1)."""
+    try:
+        run.save()
+    except OSError as exc:
+        where = f" to {str(run.out)!r}" if run.out is not None else ""
+        run.stop("failed", f"cannot write the summary{where}: {exc.strerror or exc}", EXIT_FAILED)
 
 
 def _command_line(argv: Sequence[str]) -> str:
     return " ".join(["dfcn-response", *argv])
 
 
+def _report_stop(run: _Run) -> None:
+    """One line on stderr for a run that did not complete."""
+    n = len(run.finished_rows)
+    where = ""
+    if run.out is not None and (run.out / "summary.json").is_file():
+        where = f"; summary ({run.status}) in {run.out / 'summary.json'}"
+    print(
+        f"dfcn-response: {run.status}: {run.reason}; {n} of {_families(len(run.rows))} "
+        f"finished{where}",
+        file=sys.stderr,
+    )
+
+
 def _cmd_report(args, parser, argv) -> int:
     settings = _settings(args, parser)
-    specs = default_families(settings.p)
-    if args.only:
-        keys = [k for k in args.only.replace(" ", "").split(",") if k]
-        known = {s.key for s in specs}
-        unknown = [k for k in keys if k not in known]
-        if unknown:
-            known_list = ", ".join(sorted(known))
-            parser.error(f"--only: unknown family {unknown[0]!r} (known: {known_list})")
-        specs = [s for s in specs if s.key in keys]
+    specs = _only(args, parser, default_families(settings.p))
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
             _check_load(spec, settings, parser)
     out = _out_dir(args, parser, "dfcn-report")
-    t0 = time.perf_counter()
-    results = _run(specs, settings, out=out, progress=not args.no_progress)
-    elapsed = time.perf_counter() - t0
-    rows = [r.row for r in results]
-    paths = write_summary(out, rows, settings, elapsed, _command_line(argv))
-    _print_footer(rows, settings, elapsed, out, paths)
-    return 0
+    run = _run(specs, settings, out=out, progress=not args.no_progress, command=_command_line(argv))
+    return _finish(run)
 
 
-def _print_footer(
-    rows: Sequence[FamilyRow], settings: Settings, elapsed: float, out: Path, paths: dict
-) -> None:
+def _finish(run: _Run) -> int:
+    """Print the table and footer of a report run (and why it stopped); its exit status."""
+    rows = [r for r in run.rows if r.status != "not-run"]
+    if run.status != "complete":
+        if rows:
+            print(summary_table(rows))
+        _report_stop(run)
+        return run.code
+    s = run.settings
     print(summary_table(rows))
     print(
-        f"settings: p = {settings.p:g}, depth = {settings.depth:g} lambda, tol = {settings.tol:g} "
-        f"on sigma_zz, load = {settings.load} (w0 = {settings.w0:g} lambda), dx = "
-        f"{settings.dx():.3g} lambda" + (" [--quick]" if settings.quick else "")
+        f"settings: p = {s.p:g}, depth = {s.depth:g} lambda, tol = {s.tol:g} "
+        f"on sigma_zz, load = {s.load} (w0 = {s.w0:g} lambda), dx = "
+        f"{s.dx():.3g} lambda" + (" [--quick]" if s.quick else "")
     )
     n_ok = sum(r.status == "ok" for r in rows)
-    print(f"{_families(len(rows))} ({n_ok} ok) in {elapsed:.1f} s")
-    print(f"summary: {paths['json']}  {paths['csv']}")
-    print(f"report written to {out.resolve()}")
+    print(f"{_families(len(rows))} ({n_ok} ok) in {run.elapsed:.1f} s")
+    print(f"summary: {run.out / 'summary.json'}  {run.out / 'summary.csv'}")
+    print(f"report written to {run.out.resolve()}")
+    return run.code
 
 
 def _families(n: int) -> str:
@@ -546,34 +861,36 @@ def _cmd_family(args, parser, argv) -> int:
     spec = _one_family(args, parser, settings)
     if spec is None:
         parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
+    npz = _npz_path(args.npz, parser) if args.npz else None
     out = _out_dir(args, parser, f"dfcn-{spec.key}")
-    if args.npz:
-        _check_writable(args.npz, parser)
-    t0 = time.perf_counter()
-    (res,) = _run([spec], settings, out=out, progress=not args.no_progress)
-    elapsed = time.perf_counter() - t0
-    paths = write_summary(out, [res.row], settings, elapsed, _command_line(argv))
-    if args.npz:
-        if res.kernel is not None:
-            print(f"kernel written to {save_kernel_npz(res.kernel, args.npz)}")
-        else:
+    progress = not args.no_progress
+    run = _run([spec], settings, out=out, progress=progress, command=_command_line(argv))
+    if run.status == "complete" and npz is not None:
+        (res,) = run.results
+        if res.kernel is None:
             print(f"no kernel to write: {res.row.reason}")
-    _print_footer([res.row], settings, elapsed, out, paths)
-    return 0
+        elif _write_npz(res, npz, run):
+            print(f"kernel written to {npz}")
+        else:
+            _save_final(run)
+    return _finish(run)
 
 
-def _check_writable(path: str, parser) -> None:
-    parent = Path(path).expanduser().resolve().parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        parser.error(f"cannot write --npz {path!r}: folder {str(parent)!r} is not writable")
+def _write_npz(res: FamilyResult, path: Path, run: _Run) -> bool:
+    """Write the kernel; on an OSError, mark ``run`` failed (exit status 1) and return False."""
+    try:
+        save_kernel_npz(res.kernel, path)
+    except OSError as exc:
+        run.stop("failed", f"cannot write --npz {str(path)!r}: {exc.strerror or exc}", EXIT_FAILED)
+        return False
+    return True
 
 
 def _cmd_modes(args, parser, argv) -> int:
     settings = _settings(args, parser)
     spec = _one_family(args, parser, settings)
     specs = [spec] if spec is not None else default_families(settings.p)
-    t0 = time.perf_counter()
-    results = _run(
+    run = _run(
         specs,
         settings,
         out=None,
@@ -581,14 +898,19 @@ def _cmd_modes(args, parser, argv) -> int:
         figures=False,
         compute_kernel=False,
     )
-    print(modes_table([r.row for r in results]))
+    rows = [r for r in run.rows if r.finished]
+    if rows:
+        print(modes_table(rows))
+    if run.status != "complete":
+        _report_stop(run)
+        return run.code
     print(
         f"slow modes: lambda(k) = -i c k - D k^2 (hyperbolic) or -i c k - b|k| (elliptic); "
         f"converged = same c (abs) and D/b (rel) to {settings.slow_rtol:g} on windows extended "
         f"by {settings.extend} weak levels; p = {settings.p:g}, tol = {settings.tol:g}"
     )
-    print(f"{_families(len(results))} in {time.perf_counter() - t0:.1f} s")
-    return 0
+    print(f"{_families(len(rows))} in {run.elapsed:.1f} s")
+    return run.code
 
 
 def _cmd_kernel(args, parser, argv) -> int:
@@ -596,26 +918,30 @@ def _cmd_kernel(args, parser, argv) -> int:
     spec = _one_family(args, parser, settings)
     if spec is None:
         parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
-    _check_writable(args.npz, parser)
-    t0 = time.perf_counter()
-    (res,) = _run([spec], settings, out=None, progress=not args.no_progress, figures=False)
-    elapsed = time.perf_counter() - t0
+    npz = _npz_path(args.npz, parser)
+    run = _run([spec], settings, out=None, progress=not args.no_progress, figures=False)
+    if run.status != "complete":
+        _report_stop(run)
+        return run.code
+    (res,) = run.results
     print(summary_table([res.row]))
     if res.kernel is None:
         print(f"no kernel to write: {res.row.reason}")
-    else:
+    elif _write_npz(res, npz, run):
         K = res.kernel
-        path = save_kernel_npz(K, args.npz)
         print(
-            f"kernel written to {path}: sigma_zz shape {K.sigma_zz.shape} (nz, nx), "
+            f"kernel written to {npz}: sigma_zz shape {K.sigma_zz.shape} (nz, nx), "
             f"depth {K.depth:g}, period {K.period:g}, transmitted {K.transmitted:.6g}"
         )
-    print(f"took {elapsed:.1f} s")
-    return 0
+    else:
+        _report_stop(run)
+        return run.code
+    print(f"took {run.elapsed:.1f} s")
+    return run.code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``dfcn-response``; returns the exit status."""
+    """Entry point of ``dfcn-response``; returns the exit status (:data:`EXIT_STATUS`)."""
     matplotlib.use("Agg")
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help", "--version"):
@@ -630,14 +956,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         "kernel": _cmd_kernel,
     }[args.command]
     try:
-        return handler(args, sub, argv)
+        with _sigterm_stops_the_run():
+            return handler(args, sub, argv)
     except BrokenPipeError:  # output piped into e.g. head: stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
-        return 0
-    except KeyboardInterrupt:
-        print("dfcn-response: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_OK
+    except KeyboardInterrupt:  # outside a run (checks, printing): nothing was written
+        print("dfcn-response: interrupted by SIGINT", file=sys.stderr)
+        return EXIT_SIGINT
+    except _Terminated:
+        print("dfcn-response: terminated by SIGTERM", file=sys.stderr)
+        return EXIT_SIGTERM
 
 
 if __name__ == "__main__":  # pragma: no cover

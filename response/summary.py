@@ -7,12 +7,33 @@ parts are the dataclasses below and those of :mod:`response.peaks`
 the JSON object (:func:`response.values.clean`): fields in declaration order,
 numpy values as Python ones, NaN/inf as null, and the optional keys (those
 declared with :func:`response.values.optional`) only once they are set.
+
+summary.json (schema ``dfcn-response-summary/2``) holds, at the top level:
+
+- ``schema``; ``status``, one of :data:`RUN_STATUSES`: ``"running"`` while
+  the report runs (the file is rewritten, atomically, before and after every
+  family, so that even a killed run leaves a valid summary of what finished),
+  then ``"complete"``, ``"interrupted"`` (SIGINT or SIGTERM) or ``"failed"``
+  (an error outside a family's own stages, e.g. writing the output);
+  ``reason`` (null for ``running`` and ``complete``); ``finished``, the number
+  of families that finished, of ``planned``;
+- ``created``, ``command``, ``elapsed_s``, ``settings``, ``tolerance``;
+- ``families``: one row per planned family, in order. A finished family's
+  row has a status of :data:`STATUSES`; the others have one of
+  :data:`UNFINISHED_STATUSES` with a reason: ``"running"`` (being computed
+  when the file was written: its folder may be half-written), ``"interrupted"``
+  or ``"failed"`` (being computed when the run stopped: its folder is
+  removed), ``"not-run"`` (not started).
+
+Schema ``/1`` (before the run status) had no ``status``, ``reason``,
+``finished`` and ``planned`` and listed only finished families.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -35,9 +56,13 @@ from .values import clean, optional
 
 __all__ = [
     "SCHEMA",
+    "SCHEMA_PREFIX",
+    "TMP_SUFFIX",
     "REQUIRED_ROW_FIELDS",
     "REQUIRED_MODE_FIELDS",
     "STATUSES",
+    "UNFINISHED_STATUSES",
+    "RUN_STATUSES",
     "FIGURES",
     "Params",
     "NeutralWindow",
@@ -58,7 +83,10 @@ __all__ = [
     "save_kernel_npz",
 ]
 
-SCHEMA = "dfcn-response-summary/1"
+SCHEMA = "dfcn-response-summary/2"
+
+#: The prefix every version of the schema shares (how a report folder is recognised).
+SCHEMA_PREFIX = "dfcn-response-summary/"
 
 #: Fields every family row of summary.json carries (values may be null where not computed).
 REQUIRED_ROW_FIELDS = (
@@ -88,8 +116,14 @@ REQUIRED_ROW_FIELDS = (
 #: Fields of every slow-mode entry.
 REQUIRED_MODE_FIELDS = ("c", "D", "b", "kind", "side", "power", "converged")
 
-#: Row status values.
+#: Row status values of a family that finished.
 STATUSES = ("ok", "skipped", "no-transmission", "error")
+
+#: Row status values of a family that did not finish (always with a reason).
+UNFINISHED_STATUSES = ("running", "interrupted", "failed", "not-run")
+
+#: Top-level status values of summary.json: the run's state when the file was written.
+RUN_STATUSES = ("running", "complete", "interrupted", "failed")
 
 #: The figures of a family (``files`` of an ``ok`` row).
 FIGURES = ("heatmap", "profiles", "collapse", "peaks")
@@ -419,6 +453,20 @@ class FamilyRow:
         """The row of ``spec`` before anything is computed."""
         return cls(spec.key, spec.key, f"{spec.model}-fold", None, "ok", None, Params.of(spec))
 
+    @classmethod
+    def unfinished(cls, spec: FamilySpec, status: str, reason: str) -> FamilyRow:
+        """The row of a family that did not finish (``status`` of :data:`UNFINISHED_STATUSES`)."""
+        if status not in UNFINISHED_STATUSES:
+            raise ValueError(f"status must be one of {UNFINISHED_STATUSES}, got {status!r}")
+        row = cls.empty(spec)
+        row.status, row.reason = status, reason
+        return row
+
+    @property
+    def finished(self) -> bool:
+        """Whether the family's computation finished (its status is one of :data:`STATUSES`)."""
+        return self.status in STATUSES
+
     def to_dict(self) -> dict[str, Any]:
         """The summary.json object of the row."""
         return clean(self)
@@ -428,12 +476,24 @@ class FamilyRow:
 
 
 def summary_dict(
-    rows: Sequence[FamilyRow], settings: Settings, elapsed: float, command: str = ""
+    rows: Sequence[FamilyRow],
+    settings: Settings,
+    elapsed: float,
+    command: str = "",
+    *,
+    status: str = "complete",
+    reason: str | None = None,
 ) -> dict[str, Any]:
-    """The summary.json object."""
+    """The summary.json object (``status``: the run's, one of :data:`RUN_STATUSES`)."""
+    if status not in RUN_STATUSES:
+        raise ValueError(f"status must be one of {RUN_STATUSES}, got {status!r}")
     return clean(
         {
             "schema": SCHEMA,
+            "status": status,
+            "reason": reason,
+            "finished": sum(r.finished for r in rows),
+            "planned": len(rows),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "command": command,
             "elapsed_s": elapsed,
@@ -583,38 +643,87 @@ def write_summary(
     settings: Settings,
     elapsed: float,
     command: str = "",
+    *,
+    status: str = "complete",
+    reason: str | None = None,
 ) -> dict[str, Path]:
-    """Write ``summary.json`` and ``summary.csv`` into ``out_dir``; return their paths."""
+    """Write ``summary.json`` and ``summary.csv`` into ``out_dir``; return their paths.
+
+    Each file is written to a temporary file in ``out_dir`` first and moved
+    into place with :func:`os.replace`, so a reader (or a run killed while
+    writing) sees either the previous version or the new one, never half of
+    one. ``status`` and ``reason``: the run's (see the module notes).
+
+    Raises
+    ------
+    OSError
+        If a file cannot be written (the previous version stays in place).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    obj = summary_dict(rows, settings, elapsed, command)
+    obj = summary_dict(rows, settings, elapsed, command, status=status, reason=reason)
     js = out / "summary.json"
-    js.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
+    _replace_atomically(js, lambda fh: fh.write(json.dumps(obj, indent=1, allow_nan=False) + "\n"))
     head, data = csv_rows(obj["families"])
     cs = out / "summary.csv"
-    with cs.open("w", newline="") as fh:
+
+    def write_csv(fh) -> None:
         w = csv.DictWriter(fh, fieldnames=head, extrasaction="ignore")
         w.writeheader()
         w.writerows(data)
+
+    _replace_atomically(cs, write_csv)
     return {"json": js, "csv": cs}
+
+
+#: Suffix of the temporary files :func:`write_summary` moves into place.
+TMP_SUFFIX = ".tmp"
+
+
+def _replace_atomically(path: Path, write) -> None:
+    """Write ``path`` through ``path + TMP_SUFFIX`` and :func:`os.replace`."""
+    tmp = path.with_name(path.name + TMP_SUFFIX)
+    try:
+        with tmp.open("w", newline="") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def validate_summary(obj: dict[str, Any]) -> list[str]:
     """Problems with a summary.json object (empty when it holds every required field)."""
     problems = []
-    for k in ("schema", "settings", "tolerance", "elapsed_s", "families"):
+    top = ("schema", "status", "reason", "finished", "planned", "settings", "tolerance")
+    for k in (*top, "elapsed_s", "families"):
         if k not in obj:
             problems.append(f"missing top-level field {k!r}")
     if obj.get("schema") != SCHEMA:
         problems.append(f"schema is {obj.get('schema')!r}, expected {SCHEMA!r}")
-    for r in obj.get("families", []):
+    run = obj.get("status")
+    if run not in RUN_STATUSES:
+        problems.append(f"run status {run!r} not in {RUN_STATUSES}")
+    if run in ("interrupted", "failed") and not obj.get("reason"):
+        problems.append(f"run status {run} without a reason")
+    rows = obj.get("families", [])
+    n_finished = sum(r.get("status") in STATUSES for r in rows)
+    if obj.get("finished") != n_finished or obj.get("planned") != len(rows):
+        problems.append(
+            f"finished/planned = {obj.get('finished')}/{obj.get('planned')}, but the rows say "
+            f"{n_finished}/{len(rows)}"
+        )
+    if run == "complete" and n_finished != len(rows):
+        problems.append("run status complete, but not every family finished")
+    for r in rows:
         key = r.get("key", "?")
         for f in REQUIRED_ROW_FIELDS:
             if f not in r:
                 problems.append(f"{key}: missing field {f!r}")
-        if r.get("status") not in STATUSES:
-            problems.append(f"{key}: status {r.get('status')!r} not in {STATUSES}")
-        if r.get("status") in ("skipped", "error", "no-transmission") and not r.get("reason"):
+        if r.get("status") not in (*STATUSES, *UNFINISHED_STATUSES):
+            problems.append(
+                f"{key}: status {r.get('status')!r} not in {STATUSES + UNFINISHED_STATUSES}"
+            )
+        if r.get("status") not in ("ok", None) and not r.get("reason"):
             problems.append(f"{key}: status {r.get('status')} without a reason")
         if r.get("status") == "ok":
             for f in ("neutral", "slow_modes", "transmitted", "exponents", "truncation", "kernel"):

@@ -151,7 +151,17 @@ def test_python_m_response_help():
         env=ENV,
     )
     assert proc.returncode == 0
-    for text in ("--out", "--depth", "[lambda; default 100", "--tol", "default 0.0001", "--w0"):
+    for text in (
+        "--out",
+        "--overwrite",
+        "--depth",
+        "[lambda, in (0, 10000]; default 100",
+        "--tol",
+        "default 0.0001",
+        "--w0",
+        "exit status:",
+        "130",
+    ):
         assert text in proc.stdout
 
 
