@@ -357,6 +357,11 @@ def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
     g.add_argument("--no-progress", action="store_true", help="do not show progress bars")
 
 
+_EXIT_EPILOG = "exit status:\n" + "\n".join(
+    f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommands report, family, modes, kernel)."""
     D = DEFAULTS
@@ -380,9 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
             "  modes    print only the slow-mode table          dfcn-response modes [--a 2 | "
             "--N 3 --j 1]\n"
             "  kernel   write one kernel to .npz                dfcn-response kernel --a 2 "
-            "--npz k.npz\n"
-            "exit status:\n"
-            + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items())
+            "--npz k.npz\n" + _EXIT_EPILOG
         ),
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
@@ -391,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser(
         "report",
         formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
         help="the default report (all families)",
         description="Run every default family and write the report folder.",
     )
@@ -413,6 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
     fam = sub.add_parser(
         "family",
         formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
         help="one family with chosen parameters",
         description="Run one family (figures, summary.json, summary.csv; optionally the kernel "
         "as .npz). Give --a for the 6-fold model or --N [--j] for a 4N-fold one.",
@@ -430,6 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     mod = sub.add_parser(
         "modes",
         formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
         help="print only the slow-mode table",
         description="Print every slow mode (c, D or b, kind, controlling side, convergence) of "
         "one family or of every default family; no kernel is computed.",
@@ -441,6 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
     ker = sub.add_parser(
         "kernel",
         formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
         help="write one kernel to .npz",
         description="Compute one family's kernel and write x, z, k, sigma_zz, sigma_xz, "
         "sigma_xx (shape (nz, nx)), transmitted and metadata (JSON) to .npz.",

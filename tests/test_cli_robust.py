@@ -17,11 +17,20 @@ import pytest
 
 from response import cli
 from response.catalogue import FamilySpec
+from response.report import run_family
 from response.reportdir import ReportFolderError, prepare_report_folder, report_entries
-from response.summary import SCHEMA, _replace_atomically, validate_summary
+from response.settings import quick_settings
+from response.summary import (
+    SCHEMA,
+    FamilyRow,
+    _replace_atomically,
+    summary_dict,
+    validate_summary,
+)
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 QUICK = ["--quick", "--no-progress"]
+QUICK_SETTINGS = quick_settings()
 
 
 def _fail_if_run(*args, **kwargs):
@@ -352,7 +361,7 @@ def test_a_complete_report_says_so(three_families, tmp_path, monkeypatch, capsys
 
 def _fake_run_family(spec, settings, **kwargs):
     """A family that 'finishes' at once: a skipped row (no computation)."""
-    res = cli.FamilyResult(spec=spec, row=cli.FamilyRow.empty(spec))
+    res = cli.FamilyResult(spec=spec, row=FamilyRow.empty(spec))
     res.row.status, res.row.reason = "skipped", "test double"
     return res
 
@@ -489,3 +498,23 @@ def test_subprocess_sigint_leaves_a_summary(tmp_path):
     statuses = [r["status"] for r in summary["families"]]
     assert statuses == ["ok", "interrupted", "not-run"], statuses
     assert not (out / "8f-iso").exists()
+
+
+def test_validate_summary_catches_inconsistent_run_status(tmp_path):
+    spec = FamilySpec(6, a=2.0)
+    rows = [FamilyRow.unfinished(spec, "not-run", "not started")]
+    obj = summary_dict(rows, QUICK_SETTINGS, 0.0, status="interrupted", reason="SIGINT")
+    assert validate_summary(obj) == []
+    assert any("complete" in p for p in validate_summary({**obj, "status": "complete"}))
+    assert any("without a reason" in p for p in validate_summary({**obj, "reason": None}))
+    assert any("finished/planned" in p for p in validate_summary({**obj, "finished": 1}))
+    with pytest.raises(ValueError, match="status must be one of"):
+        summary_dict(rows, QUICK_SETTINGS, 0.0, status="done")
+    with pytest.raises(ValueError, match="status must be one of"):
+        FamilyRow.unfinished(spec, "ok", "")
+
+
+def test_run_family_records_an_overflowing_closed_form():
+    # sixfold(1e300): the closed form D(a) overflows; recorded in the row, not raised.
+    res = run_family(FamilySpec(6, a=1e300), QUICK_SETTINGS, compute_kernel=False)
+    assert res.row.status == "error" and "OverflowError" in res.row.stage_errors["benchmark"]
