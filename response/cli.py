@@ -47,7 +47,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from importlib.metadata import version
 from pathlib import Path
 
@@ -700,23 +700,35 @@ class _Run:
     reason: str | None = None
     code: int = EXIT_OK
     elapsed: float = 0.0
+    row_dicts: list[dict] = field(default_factory=list)  # rows as JSON, each converted once
+
+    def __post_init__(self) -> None:
+        self.row_dicts = [r.to_dict() for r in self.rows]
+
+    def set_row(self, i: int, row: FamilyRow) -> None:
+        self.rows[i], self.row_dicts[i] = row, row.to_dict()
 
     @property
     def finished_rows(self) -> list[FamilyRow]:
         return [r for r in self.rows if r.finished]
 
-    def save(self) -> dict[str, Path] | None:
-        """Write summary.json and summary.csv (atomically) when there is a report folder."""
+    def save(self, *, final: bool = False) -> dict[str, Path] | None:
+        """Write summary.json and summary.csv (atomically) when there is a report folder.
+
+        The summaries written while the run goes on are one-line JSON (fast);
+        the final one is indented.
+        """
         if self.out is None:
             return None
         return write_summary(
             self.out,
-            self.rows,
+            self.row_dicts,
             self.settings,
             self.elapsed,
             self.command,
             status=self.status,
             reason=self.reason,
+            indent=1 if final else None,
         )
 
     def stop(self, status: str, reason: str, code: int) -> None:
@@ -751,13 +763,13 @@ def _run(
     )
     t0 = time.perf_counter()
     current = None
+    bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
     try:
         run.save()
-        bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
         for i, spec in enumerate(bar):
             bar.set_postfix_str(spec.key)
             current = i
-            run.rows[i] = FamilyRow.unfinished(spec, "running", "being computed")
+            run.set_row(i, FamilyRow.unfinished(spec, "running", "being computed"))
             run.elapsed = time.perf_counter() - t0
             run.save()
             res = run_family(
@@ -769,11 +781,10 @@ def _run(
                 progress=progress,
             )
             run.results.append(res)
-            run.rows[i] = res.row
+            run.set_row(i, res.row)
             current = None
             run.elapsed = time.perf_counter() - t0
             run.save()
-        bar.close()
         run.status = "complete"
     except KeyboardInterrupt:
         run.stop("interrupted", "interrupted by SIGINT", EXIT_SIGINT)
@@ -782,28 +793,27 @@ def _run(
     except Exception as exc:  # noqa: BLE001 - recorded in the summary, one line on stderr
         run.stop("failed", error_line(exc), EXIT_FAILED)
     with _signals_held():
+        bar.close()
         run.elapsed = time.perf_counter() - t0
         if current is not None:
             spec = specs[current]
             run.reason = f"{run.reason} while computing {spec.key}"
             status = "failed" if run.status == "failed" else "interrupted"
-            run.rows[current] = FamilyRow.unfinished(spec, status, run.reason)
+            run.set_row(current, FamilyRow.unfinished(spec, status, run.reason))
             if out is not None:
                 shutil.rmtree(out / spec.key, ignore_errors=True)
         for i, row in enumerate(run.rows):
             if row.status == "not-run":
-                run.rows[i] = FamilyRow.unfinished(
-                    specs[i], "not-run", f"not started: the run was {run.status}"
-                )
-        if run.status != "complete" or out is not None:
-            _save_final(run)
+                reason = f"not started: the run was {run.status}"
+                run.set_row(i, FamilyRow.unfinished(specs[i], "not-run", reason))
+        _save_final(run)
     return run
 
 
 def _save_final(run: _Run) -> None:
     """Write the final summary; a write error makes the run ``failed`` (exit status 1)."""
     try:
-        run.save()
+        run.save(final=True)
     except OSError as exc:
         where = f" to {str(run.out)!r}" if run.out is not None else ""
         run.stop("failed", f"cannot write the summary{where}: {exc.strerror or exc}", EXIT_FAILED)

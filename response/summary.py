@@ -476,7 +476,7 @@ class FamilyRow:
 
 
 def summary_dict(
-    rows: Sequence[FamilyRow],
+    rows: Sequence[FamilyRow | dict[str, Any]],
     settings: Settings,
     elapsed: float,
     command: str = "",
@@ -484,16 +484,22 @@ def summary_dict(
     status: str = "complete",
     reason: str | None = None,
 ) -> dict[str, Any]:
-    """The summary.json object (``status``: the run's, one of :data:`RUN_STATUSES`)."""
+    """The summary.json object (``status``: the run's, one of :data:`RUN_STATUSES`).
+
+    ``rows`` are :class:`FamilyRow` objects or their :meth:`FamilyRow.to_dict`
+    objects (a run that rewrites the summary after every family converts each
+    row once).
+    """
     if status not in RUN_STATUSES:
         raise ValueError(f"status must be one of {RUN_STATUSES}, got {status!r}")
-    return clean(
+    families = [r if isinstance(r, dict) else r.to_dict() for r in rows]
+    obj = clean(
         {
             "schema": SCHEMA,
             "status": status,
             "reason": reason,
-            "finished": sum(r.finished for r in rows),
-            "planned": len(rows),
+            "finished": sum(r["status"] in STATUSES for r in families),
+            "planned": len(families),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "command": command,
             "elapsed_s": elapsed,
@@ -506,9 +512,10 @@ def summary_dict(
                 ),
                 "slow_modes_rtol": settings.slow_rtol,
             },
-            "families": [r.to_dict() for r in rows],
         }
     )
+    obj["families"] = families
+    return obj
 
 
 def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, Any]]]:
@@ -639,20 +646,23 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
 
 def write_summary(
     out_dir: str | Path,
-    rows: Sequence[FamilyRow],
+    rows: Sequence[FamilyRow | dict[str, Any]],
     settings: Settings,
     elapsed: float,
     command: str = "",
     *,
     status: str = "complete",
     reason: str | None = None,
+    indent: int | None = 1,
 ) -> dict[str, Path]:
     """Write ``summary.json`` and ``summary.csv`` into ``out_dir``; return their paths.
 
     Each file is written to a temporary file in ``out_dir`` first and moved
     into place with :func:`os.replace`, so a reader (or a run killed while
     writing) sees either the previous version or the new one, never half of
-    one. ``status`` and ``reason``: the run's (see the module notes).
+    one. ``rows``, ``status`` and ``reason``: as for :func:`summary_dict`.
+    ``indent=None`` writes the JSON on one line, about ten times faster (the
+    intermediate summaries of a run; the final one is indented).
 
     Raises
     ------
@@ -663,7 +673,8 @@ def write_summary(
     out.mkdir(parents=True, exist_ok=True)
     obj = summary_dict(rows, settings, elapsed, command, status=status, reason=reason)
     js = out / "summary.json"
-    _replace_atomically(js, lambda fh: fh.write(json.dumps(obj, indent=1, allow_nan=False) + "\n"))
+    text = json.dumps(obj, indent=indent, allow_nan=False) + "\n"
+    _replace_atomically(js, lambda fh: fh.write(text))
     head, data = csv_rows(obj["families"])
     cs = out / "summary.csv"
 
