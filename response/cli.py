@@ -25,9 +25,11 @@ computed when the run stopped is removed.
 Exit status (:data:`EXIT_STATUS`):
 
 - 0: the run finished (families that failed are recorded in the summary);
-- 1: the run failed: an error outside the families' own stages, or an output
-  file could not be written (one line on stderr; summary.json says
-  ``failed`` where it could still be written);
+- 1: the run failed: an error outside the families' own stages, or
+  summary.json, summary.csv or the ``--npz`` file could not be written (one
+  line on stderr; summary.json says ``failed`` where it could still be
+  written). A figure that cannot be written is a failure of its family's
+  ``figures`` stage, recorded in its row like any other;
 - 2: invalid options, or an output path that cannot be used (nothing is
   computed, nothing is written);
 - 130: interrupted by SIGINT (Ctrl-C), 143: terminated by SIGTERM (the
