@@ -676,8 +676,9 @@ def _sigterm_stops_the_run() -> Iterator[None]:
 
 @contextmanager
 def _signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM wait while the final summary is written (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
+    """SIGINT and SIGTERM wait while the final summary is written (main thread, POSIX)."""
+    posix = hasattr(signal, "pthread_sigmask")
+    if not posix or threading.current_thread() is not threading.main_thread():
         yield
         return
     sigs = {signal.SIGINT, signal.SIGTERM}
