@@ -131,7 +131,8 @@ class Range:
 #: transmitted fraction above 1; tol below 1e-10 is below the slab residuals
 #: (2e-10), above 0.1 no result; N = 8 (32-fold) still takes 15 s for its slow modes
 #: at --quick; larger depth, n_z or w0 only cost time and memory (the kernel refuses
-#: arrays beyond half the available memory).
+#: arrays beyond half the available memory). --level's bound only keeps the number
+#: sane: it is then checked against the family's own window of levels.
 RANGES: dict[str, Range] = {
     "a": Range(1e-2, 1e2),
     "p": Range(1.0, 100.0, lo_open=True),
