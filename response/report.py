@@ -253,6 +253,7 @@ def _kernel(
         window="given",
         grid=grid,
         rtol=settings.tol,
+        check_window=False,  # the report's own window_check stage measures it
         progress=progress,
         workers=settings.workers,
     )
