@@ -77,10 +77,20 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
 from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import choice, instance, integer, positive, real, real_array, tolerance
 
 from .loads import make_load
 
-__all__ = ["MAX_SLOW_LEVELS", "SlowMode", "SlowModeWarning", "SlowModes", "slow_modes", "spectrum"]
+__all__ = [
+    "K_VALID_RTOL",
+    "MAX_SLOW_LEVELS",
+    "SlowMode",
+    "SlowModeWarning",
+    "SlowModes",
+    "slow_modes",
+    "spectrum",
+    "validity_range",
+]
 
 _EPS = np.finfo(float).eps
 
@@ -96,6 +106,9 @@ _START_TOL = 1e-4
 
 #: Most levels of a reference window of ``slow_modes(window="converge")``.
 MAX_SLOW_LEVELS = 64
+
+#: Relative agreement of a branch with its small-``k`` expansion that defines ``SlowMode.k_valid``.
+K_VALID_RTOL = 0.1
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -141,7 +154,12 @@ class SlowMode(ShortRepr):
         Ladder points both resolved and asymptotic.
     resolved : bool
         ``n_fit >= 4``; otherwise the fit used the best 4 points and its
-        values are not to be trusted.
+        values are not to be trusted. Where perturbation theory applies
+        (``D_pt`` finite), an unresolved mode takes ``kind``, ``power = 2``,
+        ``c`` and ``D`` from it instead (with a :class:`SlowModeWarning`): for
+        the 6-fold ``a >= 3e4`` the slow ``Re lambda = -D k^2`` stays below the
+        rounding floor ``10 e0`` of ``M(0)`` wherever the branch is asymptotic
+        (``D ~ 2.3 / a^2``, ``e0 ~ eps a``), so no ladder resolves it.
     windows : tuple of (int, int)
         ``(m_lo, m_hi)`` of every window used, the fixed point's own first.
     c_windows, D_windows, b_windows : tuple of float
@@ -151,6 +169,12 @@ class SlowMode(ShortRepr):
     converged : bool
         All windows agree on the kind, on ``c`` (absolute ``rtol``) and on
         ``D`` or ``b`` (relative ``rtol``), and every fit is resolved.
+    k_valid : float
+        Range of validity of the expansion: the largest ``k`` up to which the
+        tracked branch matches ``-i c k - D k^2`` (``-i c k - b |k|`` when
+        ``power < 3/2``) to :data:`K_VALID_RTOL` (:func:`validity_range`);
+        ``k[0]`` (the ladder's largest ``k``) when it holds on the whole ladder,
+        0 when it fails already at the smallest ``k``.
     """
 
     subnetwork: int
@@ -174,6 +198,7 @@ class SlowMode(ShortRepr):
     b_windows: tuple[float, ...]
     kind_windows: tuple[str, ...]
     converged: bool
+    k_valid: float
 
 
 @dataclass(frozen=True, repr=False)
@@ -265,8 +290,9 @@ def spectrum(fixed_point: FixedPoint, k: float | Sequence[float] | np.ndarray) -
     ndarray, complex
         Shape ``(n,)`` for a scalar ``k``, ``(len(k), n)`` otherwise.
     """
+    instance(fixed_point, "fixed_point", FixedPoint)
+    ks = real_array(k, "k", ndim=None).ravel()
     T = transport(fixed_point)
-    ks = np.atleast_1d(np.asarray(k, dtype=float))
     out = np.empty((ks.size, T.size), dtype=complex)
     for i, kk in enumerate(ks):
         lam = np.concatenate([np.linalg.eigvals(_block(T, kk, s)) for s in T.subnetworks])
@@ -429,6 +455,82 @@ def _kind(side: str, fit: _Fit) -> str:
     if not ok:
         return "ill-posed"
     return "elliptic" if fit.power < 1.5 else "hyperbolic"
+
+
+def validity_range(
+    k: np.ndarray,
+    lam: np.ndarray,
+    c: float,
+    rate: float,
+    power: float,
+    *,
+    floor: float = 0.0,
+    rtol: float = K_VALID_RTOL,
+) -> float:
+    """Largest ``k`` up to which a slow branch follows its small-``k`` expansion.
+
+    The expansion is ``q(k) = -i c k - D k^2`` (``power >= 3/2``, ``rate = D``)
+    or ``q(k) = -i c k - b k`` (``rate = b``). A ladder point agrees when::
+
+        |Re lambda - Re q| <= rtol |Re lambda| + 10 e0   and
+        |Im lambda - Im q| <= rtol |lambda|    + 10 e0,
+
+    ``e0 = floor`` being the size the zero eigenvalues have in floating point
+    (the fits absorb it as a constant). Going up from the smallest ``k``, the
+    result is where the ratio of error to allowance first reaches one,
+    interpolated linearly in ``log k`` between the bracketing ladder points.
+
+    Parameters
+    ----------
+    k : ndarray
+        The ladder (any order, positive).
+    lam : ndarray, complex
+        The branch ``lambda(k)`` on the ladder.
+    c, rate, power : float
+        The fitted coefficients (:class:`SlowMode` ``c``, ``D`` or ``b``, ``power``).
+    floor : float, keyword-only
+        Zero-eigenvalue floor ``e0 >= 0``.
+    rtol : float, keyword-only
+        Relative agreement in ``(0, 1)`` (default :data:`K_VALID_RTOL`).
+
+    Returns
+    -------
+    float
+        ``max(k)`` when every point agrees, 0 when the smallest does not, or
+        NaN when ``c`` or ``rate`` is not finite (no expansion to compare with).
+
+    Raises
+    ------
+    ValueError
+        For ``rtol`` outside ``(0, 1)``, a negative ``floor``, or ``k`` and ``lam``
+        of different lengths.
+    """
+    rtol = tolerance(rtol, "rtol")
+    if not real(floor, "floor") >= 0:
+        raise ValueError(f"floor must be >= 0, got {floor}")
+    if np.shape(k) != np.shape(lam):
+        raise ValueError(
+            f"k and lam must have the same shape, got {np.shape(k)} and {np.shape(lam)}"
+        )
+    if not (np.isfinite(c) and np.isfinite(rate)):
+        return float("nan")
+    order = np.argsort(k)
+    k, lam = np.asarray(k, dtype=float)[order], np.asarray(lam)[order]
+    q = -1j * c * k - rate * k ** (1 if power < 1.5 else 2)
+    slack = 10.0 * floor + _EPS * np.abs(lam)
+    ratio = np.maximum(
+        np.abs(lam.real - q.real) / (rtol * np.abs(lam.real) + slack),
+        np.abs(lam.imag - q.imag) / (rtol * np.abs(lam) + slack),
+    )
+    bad = np.flatnonzero(ratio > 1.0)
+    if not bad.size:
+        return float(k[-1])
+    i = int(bad[0])
+    if i == 0:
+        return 0.0
+    lo, hi = np.log(ratio[i - 1]) if ratio[i - 1] > 0 else -np.inf, np.log(ratio[i])
+    t = 0.0 if np.isinf(lo) else lo / (lo - hi)
+    return float(np.exp(np.log(k[i - 1]) + t * (np.log(k[i]) - np.log(k[i - 1]))))
 
 
 @dataclass(frozen=True)
@@ -612,19 +714,54 @@ def slow_modes(
     >>> S.classification, [round(m.c, 6) for m in S.top]
     ('hyperbolic', [-0.57735, 0.57735])
     """
-    if window not in ("converge", "given"):
-        raise ValueError(f"window must be 'converge' or 'given', got {window!r}")
-    if not (0 < k_min < k_max) or n_k < _MIN_POINTS:
+    instance(fixed_point, "fixed_point", FixedPoint)
+    if not fixed_point.admissible:
         raise ValueError(
-            f"need 0 < k_min < k_max and n_k >= {_MIN_POINTS}, got {k_min}, {k_max}, {n_k}"
+            f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
         )
-    ks = np.geomspace(k_max, k_min, int(n_k))
+    choice(window, "window", ("converge", "given"))
+    k_max, k_min = positive(k_max, "k_max"), positive(k_min, "k_min")
+    if not k_min < k_max:
+        raise ValueError(f"need k_min < k_max, got k_min = {k_min:g}, k_max = {k_max:g}")
+    n_k = integer(n_k, "n_k", lo=_MIN_POINTS)
+    rtol, rank_rtol = tolerance(rtol, "rtol"), tolerance(rank_rtol, "rank_rtol")
+    max_levels = integer(max_levels, "max_levels", lo=2)
+    if np.ndim(extend) == 0:
+        extend = integer(extend, "extend", lo=1)
+    else:
+        extend = [integer(e, "extend", lo=1) for e in extend]
+    ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
-            return _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
-        return _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+            S = _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
+        else:
+            S = _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+    _warn_unresolved(S)
+    return S
+
+
+def _warn_unresolved(S: SlowModes) -> None:
+    """A :class:`SlowModeWarning` naming the modes no ladder point resolved."""
+    bad = [m for m in S.modes if not m.resolved]
+    if not bad:
+        return
+    pt = all(np.isfinite(m.D_pt) for m in bad)
+    warnings.warn(
+        f"{S.fixed_point.label}: {len(bad)} slow mode(s) (c = "
+        f"{', '.join(f'{m.c:.4g}' for m in bad)}) not resolved on the ladder k = "
+        f"{bad[0].k[-1]:.3g}..{bad[0].k[0]:.3g}: |Re lambda| stays below 10 times the "
+        f"rounding floor of M(0) (e0 = {max(S.zero_floor):.3g}) wherever the branch is "
+        "asymptotic; "
+        + (
+            "kind, c and D are taken from perturbation theory (D_pt)"
+            if pt
+            else "their kind and D or b are not reliable"
+        ),
+        SlowModeWarning,
+        stacklevel=3,
+    )
 
 
 def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
@@ -695,6 +832,9 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
             pairs = _match_branches(own.branches[s].lam, win.branches[t].lam)
             per_window.append((t, pairs))
         for j, fit in enumerate(own.fits[s]):
+            if fit.n_fit < _MIN_POINTS and np.isfinite(D_pt[j]):
+                # No point resolved: the fit is rounding noise, perturbation theory is not.
+                fit = _Fit(2.0, float(c_pt[j]), float(D_pt[j]), np.nan, fit.n_fit)
             fits, kinds = [fit], [_kind(own.sides[s][j], fit)]
             for win, (t, pairs) in zip(wins[1:], per_window, strict=True):
                 if j in pairs:
@@ -734,6 +874,14 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
                     b_windows=tuple(f.b for f in fits),
                     kind_windows=tuple(kinds),
                     converged=bool(converged),
+                    k_valid=validity_range(
+                        ks,
+                        own.branches[s].lam[:, j],
+                        fit.c,
+                        fit.rate,
+                        fit.power,
+                        floor=own.floors[s],
+                    ),
                 )
             )
     modes.sort(key=lambda m: (m.subnetwork, m.side != "top", m.c))
