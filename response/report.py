@@ -136,10 +136,7 @@ def run_family(
             extend_checks=settings.extend if fp.star.level_shift else 0,
         )
         if spec.model == 6:
-            try:
-                row.benchmark = Benchmark.sixfold(spec.a)
-            except ArithmeticError as exc:  # the closed form overflows for huge a
-                row.stage_errors["benchmark"] = error_line(exc)
+            row.benchmark = Benchmark.sixfold(spec.a)
         if not fp.admissible:
             row.status = "skipped"
             row.reason = "; ".join(fp.issues)

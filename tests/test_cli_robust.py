@@ -514,7 +514,8 @@ def test_validate_summary_catches_inconsistent_run_status(tmp_path):
         FamilyRow.unfinished(spec, "ok", "")
 
 
-def test_run_family_records_an_overflowing_closed_form():
-    # sixfold(1e300): the closed form D(a) overflows; recorded in the row, not raised.
+def test_run_family_records_a_refused_fixed_point():
+    # sixfold(1e300) overflowed once; the fixed point now refuses it, and the row records why.
     res = run_family(FamilySpec(6, a=1e300), QUICK_SETTINGS, compute_kernel=False)
-    assert res.row.status == "error" and "OverflowError" in res.row.stage_errors["benchmark"]
+    assert res.row.status == "error"
+    assert res.row.reason.startswith("fixed point:") and "1e+300" in res.row.reason
