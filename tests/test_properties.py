@@ -44,11 +44,16 @@ def _check_kernel(K, symmetric: bool) -> None:
     np.testing.assert_allclose(K.sigma_zz.sum(axis=1) * dx, 1.0, rtol=0, atol=1e-10)
     if symmetric:
         peak = np.abs(K.sigma_zz).max()
-        # A band's profile is periodic with its own period: its edge value (bounded by the
-        # periodic-images estimate) has no mirror partner on the common grid.
-        allowed = 2 * K.errors.periodic_images * peak + 1e-12 * peak
-        assert np.abs(K.sigma_zz[:, 1:] - _mirror(K.sigma_zz)).max() <= allowed
-        assert np.abs(K.sigma_xz[:, 1:] + _mirror(K.sigma_xz)).max() <= allowed
+        # A band's profile is periodic with its own period, so a depth's profile is mirror
+        # symmetric to rounding inside the smallest period of its bands; beyond it, the edge
+        # of a short band has no partner on the common grid (measured: 8e-5 of the peak at
+        # tol = 1e-3; inside it 3e-16 for the 6-fold, 5e-11 for the non-normal 8-fold ladder).
+        for i, bands in enumerate(K.settings.bands):
+            inside = np.abs(K.x[1:]) < min(period for period, _ in bands) / 2
+            for sign, name in ((1, "sigma_zz"), (-1, "sigma_xz")):
+                row = getattr(K, name)[i]
+                gap = np.abs(row[1:] - sign * _mirror(row))[inside]
+                assert gap.max() <= 1e-9 * peak, (name, K.z[i])
         # No horizontal force is injected, so none is transmitted.
         assert np.abs(K.sigma_xz.sum(axis=1) * dx).max() <= 1e-10 * peak * K.period
 
