@@ -72,13 +72,17 @@ class FamilySpec:
 
 
 def default_families(p: float = 10.0) -> list[FamilySpec]:
-    """The default report: 6-fold a = 1, 1.5, 2, 3; every 8-fold family; 12-fold j = 1.
+    """The default report: 6-fold a = 1, 1.5, 2, 3; every 8-fold and 12-fold family.
 
     8-fold: isotropic, symmetric ``j = 1, 2, 3`` and antisymmetric ``j = 4 .. 7``
-    (``j = 2, 4, 6`` are inadmissible at any ``p`` and are listed as skipped).
+    (``j = 2, 4, 6`` are inadmissible at any ``p``). 12-fold: symmetric
+    ``j = 1 .. 5`` and antisymmetric ``j = 6 .. 11``; ``j = 3, 9``
+    (``zeta_j = 0``) and ``j = 6`` (``|zeta_j| = 2`` with ``q0 = x0 = 1``) are
+    inadmissible. Inadmissible members are listed as skipped, with
+    ``fp.issues`` as the reason.
     """
     specs = [FamilySpec(6, a=a) for a in (1.0, 1.5, 2.0, 3.0)]
     specs.append(FamilySpec(8, p=p))
     specs += [FamilySpec(8, j=j, p=p) for j in range(1, 8)]
-    specs.append(FamilySpec(12, j=1, p=p))
+    specs += [FamilySpec(12, j=j, p=p) for j in range(1, 12)]
     return specs
