@@ -245,6 +245,40 @@ class Transport(ShortRepr):
         M = self.matrices(k)[0]
         return M.real.copy() if float(k) == 0 else M
 
+    @cached_property
+    def _sparse_J_aa(self) -> sp.csr_matrix:
+        return sp.csr_matrix(self._parts["J_aa"])
+
+    def sparse_matrix(self, k: float, pos: np.ndarray | None = None) -> sp.csc_matrix:
+        """``M(k)[pos][:, pos] = C^-1 (J - i k S)`` as a sparse matrix (models without
+        horizontal chains, where no Schur complement fills it in).
+
+        Parameters
+        ----------
+        k : float
+            Wavenumber (finite).
+        pos : ndarray of int, optional
+            Positions into ``active`` (a sub-network's ``Block.pos``); default all.
+
+        Raises
+        ------
+        ValueError
+            If the model has horizontal chains (the 6-fold star: use :meth:`matrix`).
+        """
+        if self.horizontal.size:
+            raise ValueError(
+                "sparse_matrix needs a model without horizontal chains (the Schur complement "
+                "of the 6-fold horizontal chains is dense); use matrix()"
+            )
+        k = float(self._wavenumbers(k)[0]) if np.ndim(k) == 0 else None
+        if k is None:
+            raise ValueError("k must be a scalar wavenumber")
+        p = self._parts
+        pos = np.arange(self.size) if pos is None else np.asarray(pos)
+        J = self._sparse_J_aa[pos][:, pos].astype(complex)
+        M = J - sp.diags(1j * k * p["sin_a"][pos])
+        return (sp.diags(1.0 / p["cos_a"][pos]) @ M).tocsc()
+
     def weights(self, k, X: np.ndarray | None = None) -> np.ndarray:
         """Effective stress weights ``w_eff(k)`` for (zz, xz, xx), shape (nk, 3, n_active).
 

@@ -71,6 +71,7 @@ from typing import Literal
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse.linalg import LinearOperator, eigs, splu
 from threadpoolctl import threadpool_limits
 
 from fixedpoints.fixedpoint import FixedPoint
@@ -80,7 +81,15 @@ from fixedpoints.reprs import ShortRepr
 
 from .loads import make_load
 
-__all__ = ["MAX_SLOW_LEVELS", "SlowMode", "SlowModeWarning", "SlowModes", "slow_modes", "spectrum"]
+__all__ = [
+    "MAX_SLOW_LEVELS",
+    "SPARSE_MIN_SIZE",
+    "SlowMode",
+    "SlowModeWarning",
+    "SlowModes",
+    "slow_modes",
+    "spectrum",
+]
 
 _EPS = np.finfo(float).eps
 
@@ -96,6 +105,17 @@ _START_TOL = 1e-4
 
 #: Most levels of a reference window of ``slow_modes(window="converge")``.
 MAX_SLOW_LEVELS = 64
+
+#: ``solver="auto"`` uses the sparse shift-invert path on sub-networks of at least this
+#: order (below it a dense decomposition is as fast; ``benchmarks/directions.py``).
+SPARSE_MIN_SIZE = 300
+
+#: Eigenvalues beyond the slow ones that the sparse path computes at each ``k``: the
+#: nearest fast ones give ``fast_min`` and room for the branch assignment.
+_SPARSE_EXTRA = 6
+
+#: Largest relative residual ``||M v - lambda v|| / ||M||_1`` accepted from the sparse solver.
+_SPARSE_RESIDUAL = 1e-9
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -198,6 +218,9 @@ class SlowModes(ShortRepr):
         Windows used for the convergence check, own first.
     injected_force : float
         ``t_z = sum_down f cos^2 theta g`` of the load.
+    solvers : tuple of str
+        Per sub-network of the reference window, ``"dense"`` or ``"sparse"``:
+        how the eigenvalues on the ladder were computed.
     """
 
     fixed_point: FixedPoint
@@ -207,6 +230,7 @@ class SlowModes(ShortRepr):
     zero_floor: tuple[float, ...]
     windows: tuple[tuple[int, int], ...]
     injected_force: float
+    solvers: tuple[str, ...]
 
     def __len__(self) -> int:
         return len(self.modes)
@@ -320,11 +344,51 @@ class _Branches:
     fast_min: np.ndarray  # (n_k,) smallest fast modulus (inf if none)
     n_fast_decaying: int
     decompositions: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
-    # per k: every eigenvalue, the unit eigenvectors, positions of the slow branches
+    # per k: the eigenvalues computed (all: dense, those nearest 0: sparse), their unit
+    # eigenvectors, positions of the slow branches among them
+    solver: str
 
 
-def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
+def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
+    """The ``nev`` eigenpairs of ``M(k)`` on ``sub`` nearest 0 (shift-invert Arnoldi).
+
+    ``scipy.sparse.linalg.eigs`` with ``sigma = 0`` iterates with ``M(k)^-1``
+    (one sparse LU of ``M(k)``, nonsingular for ``k != 0``), whose largest
+    eigenvalues ``1/lambda`` are the slow ones. Its Ritz vectors are refined
+    by two steps of subspace inverse iteration with the same LU followed by
+    a Rayleigh-Ritz projection on ``M(k)`` itself (ARPACK's tolerance is
+    relative to ``1/lambda``, which leaves residuals of ``1e-9 ||M||`` at
+    ``k = 1e-6``; after the refinement they are about ``1e-11``). Each pair
+    is checked by its residual ``||M v - lambda v|| <= 1e-9 ||M||_1``.
+    """
+    M = T.sparse_matrix(k, sub)
+    lu = splu(M)
+    op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
+    v0 = np.ones(sub.size, dtype=complex)
+    _, V = eigs(M, k=nev, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    for _ in range(2):
+        Q = np.linalg.qr(lu.solve(V))[0]
+        w, Y = np.linalg.eig(Q.conj().T @ (M @ Q))
+        V = Q @ Y
+    V = V / np.linalg.norm(V, axis=0)
+    norm = float(abs(M).sum(axis=0).max())
+    res = np.linalg.norm(M @ V - V * w, axis=0)
+    if not np.all(res <= _SPARSE_RESIDUAL * norm):
+        raise ValueError(
+            f"sparse eigen-solve at k = {k:.3g}: residual {np.max(res) / norm:.2e} "
+            f"relative to ||M||_1 (limit {_SPARSE_RESIDUAL:g}); use solver='dense'"
+        )
+    return w, V
+
+
+def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) -> _Branches:
     """Eigen-decompose on the ladder and follow the ``n0`` slow branches from the smallest ``k``.
+
+    ``solver="dense"`` decomposes ``M(k)`` fully at every ``k``;
+    ``solver="sparse"`` computes only the ``n0 + 6`` eigenpairs nearest 0
+    (:func:`_eig_nearest_zero`), plus, once, every eigenvalue of the real
+    ``M(0)`` to count the decaying fast modes (the fast spectrum moves by
+    ``O(k_min)`` between ``k = 0`` and ``k_min``).
 
     At the smallest ``k`` the slow branches are the ``n0`` eigenvalues of
     smallest modulus; at each larger ``k`` every branch is matched (Hungarian
@@ -343,9 +407,14 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
     fast_min = np.full(nk, np.inf)
     n_fast_decaying = 0
     decompositions: list = [None] * nk
+    sparse = solver == "sparse"
+    nev = min(n0 + _SPARSE_EXTRA, n - 2)
     for i in range(nk - 1, -1, -1):
-        w, V = np.linalg.eig(_block(T, ks[i], sub))
-        V = V / np.linalg.norm(V, axis=0)
+        if sparse:
+            w, V = _eig_nearest_zero(T, float(ks[i]), sub, nev)
+        else:
+            w, V = np.linalg.eig(_block(T, ks[i], sub))
+            V = V / np.linalg.norm(V, axis=0)
         if i == nk - 1:
             order = np.argsort(np.abs(w))
             slow, fast = order[:n0], order[n0:]
@@ -354,7 +423,12 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
                     f"at k = {ks[i]:.3g} the {n0} slow eigenvalues are not separated from the "
                     "fast ones; lower k_min"
                 )
-            n_fast_decaying = int(np.sum(w[fast].real < 0))
+            if sparse:
+                w_all = np.linalg.eigvals(T.matrix(0.0)[np.ix_(sub, sub)])
+                fast_all = np.argsort(np.abs(w_all))[n0:]
+                n_fast_decaying = int(np.sum(w_all[fast_all].real < 0))
+            else:
+                n_fast_decaying = int(np.sum(w[fast].real < 0))
         else:
             r = ks[i] / ks[i + 1]
             pred = r * lam[i + 1]
@@ -362,12 +436,12 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
             _, V_prev, slow_prev = decompositions[i + 1]
             overlap = np.abs(V_prev[:, slow_prev].conj().T @ V)
             _, slow = linear_sum_assignment(dist + 1.0 - overlap)
-            fast = np.setdiff1d(np.arange(n), slow)
+            fast = np.setdiff1d(np.arange(w.size), slow)
         lam[i] = w[slow]
         decompositions[i] = (w, V, slow)
         if fast.size:
             fast_min[i] = np.min(np.abs(w[fast]))
-    return _Branches(lam, fast_min, n_fast_decaying, tuple(decompositions))
+    return _Branches(lam, fast_min, n_fast_decaying, tuple(decompositions), solver)
 
 
 def _coefficient(k: np.ndarray, y: np.ndarray, lead: int, step: int) -> float:
@@ -443,7 +517,17 @@ class _Window:
     sides: tuple[tuple[str, ...], ...]
 
 
-def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float) -> _Window:
+def _solver(T: Transport, sub: np.ndarray, solver: str) -> str:
+    """``"dense"`` or ``"sparse"`` for one sub-network (``"auto"``: sparse from
+    :data:`SPARSE_MIN_SIZE` on, where the model has no horizontal chains)."""
+    if solver == "auto":
+        return "sparse" if not T.horizontal.size and sub.size >= SPARSE_MIN_SIZE else "dense"
+    if solver == "sparse" and T.horizontal.size:
+        raise ValueError("solver='sparse' needs a model without horizontal chains (4N-fold)")
+    return solver
+
+
+def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
     T = transport(fp)
     M0 = T.matrix(0.0)
     neutral = neutral_manifold(fp, rtol=rank_rtol).per_subnetwork
@@ -453,7 +537,7 @@ def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float) -> _Window:
         geo, alg = nb.kernel_dims[0], nb.zero_modes
         w0 = np.sort(np.abs(np.linalg.eigvals(A0)))
         e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * np.linalg.norm(A0, 2))
-        br = _track(T, sub, ks, alg)
+        br = _track(T, sub, ks, alg, _solver(T, sub, solver))
         fs = tuple(_fit(ks, br.lam[:, j], br.fast_min, e0) for j in range(alg))
         n_down = int(np.sum(T.cos[T.active][sub] > 0))
         n_top = min(max(n_down - br.n_fast_decaying, 0), alg)
@@ -528,6 +612,10 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
         ok = np.flatnonzero(np.min(sep, axis=(1, 2), initial=np.inf) >= 1e3 * e0)
         i = int(ok[-1]) if ok.size else 0
         w, V, slow = br.decompositions[i]
+        if br.solver == "sparse":  # the half-space problem needs every decaying mode
+            w, V = np.linalg.eig(_block(T, ks[i], sub))
+            V = V / np.linalg.norm(V, axis=0)
+            slow = linear_sum_assignment(np.abs(br.lam[i][:, None] - w[None, :]))[1]
         fast = np.setdiff1d(np.arange(sub.size), slow)
         top = np.concatenate([slow[np.asarray(side) == "top"], fast[w[fast].real < 0]])
         d = is_down[sub]
@@ -555,6 +643,7 @@ def slow_modes(
     rtol: float = 1e-3,
     rank_rtol: float = DEFAULT_RTOL,
     max_levels: int = MAX_SLOW_LEVELS,
+    solver: Literal["auto", "dense", "sparse"] = "auto",
 ) -> SlowModes:
     """Every slow mode of a fixed point: ``c``, ``D`` or ``b``, kind, side and load amplitude.
 
@@ -591,6 +680,17 @@ def slow_modes(
         counts the zero modes from the growth of ``dim ker M(0)^r``.
     max_levels : int, keyword-only
         Most levels of a reference window when ``window="converge"``.
+    solver : {"auto", "dense", "sparse"}, keyword-only
+        How the eigenvalues on the ``k`` ladder are computed: ``"dense"``, a
+        full decomposition of ``M(k)`` per sub-network and ``k``;
+        ``"sparse"``, shift-invert Arnoldi (``scipy.sparse.linalg.eigs``,
+        ``sigma = 0``) on the sparse ``M(k)`` for the ``n0 + 6`` eigenvalues
+        nearest 0 (4N-fold models only), with one dense decomposition per
+        sub-network left for the fast-mode count and the load amplitudes;
+        ``"auto"`` (default), sparse on sub-networks of order
+        :data:`SPARSE_MIN_SIZE` or more. The two agree to the accuracy of the
+        eigenvalues (``tests/test_spectrum.py``). The zero-mode count comes
+        from the ranks of powers of ``M(0)`` either way.
 
     Returns
     -------
@@ -614,6 +714,8 @@ def slow_modes(
     """
     if window not in ("converge", "given"):
         raise ValueError(f"window must be 'converge' or 'given', got {window!r}")
+    if solver not in ("auto", "dense", "sparse"):
+        raise ValueError(f"solver must be 'auto', 'dense' or 'sparse', got {solver!r}")
     if not (0 < k_min < k_max) or n_k < _MIN_POINTS:
         raise ValueError(
             f"need 0 < k_min < k_max and n_k >= {_MIN_POINTS}, got {k_min}, {k_max}, {n_k}"
@@ -623,11 +725,11 @@ def slow_modes(
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
-            return _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
-        return _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+            return _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver)
+        return _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver)
 
 
-def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
+def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver) -> SlowModes:
     """``slow_modes(window="given")``: the own window against each extension."""
     fps = [fixed_point]
     if fixed_point.star.level_shift:
@@ -636,16 +738,21 @@ def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
             if int(e) < 1:
                 raise ValueError(f"window extensions must be >= 1 level, got {e}")
             fps.append(fixed_point.with_window(lo - int(e), hi))
-    return _modes([_analyse(fp, ks, rank_rtol) for fp in fps], ks, load, rtol)
+    return _modes([_analyse(fp, ks, rank_rtol, solver) for fp in fps], ks, load, rtol)
 
 
-def _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels) -> SlowModes:
+def _converged_window(
+    fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver
+) -> SlowModes:
     """``slow_modes(window="converge")``: extend the weak end until the modes agree."""
     step = int(extend) if np.ndim(extend) == 0 else -1
     if step < 1:
         raise ValueError(f"window='converge' needs one extension step extend >= 1, got {extend}")
     base = fixed_point.windowed(_START_TOL)
-    wins = [_analyse(base, ks, rank_rtol), _analyse(_extended(base, step), ks, rank_rtol)]
+    wins = [
+        _analyse(base, ks, rank_rtol, solver),
+        _analyse(_extended(base, step), ks, rank_rtol, solver),
+    ]
     while True:
         S = _modes(wins, ks, load, rtol)
         if S.converged:
@@ -660,7 +767,7 @@ def _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels
                 stacklevel=3,
             )
             return S
-        wins = [wins[1], _analyse(nxt, ks, rank_rtol)]
+        wins = [wins[1], _analyse(nxt, ks, rank_rtol, solver)]
 
 
 def _extended(fp: FixedPoint, step: int) -> FixedPoint:
@@ -745,4 +852,5 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
         zero_floor=own.floors,
         windows=windows,
         injected_force=float(ld.injected_force[1]),
+        solvers=tuple(b.solver for b in own.branches),
     )
