@@ -40,12 +40,11 @@ from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio, stress_ratio_member  # noqa: E402
 from response import analyse_peaks, kernel, slow_modes  # noqa: E402
 
-RATIOS = (0.3, 0.5, 0.7)
-PS = (3.0, 10.0, 30.0)
 KERNEL_DEPTH = 100.0
 KERNEL_Z = tuple(np.geomspace(5.0, KERNEL_DEPTH, 10).round(3).tolist())
-#: Step in weak levels of the window law of a non-converged mode.
-LAW_STEP = 5
+#: Step in weak levels of the window law of a non-converged mode, and most steps.
+LAW_STEP = 10
+LAW_STEPS = 3
 
 
 def cases(Ns: list[int], ratios, ps, families) -> list[dict]:
@@ -110,7 +109,7 @@ def window_law(fp: fx.FixedPoint, max_levels: int, ks: dict) -> dict:
     """``c``, ``D``, ``b`` of every top mode on the ``tol = 1e-4`` window, extended."""
     fp = fp.windowed(1e-4)
     n = fp.n_levels
-    extend = list(range(LAW_STEP, max_levels - n + 1, LAW_STEP))
+    extend = list(range(LAW_STEP, max_levels - n + 1, LAW_STEP))[:LAW_STEPS]
     if not extend:
         return {}
     S = slow_modes(fp, window="given", extend=extend, **ks)
@@ -238,6 +237,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="docs/directions", help="output folder [docs/directions]")
     ap.add_argument("--N", default="", help="comma-separated N (default 2..10)")
     ap.add_argument("--families", default="iso,j1,j2,j3", help="families [iso,j1,j2,j3]")
+    ap.add_argument("--ratios", default="0.3,0.5,0.7", help="stress ratios K [0.3,0.5,0.7]")
+    ap.add_argument("--ps", default="3,10,30", help="p of iso and j3 [3,10,30]")
     ap.add_argument("--kernel-max-N", type=int, default=6, help="kernels for N <= this [6]")
     ap.add_argument("--law-levels", type=int, default=64, help="most levels of a window law [64]")
     ap.add_argument("--report-only", action="store_true", help="only redraw table and figures")
@@ -250,7 +251,9 @@ def main(argv=None) -> int:
         kmax, law = 0, 0
     else:
         Ns = [int(n) for n in args.N.split(",")] if args.N else list(range(2, 11))
-        todo = cases(Ns, RATIOS, PS, args.families.split(","))
+        ratios = [float(v) for v in args.ratios.split(",")]
+        ps = [float(v) for v in args.ps.split(",")]
+        todo = cases(Ns, ratios, ps, args.families.split(","))
         kmax, law = args.kernel_max_N, args.law_levels
     done = load_rows(store)
     if not args.report_only:

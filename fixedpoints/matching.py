@@ -5,14 +5,20 @@ The normal form ``q0 = x0 = 1`` is not a comparable member across ``N``: for
 stays positive up to high levels (at ``N = 6``, ``p = 10`` the densities reach
 ``1e17`` near ``m = 8`` and the member's stress ratio is ``0.017``). Since the
 rescalings of Socolar (2003, Eqs. 3.13) map every ``(p, q0, x0)`` onto the
-normal form, a ``j``-family is a one-parameter set of physical states; this
-module labels its members by a macroscopic quantity instead,
+normal form, a ``j``-family is nearly a one-parameter set of physical states.
+(Only nearly: the shift ``m -> m + nu`` of the force scale is an exact symmetry
+for integer ``nu`` only, since the ladder samples the closed form at integer
+levels; ``K``-matched members at ``p = 3`` and ``p = 30`` have normal-form
+``p`` that differ by ``4e-4``, while those at ``p`` and ``p^2`` are one state
+shifted by one level.) This module labels the members by a macroscopic
+quantity,
 
     K = sigma_xx / sigma_zz,   sigma_ab = sum_{n,m} f_m n_a n_b P[n, m]
 
 (the ratio of horizontal to vertical normal stress, Janssen's coefficient of a
-granular column). ``K`` is invariant under both rescalings (the shift of the
-force scale multiplies every stress component by the same factor), equals 1 at
+granular column). ``K`` is invariant under the exact rescalings (an integer
+shift of the force scale multiplies every stress component by the same
+factor; ``(p, q0, x0) -> (p^q0, 1, x0/q0)`` changes nothing), equals 1 at
 the isotropic point, and is what an experiment on a slab measures, so members
 with the same ``K`` are compared like with like whatever ``N``.
 
@@ -74,9 +80,10 @@ def stress_ratio_member(
     The member is ``P = p^(-2^m + x0 e_n zeta_j^m)`` (:func:`fixedpoints.anisotropic`
     with ``q0 = 1``) with ``x0 > 0`` found by root finding (Brent's method on
     ``log x0``) so that its stress ratio ``K`` (:func:`stress_ratio`, on the
-    window that ``tol`` picks) equals ``ratio``. Any ``p`` gives the same
-    physical member up to the rescalings of Socolar (2003, Eqs. 3.13): ``p``
-    only decides where on the ``m`` ladder it sits.
+    window that ``tol`` picks) equals ``ratio``. ``p`` and ``p^2`` give the
+    same state one level apart (Socolar 2003, Eqs. 3.13 with ``nu = 1``);
+    other values of ``p`` place the ladder differently on the closed form,
+    a small difference (see the module notes).
 
     Parameters
     ----------

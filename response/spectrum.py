@@ -114,6 +114,10 @@ SPARSE_MIN_SIZE = 300
 #: nearest fast ones give ``fast_min`` and room for the branch assignment.
 _SPARSE_EXTRA = 6
 
+#: Further eigenpairs computed and dropped: the outermost Ritz pairs of the subspace
+#: converge slowest, so they only guard the ``nev`` that are used.
+_SPARSE_GUARD = 4
+
 #: Largest relative residual ``||M v - lambda v|| / ||M||_1`` accepted from the sparse solver.
 _SPARSE_RESIDUAL = 1e-9
 
@@ -359,25 +363,28 @@ def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
     a Rayleigh-Ritz projection on ``M(k)`` itself (ARPACK's tolerance is
     relative to ``1/lambda``, which leaves residuals of ``1e-9 ||M||`` at
     ``k = 1e-6``; after the refinement they are about ``1e-11``). Each pair
-    is checked by its residual ``||M v - lambda v|| <= 1e-9 ||M||_1``.
+    is checked by its residual ``||M v - lambda v|| <= 1e-9 ||M||_1``; None
+    when one fails (near a Jordan block ``M(k)^-1`` is too large for the LU
+    solves to resolve the subspace: the 8-fold isotropic point at ``k = 1e-6``
+    gives ``1e-6``), and the caller decomposes that ``M(k)`` densely.
     """
     M = T.sparse_matrix(k, sub)
     lu = splu(M)
     op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
     v0 = np.ones(sub.size, dtype=complex)
-    _, V = eigs(M, k=nev, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    guard = min(nev + _SPARSE_GUARD, sub.size - 2)
+    _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
     for _ in range(2):
         Q = np.linalg.qr(lu.solve(V))[0]
         w, Y = np.linalg.eig(Q.conj().T @ (M @ Q))
         V = Q @ Y
+    keep = np.argsort(np.abs(w))[:nev]
+    w, V = w[keep], V[:, keep]
     V = V / np.linalg.norm(V, axis=0)
     norm = float(abs(M).sum(axis=0).max())
     res = np.linalg.norm(M @ V - V * w, axis=0)
     if not np.all(res <= _SPARSE_RESIDUAL * norm):
-        raise ValueError(
-            f"sparse eigen-solve at k = {k:.3g}: residual {np.max(res) / norm:.2e} "
-            f"relative to ||M||_1 (limit {_SPARSE_RESIDUAL:g}); use solver='dense'"
-        )
+        return None
     return w, V
 
 
@@ -386,7 +393,8 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) 
 
     ``solver="dense"`` decomposes ``M(k)`` fully at every ``k``;
     ``solver="sparse"`` computes only the ``n0 + 6`` eigenpairs nearest 0
-    (:func:`_eig_nearest_zero`), plus, once, every eigenvalue of the real
+    (:func:`_eig_nearest_zero`; a dense decomposition at any ``k`` where
+    their residuals are too large), plus, once, every eigenvalue of the real
     ``M(0)`` to count the decaying fast modes (the fast spectrum moves by
     ``O(k_min)`` between ``k = 0`` and ``k_min``).
 
@@ -410,8 +418,9 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) 
     sparse = solver == "sparse"
     nev = min(n0 + _SPARSE_EXTRA, n - 2)
     for i in range(nk - 1, -1, -1):
-        if sparse:
-            w, V = _eig_nearest_zero(T, float(ks[i]), sub, nev)
+        pairs = _eig_nearest_zero(T, float(ks[i]), sub, nev) if sparse else None
+        if pairs is not None:
+            w, V = pairs
         else:
             w, V = np.linalg.eig(_block(T, ks[i], sub))
             V = V / np.linalg.norm(V, axis=0)

@@ -1,0 +1,124 @@
+"""Tests of the "more directions" tools: stress-ratio members and the sparse slow-mode solver.
+
+Tolerances from measured errors, with a margin of 50-100: the sparse and
+dense solvers agree on the 8-fold ``j = 1`` member to ``|dc| = 5.5e-13``,
+``|dD|/D = 2.2e-9``, and on the 8-fold isotropic point (a Jordan block at
+``k = 0``) to ``|dc| = 2.1e-8``, ``|db|/b = 4.2e-8``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+from fixedpoints.families import normal_form
+from fixedpoints.linear import transport
+from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
+from response.spectrum import SPARSE_MIN_SIZE, _solver, slow_modes
+
+
+def _stress_ratio_by_hand(fp: fx.FixedPoint) -> float:
+    """``sigma_xx / sigma_zz`` summed directly from the closed form on a deep window."""
+    m = np.arange(-200, 40)
+    with np.errstate(over="ignore", under="ignore"):
+        P = np.exp(fp.log_density(m))
+    f = fp.star.xi ** m.astype(float)
+    theta = (np.arange(1, fp.star.n_dirs + 1) - 0.5) * np.pi / (fp.star.n_dirs / 2)
+    load = P @ f
+    return float(np.sum(np.sin(theta) ** 2 * load) / np.sum(np.cos(theta) ** 2 * load))
+
+
+@pytest.mark.parametrize(("N", "j", "ratio"), [(2, 1, 0.5), (3, 2, 0.3), (6, 1, 0.7), (10, 1, 0.5)])
+def test_member_has_the_requested_stress_ratio(N, j, ratio):
+    fp = stress_ratio_member(N, j, ratio)
+    assert fp.admissible and fp.params["q0"] == 1.0 and fp.params["x0"] > 0
+    assert abs(stress_ratio(fp) - ratio) <= RATIO_RTOL
+    # An independent route: the stress summed by hand over 240 levels (measured 3e-16).
+    assert _stress_ratio_by_hand(fp) == pytest.approx(ratio, abs=1e-12)
+
+
+def test_member_at_p_squared_is_the_same_state_one_level_down():
+    """``(p^2, 1, x0) = (p, 2, 2 x0)``, and the integer rescaling ``(q0, x0) -> (2 q0, zeta x0)``
+    (Socolar 2003, Eqs. 3.13, ``nu = 1``) is the shift ``m -> m + 1``: the member matched at
+    ``p^2`` must be the one at ``p`` moved one level, ``x0 -> zeta x0 / 2``."""
+    a, b = stress_ratio_member(3, 1, 0.5, p=10.0), stress_ratio_member(3, 1, 0.5, p=100.0)
+    assert b.params["x0"] == pytest.approx(a.params["zeta"] * a.params["x0"] / 2, rel=1e-10)
+    m = np.arange(-30.0, 5.0)
+    np.testing.assert_allclose(b.log_density(m), a.log_density(m + 1), rtol=1e-10, atol=1e-12)
+
+
+def test_members_matched_at_unrelated_p_are_close_but_distinct():
+    """A non-integer shift of the ladder is no symmetry: K-matched members at p = 3 and 30 have
+    normal forms (continuous nu) that differ by 4e-4 in p, not by rounding."""
+    a, b = (normal_form(stress_ratio_member(3, 1, 0.5, p=p)).fixed_point for p in (3.0, 30.0))
+    rel = abs(a.params["p"] / b.params["p"] - 1)
+    assert 1e-5 < rel < 1e-2
+
+
+def test_stress_ratio_member_validates_its_input():
+    with pytest.raises(TypeError, match="ratio"):
+        stress_ratio_member(2, 1, "0.5")
+    with pytest.raises(ValueError, match="ratio must be > 0"):
+        stress_ratio_member(2, 1, -0.5)
+    with pytest.raises(ValueError, match="isotropic"):
+        stress_ratio_member(2, 1, 1.0)
+    with pytest.raises(ValueError, match=r"N must be an integer >= 2"):
+        stress_ratio_member(1, 1, 0.5)
+    with pytest.raises(ValueError, match="p must be > 1"):
+        stress_ratio_member(2, 1, 0.5, p=0.5)
+    # j = 1 only lowers K: a request above 1 names the reachable range
+    with pytest.raises(ValueError, match=r"ratio must lie between 0\.17\d* and 1"):
+        stress_ratio_member(2, 1, 2.0)
+    # j = 2 of the 8-fold model has zeta = 0: not admissible anywhere
+    with pytest.raises(ValueError, match="not admissible"):
+        stress_ratio_member(2, 2, 0.5)
+
+
+def _agree(Sd, Ss, c_abs: float, rate_rel: float) -> None:
+    assert len(Sd) == len(Ss)
+    for a, b in zip(Sd.modes, Ss.modes, strict=True):
+        assert (a.kind, a.side, a.subnetwork) == (b.kind, b.side, b.subnetwork)
+        assert abs(a.c - b.c) <= c_abs
+        for x, y in ((a.D, b.D), (a.b, b.b)):
+            assert math.isnan(x) == math.isnan(y)
+            if not math.isnan(x):
+                assert abs(x - y) <= rate_rel * abs(x)
+        assert a.converged == b.converged
+
+
+#: A short ladder keeps these comparisons cheap; both solvers see the same one.
+LADDER = {"k_max": 1e-2, "k_min": 1e-5, "n_k": 8}
+
+
+def test_sparse_solver_agrees_with_dense_eightfold_j1():
+    fp = fx.anisotropic(2, 1, 10, tol=1e-6).with_window(-15, 3)
+    Sd = slow_modes(fp, window="given", extend=3, solver="dense", **LADDER)
+    Ss = slow_modes(fp, window="given", extend=3, solver="sparse", **LADDER)
+    assert Sd.solvers == ("dense", "dense") and Ss.solvers == ("sparse", "sparse")
+    _agree(Sd, Ss, c_abs=1e-10, rate_rel=1e-7)
+
+
+def test_sparse_solver_agrees_with_dense_at_a_jordan_block():
+    """8-fold isotropic: dim ker A0^2 > dim ker A0, elliptic modes; the sparse path falls back
+    to a dense decomposition where its residuals fail, and still agrees."""
+    fp = fx.isotropic(2, 10, tol=1e-3)
+    Sd = slow_modes(fp, window="given", extend=2, solver="dense", **LADDER)
+    Ss = slow_modes(fp, window="given", extend=2, solver="sparse", **LADDER)
+    assert {m.kind for m in Ss} == {"elliptic"}
+    _agree(Sd, Ss, c_abs=1e-6, rate_rel=2e-6)
+
+
+def test_solver_switch():
+    assert slow_modes(fx.sixfold(2.0)).solvers == ("dense",)
+    T = transport(fx.anisotropic(2, 1, 10, tol=1e-6))
+    small, big = np.arange(SPARSE_MIN_SIZE - 1), np.arange(SPARSE_MIN_SIZE)
+    assert (_solver(T, small, "auto"), _solver(T, big, "auto")) == ("dense", "sparse")
+    assert _solver(T, big, "dense") == "dense" and _solver(T, small, "sparse") == "sparse"
+    assert _solver(transport(fx.sixfold(2.0)), big, "auto") == "dense"  # horizontal chains
+    with pytest.raises(ValueError, match="horizontal"):
+        slow_modes(fx.sixfold(2.0), solver="sparse")
+    with pytest.raises(ValueError, match="solver must be"):
+        slow_modes(fx.sixfold(2.0), solver="arpack")
