@@ -211,7 +211,7 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
                     ],
                     "width_exponent": ex.width_exponent,
                     "transmitted": K.transmitted,
-                    "max_error": K.errors.max,
+                    "max_error": K.errors.largest(),
                 }
             except Exception as e:  # noqa: BLE001 -- a failed kernel is recorded, not fatal
                 row["kernel"] = {"error": f"{type(e).__name__}: {e}"}

@@ -1,0 +1,124 @@
+"""Cost of the "more directions" study: sparse against dense slow modes, and a 6-fold-N kernel.
+
+Run from the repository root::
+
+    python benchmarks/directions.py             # 3 runs of each case
+    python benchmarks/directions.py --runs 1
+
+Cases (members matched at stress ratio ``K = sigma_xx/sigma_zz = 0.5``,
+:func:`fixedpoints.matching.stress_ratio_member`; the normal form
+``q0 = x0 = 1`` of the ``j = 1`` family at ``N = 10`` sits on a single level
+and is no test of anything):
+
+* ``slow modes N``: :func:`response.slow_modes` with its window check
+  (``window="converge"``), ``solver="sparse"`` against ``solver="dense"``,
+  on the ladder that the study uses (``k_max = 1e-2 min(1, gap/0.05)``,
+  ``examples/directions_study.py``); the values of the two are compared too;
+* ``kernel N = 6``: :func:`response.kernel` at depth 100, ``tol = 1e-4``
+  (the kernel needs every eigenpair at each ``k``: there is no sparse path).
+
+Printed: median and min-max wall time over the runs, and the dense/sparse
+ratio from the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from fixedpoints.linear import transport  # noqa: E402
+from fixedpoints.matching import stress_ratio_member  # noqa: E402
+from fixedpoints.neutral import neutral_manifold  # noqa: E402
+from response import kernel, slow_modes  # noqa: E402
+
+
+def _times(fn, runs: int) -> tuple[np.ndarray, object]:
+    out, value = np.empty(runs), None
+    for i in range(runs):
+        start = time.perf_counter()
+        value = fn()
+        out[i] = time.perf_counter() - start
+    return out, value
+
+
+def _ladder(fp) -> dict:
+    """The study's ladder: the default one, scaled down where the spectral gap is small."""
+    base = fp.windowed(1e-4)
+    T = transport(base)
+    M0 = T.matrix(0.0)
+    nm = neutral_manifold(base)
+    gap = math.inf
+    for sub, nb in zip(T.subnetworks, nm.per_subnetwork, strict=True):
+        w = np.sort(np.abs(np.linalg.eigvals(M0[np.ix_(sub, sub)])))
+        gap = min(gap, float(w[nb.zero_modes]))
+    scale = min(1.0, gap / 0.05)
+    return {"k_max": 1e-2 * scale, "k_min": 1e-6 * scale}
+
+
+def _spread(S, R) -> tuple[float, float]:
+    """Largest ``|dc|`` and relative ``|dD|`` or ``|db|`` between two SlowModes."""
+    dc = dr = 0.0
+    for a, b in zip(S.modes, R.modes, strict=True):
+        dc = max(dc, abs(a.c - b.c))
+        for x, y in ((a.D, b.D), (a.b, b.b)):
+            if not (math.isnan(x) or math.isnan(y)):
+                dr = max(dr, abs(x - y) / abs(x))
+    return dc, dr
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3, help="runs of each case [3]")
+    parser.add_argument("--N", default="6,10", help="N of the slow-mode cases [6,10]")
+    parser.add_argument("--no-kernel", action="store_true", help="skip the kernel case")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")
+    print("| case | path | median [s] | min-max [s] | dense/sparse | agreement |")
+    print("|---|---|---|---|---|---|")
+    for N in [int(n) for n in args.N.split(",")]:
+        fp = stress_ratio_member(N, 1, 0.5)
+        ladder = _ladder(fp)
+        res = {}
+        for solver in ("sparse", "dense"):
+            t, S = _times(
+                lambda s=solver, f=fp, lad=ladder: slow_modes(f, solver=s, **lad), args.runs
+            )
+            res[solver] = (t, S)
+        (ts, Ss), (td, Sd) = res["sparse"], res["dense"]
+        same = Ss.windows == Sd.windows and len(Ss) == len(Sd)
+        dc, dr = _spread(Sd, Ss) if same else (math.nan, math.nan)
+        agree = f"|dc| {dc:.1e}, |dD|/D {dr:.1e}" if same else "different windows"
+        case = f"slow modes N={N} j=1 K=0.5 (windows {Ss.windows[0]} vs {Ss.windows[-1]})"
+        for name, t in (("sparse", ts), ("dense", td)):
+            ratio = f"{np.median(td) / np.median(ts):.2f}" if name == "dense" else ""
+            print(
+                f"| {case} | {name} | {np.median(t):.1f} | {t.min():.1f}-{t.max():.1f} | "
+                f"{ratio} | {agree if name == 'dense' else ''} |",
+                flush=True,
+            )
+    if not args.no_kernel:
+        fp = stress_ratio_member(6, 1, 0.5)
+        z = list(np.geomspace(5.0, 100.0, 10))
+        t, K = _times(lambda: kernel(fp, 100.0, z=z, tol=1e-4), args.runs)
+        print(
+            f"| kernel N=6 j=1 K=0.5, depth 100, tol 1e-4 (window {K.settings.window}) | dense "
+            f"| {np.median(t):.1f} | {t.min():.1f}-{t.max():.1f} | | max error "
+            f"{K.errors.largest():.1e} |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
