@@ -17,7 +17,8 @@ import fixedpoints as fx
 from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
 from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
-from response.spectrum import SPARSE_MIN_SIZE, _solver, slow_modes
+from fixedpoints.neutral import neutral_manifold
+from response.spectrum import SPARSE_MIN_SIZE, _perturbative, _solver, slow_modes
 
 
 def _stress_ratio_by_hand(fp: fx.FixedPoint) -> float:
@@ -122,3 +123,45 @@ def test_solver_switch():
         slow_modes(fx.sixfold(2.0), solver="sparse")
     with pytest.raises(ValueError, match="solver must be"):
         slow_modes(fx.sixfold(2.0), solver="arpack")
+
+
+def _pt_modes(fp: fx.FixedPoint) -> list[tuple[float, float]]:
+    """``(c, D)`` of every slow mode by degenerate perturbation theory on ``ker M(0)``
+    (no ``k`` ladder, no fit), over all sub-networks."""
+    T = transport(fp)
+    M0, M1, M2 = T.expansion()
+    dims = [b.zero_modes for b in neutral_manifold(fp).per_subnetwork]
+    out = []
+    for sub, dim in zip(T.subnetworks, dims, strict=True):
+        ix = np.ix_(sub, sub)
+        c, D = _perturbative(M0[ix], M1[ix], M2[ix], dim)
+        out += list(zip(c.tolist(), D.tolist(), strict=True))
+    return out
+
+
+def _pt_D(fp: fx.FixedPoint, c: float) -> float:
+    return min(_pt_modes(fp), key=lambda m: abs(m[0] - c))[1]
+
+
+def test_headline_eightfold_j1_diffusion_converges_in_the_window():
+    """README: at N = 2 (K = 0.5) every slow mode is hyperbolic with a D converged in the
+    window (ladder fits: D = 0.9194, 1.610, 1.604 at c = 0.660, 0.041, 0.709). Perturbation
+    theory on two windows ten levels apart gives the same D to 1e-4."""
+    fp = stress_ratio_member(2, 1, 0.5)
+    for lo in (-23, -33):
+        w = fp.with_window(lo, int(fp.m[-1]))
+        for c, D in ((0.6604, 0.9194), (0.04057, 1.6097), (0.7086, 1.6037)):
+            assert _pt_D(w, c) == pytest.approx(D, rel=1e-3)
+
+
+def test_headline_twelvefold_j1_diffusion_grows_linearly_with_weak_levels():
+    """README: at N = 3 (K = 0.5) the hyperbolic mode c = 0.0167 has a D that grows by 0.762
+    per weak level added (ladder fits on m_lo = -15 .. -55: 11.14, 14.95, ..., 41.61). The same
+    law from perturbation theory, with no ladder and no fit: equal increments (to 4e-6)."""
+    fp = stress_ratio_member(3, 1, 0.5)
+    los = (-15, -25, -35)
+    D = [_pt_D(fp.with_window(lo, 4), 0.0167) for lo in los]
+    steps = np.diff(D) / 10.0
+    assert steps == pytest.approx([0.7617, 0.7617], rel=1e-3)
+    assert abs(steps[1] / steps[0] - 1) < 1e-4  # measured 4e-6
+    assert D[0] == pytest.approx(11.141, rel=1e-3)
