@@ -39,9 +39,12 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio, stress_ratio_member  # noqa: E402
 from response import analyse_peaks, kernel, slow_modes  # noqa: E402
+from response.spectrum import _perturbative  # noqa: E402
 
 KERNEL_DEPTH = 100.0
 KERNEL_Z = tuple(np.geomspace(5.0, KERNEL_DEPTH, 10).round(3).tolist())
+#: Weak levels added to the ``tol = 1e-4`` window by the cheap scan.
+SCAN_EXTEND = (0, 10, 20)
 #: Step in weak levels of the window law of a non-converged mode, and most steps.
 LAW_STEP = 10
 LAW_STEPS = 3
@@ -136,6 +139,50 @@ def spectral_gap(fp: fx.FixedPoint) -> dict:
         "margin": list(nm.margin),
         "gap": min(gaps),
     }
+
+
+def scan_case(c: dict) -> dict:
+    """The cheap route: per window (``tol = 1e-4``, then 10 and 20 weak levels more), the
+    zero modes (ranks of powers of ``M(0)``), the gap, and ``c``, ``D`` by degenerate
+    perturbation theory on ``ker M(0)`` (semisimple sub-networks; no ``k`` ladder, no fit)."""
+    row = dict(c, key=case_key(c), status="ok", error="")
+    t0 = time.perf_counter()
+    try:
+        base = build(c).windowed(1e-4)
+    except ValueError as e:
+        row.update(status="skipped", error=str(e))
+        return row
+    row["K"] = stress_ratio(base)
+    row["windows"] = []
+    for ext in SCAN_EXTEND:
+        fp = base.with_window(int(base.m[0]) - ext, int(base.m[-1]))
+        T = transport(fp)
+        M0, M1, M2 = T.expansion()
+        nm = fx.neutral_manifold(fp)
+        subs = []
+        for sub, nb in zip(T.subnetworks, nm.per_subnetwork, strict=True):
+            ix = np.ix_(sub, sub)
+            w = np.sort(np.abs(np.linalg.eigvals(M0[ix])))
+            semisimple = nb.kernel_dims[0] == nb.zero_modes
+            c_pt, D_pt = [], []
+            if semisimple and nb.zero_modes:
+                c_pt, D_pt = (
+                    v.tolist() for v in _perturbative(M0[ix], M1[ix], M2[ix], nb.zero_modes)
+                )
+            subs.append(
+                {
+                    "zero_modes": nb.zero_modes,
+                    "kernel_dims": list(nb.kernel_dims),
+                    "gap": float(w[nb.zero_modes]) if w.size > nb.zero_modes else None,
+                    "c_pt": c_pt,
+                    "D_pt": D_pt,
+                }
+            )
+        row["windows"].append(
+            {"window": [int(fp.m[0]), int(fp.m[-1])], "margin": list(nm.margin), "subs": subs}
+        )
+    row["time"] = time.perf_counter() - t0
+    return row
 
 
 def ladder(gap: float) -> dict:
@@ -242,10 +289,16 @@ def main(argv=None) -> int:
     ap.add_argument("--kernel-max-N", type=int, default=6, help="kernels for N <= this [6]")
     ap.add_argument("--law-levels", type=int, default=64, help="most levels of a window law [64]")
     ap.add_argument("--report-only", action="store_true", help="only redraw table and figures")
+    ap.add_argument(
+        "--scan",
+        action="store_true",
+        help="the cheap route only: zero modes, gap and perturbation theory per window",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    store = out / ("study-quick.jsonl" if args.quick else "study.jsonl")
+    stem = ("scan" if args.scan else "study") + ("-quick" if args.quick else "")
+    store = out / f"{stem}.jsonl"
     if args.quick:
         todo = cases([2, 3], (0.5,), (10.0,), ["iso", "j1"])
         kmax, law = 0, 0
@@ -261,18 +314,26 @@ def main(argv=None) -> int:
             if case_key(c) in done:
                 continue
             t = time.perf_counter()
-            row = run_case(c, with_kernel=c["N"] <= kmax, law_levels=law)
+            if args.scan:
+                row = scan_case(c)
+            else:
+                row = run_case(c, with_kernel=c["N"] <= kmax, law_levels=law)
             row = _clean(row)
             done[row["key"]] = row
             with store.open("a") as f:
                 f.write(json.dumps(_clean(row)) + "\n")
             print(
-                f"{row['key']:16s} {row['status']:8s} {row.get('classification', '-'):18s} "
+                f"{row['key']:16s} {row['status']:8s} {str(row.get('classification', '-')):18s} "
                 f"{time.perf_counter() - t:7.1f} s",
                 flush=True,
             )
     rows = [done[case_key(c)] for c in todo if case_key(c) in done]
-    (out / ("study_table-quick.md" if args.quick else "study_table.md")).write_text(table(rows))
+    if args.scan:
+        (out / f"{stem}_table.md").write_text(scan_table(rows))
+        if not args.quick:
+            scan_figure(rows, out)
+        return 0
+    (out / f"{stem}_table.md").write_text(table(rows))
     if not args.quick:
         figures(rows, out)
     return 0
@@ -321,6 +382,87 @@ def table(rows: list[dict]) -> str:
             f"{k.get('n_peaks_deepest', '-')} | {dirs or '-'} | {_fmt(wexp)} |"
         )
     return head + "\n".join(lines) + "\n"
+
+
+def _hyperbolic_pt(sub: dict) -> list[tuple[float, float]]:
+    """``(c, D)`` of the perturbative modes whose ``c`` is not degenerate (to 1e-3) with
+    another's: a degenerate pair is elliptic-like, its ``D`` is no diffusion constant."""
+    cs = sub["c_pt"]
+    out = []
+    for c, D in zip(cs, sub["D_pt"], strict=True):
+        if D is None or not math.isfinite(D):
+            continue
+        if sum(abs(c - o) < 1e-3 for o in cs) == 1:
+            out.append((c, D))
+    return out
+
+
+def scan_table(rows: list[dict]) -> str:
+    """Markdown: per case and window, zero modes, gap and the non-degenerate ``(c, D)``."""
+    head = (
+        "| family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
+        "gap | perturbative c: D (non-degenerate modes, one sub-network) |\n"
+        "|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in rows:
+        if r["status"] != "ok":
+            lines.append(
+                f"| {r['family']} | {r['N']} | {r['param']:g} | - | {r['error'][:70]} | - | - | - |"
+            )
+            continue
+        for w in r["windows"]:
+            s0 = w["subs"][0]
+            zm = ", ".join(f"{s['zero_modes']} {tuple(s['kernel_dims'])}" for s in w["subs"])
+            gap = min(s["gap"] for s in w["subs"] if s["gap"] is not None)
+            cd = ", ".join(f"{c:.4g}: {D:.4g}" for c, D in sorted(_hyperbolic_pt(s0))) or "-"
+            lines.append(
+                f"| {r['family']} | {r['N']} | {r['param']:g} | {w['window'][0]}..{w['window'][1]} "
+                f"| {zm} | {w['margin'][0]:.1e} / {w['margin'][1]:.1e} | {gap:.3g} | {cd} |"
+            )
+    return head + "\n".join(lines) + "\n"
+
+
+def scan_figure(rows: list[dict], out: Path) -> None:
+    """Zero modes, gap and perturbative ``D`` against ``N``, one line per window extension."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    series = sorted({(r["family"], r["param"]) for r in ok})
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
+    styles = ("-", "--", ":")
+    for si, (fam, v) in enumerate(series):
+        rs = sorted((r for r in ok if (r["family"], r["param"]) == (fam, v)), key=lambda r: r["N"])
+        col = f"C{si % 10}"
+        for e, ls in enumerate(styles):
+            Ns = [r["N"] for r in rs if len(r["windows"]) > e]
+            ws = [r["windows"][e] for r in rs if len(r["windows"]) > e]
+            lab = f"{fam} {'p' if fam in ('iso', 'j3') else 'K'}={v:g}, +{SCAN_EXTEND[e]} levels"
+            axes[0].plot(
+                Ns,
+                [w["subs"][0]["zero_modes"] for w in ws],
+                ls=ls,
+                marker="o",
+                color=col,
+                label=lab,
+            )
+            gaps = [min(s["gap"] for s in w["subs"] if s["gap"] is not None) for w in ws]
+            axes[1].plot(Ns, gaps, ls=ls, marker="o", color=col)
+            for N, w in zip(Ns, ws, strict=True):
+                for _c, D in _hyperbolic_pt(w["subs"][0]):
+                    if D > 0:
+                        axes[2].plot(N + 0.1 * (e - 1), D, marker="o", color=col, ls="")
+    axes[0].set(xlabel="N (4N directions)", ylabel="zero modes of M(0) per sub-network")
+    axes[1].set(
+        xlabel="N (4N directions)", ylabel="gap: smallest other |lambda| of M(0)", yscale="log"
+    )
+    axes[2].set(
+        xlabel="N (4N directions; offsets: +0, +10, +20 weak levels)",
+        ylabel="D > 0 of non-degenerate modes (perturbation theory)",
+        yscale="log",
+    )
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out / "scan_vs_N.png", dpi=110)
+    plt.close(fig)
 
 
 def figures(rows: list[dict], out: Path) -> None:
