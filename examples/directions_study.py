@@ -209,13 +209,19 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
         base = fp.windowed(1e-4)
         extended = base.with_window(int(base.m[0]) - 10, int(base.m[-1]))
         row["spectrum"] = [spectral_gap(base), spectral_gap(extended)]
-        row["ladder"] = ladder(row["spectrum"][0]["gap"])
         row["timings"]["gap"] = time.perf_counter() - t0
+        # The default ladder first: the gap can open as the window grows (N = 4: 3e-5 on
+        # the tol = 1e-4 window, 0.1 ten levels deeper); scaled by the gap if it fails.
+        row["ladder"] = ladder(1.0)
         try:
             S = slow_modes(fp, **row["ladder"])
-        except ValueError as e:
-            row.update(status="error", error=f"slow modes: {e}")
-            return row
+        except ValueError:
+            row["ladder"] = ladder(min(s["gap"] for s in row["spectrum"]))
+            try:
+                S = slow_modes(fp, **row["ladder"])
+            except ValueError as e:
+                row.update(status="error", error=f"slow modes: {e}")
+                return row
         row["timings"]["slow_modes"] = time.perf_counter() - t0
         row["windows"] = [list(w) for w in S.windows]
         row["classification"] = S.classification
