@@ -50,7 +50,7 @@ def test_console_script_runs_end_to_end(quick_report):
     out, proc, _ = quick_report
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "report written to" in proc.stdout and str(out.resolve()) in proc.stdout
-    assert re.search(r"^24 families \(\d+ ok\) in [\d.]+ s$", proc.stdout, re.M)  # and how long
+    assert re.search(r"^23 families \(\d+ ok\) in [\d.]+ s$", proc.stdout, re.M)  # and how long
     assert proc.stdout.splitlines()[0].startswith("family")  # the summary table
     assert "families" in proc.stderr  # the tqdm progress bar
     assert "Traceback" not in proc.stderr
