@@ -15,9 +15,15 @@ Every finished case is appended to ``study.jsonl`` in the output folder, so a
 killed run resumes where it stopped; the table (``study_table.md``) and the
 figures are written from that file at the end.
 
-Run ``python examples/directions_study.py`` (about an hour on two cores) or
-``python examples/directions_study.py --quick`` (``N = 2, 3``, no kernels,
-seconds to minutes).
+``--scan`` takes the cheap route instead (``scan.jsonl``, ``scan_table.md``,
+``scan_vs_N.png``): per window (``tol = 1e-4`` and 10, 20 weak levels more)
+the zero modes of ``M(0)`` from the ranks of its powers, the gap to the other
+eigenvalues, and ``c``, ``D`` by degenerate perturbation theory.
+
+Run times on the project's shared 2-core machine: ``--scan`` for ``j = 1``,
+``N = 2 .. 10``, about 5 minutes; the full study several hours (``N >= 4``
+cases take 1-10 minutes each, kernels more); ``--quick`` (``N = 2, 3``, no
+kernels) about two minutes, ``--scan --quick`` 20 seconds.
 """
 
 from __future__ import annotations

@@ -9,6 +9,9 @@ dense solvers agree on the 8-fold ``j = 1`` member to ``|dc| = 5.5e-13``,
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +22,8 @@ from fixedpoints.linear import transport
 from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from fixedpoints.neutral import neutral_manifold
 from response.spectrum import SPARSE_MIN_SIZE, _perturbative, _solver, slow_modes
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _stress_ratio_by_hand(fp: fx.FixedPoint) -> float:
@@ -165,3 +170,22 @@ def test_headline_twelvefold_j1_diffusion_grows_linearly_with_weak_levels():
     assert steps == pytest.approx([0.7617, 0.7617], rel=1e-3)
     assert abs(steps[1] / steps[0] - 1) < 1e-4  # measured 4e-6
     assert D[0] == pytest.approx(11.141, rel=1e-3)
+
+
+def test_study_script_scan_runs(tmp_path):
+    """``examples/directions_study.py --scan --quick`` writes its table; the 8-fold j = 1 rows
+    carry the three perturbative modes on every window."""
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "directions_study.py"), "--scan", "--quick"]
+        + ["--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = [
+        r for r in (tmp_path / "scan-quick_table.md").read_text().splitlines() if "| j1 | 2 |" in r
+    ]
+    assert len(rows) == 3
+    assert all("0.6604: 0.9194" in r and "3 (3,), 3 (3,)" in r for r in rows)
