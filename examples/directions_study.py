@@ -532,7 +532,7 @@ def figures(rows: list[dict], out: Path) -> None:
                     continue
                 vals = m["D_windows"] if m["D"] is not None else m["b_windows"]
                 ax.plot(n_weak, vals, marker=".", label=f"{r['key']} c={m['c']:.3g}")
-        ax.set(xlabel="levels in the window", ylabel="D or b on that window", yscale="log")
+        ax.set(xlabel="levels in the window", ylabel="D or b on that window")
         ax.legend(fontsize=6)
         fig.tight_layout()
         fig.savefig(out / "window_law.png", dpi=110)
