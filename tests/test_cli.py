@@ -124,10 +124,18 @@ def test_sixfold_rows_carry_the_closed_form(quick_report):
 def test_degenerate_families_are_listed_with_their_reason(quick_report):
     _, _, summary = quick_report
     rows = _rows(summary)
-    for key, why in (("8f-j2", "zeta_j = 0"), ("8f-j6", "zeta_j = 0"), ("8f-j4", "|zeta_j| = 2")):
+    skipped = {
+        "8f-j2": "zeta_j = 0",
+        "8f-j6": "zeta_j = 0",
+        "8f-j4": "|zeta_j| = 2",
+        "12f-j3": "zeta_j = 0",
+        "12f-j9": "zeta_j = 0",
+        "12f-j6": "|zeta_j| = 2",
+    }
+    for key, why in skipped.items():
         assert rows[key]["status"] == "skipped"
         assert why in rows[key]["reason"] and rows[key]["issues"]
-    assert {k for k, r in rows.items() if r["status"] == "skipped"} == {"8f-j2", "8f-j4", "8f-j6"}
+    assert {k for k, r in rows.items() if r["status"] == "skipped"} == set(skipped)
 
 
 def test_csv_holds_the_same_rows(quick_report):
