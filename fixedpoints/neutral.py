@@ -28,7 +28,7 @@ from .fixedpoint import FixedPoint
 from .linear import transport
 from .reprs import ShortRepr
 
-__all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold"]
+__all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold", "zero_mode_dims"]
 
 #: Default rank tolerance: singular values ``<= rtol * ||.||_2`` count as zero.
 DEFAULT_RTOL = 1e-10
@@ -144,6 +144,40 @@ def _kernel_dims(
     return tuple(dims)
 
 
+def _check_rtol(rtol: object) -> float:
+    if isinstance(rtol, bool) or not isinstance(rtol, int | float | np.floating):
+        raise TypeError(f"rtol must be a real number in (0, 1), got {type(rtol).__name__}")
+    if not 0 < rtol < 1:
+        raise ValueError(f"rtol must lie in (0, 1), got {rtol}")
+    return float(rtol)
+
+
+def _subnetwork_dims(T, ranks: _RankLog) -> tuple[list[np.ndarray], list[tuple[int, ...]]]:
+    """Per sub-network: the block of ``A0`` and ``dim ker A0^r``, ``r = 1, 2, ...``."""
+    A0 = T.matrix(0.0)
+    A_blocks = [A0[np.ix_(sub, sub)] for sub in T.subnetworks]
+    svds = [np.linalg.svd(A)[1:] for A in A_blocks]
+    norm_A0 = max(float(s[0]) for s, _ in svds)  # ||A0||_2: A0 is block diagonal
+    dims = [_kernel_dims(A, svd, norm_A0, ranks) for A, svd in zip(A_blocks, svds, strict=True)]
+    return A_blocks, dims
+
+
+def zero_mode_dims(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> tuple[tuple[int, ...], ...]:
+    """Per sub-network, ``dim ker A0^r`` for ``r = 1, 2, ...`` until it stops growing.
+
+    The same rank decisions as :func:`neutral_manifold` (its
+    ``SubnetworkNeutral.kernel_dims``) without the singular values of ``J``,
+    which the slow modes do not need and which cost most for large windows.
+
+    Raises
+    ------
+    ValueError
+        If ``fp`` is not admissible or ``rtol`` is not in ``(0, 1)``.
+    """
+    ranks = _RankLog(_check_rtol(rtol))
+    return tuple(_subnetwork_dims(transport(fp), ranks)[1])
+
+
 def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralManifold:
     """Count the neutral directions of a fixed point on its window.
 
@@ -188,22 +222,15 @@ def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralMa
     >>> nm.null_dim, nm.zero_modes, nm.kernel_dims
     (2, 4, (2, 4))
     """
-    if isinstance(rtol, bool) or not isinstance(rtol, int | float | np.floating):
-        raise TypeError(f"rtol must be a real number in (0, 1), got {type(rtol).__name__}")
-    if not 0 < rtol < 1:
-        raise ValueError(f"rtol must lie in (0, 1), got {rtol}")
+    ranks = _RankLog(_check_rtol(rtol))
     T = transport(fp)
-    A0 = T.matrix(0.0)
-    ranks = _RankLog(float(rtol))
     s_J = np.linalg.svd(T.J, compute_uv=False)
     null_dim = int(np.count_nonzero(ranks.is_zero(s_J, s_J[0])))
 
     coupled = T.pattern[T.horizontal][:, T.active]
-    A_blocks = [A0[np.ix_(sub, sub)] for sub in T.subnetworks]
-    svds = [np.linalg.svd(A)[1:] for A in A_blocks]
-    norm_A0 = max(float(s[0]) for s, _ in svds)  # ||A0||_2: A0 is block diagonal
+    _, dims = _subnetwork_dims(T, ranks)
     blocks = []
-    for sub, A, svd in zip(T.subnetworks, A_blocks, svds, strict=True):
+    for sub, kd in zip(T.subnetworks, dims, strict=True):
         h = T.horizontal[np.flatnonzero(coupled[:, sub].getnnz(axis=1))]
         idx = np.concatenate([T.active[sub], h])
         s_block = np.linalg.svd(T.J[np.ix_(idx, idx)], compute_uv=False)
@@ -211,7 +238,7 @@ def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralMa
             SubnetworkNeutral(
                 active=sub,
                 null_dim=int(np.count_nonzero(ranks.is_zero(s_block, s_J[0]))),
-                kernel_dims=_kernel_dims(A, svd, norm_A0, ranks),
+                kernel_dims=kd,
             )
         )
     depth = max(len(b.kernel_dims) for b in blocks)

@@ -76,7 +76,7 @@ from threadpoolctl import threadpool_limits
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
-from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
+from fixedpoints.neutral import DEFAULT_RTOL, zero_mode_dims
 from fixedpoints.reprs import ShortRepr
 
 from .loads import make_load
@@ -539,11 +539,11 @@ def _solver(T: Transport, sub: np.ndarray, solver: str) -> str:
 def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
     T = transport(fp)
     M0 = T.matrix(0.0)
-    neutral = neutral_manifold(fp, rtol=rank_rtol).per_subnetwork
+    neutral = zero_mode_dims(fp, rtol=rank_rtol)
     counts, floors, branches, fits, sides = [], [], [], [], []
     for sub, nb in zip(T.subnetworks, neutral, strict=True):
         A0 = M0[np.ix_(sub, sub)]
-        geo, alg = nb.kernel_dims[0], nb.zero_modes
+        geo, alg = nb[0], nb[-1]
         w0 = np.sort(np.abs(np.linalg.eigvals(A0)))
         e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * np.linalg.norm(A0, 2))
         br = _track(T, sub, ks, alg, _solver(T, sub, solver))
