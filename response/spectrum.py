@@ -71,11 +71,12 @@ from typing import Literal
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse.linalg import LinearOperator, eigs, splu
 from threadpoolctl import threadpool_limits
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
-from fixedpoints.neutral import DEFAULT_RTOL, neutral_manifold
+from fixedpoints.neutral import DEFAULT_RTOL, zero_mode_dims
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, instance, integer, positive, real, real_array, tolerance
 
@@ -84,6 +85,7 @@ from .loads import make_load
 __all__ = [
     "K_VALID_RTOL",
     "MAX_SLOW_LEVELS",
+    "SPARSE_MIN_SIZE",
     "SlowMode",
     "SlowModeWarning",
     "SlowModes",
@@ -109,6 +111,21 @@ MAX_SLOW_LEVELS = 64
 
 #: Relative agreement of a branch with its small-``k`` expansion that defines ``SlowMode.k_valid``.
 K_VALID_RTOL = 0.1
+
+#: ``solver="auto"`` uses the sparse shift-invert path on sub-networks of at least this
+#: order (below it a dense decomposition is as fast; ``benchmarks/directions.py``).
+SPARSE_MIN_SIZE = 300
+
+#: Eigenvalues beyond the slow ones that the sparse path computes at each ``k``: the
+#: nearest fast ones give ``fast_min`` and room for the branch assignment.
+_SPARSE_EXTRA = 6
+
+#: Further eigenpairs computed and dropped: the outermost Ritz pairs of the subspace
+#: converge slowest, so they only guard the ``nev`` that are used.
+_SPARSE_GUARD = 4
+
+#: Largest relative residual ``||M v - lambda v|| / ||M||_1`` accepted from the sparse solver.
+_SPARSE_RESIDUAL = 1e-9
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -223,6 +240,9 @@ class SlowModes(ShortRepr):
         Windows used for the convergence check, own first.
     injected_force : float
         ``t_z = sum_down f cos^2 theta g`` of the load.
+    solvers : tuple of str
+        Per sub-network of the reference window, ``"dense"`` or ``"sparse"``:
+        how the eigenvalues on the ladder were computed.
     """
 
     fixed_point: FixedPoint
@@ -232,6 +252,7 @@ class SlowModes(ShortRepr):
     zero_floor: tuple[float, ...]
     windows: tuple[tuple[int, int], ...]
     injected_force: float
+    solvers: tuple[str, ...]
 
     def __len__(self) -> int:
         return len(self.modes)
@@ -346,11 +367,55 @@ class _Branches:
     fast_min: np.ndarray  # (n_k,) smallest fast modulus (inf if none)
     n_fast_decaying: int
     decompositions: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
-    # per k: every eigenvalue, the unit eigenvectors, positions of the slow branches
+    # per k: the eigenvalues computed (all: dense, those nearest 0: sparse), their unit
+    # eigenvectors, positions of the slow branches among them
+    solver: str
 
 
-def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
+def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
+    """The ``nev`` eigenpairs of ``M(k)`` on ``sub`` nearest 0 (shift-invert Arnoldi).
+
+    ``scipy.sparse.linalg.eigs`` with ``sigma = 0`` iterates with ``M(k)^-1``
+    (one sparse LU of ``M(k)``, nonsingular for ``k != 0``), whose largest
+    eigenvalues ``1/lambda`` are the slow ones. Its Ritz vectors are refined
+    by two steps of subspace inverse iteration with the same LU followed by
+    a Rayleigh-Ritz projection on ``M(k)`` itself (ARPACK's tolerance is
+    relative to ``1/lambda``, which leaves residuals of ``1e-9 ||M||`` at
+    ``k = 1e-6``; after the refinement they are about ``1e-11``). Each pair
+    is checked by its residual ``||M v - lambda v|| <= 1e-9 ||M||_1``; None
+    when one fails (near a Jordan block ``M(k)^-1`` is too large for the LU
+    solves to resolve the subspace: the 8-fold isotropic point at ``k = 1e-6``
+    gives ``1e-6``), and the caller decomposes that ``M(k)`` densely.
+    """
+    M = T.sparse_matrix(k, sub)
+    lu = splu(M)
+    op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
+    v0 = np.ones(sub.size, dtype=complex)
+    guard = min(nev + _SPARSE_GUARD, sub.size - 2)
+    _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    for _ in range(2):
+        Q = np.linalg.qr(lu.solve(V))[0]
+        w, Y = np.linalg.eig(Q.conj().T @ (M @ Q))
+        V = Q @ Y
+    keep = np.argsort(np.abs(w))[:nev]
+    w, V = w[keep], V[:, keep]
+    V = V / np.linalg.norm(V, axis=0)
+    norm = float(abs(M).sum(axis=0).max())
+    res = np.linalg.norm(M @ V - V * w, axis=0)
+    if not np.all(res <= _SPARSE_RESIDUAL * norm):
+        return None
+    return w, V
+
+
+def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) -> _Branches:
     """Eigen-decompose on the ladder and follow the ``n0`` slow branches from the smallest ``k``.
+
+    ``solver="dense"`` decomposes ``M(k)`` fully at every ``k``;
+    ``solver="sparse"`` computes only the ``n0 + 6`` eigenpairs nearest 0
+    (:func:`_eig_nearest_zero`; a dense decomposition at any ``k`` where
+    their residuals are too large), plus, once, every eigenvalue of the real
+    ``M(0)`` to count the decaying fast modes (the fast spectrum moves by
+    ``O(k_min)`` between ``k = 0`` and ``k_min``).
 
     At the smallest ``k`` the slow branches are the ``n0`` eigenvalues of
     smallest modulus; at each larger ``k`` every branch is matched (Hungarian
@@ -369,9 +434,15 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
     fast_min = np.full(nk, np.inf)
     n_fast_decaying = 0
     decompositions: list = [None] * nk
+    sparse = solver == "sparse"
+    nev = min(n0 + _SPARSE_EXTRA, n - 2)
     for i in range(nk - 1, -1, -1):
-        w, V = np.linalg.eig(_block(T, ks[i], sub))
-        V = V / np.linalg.norm(V, axis=0)
+        pairs = _eig_nearest_zero(T, float(ks[i]), sub, nev) if sparse else None
+        if pairs is not None:
+            w, V = pairs
+        else:
+            w, V = np.linalg.eig(_block(T, ks[i], sub))
+            V = V / np.linalg.norm(V, axis=0)
         if i == nk - 1:
             order = np.argsort(np.abs(w))
             slow, fast = order[:n0], order[n0:]
@@ -380,7 +451,12 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
                     f"at k = {ks[i]:.3g} the {n0} slow eigenvalues are not separated from the "
                     "fast ones; lower k_min"
                 )
-            n_fast_decaying = int(np.sum(w[fast].real < 0))
+            if sparse:
+                w_all = np.linalg.eigvals(T.matrix(0.0)[np.ix_(sub, sub)])
+                fast_all = np.argsort(np.abs(w_all))[n0:]
+                n_fast_decaying = int(np.sum(w_all[fast_all].real < 0))
+            else:
+                n_fast_decaying = int(np.sum(w[fast].real < 0))
         else:
             r = ks[i] / ks[i + 1]
             pred = r * lam[i + 1]
@@ -388,12 +464,12 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int) -> _Branches:
             _, V_prev, slow_prev = decompositions[i + 1]
             overlap = np.abs(V_prev[:, slow_prev].conj().T @ V)
             _, slow = linear_sum_assignment(dist + 1.0 - overlap)
-            fast = np.setdiff1d(np.arange(n), slow)
+            fast = np.setdiff1d(np.arange(w.size), slow)
         lam[i] = w[slow]
         decompositions[i] = (w, V, slow)
         if fast.size:
             fast_min[i] = np.min(np.abs(w[fast]))
-    return _Branches(lam, fast_min, n_fast_decaying, tuple(decompositions))
+    return _Branches(lam, fast_min, n_fast_decaying, tuple(decompositions), solver)
 
 
 def _coefficient(k: np.ndarray, y: np.ndarray, lead: int, step: int) -> float:
@@ -545,17 +621,27 @@ class _Window:
     sides: tuple[tuple[str, ...], ...]
 
 
-def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float) -> _Window:
+def _solver(T: Transport, sub: np.ndarray, solver: str) -> str:
+    """``"dense"`` or ``"sparse"`` for one sub-network (``"auto"``: sparse from
+    :data:`SPARSE_MIN_SIZE` on, where the model has no horizontal chains)."""
+    if solver == "auto":
+        return "sparse" if not T.horizontal.size and sub.size >= SPARSE_MIN_SIZE else "dense"
+    if solver == "sparse" and T.horizontal.size:
+        raise ValueError("solver='sparse' needs a model without horizontal chains (4N-fold)")
+    return solver
+
+
+def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
     T = transport(fp)
     M0 = T.matrix(0.0)
-    neutral = neutral_manifold(fp, rtol=rank_rtol).per_subnetwork
+    neutral = zero_mode_dims(fp, rtol=rank_rtol)
     counts, floors, branches, fits, sides = [], [], [], [], []
     for sub, nb in zip(T.subnetworks, neutral, strict=True):
         A0 = M0[np.ix_(sub, sub)]
-        geo, alg = nb.kernel_dims[0], nb.zero_modes
+        geo, alg = nb[0], nb[-1]
         w0 = np.sort(np.abs(np.linalg.eigvals(A0)))
         e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * np.linalg.norm(A0, 2))
-        br = _track(T, sub, ks, alg)
+        br = _track(T, sub, ks, alg, _solver(T, sub, solver))
         fs = tuple(_fit(ks, br.lam[:, j], br.fast_min, e0) for j in range(alg))
         n_down = int(np.sum(T.cos[T.active][sub] > 0))
         n_top = min(max(n_down - br.n_fast_decaying, 0), alg)
@@ -630,6 +716,10 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
         ok = np.flatnonzero(np.min(sep, axis=(1, 2), initial=np.inf) >= 1e3 * e0)
         i = int(ok[-1]) if ok.size else 0
         w, V, slow = br.decompositions[i]
+        if br.solver == "sparse":  # the half-space problem needs every decaying mode
+            w, V = np.linalg.eig(_block(T, ks[i], sub))
+            V = V / np.linalg.norm(V, axis=0)
+            slow = linear_sum_assignment(np.abs(br.lam[i][:, None] - w[None, :]))[1]
         fast = np.setdiff1d(np.arange(sub.size), slow)
         top = np.concatenate([slow[np.asarray(side) == "top"], fast[w[fast].real < 0]])
         d = is_down[sub]
@@ -657,6 +747,7 @@ def slow_modes(
     rtol: float = 1e-3,
     rank_rtol: float = DEFAULT_RTOL,
     max_levels: int = MAX_SLOW_LEVELS,
+    solver: Literal["auto", "dense", "sparse"] = "auto",
 ) -> SlowModes:
     """Every slow mode of a fixed point: ``c``, ``D`` or ``b``, kind, side and load amplitude.
 
@@ -693,6 +784,17 @@ def slow_modes(
         counts the zero modes from the growth of ``dim ker M(0)^r``.
     max_levels : int, keyword-only
         Most levels of a reference window when ``window="converge"``.
+    solver : {"auto", "dense", "sparse"}, keyword-only
+        How the eigenvalues on the ``k`` ladder are computed: ``"dense"``, a
+        full decomposition of ``M(k)`` per sub-network and ``k``;
+        ``"sparse"``, shift-invert Arnoldi (``scipy.sparse.linalg.eigs``,
+        ``sigma = 0``) on the sparse ``M(k)`` for the ``n0 + 6`` eigenvalues
+        nearest 0 (4N-fold models only), with one dense decomposition per
+        sub-network left for the fast-mode count and the load amplitudes;
+        ``"auto"`` (default), sparse on sub-networks of order
+        :data:`SPARSE_MIN_SIZE` or more. The two agree to the accuracy of the
+        eigenvalues (``tests/test_spectrum.py``). The zero-mode count comes
+        from the ranks of powers of ``M(0)`` either way.
 
     Returns
     -------
@@ -715,6 +817,7 @@ def slow_modes(
     ('hyperbolic', [-0.57735, 0.57735])
     """
     instance(fixed_point, "fixed_point", FixedPoint)
+    solver = choice(solver, "solver", ("auto", "dense", "sparse"))
     if not fixed_point.admissible:
         raise ValueError(
             f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
@@ -735,9 +838,11 @@ def slow_modes(
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
-            S = _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol)
+            S = _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver)
         else:
-            S = _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels)
+            S = _converged_window(
+                fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver
+            )
     _warn_unresolved(S)
     return S
 
@@ -764,7 +869,7 @@ def _warn_unresolved(S: SlowModes) -> None:
     )
 
 
-def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
+def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver) -> SlowModes:
     """``slow_modes(window="given")``: the own window against each extension."""
     fps = [fixed_point]
     if fixed_point.star.level_shift:
@@ -773,16 +878,21 @@ def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol) -> SlowModes:
             if int(e) < 1:
                 raise ValueError(f"window extensions must be >= 1 level, got {e}")
             fps.append(fixed_point.with_window(lo - int(e), hi))
-    return _modes([_analyse(fp, ks, rank_rtol) for fp in fps], ks, load, rtol)
+    return _modes([_analyse(fp, ks, rank_rtol, solver) for fp in fps], ks, load, rtol)
 
 
-def _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels) -> SlowModes:
+def _converged_window(
+    fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver
+) -> SlowModes:
     """``slow_modes(window="converge")``: extend the weak end until the modes agree."""
     step = int(extend) if np.ndim(extend) == 0 else -1
     if step < 1:
         raise ValueError(f"window='converge' needs one extension step extend >= 1, got {extend}")
     base = fixed_point.windowed(_START_TOL)
-    wins = [_analyse(base, ks, rank_rtol), _analyse(_extended(base, step), ks, rank_rtol)]
+    wins = [
+        _analyse(base, ks, rank_rtol, solver),
+        _analyse(_extended(base, step), ks, rank_rtol, solver),
+    ]
     while True:
         S = _modes(wins, ks, load, rtol)
         if S.converged:
@@ -797,7 +907,7 @@ def _converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels
                 stacklevel=3,
             )
             return S
-        wins = [wins[1], _analyse(nxt, ks, rank_rtol)]
+        wins = [wins[1], _analyse(nxt, ks, rank_rtol, solver)]
 
 
 def _extended(fp: FixedPoint, step: int) -> FixedPoint:
@@ -893,4 +1003,5 @@ def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
         zero_floor=own.floors,
         windows=windows,
         injected_force=float(ld.injected_force[1]),
+        solvers=tuple(b.solver for b in own.branches),
     )

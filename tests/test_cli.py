@@ -50,7 +50,7 @@ def test_console_script_runs_end_to_end(quick_report):
     out, proc, _ = quick_report
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "report written to" in proc.stdout and str(out.resolve()) in proc.stdout
-    assert re.search(r"^13 families \(\d+ ok\) in [\d.]+ s$", proc.stdout, re.M)  # and how long
+    assert re.search(r"^23 families \(\d+ ok\) in [\d.]+ s$", proc.stdout, re.M)  # and how long
     assert proc.stdout.splitlines()[0].startswith("family")  # the summary table
     assert "families" in proc.stderr  # the tqdm progress bar
     assert "Traceback" not in proc.stderr
@@ -124,10 +124,18 @@ def test_sixfold_rows_carry_the_closed_form(quick_report):
 def test_degenerate_families_are_listed_with_their_reason(quick_report):
     _, _, summary = quick_report
     rows = _rows(summary)
-    for key, why in (("8f-j2", "zeta_j = 0"), ("8f-j6", "zeta_j = 0"), ("8f-j4", "|zeta_j| = 2")):
+    skipped = {
+        "8f-j2": "zeta_j = 0",
+        "8f-j6": "zeta_j = 0",
+        "8f-j4": "|zeta_j| = 2",
+        "12f-j3": "zeta_j = 0",
+        "12f-j9": "zeta_j = 0",
+        "12f-j6": "|zeta_j| = 2",
+    }
+    for key, why in skipped.items():
         assert rows[key]["status"] == "skipped"
         assert why in rows[key]["reason"] and rows[key]["issues"]
-    assert {k for k, r in rows.items() if r["status"] == "skipped"} == {"8f-j2", "8f-j4", "8f-j6"}
+    assert {k for k, r in rows.items() if r["status"] == "skipped"} == set(skipped)
 
 
 def test_csv_holds_the_same_rows(quick_report):
