@@ -416,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--only",
         metavar="KEY,..",
         help="run only these families (keys as in the summary: 6f-a1, 6f-a1.5, 6f-a2, 6f-a3, "
-        "8f-iso, 8f-j1 .. 8f-j7, 12f-j1) [default: all]",
+        "8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
     )
     _add_run_options(rep)
     _add_output(rep)
