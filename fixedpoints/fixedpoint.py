@@ -210,10 +210,5 @@ class FixedPoint(ShortRepr):
             value of it.
         """
         self._require_admissible("stress")
-        load = self.P @ self.f
-        sx, cz = self.star.sin, self.star.cos
-        return Stress(
-            xx=float(np.sum(sx * sx * load)),
-            xz=float(np.sum(sx * cz * load)),
-            zz=float(np.sum(cz * cz * load)),
-        )
+        zz, xz, xx = self.star.stress(self.m, self.P)
+        return Stress(xx=float(xx), xz=float(xz), zz=float(zz))

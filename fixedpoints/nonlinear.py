@@ -347,12 +347,6 @@ class NonlinearSlab(ShortRepr):
         return ax
 
 
-def _stresses(star: Star, m: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, ...]:
-    load = P @ star.levels(m)  # (n_z, n_dirs)
-    s, c = star.sin, star.cos
-    return load @ (c * c), load @ (s * c), load @ (s * s)
-
-
 #: Fixed points nearer than this (stress-weighted distance) count as approached.
 NEAR_TOL = 0.05
 
@@ -606,7 +600,7 @@ def nonlinear_slab(
         )
     if converged_n and not converged_r and status == "unique":
         status = "methods disagree"
-    sigma_zz, sigma_xz, sigma_xx = _stresses(star, m, P_newton)
+    sigma_zz, sigma_xz, sigma_xx = star.stress(m, P_newton)
     s_ref = float(np.max(np.abs(sigma_zz)))
     drift = {
         "zz": float(np.max(np.abs(sigma_zz - sigma_zz[0])) / s_ref),

@@ -102,6 +102,20 @@ class Star:
         """Strengths ``f_m = xi^m`` of the levels ``m`` (``f_0 = 1``)."""
         return self.xi ** np.asarray(m, dtype=float)
 
+    def stress(self, m: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Stresses ``sigma_ab = sum_{n,m} f_m n_a n_b P[n, m]`` as ``(zz, xz, xx)``.
+
+        ``P`` has shape ``(..., n_dirs, len(m))``; the stresses have its leading shape
+        (a fixed point: scalars; a slab: one value per depth).
+        """
+        load = np.asarray(P) @ self.levels(m)
+        sx, cz = self.sin, self.cos
+        return (
+            np.sum(cz * cz * load, axis=-1),
+            np.sum(sx * cz * load, axis=-1),
+            np.sum(sx * sx * load, axis=-1),
+        )
+
     def needle_directions(self) -> np.ndarray:
         """The two downward directions nearest the vertical, ``(1, n_dirs)``, as indices."""
         return np.array([0, self.n_dirs - 1])
