@@ -874,9 +874,7 @@ def _given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver) -> Sl
     fps = [fixed_point]
     if fixed_point.star.level_shift:
         lo, hi = int(fixed_point.m[0]), int(fixed_point.m[-1])
-        for e in np.atleast_1d(extend):
-            if int(e) < 1:
-                raise ValueError(f"window extensions must be >= 1 level, got {e}")
+        for e in np.atleast_1d(extend):  # each >= 1: checked by slow_modes
             fps.append(fixed_point.with_window(lo - int(e), hi))
     return _modes([_analyse(fp, ks, rank_rtol, solver) for fp in fps], ks, load, rtol)
 
