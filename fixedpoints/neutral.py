@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fixedpoint import FixedPoint
-from .linear import transport
+from .linear import Transport, transport
 from .reprs import ShortRepr
 from .validate import instance, tolerance
 
-__all__ = ["NeutralManifold", "SubnetworkNeutral", "neutral_manifold", "zero_mode_dims"]
+__all__ = ["NeutralManifold", "SubnetworkNeutral", "ZeroModes", "neutral_manifold", "zero_modes"]
 
 #: Default rank tolerance: singular values ``<= rtol * ||.||_2`` count as zero.
 DEFAULT_RTOL = 1e-10
@@ -145,31 +145,56 @@ def _kernel_dims(
     return tuple(dims)
 
 
-def _subnetwork_dims(T, ranks: _RankLog) -> tuple[list[np.ndarray], list[tuple[int, ...]]]:
-    """Per sub-network: the block of ``A0`` and ``dim ker A0^r``, ``r = 1, 2, ...``."""
+def _subnetwork_dims(T, ranks: _RankLog) -> tuple[np.ndarray, list[tuple[int, ...]], list[float]]:
+    """``A0``, and per sub-network ``dim ker A0^r`` (``r = 1, 2, ...``) and ``||block||_2``."""
     A0 = T.matrix(0.0)
     A_blocks = [A0[np.ix_(sub, sub)] for sub in T.subnetworks]
     svds = [np.linalg.svd(A)[1:] for A in A_blocks]
-    norm_A0 = max(float(s[0]) for s, _ in svds)  # ||A0||_2: A0 is block diagonal
+    norms = [float(s[0]) for s, _ in svds]
+    norm_A0 = max(norms)  # ||A0||_2: A0 is block diagonal
     dims = [_kernel_dims(A, svd, norm_A0, ranks) for A, svd in zip(A_blocks, svds, strict=True)]
-    return A_blocks, dims
+    return A0, dims, norms
 
 
-def zero_mode_dims(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> tuple[tuple[int, ...], ...]:
+@dataclass(frozen=True, repr=False)
+class ZeroModes(ShortRepr):
+    """The zero modes of ``A0 = M(0)`` per sub-network, as the slow modes need them.
+
+    Attributes
+    ----------
+    A0 : ndarray
+        ``M(0)`` on the active chains (block diagonal in the sub-networks).
+    kernel_dims : tuple of tuple of int
+        Per sub-network, ``dim ker A0^r`` for ``r = 1, 2, ...`` until it stops
+        growing: the first is the geometric, the last the algebraic
+        multiplicity of the eigenvalue 0.
+    norms : tuple of float
+        Per sub-network, ``||A0||_2`` of its block.
+    """
+
+    A0: np.ndarray
+    kernel_dims: tuple[tuple[int, ...], ...]
+    norms: tuple[float, ...]
+
+
+def zero_modes(T: Transport, *, rtol: float = DEFAULT_RTOL) -> ZeroModes:
     """Per sub-network, ``dim ker A0^r`` for ``r = 1, 2, ...`` until it stops growing.
 
     The same rank decisions as :func:`neutral_manifold` (its
     ``SubnetworkNeutral.kernel_dims``) without the singular values of ``J``,
-    which the slow modes do not need and which cost most for large windows.
+    which the slow modes do not need and which cost most for large windows;
+    the block norms come with them from the same singular values.
 
     Raises
     ------
-    ValueError
-        If ``fp`` is not admissible or ``rtol`` is not in ``(0, 1)``.
+    TypeError, ValueError
+        If ``T`` is not a :class:`fixedpoints.linear.Transport` or ``rtol``
+        is not in ``(0, 1)``.
     """
-    instance(fp, "fp", FixedPoint)
+    instance(T, "T", Transport)
     ranks = _RankLog(tolerance(rtol, "rtol"))
-    return tuple(_subnetwork_dims(transport(fp), ranks)[1])
+    A0, dims, norms = _subnetwork_dims(T, ranks)
+    return ZeroModes(A0=A0, kernel_dims=tuple(dims), norms=tuple(norms))
 
 
 def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralManifold:
@@ -223,7 +248,7 @@ def neutral_manifold(fp: FixedPoint, *, rtol: float = DEFAULT_RTOL) -> NeutralMa
     null_dim = int(np.count_nonzero(ranks.is_zero(s_J, s_J[0])))
 
     coupled = T.pattern[T.horizontal][:, T.active]
-    _, dims = _subnetwork_dims(T, ranks)
+    _, dims, _ = _subnetwork_dims(T, ranks)
     blocks = []
     for sub, kd in zip(T.subnetworks, dims, strict=True):
         h = T.horizontal[np.flatnonzero(coupled[:, sub].getnnz(axis=1))]

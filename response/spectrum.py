@@ -76,7 +76,7 @@ from threadpoolctl import threadpool_limits
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
-from fixedpoints.neutral import DEFAULT_RTOL, zero_mode_dims
+from fixedpoints.neutral import DEFAULT_RTOL, zero_modes
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, instance, integer, positive, real, real_array, tolerance
 
@@ -124,8 +124,13 @@ _SPARSE_EXTRA = 6
 #: converge slowest, so they only guard the ``nev`` that are used.
 _SPARSE_GUARD = 4
 
-#: Largest relative residual ``||M v - lambda v|| / ||M||_1`` accepted from the sparse solver.
+#: Largest relative residual ``||M v - lambda v|| / ||M||_1`` accepted from the sparse
+#: solver for the slow pairs and the nearest fast one (which sets ``fast_min``).
 _SPARSE_RESIDUAL = 1e-9
+
+#: Largest residual relative to ``|lambda|`` accepted for the further fast pairs, which
+#: only serve as candidates of the branch assignment.
+_SPARSE_EXTRA_RESIDUAL = 1e-4
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -372,7 +377,7 @@ class _Branches:
     solver: str
 
 
-def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
+def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int, n0: int):
     """The ``nev`` eigenpairs of ``M(k)`` on ``sub`` nearest 0 (shift-invert Arnoldi).
 
     ``scipy.sparse.linalg.eigs`` with ``sigma = 0`` iterates with ``M(k)^-1``
@@ -381,11 +386,17 @@ def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
     by two steps of subspace inverse iteration with the same LU followed by
     a Rayleigh-Ritz projection on ``M(k)`` itself (ARPACK's tolerance is
     relative to ``1/lambda``, which leaves residuals of ``1e-9 ||M||`` at
-    ``k = 1e-6``; after the refinement they are about ``1e-11``). Each pair
-    is checked by its residual ``||M v - lambda v|| <= 1e-9 ||M||_1``; None
-    when one fails (near a Jordan block ``M(k)^-1`` is too large for the LU
-    solves to resolve the subspace: the 8-fold isotropic point at ``k = 1e-6``
-    gives ``1e-6``), and the caller decomposes that ``M(k)`` densely.
+    ``k = 1e-6``; after the refinement they are about ``1e-11``). The ``n0``
+    slow pairs and the nearest fast one are checked by their residual
+    ``||M v - lambda v|| <= 1e-9 ||M||_1``; the further fast pairs, outermost
+    in the subspace and so slowest to converge, serve only as candidates of
+    the branch assignment and are checked by ``||M v - lambda v|| <= 1e-4
+    |lambda|`` (the 40-fold ``j = 1`` member at ``K = 0.5`` and ``k = 5e-11``
+    leaves ``3e-9 ||M||_1``, ``4e-6 |lambda|``, on the outermost one and
+    ``1e-16 ||M||_1`` on the slow ones). None when a check fails (near a
+    Jordan block ``M(k)^-1`` is too large for the LU solves to resolve the
+    subspace: the 8-fold isotropic point at ``k = 1e-6`` gives ``1e-6``), and
+    the caller decomposes that ``M(k)`` densely.
     """
     M = T.sparse_matrix(k, sub)
     lu = splu(M)
@@ -402,20 +413,26 @@ def _eig_nearest_zero(T: Transport, k: float, sub: np.ndarray, nev: int):
     V = V / np.linalg.norm(V, axis=0)
     norm = float(abs(M).sum(axis=0).max())
     res = np.linalg.norm(M @ V - V * w, axis=0)
-    if not np.all(res <= _SPARSE_RESIDUAL * norm):
+    first = min(n0 + 1, nev)
+    if not (
+        np.all(res[:first] <= _SPARSE_RESIDUAL * norm)
+        and np.all(res[first:] <= _SPARSE_EXTRA_RESIDUAL * np.abs(w[first:]))
+    ):
         return None
     return w, V
 
 
-def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) -> _Branches:
+def _track(
+    T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str, w_A0: np.ndarray
+) -> _Branches:
     """Eigen-decompose on the ladder and follow the ``n0`` slow branches from the smallest ``k``.
 
     ``solver="dense"`` decomposes ``M(k)`` fully at every ``k``;
     ``solver="sparse"`` computes only the ``n0 + 6`` eigenpairs nearest 0
     (:func:`_eig_nearest_zero`; a dense decomposition at any ``k`` where
-    their residuals are too large), plus, once, every eigenvalue of the real
-    ``M(0)`` to count the decaying fast modes (the fast spectrum moves by
-    ``O(k_min)`` between ``k = 0`` and ``k_min``).
+    their residuals are too large), and counts the decaying fast modes from
+    ``w_A0``, every eigenvalue of the real ``M(0)`` on ``sub`` (the fast
+    spectrum moves by ``O(k_min)`` between ``k = 0`` and ``k_min``).
 
     At the smallest ``k`` the slow branches are the ``n0`` eigenvalues of
     smallest modulus; at each larger ``k`` every branch is matched (Hungarian
@@ -437,7 +454,7 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) 
     sparse = solver == "sparse"
     nev = min(n0 + _SPARSE_EXTRA, n - 2)
     for i in range(nk - 1, -1, -1):
-        pairs = _eig_nearest_zero(T, float(ks[i]), sub, nev) if sparse else None
+        pairs = _eig_nearest_zero(T, float(ks[i]), sub, nev, n0) if sparse else None
         if pairs is not None:
             w, V = pairs
         else:
@@ -452,9 +469,8 @@ def _track(T: Transport, sub: np.ndarray, ks: np.ndarray, n0: int, solver: str) 
                     "fast ones; lower k_min"
                 )
             if sparse:
-                w_all = np.linalg.eigvals(T.matrix(0.0)[np.ix_(sub, sub)])
-                fast_all = np.argsort(np.abs(w_all))[n0:]
-                n_fast_decaying = int(np.sum(w_all[fast_all].real < 0))
+                fast_all = np.argsort(np.abs(w_A0))[n0:]
+                n_fast_decaying = int(np.sum(w_A0[fast_all].real < 0))
             else:
                 n_fast_decaying = int(np.sum(w[fast].real < 0))
         else:
@@ -633,15 +649,14 @@ def _solver(T: Transport, sub: np.ndarray, solver: str) -> str:
 
 def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
     T = transport(fp)
-    M0 = T.matrix(0.0)
-    neutral = zero_mode_dims(fp, rtol=rank_rtol)
+    zm = zero_modes(T, rtol=rank_rtol)
     counts, floors, branches, fits, sides = [], [], [], [], []
-    for sub, nb in zip(T.subnetworks, neutral, strict=True):
-        A0 = M0[np.ix_(sub, sub)]
+    for sub, nb, norm in zip(T.subnetworks, zm.kernel_dims, zm.norms, strict=True):
         geo, alg = nb[0], nb[-1]
-        w0 = np.sort(np.abs(np.linalg.eigvals(A0)))
-        e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * np.linalg.norm(A0, 2))
-        br = _track(T, sub, ks, alg, _solver(T, sub, solver))
+        w_A0 = np.linalg.eigvals(zm.A0[np.ix_(sub, sub)])
+        w0 = np.sort(np.abs(w_A0))
+        e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * norm)
+        br = _track(T, sub, ks, alg, _solver(T, sub, solver), w_A0)
         fs = tuple(_fit(ks, br.lam[:, j], br.fast_min, e0) for j in range(alg))
         n_down = int(np.sum(T.cos[T.active][sub] > 0))
         n_top = min(max(n_down - br.n_fast_decaying, 0), alg)
@@ -892,11 +907,12 @@ def _converged_window(
         _analyse(_extended(base, step), ks, rank_rtol, solver),
     ]
     while True:
-        S = _modes(wins, ks, load, rtol)
+        S = _modes(wins, ks, load, rtol, amplitudes=False)
         if S.converged:
-            return S
+            return _modes(wins, ks, load, rtol)
         nxt = _extended(wins[1].T.fixed_point, step)
         if nxt.n_levels > max_levels:
+            S = _modes(wins, ks, load, rtol)
             warnings.warn(
                 f"{fixed_point.label}: slow modes still differ between the windows "
                 f"m_lo = {wins[0].T.fixed_point.m[0]} and {wins[1].T.fixed_point.m[0]} "
@@ -912,14 +928,24 @@ def _extended(fp: FixedPoint, step: int) -> FixedPoint:
     return fp.with_window(int(fp.m[0]) - step, int(fp.m[-1]))
 
 
-def _modes(wins: list[_Window], ks: np.ndarray, load, rtol: float) -> SlowModes:
-    """The slow modes of the reference window ``wins[0]``, compared with ``wins[1:]``."""
+def _modes(
+    wins: list[_Window], ks: np.ndarray, load, rtol: float, amplitudes: bool = True
+) -> SlowModes:
+    """The slow modes of the reference window ``wins[0]``, compared with ``wins[1:]``.
+
+    ``amplitudes=False`` leaves every ``sigma_zz`` 0 (a comparison that is not
+    returned to the user does not need the half-space problem, which costs a
+    full eigen-decomposition per sub-network).
+    """
     fps = [w.T.fixed_point for w in wins]
     fixed_point = fps[0]
     own = wins[0]
     T = own.T
     ld = make_load(T, load, w0=0.0)
-    sigma = _amplitudes(own, ld.g, ks)
+    if amplitudes:
+        sigma = _amplitudes(own, ld.g, ks)
+    else:
+        sigma = [(float(ks[-1]), np.zeros(alg, dtype=complex)) for _, alg in own.counts]
     M0, M1, M2 = T.expansion()
     windows = tuple((int(fp.m[0]), int(fp.m[-1])) for fp in fps)
 
