@@ -6,8 +6,14 @@ from dataclasses import dataclass
 
 import fixedpoints as fx
 from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.matching import stress_ratio_member
+from fixedpoints.validate import integer, positive
 
-__all__ = ["FEATURES", "FamilySpec", "default_families"]
+__all__ = ["FEATURES", "MATCHED_P", "FamilySpec", "default_families"]
+
+#: ``p`` of a member matched by its stress ratio (:attr:`FamilySpec.K`) when
+#: :attr:`FamilySpec.p` is None, as in :func:`fixedpoints.matching.stress_ratio_member`.
+MATCHED_P = 10.0
 
 #: What the features of a family's figures are, keyed by :attr:`FamilySpec.key`: one line
 #: each, drawn under the family's figures and listed under the summary table. The numbers
@@ -48,11 +54,19 @@ class FamilySpec:
     a : float or None
         6-fold ``P_down`` (6-fold only).
     p : float or None
-        4N-fold ``p > 1`` (4N-fold only).
+        4N-fold ``p > 1`` (4N-fold only). With ``K``: the ``p`` of the matched
+        member (the ``p=`` of :func:`fixedpoints.matching.stress_ratio_member`,
+        which places the ladder on the closed form; ``None``: :data:`MATCHED_P`).
     symmetric : bool or None
         Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
     key : str
         Short name, also the family's folder in the report.
+    K : float or None
+        4N-fold only: the stress ratio ``K = sigma_xx / sigma_zz > 0`` of the
+        member, which :meth:`build` then finds with
+        :func:`fixedpoints.matching.stress_ratio_member` instead of taking the
+        normal form ``q0 = x0 = 1`` at ``p``; the default key ends in
+        ``-K<K>``. The isotropic point (``j`` None or 0) has ``K = 1`` only.
     """
 
     model: int
@@ -61,6 +75,7 @@ class FamilySpec:
     p: float | None = None
     symmetric: bool | None = None
     key: str = ""
+    K: float | None = None
 
     def __post_init__(self) -> None:
         if not self.key:
@@ -72,6 +87,8 @@ class FamilySpec:
         base = f"{self.model}f-" + ("iso" if not self.j else f"j{self.j}")
         if self.j and self.symmetric is False and self.j < self.model // 2:
             base += "-anti"
+        if self.K is not None:
+            base += f"-K{self.K:g}"
         return base
 
     @property
@@ -82,18 +99,43 @@ class FamilySpec:
     def build(self, tol: float) -> FixedPoint:
         """The fixed point, on the window of levels that ``tol`` picks.
 
+        With ``K``: the member of family ``j`` whose stress ratio is ``K``
+        (:func:`fixedpoints.matching.stress_ratio_member`), or the isotropic
+        point when ``j`` is None or 0 and ``K = 1``.
+
         Raises
         ------
         ValueError, TypeError
-            For invalid parameters (from the :mod:`fixedpoints` constructors).
+            For invalid parameters (from the :mod:`fixedpoints` constructors),
+            a ``K`` on the 6-fold star or ``K != 1`` at the isotropic point,
+            and a ``K`` that no admissible member of the family reaches (the
+            message gives the range reached).
         """
         if self.model == 6:
+            if self.K is not None:
+                raise ValueError(f"K selects a 4N-fold member, not a 6-fold one, got K = {self.K}")
             return fx.sixfold(self.a)
         if self.model % 4 or self.model < 8:
             raise ValueError(f"model must be 6 or 4N with N >= 2, got {self.model}")
+        if self.K is not None:
+            return self._matched(tol)
         if not self.j:
             return fx.isotropic(self.N, self.p, tol=tol)
         return fx.anisotropic(self.N, self.j, self.p, self.symmetric, tol=tol)
+
+    def _matched(self, tol: float) -> FixedPoint:
+        """The member with stress ratio ``K`` (see :meth:`build`)."""
+        K = positive(self.K, "K")
+        p = MATCHED_P if self.p is None else self.p
+        if not self.j:
+            if K != 1.0:
+                raise ValueError(
+                    "K must be 1 at the isotropic point (j = 0: sigma_xx = sigma_zz on the "
+                    f"4N-fold star), got {K:g}"
+                )
+            return fx.isotropic(self.N, p, tol=tol)
+        integer(self.j, "j", lo=1, hi=self.model - 1)  # before the ratio's own checks
+        return stress_ratio_member(self.N, self.j, K, p=p, symmetric=self.symmetric, tol=tol)
 
 
 def default_families(p: float = 10.0) -> list[FamilySpec]:

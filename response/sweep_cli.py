@@ -1,4 +1,8 @@
-"""``dfcn-response sweep``: a sweep over ``N x j x p`` into a netCDF file and a phase-map figure.
+"""``dfcn-response sweep``: a sweep over ``N x j x p`` (or ``K``) into netCDF and phase maps.
+
+``--K`` (instead of ``--p``) sweeps the stress ratio ``K = sigma_xx /
+sigma_zz``: the members of each family matched by ``K``
+(:func:`fixedpoints.matching.stress_ratio_member`), comparable across ``N``.
 
 The subcommand of :mod:`response.cli` (which registers it with
 :func:`add_parser` and dispatches to :func:`run`). It calls
@@ -22,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .catalogue import MATCHED_P
 from .spectrum import MAX_SLOW_LEVELS
 from .sweep_plot import sweep_figure
 from .sweeps import sweep
@@ -98,13 +103,14 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     par = sub.add_parser(
         "sweep",
         formatter_class=formatter_class,
-        help="slow modes (and kernels) over N x j x p: netCDF and phase maps",
-        description="Sweep the 4N-fold families over N x j x p: every case's slow modes (kind, "
-        "c, D or b, convergence between windows) and, with --kernel, its kernel's peaks. "
-        "Writes OUT/sweep.nc (one dimension per swept parameter; inadmissible cases flagged "
-        "with their reason) and OUT/sweep.png (response type and peak count over (N, p) for "
-        "each j; c and D against N). Finished cases are kept under --store, so the same "
-        "command resumes a killed run.",
+        help="slow modes (and kernels) over N x j x p (or K): netCDF and phase maps",
+        description="Sweep the 4N-fold families over N x j x p, or N x j x K with --K (the "
+        "members with stress ratio K = sigma_xx/sigma_zz, comparable across N): every case's "
+        "slow modes (kind, c, D or b, convergence between windows) and, with --kernel, its "
+        "kernel's peaks. Writes OUT/sweep.nc (one dimension per swept parameter; inadmissible "
+        "cases flagged with their reason) and OUT/sweep.png (response type and peak count over "
+        "(N, p) or (N, K) for each j; c and D against N). Finished cases are kept under "
+        "--store, so the same command resumes a killed run.",
     )
     g = par.add_argument_group("cases")
     g.add_argument(
@@ -120,11 +126,20 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
         f"invalid for that N) [integers >= 0; {both('j')}]",
     )
-    g.add_argument(
+    p_or_k = g.add_mutually_exclusive_group()
+    p_or_k.add_argument(
         "--p",
         type=_list("p", float, lambda v: math.isfinite(v) and v > 1, "finite numbers > 1"),
         metavar="P,..",
-        help=f"family parameter p [numbers > 1; {both('p')}]",
+        help=f"family parameter p: normal-form members q0 = x0 = 1 [numbers > 1; {both('p')}]",
+    )
+    p_or_k.add_argument(
+        "--K",
+        type=_list("K", float, lambda v: math.isfinite(v) and v > 0, "finite numbers > 0"),
+        metavar="K,..",
+        help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
+        f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
+        "cannot reach is flagged inadmissible) [numbers > 0; no default]",
     )
     g = par.add_argument_group("numerics")
     g.add_argument(
@@ -253,11 +268,12 @@ def run(args, parser, argv: Sequence[str]) -> int:
     t0 = time.perf_counter()
     with ExitStack() as stack:
         executor = _executor(args, parser, stack)
+        parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
         try:
             ds = sweep(
                 _option(args, "N"),
                 _option(args, "j"),
-                _option(args, "p"),
+                **parameter,
                 quantities=("modes", "kernel") if args.kernel else ("modes",),
                 tol=_option(args, "tol"),
                 window=_option(args, "window"),
@@ -290,18 +306,20 @@ def run(args, parser, argv: Sequence[str]) -> int:
 def table(ds: xr.Dataset) -> str:
     """One line per case: status, response type, slow modes, convergence (and peaks)."""
     kernel = "n_peaks" in ds
+    par = ds.attrs["parameter"]
     head = f"{'case':<16}{'status':<14}{'kind':<19}{'modes':>5} {'top':>4} {'conv':>5}"
     head += f"{'peaks':>6}{'width exp':>11}" if kernel else ""
     lines = [head + "  top-controlled |c| (D or b), distinct, first 3"]
     for N in ds.N.values:
         for j in ds.j.values:
-            for p in ds.p.values:
-                lines.append(_line(ds.sel(N=N, j=j, p=p), kernel))
+            for v in ds[par].values:
+                lines.append(_line(ds.sel({"N": N, "j": j, par: v}), par, kernel))
     return "\n".join(lines)
 
 
-def _line(case: xr.Dataset, kernel: bool) -> str:
-    key = f"{4 * int(case.N)}f-{'j' + str(int(case.j)) if case.j else 'iso'}-p{float(case.p):g}"
+def _line(case: xr.Dataset, par: str, kernel: bool) -> str:
+    family = "j" + str(int(case.j)) if case.j else "iso"
+    key = f"{4 * int(case.N)}f-{family}-{par}{float(case[par]):g}"
     status = str(case.status.values)
     if status != "ok":
         return f"{key:<16}{status:<14}{str(case.reason.values)[:70]}"

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
+from fixedpoints.validate import choice
+
 if TYPE_CHECKING:
     from .sweeps import SweepRecord, SweepSettings
 
@@ -40,6 +42,12 @@ _CASE_VARS: dict[str, tuple[str, str, str]] = {
     "reason": ("reason", "str", "why the status is not ok"),
     "label": ("label", "str", "the fixed point"),
     "stress_ratio": ("stress_ratio", "float", "sigma_xx / sigma_zz of the fixed point"),
+    "x0": ("x0", "float", "x0 of the member at q0 = 1 (NaN: isotropic)"),
+    "normal_p": (
+        "normal_p",
+        "float",
+        "p of the member's normal form q0 = x0 = 1 (NaN: rescaling undefined)",
+    ),
     "kind": ("classification", "str", "response type: " + ", ".join(KINDS)),
     "n_modes": ("n_modes", "count", "slow modes (eigenvalues of M(k) that vanish at k = 0)"),
     "n_top": ("n_top", "count", "slow modes controlled from the top"),
@@ -80,6 +88,12 @@ _MODE_VARS: dict[str, tuple[str, str, str]] = {
     "mode_subnetwork": ("subnetwork", "count", "sub-network of the mode"),
 }
 
+#: The third dimension of a sweep: its name and long name.
+_PARAMETERS = {
+    "p": "family parameter p",
+    "K": "stress ratio K = sigma_xx/sigma_zz (requested)",
+}
+
 _MISSING = {"float": _NAN, "count": -1, "bool": False, "str": ""}
 _DTYPES = {"float": np.float64, "count": np.int32, "bool": np.bool_, "str": object}
 
@@ -90,11 +104,18 @@ def records_to_dataset(
     j: Sequence[int],
     p: Sequence[float],
     settings: SweepSettings,
+    *,
+    parameter: str = "p",
 ) -> xr.Dataset:
     """The records of the grid ``N x j x p`` (in that order) as an :class:`xarray.Dataset`.
 
+    With ``parameter="K"`` the third argument holds the stress ratios
+    ``K = sigma_xx / sigma_zz`` of the cases and the third dimension is
+    ``K`` (the requested values; each case's ``stress_ratio`` is the one
+    achieved), with the member's ``p`` as a per-case variable ``p``.
+
     Per case (dims ``N, j, p``): ``status`` and ``reason``, ``label``,
-    ``stress_ratio``, ``kind``, ``n_modes``, ``n_top``, ``converged``,
+    ``stress_ratio``, ``x0``, ``normal_p``, ``kind``, ``n_modes``, ``n_top``, ``converged``,
     ``transmitted_modes``, ``window_m_lo``, ``window_m_hi``, ``seconds``;
     per slow mode (dims ``N, j, p, mode``, padded to the most modes of any
     case): ``c``, ``D``, ``b``, ``mode_kind``, ``mode_side``, ``mode_power``,
@@ -107,13 +128,14 @@ def records_to_dataset(
     variable has a ``long_name``; the settings are attributes, so
     ``ds.to_netcdf(path)`` works as it is.
     """
+    parameter = choice(parameter, "parameter", tuple(_PARAMETERS))
     shape = (len(N), len(j), len(p))
     if len(records) != math.prod(shape):
         raise ValueError(f"need {math.prod(shape)} records for the grid, got {len(records)}")
     grid = np.empty(shape, dtype=object)
     for i, rec in enumerate(records):
         grid[np.unravel_index(i, shape)] = rec
-    dims = ("N", "j", "p")
+    dims = ("N", "j", parameter)
     data: dict[str, Any] = {}
 
     def fill(spec: dict) -> None:
@@ -125,6 +147,8 @@ def records_to_dataset(
             data[name] = (dims, arr, {"long_name": text})
 
     fill(_CASE_VARS)
+    if parameter == "K":
+        fill({"p": ("p", "float", "p of the member, matched at this p (NaN: none built)")})
     for end, pos in (("lo", 0), ("hi", 1)):
         arr = np.array(
             [r.window[pos] if r.n_modes >= 0 else -1 for r in grid.ravel()], dtype=np.int32
@@ -154,7 +178,7 @@ def records_to_dataset(
     coords = {
         "N": ("N", np.asarray(N, dtype=np.int32), {"long_name": "4N-fold model"}),
         "j": ("j", np.asarray(j, dtype=np.int32), {"long_name": "family j (0: isotropic)"}),
-        "p": ("p", np.asarray(p, dtype=float), {"long_name": "family parameter p"}),
+        parameter: (parameter, np.asarray(p, dtype=float), {"long_name": _PARAMETERS[parameter]}),
         "n_dirs": ("N", 4 * np.asarray(N, dtype=np.int32), {"long_name": "directions 4N"}),
         "mode": ("mode", np.arange(n_mode, dtype=np.int32)),
     }
@@ -168,6 +192,7 @@ def records_to_dataset(
         "missing_values": "float NaN, count -1, flag False (0), string empty; see status/reason",
         "n_cases": len(records),
         "n_ok": sum(r.status == "ok" for r in records),
+        "parameter": parameter,
     }
     for f in dataclasses.fields(settings):
         v = getattr(settings, f.name)

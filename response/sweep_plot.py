@@ -1,5 +1,8 @@
 """Figures of a sweep (:func:`response.sweep`): phase maps and slow modes against ``N``.
 
+A sweep over ``p`` and one over the stress ratio ``K`` are drawn alike, with
+``p`` or ``K`` (the dataset's ``parameter`` attribute) on the maps' vertical axis.
+
 Each function takes the sweep's :class:`xarray.Dataset` and an optional
 ``ax=``, and returns the Axes it drew into (a new
 :class:`matplotlib.figure.Figure` without ``ax``; no pyplot).
@@ -33,13 +36,21 @@ KIND_COLOURS = {
 
 _LABELS = {"c": r"$c = x/z$ of top-controlled modes", "D": r"$D$ of top-controlled modes"}
 
+#: Axis label of the swept parameter.
+PARAMETER_LABELS = {"p": r"$p$", "K": r"stress ratio $K = \sigma_{xx}/\sigma_{zz}$"}
+
+
+def _parameter(ds: xr.Dataset) -> str:
+    """The swept parameter of ``ds``: ``"K"`` or ``"p"``."""
+    return "K" if "K" in ds.dims else "p"
+
 
 def _axes(ax):
     return ax if ax is not None else Figure(figsize=(5.0, 4.0)).add_subplot()
 
 
 def phase_map(ds: xr.Dataset, j: int, ax=None):
-    """Response type over ``(N, p)`` for family ``j``, with the peak count in each cell.
+    """Response type over ``(N, p)`` or ``(N, K)`` for family ``j``, with the peak count per cell.
 
     Cells are coloured by ``kind`` (:data:`KIND_COLOURS`); a case that is not
     ok is grey and says why (``inadm.``, ``invalid``, ``error``). The text in a
@@ -47,16 +58,17 @@ def phase_map(ds: xr.Dataset, j: int, ax=None):
     kernels) and ``?`` when a slow mode did not converge between windows.
     """
     ax = _axes(ax)
+    par = _parameter(ds)
     case = ds.sel(j=j)
     names = [*KINDS, "not computed"]
-    kinds = np.asarray(case.kind.transpose("p", "N").values, dtype=str)
-    status = np.asarray(case.status.transpose("p", "N").values, dtype=str)
+    kinds = np.asarray(case.kind.transpose(par, "N").values, dtype=str)
+    status = np.asarray(case.status.transpose(par, "N").values, dtype=str)
     index = np.vectorize(lambda k: names.index(k) if k in KINDS else len(KINDS))(kinds)
     cmap = ListedColormap([KIND_COLOURS[n] for n in names])
     norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, cmap.N)
     ax.imshow(index, cmap=cmap, norm=norm, origin="lower", aspect="auto")
-    converged = case.converged.transpose("p", "N").values
-    peaks = case.n_peaks.transpose("p", "N").values if "n_peaks" in case else None
+    converged = case.converged.transpose(par, "N").values
+    peaks = case.n_peaks.transpose(par, "N").values if "n_peaks" in case else None
     for (ip, iN), st in np.ndenumerate(status):
         if st != "ok":
             text = {"inadmissible": "inadm."}.get(st, st)
@@ -65,15 +77,17 @@ def phase_map(ds: xr.Dataset, j: int, ax=None):
             text += "" if converged[ip, iN] else "?"
         ax.text(iN, ip, text, ha="center", va="center", fontsize=8)
     ax.set_xticks(range(ds.sizes["N"]), [f"{int(n)}" for n in ds.N.values])
-    ax.set_yticks(range(ds.sizes["p"]), [f"{p:g}" for p in ds.p.values])
+    ax.set_yticks(range(ds.sizes[par]), [f"{v:g}" for v in ds[par].values])
     ax.set_xlabel(r"$N$ ($4N$-fold model)")
-    ax.set_ylabel(r"$p$")
+    ax.set_ylabel(PARAMETER_LABELS[par])
     ax.set_title(f"j = {j}" if j else "isotropic (j = 0)")
     return ax
 
 
 def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
     """``c`` or ``D`` of every top-controlled slow mode against ``N``, one marker per ``(j, p)``.
+
+    (One per ``(j, K)`` for a sweep over the stress ratio.)
 
     Filled markers: converged between windows; open: not converged. ``D`` is on
     a logarithmic axis when every value drawn is positive.
@@ -83,8 +97,9 @@ def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
     ax = _axes(ax)
     markers = "osD^v<>ph*"
     drawn = []
-    for n_line, (j, p) in enumerate((j, p) for j in ds.j.values for p in ds.p.values):
-        case = ds.sel(j=j, p=p)
+    par = _parameter(ds)
+    for n_line, (j, v) in enumerate((j, v) for j in ds.j.values for v in ds[par].values):
+        case = ds.sel({"j": j, par: v})
         top = (case.mode_side == "top").values
         N = np.broadcast_to(ds.N.values[:, None], top.shape)
         values = case[quantity].values
@@ -95,7 +110,7 @@ def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
         conv = case.mode_converged.values
         colour = f"C{n_line % 10}"
         marker = markers[n_line % len(markers)]
-        label = f"j = {j}, p = {p:g}"
+        label = f"j = {j}, {par} = {v:g}"
         for sel, face in ((ok & conv, colour), (ok & ~conv, "none")):
             ax.plot(N[sel], values[sel], marker, mfc=face, mec=colour, label=label, ls="none")
             label = None

@@ -21,8 +21,9 @@ from typing import Any
 
 __all__ = ["FORMAT", "case_path", "load_case", "save_case"]
 
-#: Store format; part of every digest, so a change of the record invalidates old files.
-FORMAT = 1
+#: Store format; part of every digest, so a change of the record invalidates old files
+#: (2: the records gained ``K``, ``x0`` and ``normal_p``).
+FORMAT = 2
 
 
 def _plain(obj: Any) -> Any:

@@ -1,14 +1,23 @@
 """Sweeps over 4N-fold families and parameters: one fixed point per case, any executor, resumable.
 
 A *case* is one fixed point, described by a :class:`response.catalogue.FamilySpec`
-(``model = 4N``, family ``j``, ``p``). :func:`sweep` runs every case of the
-grid ``N x j x p`` through the public API, each in a call of
+(``model = 4N``, family ``j``, and either ``p`` or the stress ratio ``K``).
+:func:`sweep` runs every case of the grid ``N x j x p`` (the normal-form
+members ``q0 = x0 = 1`` at each ``p``) or ``N x j x K`` (the members with
+``K = sigma_xx / sigma_zz``, :func:`fixedpoints.matching.stress_ratio_member`:
+the members to compare across ``N``, since the normal form at one ``p`` is a
+different state for each ``N``) through the public API, each in a call of
 :func:`run_case`:
 
 1. the fixed point (:meth:`FamilySpec.build`); a case whose parameters the
-   constructors refuse (``j > 4N - 1``) is *invalid*, one whose member has
-   ``issues`` (``zeta_j = 0`` at ``j = N``, ``|zeta_j| < 1``, ...) is
-   *inadmissible*: both are kept in the result with the reason, never dropped;
+   constructors refuse (``j > 4N - 1``; with ``K``: ``K != 1`` at the
+   isotropic point ``j = 0``, ``K = 1`` for ``j >= 1``) is *invalid*, one
+   whose member has ``issues`` (``zeta_j = 0`` at ``j = N``, ``|zeta_j| < 1``,
+   ...) is *inadmissible*, and so is a ``K`` that no admissible member of the
+   family reaches: all are kept in the result with the reason, never dropped;
+   each case records the stress ratio it has (``stress_ratio``), its ``x0``
+   (at ``q0 = 1``) and the ``p`` of its normal form (``normal_p``, Socolar
+   2003, Eqs. 3.13), so a ``K`` case says which member was computed;
 2. its slow modes (:func:`response.slow_modes`): the classification
    (hyperbolic, elliptic, ill-posed, mixed, bottom-controlled), and each mode's
    ``c``, ``D`` or ``b``, kind, controlling side, power of ``k`` and
@@ -36,7 +45,7 @@ import time
 import warnings
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -44,11 +53,12 @@ import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
 
+from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import integer, positive, real, tolerance
 
-from .catalogue import FamilySpec
+from .catalogue import MATCHED_P, FamilySpec
 from .kernel import kernel
 from .peaks import analyse_peaks
 from .spectrum import MAX_SLOW_LEVELS, slow_modes
@@ -120,16 +130,31 @@ class SweepRecord(ShortRepr):
     N, j : int
         ``4N``-fold model, family ``j`` (0: isotropic).
     p : float
-        The family parameter ``p``.
+        The family parameter ``p`` of the member (for a ``K`` case: the
+        ``p`` it was matched at, :data:`response.catalogue.MATCHED_P`; NaN
+        where no member was built).
     status : {"ok", "inadmissible", "invalid", "error"}
         ``"invalid"``: the constructors refuse the parameters; ``"inadmissible"``:
-        the member has ``issues``; ``"error"``: a computation raised.
+        the member has ``issues``, or no admissible member of the family has
+        the requested ``K``; ``"error"``: a computation raised.
     reason : str
         Why the status is not ``"ok"`` (empty otherwise).
     label : str
         The fixed point's label.
     stress_ratio : float
-        ``sigma_xx / sigma_zz`` of the fixed point on its window.
+        ``sigma_xx / sigma_zz`` of the fixed point on its window (for a ``K``
+        case: the ``K`` achieved, within
+        :data:`fixedpoints.matching.RATIO_RTOL` of the request).
+    K : float
+        The requested stress ratio (NaN for a ``p`` case).
+    x0 : float
+        The member's ``x0`` at ``q0 = 1`` (1 for a ``p`` case; NaN for the
+        isotropic point and where no member was built).
+    normal_p : float
+        ``p`` of the member's normal form ``q0 = x0 = 1``
+        (:func:`fixedpoints.normal_form`; the member's own ``p`` when it is
+        in normal form or isotropic; NaN where the rescaling is undefined,
+        ``zeta_j <= 0``).
     classification : str
         One of :data:`response.sweep_dataset.KINDS` (empty where not computed).
     n_modes, n_top : int
@@ -169,6 +194,9 @@ class SweepRecord(ShortRepr):
     reason: str = ""
     label: str = ""
     stress_ratio: float = _NAN
+    K: float = _NAN
+    x0: float = _NAN
+    normal_p: float = _NAN
     classification: str = ""
     n_modes: int = -1
     n_top: int = -1
@@ -201,18 +229,32 @@ class SweepRecord(ShortRepr):
 
 
 def sweep_cases(
-    N: Iterable[int], j: Iterable[int], p: Iterable[float], symmetric: bool | None = None
+    N: Iterable[int],
+    j: Iterable[int],
+    p: Iterable[float] = (),
+    symmetric: bool | None = None,
+    *,
+    K: Iterable[float] | None = None,
 ) -> list[FamilySpec]:
-    """The cases of the grid ``N x j x p``, in that order (``j = 0``: the isotropic point)."""
+    """The cases of the grid ``N x j x p``, or ``N x j x K``, in that order (``j = 0``: isotropic).
+
+    With ``K`` (and ``p`` empty) each case is the member with stress ratio
+    ``K`` (:attr:`FamilySpec.K`), its key ending in ``-K<K>``; else the
+    normal-form member at ``p``, its key ending in ``-p<p>``.
+    """
+    p = tuple(p)
+    if K is not None and p:
+        raise ValueError(f"give p or K, not both: got p = {list(p)}, K = {K!r}")
+    name, values = ("p", p) if K is None else ("K", K)
     return [
         FamilySpec(
             4 * n,
             j=jj or None,
-            p=pp,
             symmetric=symmetric if jj else None,
-            key=f"{4 * n}f-{f'j{jj}' if jj else 'iso'}-p{pp:g}",
+            key=f"{4 * n}f-{f'j{jj}' if jj else 'iso'}-{name}{v:g}",
+            **{name: v},
         )
-        for n, jj, pp in itertools.product(N, j, p)
+        for n, jj, v in itertools.product(N, j, values)
     ]
 
 
@@ -222,7 +264,7 @@ def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
     Parameters
     ----------
     spec : FamilySpec
-        A 4N-fold family at one ``p``.
+        A 4N-fold family at one ``p`` or one stress ratio ``K``.
     settings : SweepSettings
         What to compute.
 
@@ -233,11 +275,19 @@ def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
         what was computed before it is kept.
     """
     t0 = time.perf_counter()
-    head = {"key": spec.key, "N": spec.N, "j": spec.j or 0, "p": float(spec.p)}
+    head = {
+        "key": spec.key,
+        "N": spec.N,
+        "j": spec.j or 0,
+        "p": _NAN if spec.p is None else float(spec.p),
+        "K": _NAN if spec.K is None else float(spec.K),
+    }
     try:
         fp = spec.build(settings.tol)
     except (ValueError, TypeError) as exc:
-        return SweepRecord(**head, status="invalid", reason=error_line(exc), seconds=_since(t0))
+        status = "inadmissible" if _unreachable(spec, settings.tol, exc) else "invalid"
+        return SweepRecord(**head, status=status, reason=error_line(exc), seconds=_since(t0))
+    head.update(p=float(fp.params["p"]), **_member_fields(fp, settings.tol))
     if not fp.admissible:
         return SweepRecord(
             **head,
@@ -274,6 +324,37 @@ def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
         warnings=tuple(notes),
         seconds=_since(t0),
     )
+
+
+def _unreachable(spec: FamilySpec, tol: float, exc: Exception) -> bool:
+    """Whether a ``K`` case failed because no admissible member has that ``K``.
+
+    True when the family's parameters are valid (its normal-form member can be
+    built) and ``K != 1``, so the refusal is
+    :func:`fixedpoints.matching.stress_ratio_member` finding no admissible
+    member with that ratio; False for refused parameters.
+    """
+    if spec.K is None or not spec.j or not isinstance(exc, ValueError) or spec.K == 1:
+        return False
+    try:
+        replace(spec, K=None, p=MATCHED_P if spec.p is None else spec.p).build(tol)
+    except (ValueError, TypeError):
+        return False
+    return True
+
+
+def _member_fields(fp, tol: float) -> dict[str, float]:
+    """``x0`` and the normal form's ``p`` of a member (see :class:`SweepRecord`)."""
+    prm = fp.params
+    if fp.family != "anisotropic":
+        return {"x0": _NAN, "normal_p": float(prm["p"])}
+    if prm["q0"] == 1.0 and prm["x0"] == 1.0:
+        return {"x0": 1.0, "normal_p": float(prm["p"])}
+    try:
+        normal_p = float(normal_form(fp, tol=tol).fixed_point.params["p"])
+    except ValueError:
+        normal_p = _NAN
+    return {"x0": float(prm["x0"] / prm["q0"]), "normal_p": normal_p}
 
 
 def _warning_line(w: warnings.WarningMessage) -> str:
@@ -338,8 +419,9 @@ def _kernel_fields(fp, elliptic: bool, settings: SweepSettings) -> dict[str, Any
 def sweep(
     N: int | Sequence[int],
     j: int | Sequence[int] = 0,
-    p: float | Sequence[float] = 10.0,
+    p: float | Sequence[float] | None = None,
     *,
+    K: float | Sequence[float] | None = None,
     symmetric: bool | None = None,
     quantities: Sequence[str] = ("modes",),
     tol: float = 1e-4,
@@ -353,7 +435,7 @@ def sweep(
     store: str | Path | None = None,
     progress: bool = False,
 ) -> xr.Dataset:
-    """Slow modes (and kernels) of every 4N-fold family of the grid ``N x j x p``.
+    """Slow modes (and kernels) of every 4N-fold family of the grid ``N x j x p`` or ``N x j x K``.
 
     Parameters
     ----------
@@ -363,8 +445,20 @@ def sweep(
         Families, ``j >= 0`` (0: the isotropic point; else as in
         :func:`fixedpoints.anisotropic`). A ``j > 4N - 1`` is an *invalid*
         case of that ``N``, flagged, not an error.
-    p : float or sequence of float
-        ``p > 1``.
+    p : float or sequence of float, optional
+        ``p > 1``: the normal-form members ``q0 = x0 = 1`` at each ``p``
+        (default 10 when ``K`` is not given either).
+    K : float or sequence of float, keyword-only
+        Stress ratios ``K = sigma_xx / sigma_zz > 0`` instead of ``p``: each
+        anisotropic case is the member with that ``K``
+        (:func:`fixedpoints.matching.stress_ratio_member`, at
+        ``p =`` :data:`response.catalogue.MATCHED_P`), the members to compare
+        across ``N``. The isotropic point has ``K = 1`` only: ``j = 0`` at
+        ``K != 1`` (and ``j >= 1`` at ``K = 1``) is an *invalid* case; a ``K``
+        that no admissible member of the family reaches (``j = 1``: ``K < 1``,
+        down to 0.17 at ``N = 2``) is an *inadmissible* one, with the range
+        reached as its reason. Each case records the ``K`` achieved
+        (``stress_ratio``), ``x0`` and ``normal_p``.
     symmetric : bool or None, keyword-only
         Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
     quantities : sequence of {"modes", "kernel"}, keyword-only
@@ -395,17 +489,18 @@ def sweep(
     Returns
     -------
     xarray.Dataset
-        Dimensions ``N``, ``j``, ``p`` (and ``mode``, ``peak`` for the padded
-        per-mode and per-peak values); see
+        Dimensions ``N``, ``j``, and ``p`` or ``K`` (and ``mode``, ``peak``
+        for the padded per-mode and per-peak values); see
         :func:`response.sweep_dataset.records_to_dataset`. The
-        attribute ``n_from_store`` counts the cases read from ``store``, and
-        ``symmetric`` records the argument.
+        attribute ``n_from_store`` counts the cases read from ``store``,
+        ``symmetric`` records the argument and ``parameter`` is ``"p"`` or
+        ``"K"``.
 
     Raises
     ------
     ValueError, TypeError
         For invalid arguments (each names the parameter, its range and the
-        value given).
+        value given), and for ``p`` and ``K`` given together.
 
     Examples
     --------
@@ -418,7 +513,17 @@ def sweep(
     """
     Ns = _values(N, "N", lambda v, name: integer(v, name, lo=2))
     js = _values(j, "j", lambda v, name: integer(v, name, lo=0))
-    ps = _values(p, "p", _p_value)
+    if p is not None and K is not None:
+        raise ValueError(
+            f"give p (normal-form members) or K (stress-ratio members), not both: got p = {p!r}, "
+            f"K = {K!r}"
+        )
+    parameter = "p" if K is None else "K"
+    values = (
+        _values(10.0 if p is None else p, "p", _p_value)
+        if K is None
+        else _values(K, "K", lambda v, name: positive(v, name))
+    )
     if symmetric is not None and not isinstance(symmetric, bool):
         raise TypeError(f"symmetric must be True, False or None, got {symmetric!r}")
     settings = SweepSettings(
@@ -435,7 +540,11 @@ def sweep(
         raise TypeError(
             f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}"
         )
-    specs = sweep_cases(Ns, js, ps, symmetric)
+    specs = (
+        sweep_cases(Ns, js, values, symmetric)
+        if K is None
+        else sweep_cases(Ns, js, symmetric=symmetric, K=values)
+    )
     root = None if store is None else Path(store)
     if root is not None:
         root.mkdir(parents=True, exist_ok=True)
@@ -447,7 +556,9 @@ def sweep(
             records[i] = SweepRecord.from_dict(fields)
     todo = [i for i in range(len(specs)) if i not in records]
     _run(specs, paths, todo, settings, executor, records, progress)
-    ds = records_to_dataset([records[i] for i in range(len(specs))], Ns, js, ps, settings)
+    ds = records_to_dataset(
+        [records[i] for i in range(len(specs))], Ns, js, values, settings, parameter=parameter
+    )
     ds.attrs["n_from_store"] = len(specs) - len(todo)
     ds.attrs["symmetric"] = {None: "paper labels", True: "symmetric", False: "antisymmetric"}[
         symmetric
@@ -489,7 +600,8 @@ def _run(specs, paths, todo, settings, executor, records, progress) -> None:
 
 
 def _values(value, name: str, check) -> tuple:
-    vals = list(value) if isinstance(value, Sequence | np.ndarray) else [value]
+    listed = isinstance(value, Sequence | np.ndarray) and not isinstance(value, str | bytes)
+    vals = list(value) if listed else [value]
     if not vals:
         raise ValueError(f"{name} must hold at least one value, got {value!r}")
     out = tuple(check(v, name) for v in vals)

@@ -1,5 +1,7 @@
 """Sweeps (response.sweep, dfcn-response sweep): direct calls, flags, netCDF, resume, executors.
 
+Sweeps over ``p`` (normal-form members) and over the stress ratio ``K`` (matched members).
+
 The cases are 8-fold members on the small windows that ``tol = 1e-3`` picks,
 compared with one window extended by 2 weak levels (a few seconds each). The
 resume tests replace ``slow_modes`` inside the sweep by a counter that hands
@@ -20,8 +22,11 @@ import xarray as xr
 import fixedpoints as fx
 import response.sweeps as sweep_mod
 from fixedpoints.linear import transport
+from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from response import analyse_peaks, kernel, slow_modes, sweep
+from response.catalogue import MATCHED_P, FamilySpec
 from response.cli import main
+from response.sweep_store import case_path
 
 #: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
 GRID = {"N": 2, "j": [1, 2, 9], "p": [3.0, 10.0]}
@@ -349,3 +354,172 @@ def test_cli_interrupted_says_how_to_resume(monkeypatch, tmp_path, capsys):
     assert main(["sweep", "--quick", "--out", str(tmp_path), "--workers", "1"]) == 130
     err = capsys.readouterr().err
     assert f"0 finished cases are kept in {tmp_path / 'cases'}: the same command resumes" in err
+
+
+# ------------------------------------------------------------ the stress-ratio axis K
+
+#: A sweep over K: j = 0 is valid at K = 1 only, j = 1 reaches 0.17 < K < 1 at N = 2 (so 1.5 is
+#: out of reach), the j = 2 family is inadmissible near the isotropic point, j = 9 > 4N - 1.
+K_GRID = {"N": 2, "j": [0, 1, 2, 9], "K": [0.8, 1.0, 1.5]}
+
+
+@pytest.fixture(scope="module")
+def swept_k(tmp_path_factory):
+    """The module's sweep over K (two threads) and its store."""
+    store = tmp_path_factory.mktemp("sweep-k-store")
+    with ThreadPoolExecutor(2) as ex:
+        ds = sweep(**K_GRID, **CHEAP, executor=ex, store=store)
+    return ds, store
+
+
+def test_family_spec_with_k_builds_the_matched_member():
+    spec = FamilySpec(8, j=1, K=0.8)
+    assert spec.key == "8f-j1-K0.8" and FamilySpec(8, j=1, p=10.0).key == "8f-j1"
+    fp = spec.build(CHEAP["tol"])
+    assert abs(stress_ratio(fp) - 0.8) <= RATIO_RTOL
+    assert fp.params["p"] == MATCHED_P and fp.params["q0"] == 1.0 and fp.params["x0"] != 1.0
+    # Without K nothing changes: the normal form at p.
+    np.testing.assert_array_equal(
+        FamilySpec(8, j=1, p=10.0).build(1e-3).P, fx.anisotropic(2, 1, 10.0, tol=1e-3).P
+    )
+    assert FamilySpec(8, K=1.0).key == "8f-iso-K1"
+    iso = fx.isotropic(2, 10.0, tol=1e-3)
+    np.testing.assert_array_equal(FamilySpec(8, K=1.0).build(1e-3).P, iso.P)
+    with pytest.raises(ValueError, match="K must be 1 at the isotropic point .* got 0.8"):
+        FamilySpec(8, K=0.8).build(1e-3)
+    with pytest.raises(ValueError, match="K must be > 0, got -1"):
+        FamilySpec(8, j=1, K=-1.0).build(1e-3)
+    with pytest.raises(TypeError, match="K must be a real number, got bool True"):
+        FamilySpec(8, j=1, K=True).build(1e-3)
+    with pytest.raises(ValueError, match="K selects a 4N-fold member"):
+        FamilySpec(6, a=2.0, K=0.8).build(1e-3)
+
+
+def test_k_sweep_values_equal_direct_slow_modes_of_the_matched_member(swept_k):
+    ds, _ = swept_k
+    assert dict(ds.sizes) == {"N": 1, "j": 4, "K": 3, "mode": 8}
+    assert ds.attrs["parameter"] == "K" and "p" not in ds.dims
+    case = ds.sel(N=2, j=1, K=0.8)
+    assert str(case.status.values) == "ok"
+    fp = stress_ratio_member(2, 1, 0.8, tol=CHEAP["tol"])
+    # The K achieved, by the independent route of the member's own stresses.
+    assert abs(stress_ratio(fp) - 0.8) <= RATIO_RTOL
+    assert abs(float(case.stress_ratio) - 0.8) <= RATIO_RTOL
+    assert float(case.x0) == fp.params["x0"] and float(case.p) == MATCHED_P
+    # normal_p: the normal-form member q0 = x0 = 1 at that p has nearly the same K (the
+    # shift m -> m + nu is exact for integer nu only; measured 3.4e-5 at tol = 1e-3).
+    normal = fx.anisotropic(2, 1, float(case.normal_p), tol=CHEAP["tol"])
+    assert abs(stress_ratio(normal) - 0.8) < 1e-4
+    S = slow_modes(fp, window="given", extend=2)
+    assert str(case.kind.values) == S.classification and int(case.n_modes) == len(S)
+    for m, mode in enumerate(S.modes):
+        for var, value in (("c", mode.c), ("D", mode.D), ("b", mode.b)):
+            np.testing.assert_allclose(case[var].values[m], value, rtol=1e-12, atol=0)
+        assert str(case.mode_side.values[m]) == mode.side
+    # The isotropic point at K = 1: its stress ratio is 1 by the star's symmetry.
+    iso = ds.sel(N=2, j=0, K=1.0)
+    assert str(iso.status.values) == "ok" and abs(float(iso.stress_ratio) - 1) < 1e-14
+    assert float(iso.normal_p) == MATCHED_P and np.isnan(float(iso.x0))
+
+
+def test_k_sweep_flags_every_case_it_cannot_build(swept_k):
+    ds, _ = swept_k
+    status = {(int(j), float(K)): str(ds.status.sel(N=2, j=j, K=K).values) for j in
+              K_GRID["j"] for K in K_GRID["K"]}  # fmt: skip
+    assert status == {
+        (0, 0.8): "invalid", (0, 1.0): "ok", (0, 1.5): "invalid",
+        (1, 0.8): "ok", (1, 1.0): "invalid", (1, 1.5): "inadmissible",
+        (2, 0.8): "inadmissible", (2, 1.0): "invalid", (2, 1.5): "inadmissible",
+        (9, 0.8): "invalid", (9, 1.0): "invalid", (9, 1.5): "invalid",
+    }  # fmt: skip
+
+    def reason(j, K):
+        return str(ds.reason.sel(N=2, j=j, K=K).values)
+
+    assert "K must be 1 at the isotropic point" in reason(0, 0.8)
+    assert "ratio = 1 is the isotropic point" in reason(1, 1.0)
+    assert "ratio must lie between 0.17" in reason(1, 1.5) and "got 1.5" in reason(1, 1.5)
+    assert "not admissible near the isotropic point: zeta_j = 0" in reason(2, 0.8)
+    assert "j must be an integer in [1, 7], got 9" in reason(9, 1.0)
+    flagged = ds.where(ds.status != "ok")
+    assert np.all(np.isnan(flagged.stress_ratio.values[ds.status.values != "ok"]))
+
+
+def test_k_sweep_netcdf_round_trip_and_resume(swept_k, direct, monkeypatch, tmp_path):
+    ds, store = swept_k
+    ds.to_netcdf(tmp_path / "k.nc")
+    xr.testing.assert_identical(xr.load_dataset(tmp_path / "k.nc"), ds)
+    copy = tmp_path / "store"
+    shutil.copytree(store, copy)
+    calls = _counting(monkeypatch, direct)
+    with ThreadPoolExecutor(1) as ex:
+        again = sweep(**K_GRID, **CHEAP, executor=ex, store=copy)
+    assert calls == [] and again.attrs["n_from_store"] == 12
+    xr.testing.assert_identical(again, ds.assign_attrs(n_from_store=12))
+    # A p sweep reads nothing of the K sweep's store (the p = 10 member differs from the
+    # K-matched one at p = 10), and the identity of a case tells K from p with the same key.
+    with ThreadPoolExecutor(1) as ex:
+        p_case = sweep(2, 1, 10.0, **CHEAP, executor=ex, store=copy)
+    assert calls == [(2, 1, 10.0)] and p_case.attrs["n_from_store"] == 0
+    settings = sweep_mod.SweepSettings()
+    as_p, as_k = FamilySpec(8, j=1, p=10.0, key="x"), FamilySpec(8, j=1, K=0.8, key="x")
+    assert case_path(copy, "x", (as_p, settings)) != case_path(copy, "x", (as_k, settings))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"p": 10.0, "K": 0.8}, ValueError, "give p .* or K .*, not both"),
+        ({"K": 0.0}, ValueError, "K must be > 0, got 0.0"),
+        ({"K": -0.5}, ValueError, "K must be > 0, got -0.5"),
+        ({"K": float("nan")}, ValueError, "K must be finite"),
+        ({"K": "0.8"}, TypeError, "K must be a real number, got str '0.8'"),
+        ({"K": [0.8, 0.8]}, ValueError, "K must not repeat a value"),
+        ({"K": []}, ValueError, "K must hold at least one value"),
+    ],
+)
+def test_k_bad_arguments_name_the_parameter(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        sweep(2, 1, **kwargs)
+
+
+def test_cli_k_sweep_from_the_store(swept_k, tmp_path, capsys):
+    ds, store = swept_k
+    shutil.copytree(store, tmp_path / "cases")
+    grid = ["--N", "2", "--j", "0,1,2,9", "--K", "0.8,1,1.5", "--tol", "1e-3", "--window", "given"]
+    argv = ["sweep", *grid, "--extend", "2", "--out", str(tmp_path), "--no-progress"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "12 cases (2 ok; 12 read from" in out
+    assert "8f-j1-K0.8      ok            mixed" in out
+    assert "8f-j1-K1.5      inadmissible  ValueError: ratio must lie between" in out
+    xr.testing.assert_equal(xr.load_dataset(tmp_path / "sweep.nc"), ds)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--K", "0.8", "--p", "3"], "argument --p: not allowed with argument --K"),
+        (["--K", "0"], "argument --K: K must be comma-separated finite numbers > 0, got '0'"),
+        (["--K", "a"], "argument --K: K must be comma-separated finite numbers > 0, got 'a'"),
+        (["--K", "0.5,0.5"], "argument --K: K must not repeat a value, got '0.5,0.5'"),
+    ],
+)
+def test_cli_bad_k_options_exit_2_with_one_line(options, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", *options])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_phase_map_over_k_labels_the_stress_ratio(swept_k):
+    from response.sweep_plot import modes_against_n, phase_map
+
+    ds, _ = swept_k
+    ax = phase_map(ds, 1)
+    assert ax.get_ylabel() == r"stress ratio $K = \sigma_{xx}/\sigma_{zz}$"
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.8", "1", "1.5"]
+    assert [t.get_text() for t in ax.texts] == ["", "invalid", "inadm."]  # converged: no "?"
+    labels = modes_against_n(ds, "c").get_legend_handles_labels()[1]
+    assert labels == ["j = 0, K = 1", "j = 1, K = 0.8"]
