@@ -69,16 +69,23 @@ def interval(
     """``value`` as a finite float in the interval from ``lo`` to ``hi`` (see :func:`real`).
 
     ``open_lo`` / ``open_hi`` exclude the ends; ``why`` (optional) is appended
-    to the message to say what the range means.
+    to the message to say what the range means. A one-sided interval (an
+    infinite end) is said as ``must be > lo`` (``>=``, ``<``, ``<=``).
     """
     value = real(value, name)
     above = value > lo if open_lo else value >= lo
     below = value < hi if open_hi else value <= hi
     if not (above and below):
-        left = "(" if open_lo else "["
-        right = ")" if open_hi else "]"
+        if math.isinf(hi) and not math.isinf(lo):
+            rule = f"be {'>' if open_lo else '>='} {lo:g}"
+        elif math.isinf(lo) and not math.isinf(hi):
+            rule = f"be {'<' if open_hi else '<='} {hi:g}"
+        else:
+            left = "(" if open_lo else "["
+            right = ")" if open_hi else "]"
+            rule = f"lie in {left}{lo:g}, {hi:g}{right}"
         reason = f" ({why})" if why else ""
-        raise ValueError(f"{name} must lie in {left}{lo:g}, {hi:g}{right}{reason}, got {value!r}")
+        raise ValueError(f"{name} must {rule}{reason}, got {value!r}")
     return value
 
 
@@ -141,7 +148,8 @@ def instance(value: object, name: str, types: type | tuple[type, ...]) -> object
     if not isinstance(value, types):
         wanted = types if isinstance(types, tuple) else (types,)
         names = " or ".join(t.__name__ for t in wanted)
-        raise TypeError(f"{name} must be a {names}, got {type(value).__name__} {value!r}")
+        article = "an" if names[0].lower() in "aeiou" else "a"
+        raise TypeError(f"{name} must be {article} {names}, got {type(value).__name__} {value!r}")
     return value
 
 

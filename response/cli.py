@@ -8,7 +8,8 @@ prints.
 
 Every option is checked before anything is computed: its type (a number is a
 number), finiteness, range (the ranges in :data:`RANGES`, quoted by
-``--help``), its consistency with the other options (``--depths`` within
+``--help``; the converters of :mod:`response.options`, shared with
+``dfcn-response sweep``), its consistency with the other options (``--depths`` within
 ``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only with a tilted load,
 ...), and that the output paths can be written. A bad one gives one line on
 stderr naming the option, the allowed range and the value given.
@@ -56,12 +57,12 @@ from pathlib import Path
 import matplotlib
 from tqdm.auto import tqdm
 
-from fixedpoints import validate
 from fixedpoints.linear import transport
 
 from . import select, sweep_cli
 from .catalogue import FamilySpec, default_families
 from .loads import make_load
+from .options import Range, number, numbers
 from .report import FamilyResult, run_family
 from .reportdir import ReportFolderError, prepare_report_folder
 from .settings import Settings, default_settings, quick_settings
@@ -102,29 +103,6 @@ EXIT_STATUS: dict[int, str] = {
 }
 
 
-@dataclass(frozen=True)
-class Range:
-    """The allowed values of a numeric option: ``lo .. hi``, each end open or closed."""
-
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-
-    def __contains__(self, v: float) -> bool:
-        lo_ok = self.lo is None or (v > self.lo if self.lo_open else v >= self.lo)
-        hi_ok = self.hi is None or (v < self.hi if self.hi_open else v <= self.hi)
-        return lo_ok and hi_ok
-
-    def __str__(self) -> str:
-        if self.hi is None:
-            return f"{'>' if self.lo_open else '>='} {self.lo:g}"
-        if self.lo is None:
-            return f"{'<' if self.hi_open else '<='} {self.hi:g}"
-        left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
-        return f"in {left}{self.lo:g}, {self.hi:g}{right}"
-
-
 #: The ranges of the numeric options. Beyond them the computation is not sound or
 #: not meaningful: 6-fold a outside [1e-2, 1e2] gives slow modes off the closed form
 #: D(a) by 1e-3 (a = 1e-3) to 8e-3 (a = 1e3), a misclassified pair at 1e4 and an
@@ -151,43 +129,12 @@ RANGES: dict[str, Range] = {
 
 
 def _number(name: str, *, integer: bool = False, unit: str = "") -> Callable[[str], float]:
-    """An argparse ``type=``: the text as a finite number (int or float) in ``RANGES[name]``.
-
-    The error (argparse prefixes ``argument --name:``) says what is allowed and
-    what was given; the type and finiteness checks are those of
-    :mod:`fixedpoints.validate`.
-    """
-    rng = RANGES[name]
-    allowed = f"{'an integer' if integer else 'a number'} {rng}{f' {unit}' if unit else ''}"
-
-    def conv(text: str) -> float:
-        try:
-            v = int(text) if integer else float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}") from None
-        try:
-            v = validate.integer(v, name) if integer else validate.real(v, name)
-        except (TypeError, ValueError):
-            msg = f"must be a finite {allowed[2:]}, got {text}"
-            raise argparse.ArgumentTypeError(msg) from None
-        if v not in rng:
-            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text}")
-        return v
-
-    return conv
+    """An argparse ``type=``: the text as a number in ``RANGES[name]`` (:func:`options.number`)."""
+    return number(name, RANGES[name], integer=integer, unit=unit)
 
 
-def _depths(text: str) -> tuple[float, ...]:
-    """Comma-separated depths, each a number in ``RANGES["depth"]``; sorted, duplicates merged."""
-    conv = _number("depth", unit="lambda")
-    parts = [t for t in text.replace(" ", "").split(",") if t]
-    if not parts:
-        raise argparse.ArgumentTypeError(f"must be comma-separated depths, got {text!r}")
-    try:
-        vals = [conv(t) for t in parts]
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"each depth {exc} (in {text!r})") from None
-    return tuple(sorted(set(vals)))
+#: ``--depths``: comma-separated depths, each in ``RANGES["depth"]``; sorted, repeats merged.
+_depths = numbers("depth", RANGES["depth"], unit="lambda", merge=True)
 
 
 def _help_range(name: str) -> str:

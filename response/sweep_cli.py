@@ -15,7 +15,6 @@ same ``--out`` resumes a killed run), and writes ``OUT/sweep.nc`` and
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from collections.abc import Sequence
@@ -27,11 +26,12 @@ import numpy as np
 import xarray as xr
 
 from .catalogue import MATCHED_P
+from .options import Range, number, numbers
 from .spectrum import MAX_SLOW_LEVELS
 from .sweep_plot import sweep_figure
 from .sweeps import sweep
 
-__all__ = ["DEFAULTS", "QUICK", "add_parser", "run"]
+__all__ = ["DEFAULTS", "QUICK", "RANGES", "add_parser", "run"]
 
 #: Defaults of the options (``--quick`` replaces those it names).
 DEFAULTS = {
@@ -57,38 +57,27 @@ QUICK = {
 }
 
 
-def _list(name: str, convert, check, rule: str):
-    def conv(text: str) -> tuple:
-        try:
-            vals = tuple(convert(t) for t in text.replace(" ", "").split(",") if t)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be comma-separated {rule}, got {text!r}"
-            ) from None
-        if not vals or not all(check(v) for v in vals):
-            raise argparse.ArgumentTypeError(f"{name} must be comma-separated {rule}, got {text!r}")
-        if len(set(vals)) != len(vals):
-            raise argparse.ArgumentTypeError(f"{name} must not repeat a value, got {text!r}")
-        return vals
-
-    return conv
+#: The ranges of the numeric options: those :func:`response.sweep` accepts.
+RANGES: dict[str, Range] = {
+    "N": Range(2, None),
+    "j": Range(0, None),
+    "p": Range(1.0, None, lo_open=True),
+    "K": Range(0.0, None, lo_open=True),
+    "tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "extend": Range(1, None),
+    "max-levels": Range(2, None),
+    "depth": Range(1.0, None, lo_open=True),
+    "nz": Range(3, None),
+    "workers": Range(1, None),
+}
 
 
-def _number(name: str, check, rule: str, convert=float):
-    def conv(text: str):
-        try:
-            v = convert(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be {rule}, got {text!r}") from None
-        if not check(v):
-            raise argparse.ArgumentTypeError(f"{name} must be {rule}, got {text}")
-        return v
-
-    return conv
+def _number(name: str, *, integer: bool = False):
+    return number(name, RANGES[name], integer=integer)
 
 
-def _finite(v: float) -> bool:
-    return math.isfinite(v)
+def _numbers(name: str, *, integer: bool = False):
+    return numbers(name, RANGES[name], integer=integer)
 
 
 def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
@@ -115,31 +104,32 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     g = par.add_argument_group("cases")
     g.add_argument(
         "--N",
-        type=_list("N", int, lambda v: v >= 2, "integers >= 2"),
+        type=_numbers("N", integer=True),
         metavar="N,..",
-        help=f"4N-fold models [integers >= 2; {both('N')}]",
+        help=f"4N-fold models [integers {RANGES['N']}; {both('N')}]",
     )
     g.add_argument(
         "--j",
-        type=_list("j", int, lambda v: v >= 0, "integers >= 0"),
+        type=_numbers("j", integer=True),
         metavar="J,..",
         help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
-        f"invalid for that N) [integers >= 0; {both('j')}]",
+        f"invalid for that N) [integers {RANGES['j']}; {both('j')}]",
     )
     p_or_k = g.add_mutually_exclusive_group()
     p_or_k.add_argument(
         "--p",
-        type=_list("p", float, lambda v: math.isfinite(v) and v > 1, "finite numbers > 1"),
+        type=_numbers("p"),
         metavar="P,..",
-        help=f"family parameter p: normal-form members q0 = x0 = 1 [numbers > 1; {both('p')}]",
+        help="family parameter p: normal-form members q0 = x0 = 1 "
+        f"[numbers {RANGES['p']}; {both('p')}]",
     )
     p_or_k.add_argument(
         "--K",
-        type=_list("K", float, lambda v: math.isfinite(v) and v > 0, "finite numbers > 0"),
+        type=_numbers("K"),
         metavar="K,..",
         help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
         f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
-        "cannot reach is flagged inadmissible) [numbers > 0; no default]",
+        f"cannot reach is flagged inadmissible) [numbers {RANGES['K']}; no default]",
     )
     g = par.add_argument_group("numerics")
     g.add_argument(
@@ -149,10 +139,10 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--tol",
-        type=_number("tol", lambda v: 0 < v < 1, "a number in (0, 1)"),
+        type=_number("tol"),
         metavar="TOL",
         help="window tolerance of the fixed points and the kernels' tol "
-        f"[{both('tol', '{:g}'.format)}]",
+        f"[{RANGES['tol']}; {both('tol', '{:g}'.format)}]",
     )
     g.add_argument(
         "--window",
@@ -162,28 +152,30 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--extend",
-        type=_number("extend", lambda v: v >= 1, "an integer >= 1", int),
+        type=_number("extend", integer=True),
         metavar="E",
-        help=f"weak levels added per window comparison [levels; {both('extend')}]",
+        help=f"weak levels added per window comparison [levels {RANGES['extend']}; "
+        f"{both('extend')}]",
     )
     g.add_argument(
         "--max-levels",
-        type=_number("max-levels", lambda v: v >= 2, "an integer >= 2", int),
+        type=_number("max-levels", integer=True),
         default=MAX_SLOW_LEVELS,
         metavar="L",
-        help=f"most levels of a window (--window converge) [default {MAX_SLOW_LEVELS}]",
+        help="most levels of a window (--window converge) "
+        f"[integer {RANGES['max-levels']}; default {MAX_SLOW_LEVELS}]",
     )
     g.add_argument(
         "--depth",
-        type=_number("depth", lambda v: _finite(v) and v > 1, "a finite number > 1"),
+        type=_number("depth"),
         metavar="D",
-        help=f"kernel depth [lambda; {both('depth', '{:g}'.format)}]",
+        help=f"kernel depth [lambda, {RANGES['depth']}; {both('depth', '{:g}'.format)}]",
     )
     g.add_argument(
         "--nz",
-        type=_number("nz", lambda v: v >= 3, "an integer >= 3", int),
+        type=_number("nz", integer=True),
         metavar="NZ",
-        help=f"kernel depths, geometric 1..depth [{both('nz')}]",
+        help=f"kernel depths, geometric 1..depth [integer {RANGES['nz']}; {both('nz')}]",
     )
     g.add_argument(
         "--quick",
@@ -194,9 +186,10 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     ex = g.add_mutually_exclusive_group()
     ex.add_argument(
         "--workers",
-        type=_number("workers", lambda v: v >= 1, "an integer >= 1", int),
+        type=_number("workers", integer=True),
         metavar="W",
-        help="processes running the cases [default: one per usable CPU]",
+        help=f"processes running the cases [integer {RANGES['workers']}; default: one per "
+        "usable CPU]",
     )
     ex.add_argument(
         "--dask",

@@ -56,7 +56,15 @@ from tqdm.auto import tqdm
 from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import integer, positive, real, tolerance
+from fixedpoints.validate import (
+    boolean,
+    choice,
+    instance,
+    integer,
+    interval,
+    positive,
+    tolerance,
+)
 
 from .catalogue import MATCHED_P, FamilySpec
 from .kernel import kernel
@@ -520,26 +528,26 @@ def sweep(
         )
     parameter = "p" if K is None else "K"
     values = (
-        _values(10.0 if p is None else p, "p", _p_value)
+        _values(10.0 if p is None else p, "p", lambda v, name: interval(v, name, 1.0, open_lo=True))
         if K is None
         else _values(K, "K", lambda v, name: positive(v, name))
     )
-    if symmetric is not None and not isinstance(symmetric, bool):
-        raise TypeError(f"symmetric must be True, False or None, got {symmetric!r}")
+    if symmetric is not None:
+        symmetric = boolean(symmetric, "symmetric")
     settings = SweepSettings(
         quantities=_quantities(quantities),
         tol=tolerance(tol),
-        window=_window(window),
+        window=choice(window, "window", ("converge", "given")),
         extend=integer(extend, "extend", lo=1),
         rtol=tolerance(rtol, "rtol"),
         max_levels=integer(max_levels, "max_levels", lo=2),
-        depth=_depth(depth),
+        depth=interval(
+            depth, "depth", 1.0, open_lo=True, why="the kernel depths run from 1 to depth"
+        ),
         n_z=integer(n_z, "n_z", lo=3),
     )
-    if executor is not None and not isinstance(executor, Executor):
-        raise TypeError(
-            f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}"
-        )
+    if executor is not None:
+        instance(executor, "executor", Executor)
     specs = (
         sweep_cases(Ns, js, values, symmetric)
         if K is None
@@ -610,31 +618,9 @@ def _values(value, name: str, check) -> tuple:
     return out
 
 
-def _p_value(value, name: str) -> float:
-    v = real(value, name)
-    if not v > 1:
-        raise ValueError(f"{name} must be > 1, got {v}")
-    return v
-
-
-def _depth(value) -> float:
-    v = positive(value, "depth")
-    if not v > 1:
-        raise ValueError(f"depth must be > 1 (the kernel depths run from 1 to depth), got {v}")
-    return v
-
-
-def _window(value) -> str:
-    if value not in ("converge", "given"):
-        raise ValueError(f"window must be 'converge' or 'given', got {value!r}")
-    return value
-
-
 def _quantities(value) -> tuple[str, ...]:
+    """``value`` in the order of :data:`QUANTITIES`, if it is ``("modes",)`` or both."""
     vals = (value,) if isinstance(value, str) else tuple(value)
-    bad = [q for q in vals if q not in QUANTITIES]
-    if bad or "modes" not in vals:
-        raise ValueError(
-            f"quantities must be ('modes',) or ('modes', 'kernel'), got {tuple(vals)!r}"
-        )
-    return tuple(q for q in QUANTITIES if q in vals)
+    if set(vals) <= set(QUANTITIES):
+        vals = tuple(q for q in QUANTITIES if q in vals)
+    return choice(vals, "quantities", (QUANTITIES[:1], QUANTITIES))
