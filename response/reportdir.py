@@ -17,7 +17,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .summary import SCHEMA_PREFIX, TMP_SUFFIX
+from .atomic import TMP_SUFFIX, temporary_files
+from .summary import SCHEMA_PREFIX
 
 __all__ = ["ReportFolderError", "report_entries", "prepare_report_folder"]
 
@@ -34,8 +35,10 @@ def report_entries(folder: str | Path) -> list[Path] | None:
     Returns
     -------
     list of Path or None
-        The summary files (and their temporary files) and the folders of the
-        families the summary lists, those that exist; None when ``folder``
+        The summary files (and the temporary files a killed write of them
+        left, :func:`response.atomic.temporary_files`, or the fixed
+        ``<name>.tmp`` of earlier versions) and the folders of the families
+        the summary lists, those that exist; None when ``folder``
         holds no readable summary.json of this schema.
     """
     folder = Path(folder)
@@ -46,6 +49,7 @@ def report_entries(folder: str | Path) -> list[Path] | None:
     if not (isinstance(obj, dict) and str(obj.get("schema", "")).startswith(SCHEMA_PREFIX)):
         return None
     names = [*_SUMMARY_FILES, *(n + TMP_SUFFIX for n in _SUMMARY_FILES)]
+    names += [p.name for n in _SUMMARY_FILES for p in temporary_files(folder / n)]
     for row in obj.get("families") or []:
         key = row.get("key") if isinstance(row, dict) else None
         # Only plain names: a key is a family's folder right inside this one.

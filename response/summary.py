@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -45,6 +44,7 @@ import numpy as np
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.neutral import NeutralManifold
 
+from .atomic import write_atomically
 from .catalogue import FamilySpec
 from .closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from .convergence import WindowCheck
@@ -57,7 +57,6 @@ from .values import clean, optional
 __all__ = [
     "SCHEMA",
     "SCHEMA_PREFIX",
-    "TMP_SUFFIX",
     "REQUIRED_ROW_FIELDS",
     "REQUIRED_MODE_FIELDS",
     "STATUSES",
@@ -659,10 +658,11 @@ def write_summary(
 ) -> dict[str, Path]:
     """Write ``summary.json`` and ``summary.csv`` into ``out_dir``; return their paths.
 
-    Each file is written to a temporary file in ``out_dir`` first and moved
-    into place with :func:`os.replace`, so a reader (or a run killed while
-    writing) sees either the previous version or the new one, never half of
-    one. ``rows``, ``status`` and ``reason``: as for :func:`summary_dict`.
+    Each file is written to a temporary file in ``out_dir`` first, flushed
+    to disk and moved into place (:func:`response.atomic.write_atomically`),
+    so a reader (or a run killed while writing) sees either the previous
+    version or the new one, never half of one. ``rows``, ``status`` and
+    ``reason``: as for :func:`summary_dict`.
     ``indent=None`` writes the JSON on one line, about ten times faster (the
     intermediate summaries of a run; the final one is indented).
 
@@ -676,7 +676,7 @@ def write_summary(
     obj = summary_dict(rows, settings, elapsed, command, status=status, reason=reason)
     js = out / "summary.json"
     text = json.dumps(obj, indent=indent, allow_nan=False) + "\n"
-    _replace_atomically(js, lambda fh: fh.write(text))
+    write_atomically(js, lambda fh: fh.write(text))
     head, data = csv_rows(obj["families"])
     cs = out / "summary.csv"
 
@@ -685,23 +685,8 @@ def write_summary(
         w.writeheader()
         w.writerows(data)
 
-    _replace_atomically(cs, write_csv)
+    write_atomically(cs, write_csv, newline="")
     return {"json": js, "csv": cs}
-
-
-#: Suffix of the temporary files :func:`write_summary` moves into place.
-TMP_SUFFIX = ".tmp"
-
-
-def _replace_atomically(path: Path, write) -> None:
-    """Write ``path`` through ``path + TMP_SUFFIX`` and :func:`os.replace`."""
-    tmp = path.with_name(path.name + TMP_SUFFIX)
-    try:
-        with tmp.open("w", newline="") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def validate_summary(obj: dict[str, Any]) -> list[str]:

@@ -3,10 +3,9 @@
 A case file is named ``<key>.<digest>.json``, where ``digest`` hashes the
 case's family, the sweep settings and the store format, so that a sweep
 re-run with other settings never picks up a stale result. Each file is
-written to a temporary name in the same folder and moved into place with
-:func:`os.replace` (atomic on POSIX): a sweep killed mid-write leaves no
-half-written case behind, only a stray ``*.tmp`` that the next write of the
-same case replaces.
+written atomically (:func:`response.atomic.write_atomically`): a sweep killed
+mid-write leaves no half-written case behind, at most a stray
+``<key>.<digest>.json.<hex>.tmp`` that no ``*.json`` pattern reads.
 """
 
 from __future__ import annotations
@@ -14,10 +13,10 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from .atomic import write_atomically
 
 __all__ = ["FORMAT", "case_path", "load_case", "save_case"]
 
@@ -45,16 +44,7 @@ def case_path(store: Path, key: str, identity: Any) -> Path:
 def save_case(path: Path, record: Any) -> None:
     """Write ``record`` (a dataclass tree) to ``path`` atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(_plain(record), fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomically(path, lambda fh: json.dump(_plain(record), fh))
 
 
 def load_case(path: Path) -> dict[str, Any] | None:

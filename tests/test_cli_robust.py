@@ -20,13 +20,7 @@ from response.catalogue import FamilySpec
 from response.report import run_family
 from response.reportdir import ReportFolderError, prepare_report_folder, report_entries
 from response.settings import quick_settings
-from response.summary import (
-    SCHEMA,
-    FamilyRow,
-    _replace_atomically,
-    summary_dict,
-    validate_summary,
-)
+from response.summary import SCHEMA, FamilyRow, summary_dict, validate_summary
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 QUICK = ["--quick", "--no-progress"]
@@ -403,19 +397,6 @@ def test_npz_write_error_after_the_computation(tmp_path, monkeypatch, capsys):
     assert rc == 1 and summary["status"] == "failed" and "--npz" in summary["reason"]
     assert summary["families"][0]["status"] == "ok"  # the family itself is kept
     assert validate_summary(summary) == []
-
-
-def test_atomic_replace_keeps_the_old_file_on_error(tmp_path):
-    path = tmp_path / "summary.json"
-    path.write_text("old")
-
-    def half(fh):
-        fh.write("new, half")
-        raise OSError(28, "No space left on device")
-
-    with pytest.raises(OSError):
-        _replace_atomically(path, half)
-    assert path.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == [path.name]
 
 
 # ------------------------------------------------------------------ report folders
