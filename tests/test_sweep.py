@@ -14,6 +14,7 @@ import json
 import math
 import shutil
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -44,13 +45,18 @@ def direct():
     return {(2, 1, p): _modes(2, 1, p) for p in GRID["p"]}
 
 
-@pytest.fixture(scope="module")
-def swept(tmp_path_factory):
-    """The module's sweep (two threads) and its store."""
+def _sweep_into_store(tmp_path_factory, grid: dict) -> tuple[xr.Dataset, Path]:
+    """The sweep of ``grid`` (two threads) and its store."""
     store = tmp_path_factory.mktemp("sweep-store")
     with ThreadPoolExecutor(2) as ex:
-        ds = sweep(**GRID, **CHEAP, executor=ex, store=store)
+        ds = sweep(**grid, **CHEAP, executor=ex, store=store)
     return ds, store
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """The module's sweep over p and its store."""
+    return _sweep_into_store(tmp_path_factory, GRID)
 
 
 def _values(ds: xr.Dataset) -> xr.Dataset:
@@ -80,6 +86,7 @@ def test_values_equal_direct_slow_modes(swept, direct):
             assert bool(case.mode_converged.values[m]) == mode.converged
         stress = S.fixed_point.stress()
         np.testing.assert_allclose(float(case.stress_ratio), stress.xx / stress.zz, rtol=1e-14)
+        assert float(case.x0) == 1.0 and float(case.normal_p) == p  # already in normal form
     # Both kinds of response occur on this grid (the p = 3 member is mixed).
     assert {str(ds.kind.sel(N=2, j=1, p=p).values) for p in GRID["p"]} == {"mixed", "hyperbolic"}
 
@@ -320,6 +327,10 @@ def test_cli_writes_dataset_and_figure_from_the_store(swept, tmp_path, capsys):
         (["--depth", "1"], "argument --depth: must be a number > 1, got 1"),
         (["--depth", "nan"], "argument --depth: must be a finite number > 1, got nan"),
         (["--extend", "0"], "argument --extend: must be an integer >= 1, got 0"),
+        (["--K", "0.8", "--p", "3"], "argument --p: not allowed with argument --K"),
+        (["--K", "0"], "argument --K: each K must be a number > 0, got 0 (in '0')"),
+        (["--K", "a"], "argument --K: each K must be a number > 0, got 'a' (in 'a')"),
+        (["--K", "0.5,0.5"], "argument --K: must not repeat a value, got '0.5,0.5'"),
         (["--window", "all"], "argument --window: invalid choice: 'all'"),
         (["--workers", "2", "--dask", "local"], "not allowed with argument --workers"),
     ],
@@ -381,11 +392,8 @@ K_GRID = {"N": 2, "j": [0, 1, 2, 9], "K": [0.8, 1.0, 1.5]}
 
 @pytest.fixture(scope="module")
 def swept_k(tmp_path_factory):
-    """The module's sweep over K (two threads) and its store."""
-    store = tmp_path_factory.mktemp("sweep-k-store")
-    with ThreadPoolExecutor(2) as ex:
-        ds = sweep(**K_GRID, **CHEAP, executor=ex, store=store)
-    return ds, store
+    """The module's sweep over K and its store."""
+    return _sweep_into_store(tmp_path_factory, K_GRID)
 
 
 def test_family_spec_with_k_builds_the_matched_member():
@@ -510,23 +518,6 @@ def test_cli_k_sweep_from_the_store(swept_k, tmp_path, capsys):
     assert "8f-j1-K0.8      ok            mixed" in out
     assert "8f-j1-K1.5      inadmissible  ValueError: ratio must lie between" in out
     xr.testing.assert_equal(xr.load_dataset(tmp_path / "sweep.nc"), ds)
-
-
-@pytest.mark.parametrize(
-    ("options", "message"),
-    [
-        (["--K", "0.8", "--p", "3"], "argument --p: not allowed with argument --K"),
-        (["--K", "0"], "argument --K: each K must be a number > 0, got 0 (in '0')"),
-        (["--K", "a"], "argument --K: each K must be a number > 0, got 'a' (in 'a')"),
-        (["--K", "0.5,0.5"], "argument --K: must not repeat a value, got '0.5,0.5'"),
-    ],
-)
-def test_cli_bad_k_options_exit_2_with_one_line(options, message, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(["sweep", *options])
-    assert exit_.value.code == 2
-    err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1
 
 
 def test_phase_map_over_k_labels_the_stress_ratio(swept_k):
