@@ -8,7 +8,11 @@ coefficients solve the matching system ``M c = g`` of the boundary conditions.
 Normal path ("eig"): one eigen-decomposition. Defective or nearly defective
 ``A`` (``cond(V) > max_basis_condition``, e.g. a Jordan block at 0): "schur"
 path, an ordered Schur form split into decaying / central / growing groups,
-block-diagonalised by Sylvester equations and propagated by ``expm``.
+block-diagonalised by Sylvester equations; the central group is propagated
+by ``expm``, and so is the cluster of ill-conditioned eigenvalues of the
+decaying and the growing group, split off again by a Schur reordering and a
+Sylvester equation, while the rest of each is diagonalised (Bavely and
+Stewart's block diagonalisation, ACM TOMS 1979, in its simplest form).
 """
 
 from __future__ import annotations
@@ -18,7 +22,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.linalg import expm, schur, solve_sylvester
+from scipy.linalg import expm, lapack, schur
+from scipy.optimize import linear_sum_assignment
 
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, positive, real_array
@@ -99,8 +104,97 @@ def _eig_groups(lam: np.ndarray, V: np.ndarray, depth: float, scale: float) -> l
     return [_Group(V[:, ~grow], lam[~grow], 0.0), _Group(V[:, grow], lam[grow], depth)]
 
 
+#: Eigenvalue conditions ``||y|| ||x|| / |y^H x|`` tried in turn by the Schur path:
+#: eigenvalues of a decaying or growing group above the threshold form the cluster
+#: propagated by ``expm``, the rest are diagonalised; a smaller threshold (a larger
+#: cluster) is tried while the decoupling is too ill-conditioned.
+_CLUSTER_CONDITIONS = (1e3, 1e2, 1e1)
+
+#: Largest ``||Y||_F`` of the Sylvester solution that splits a cluster off: the basis
+#: ``[W_B, W_R + W_B Y]`` then keeps the condition of the group's own basis within
+#: about this factor.
+_MAX_COUPLING = 1e3
+
+
+def _decouple(T: np.ndarray, k: int) -> np.ndarray:
+    """``Y`` with ``T_a Y - Y T_c = -T_b`` for ``T = [[T_a, T_b], [0, T_c]]`` upper triangular.
+
+    LAPACK's triangular Sylvester solver (``ztrsyl``): the blocks are already
+    in Schur form, so no further decomposition is needed.
+    """
+    Y, sc, info = lapack.ztrsyl(T[:k, :k], T[k:, k:], -T[:k, k:], isgn=-1)
+    if info < 0:
+        raise ValueError(f"ztrsyl: argument {-info} is invalid")
+    return Y / sc
+
+
+def _reorder(T: np.ndarray, select: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Reorder an upper triangular ``T`` so the selected diagonal entries come first
+    (``ztrsen``): ``T = Q T' Q^H``; returns ``T'``, ``Q`` and the number selected."""
+    Ts, Q, _, b, _, _, info = lapack.ztrsen(
+        select.astype(np.int32), T, np.eye(T.shape[0], dtype=complex), job="N"
+    )
+    if info != 0:
+        raise np.linalg.LinAlgError(f"ztrsen failed (info = {info})")
+    return Ts, Q, int(b)
+
+
+def _eigen_conditions(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigenvalues, unit eigenvectors and eigenvalue conditions of ``T`` (inf if singular)."""
+    lam, X = np.linalg.eig(T)
+    X = X / np.linalg.norm(X, axis=0)
+    try:
+        left = np.linalg.norm(np.linalg.inv(X), axis=1)  # ||y_i|| with y_i^H x_i = 1
+    except np.linalg.LinAlgError:
+        left = np.full(lam.size, np.inf)
+    return lam, X, left
+
+
+def _split_off(g: _Group) -> list[_Group]:
+    """Diagonalise a triangular group, keeping its ill-conditioned eigenvalues in one block.
+
+    With ``T = X diag(lambda) X^-1``: if every eigenvalue condition is at
+    most ``_CLUSTER_CONDITIONS[0]`` the group is diagonal. Otherwise the
+    eigenvalues above a threshold are moved to the front of a reordered Schur
+    form, ``T = Q [[T_B, T_BR], [0, T_R]] Q^H``, and decoupled by the
+    Sylvester equation ``T_B Y - Y T_R = -T_BR`` as long as
+    ``||Y||_F <= _MAX_COUPLING`` (else the next, smaller threshold is tried);
+    ``T_R`` is diagonalised when its eigenvalues are well-conditioned (else it
+    stays triangular too). The group is returned whole when no threshold works.
+    """
+    T = g.T
+    m = T.shape[0]
+    if T.ndim == 1 or m == 0:
+        return [g]
+    lam, X, left = _eigen_conditions(T)
+    if np.all(left <= _CLUSTER_CONDITIONS[0]):
+        return [_Group(g.W @ X, lam, g.anchor)]
+    # T is triangular: its eigenvalues are its diagonal; find which entry each one is.
+    _, on_diag = linear_sum_assignment(np.abs(lam[:, None] - np.diag(T)[None, :]))
+    for threshold in _CLUSTER_CONDITIONS:
+        select = np.zeros(m, dtype=bool)
+        select[on_diag[~(left <= threshold)]] = True
+        if select.all():
+            break
+        Ts, Q, b = _reorder(T, select)
+        Y = _decouple(Ts, b)
+        if not np.linalg.norm(Y) <= _MAX_COUPLING:
+            continue
+        W = g.W @ Q
+        W_B, W_R = W[:, :b], W[:, b:] + W[:, :b] @ Y
+        T_R = Ts[b:, b:]
+        lam_R, X_R, left_R = _eigen_conditions(T_R)
+        rest = (
+            _Group(W_R @ X_R, lam_R, g.anchor)
+            if np.all(left_R <= _CLUSTER_CONDITIONS[0])
+            else _Group(W_R, T_R, g.anchor)
+        )
+        return [_Group(W_B, Ts[:b, :b], g.anchor), rest]
+    return [g]
+
+
 def _schur_groups(
-    A: np.ndarray, depth: float, scale: float, width: float, zero_tol: float
+    A: np.ndarray, depth: float, scale: float, width: float, zero_tol: float, limit: float
 ) -> tuple[list[_Group], np.ndarray, float]:
     """Decaying / central / growing groups from an ordered complex Schur form.
 
@@ -109,7 +203,10 @@ def _schur_groups(
     ``Ta Y - Y Tc = -Tb``, so ``A (Q X) = (Q X) diag(T0, T1, T2)``. Finite ``d``:
     central means ``|Re lambda| d <= width``. ``d = inf``: central means
     ``|lambda| <= zero_tol ||A||``, and only its null space (constants) is bounded.
-    Returns the groups, the eigenvalues and ``cond(Q X)``.
+    The decaying and the growing group are then split further by
+    :func:`_split_off` where that leaves the basis no worse conditioned than
+    ``limit`` or ``cond(Q X)``. Returns the groups, the eigenvalues and the
+    condition of the basis used.
     """
     n = A.shape[0]
     finite = np.isfinite(depth)
@@ -124,27 +221,36 @@ def _schur_groups(
     T, Q, k0 = schur(A, output="complex", sort=lambda x: label(x) == 0)
     k1 = 0
     if k0 < n:
-        T2, Q2, k1 = schur(T[k0:, k0:], output="complex", sort=lambda x: label(x) == 1)
+        T2, Q2, k1 = _reorder(T[k0:, k0:], np.array([label(x) == 1 for x in np.diag(T)[k0:]]))
         Q[:, k0:] = Q[:, k0:] @ Q2
         T[:k0, k0:] = T[:k0, k0:] @ Q2
         T[k0:, k0:] = T2
     X = np.eye(n, dtype=complex)
     for k in (k0, k0 + k1):
         if 0 < k < n:
-            Y = solve_sylvester(T[:k, :k], -T[k:, k:], -T[:k, k:])
+            Y = _decouple(T, k)
             T[:k, k:] = 0.0
             X[:, k:] += X[:, :k] @ Y
     W = Q @ X
-    i, j = slice(0, k0), slice(k0, k0 + k1)
-    groups = [_Group(W[:, i], T[i, i], 0.0), _Group(W[:, j], T[j, j], 0.0)]
-    if finite:
-        groups.append(_Group(W[:, k0 + k1 :], T[k0 + k1 :, k0 + k1 :], depth))
-    else:
+    i, j, h = slice(0, k0), slice(k0, k0 + k1), slice(k0 + k1, n)
+    decaying = _Group(W[:, i], T[i, i], 0.0)
+    central = _Group(W[:, j], T[j, j], 0.0)
+    growing = _Group(W[:, h], T[h, h], depth)
+    dec = _split_off(decaying)
+    gro = _split_off(growing) if finite else [growing]
+    basis_cond = float(np.linalg.cond(np.hstack([g.W for g in dec + [central] + gro])))
+    decaying, growing = dec, gro
+    if basis_cond > limit:
+        # The split groups, unless their basis is worse conditioned than the blocks' own.
+        cond_W = float(np.linalg.cond(W))
+        if cond_W < basis_cond:
+            decaying, growing, basis_cond = [decaying], [growing], cond_W
+    if not finite:  # only the null space of the zero cluster (constants) is bounded
         _, s, Vh = np.linalg.svd(T[j, j])
         N = Vh[s <= zero_tol * scale].conj().T
-        groups[1] = _Group(W[:, j] @ N, N.conj().T @ T[j, j] @ N, 0.0)
-    groups = [g for g in groups if g.W.shape[1] > 0]
-    return groups, np.diag(T).copy(), float(np.linalg.cond(W))
+        central, growing = _Group(W[:, j] @ N, N.conj().T @ T[j, j] @ N, 0.0), []
+    groups = [g for g in decaying + [central] + growing if g.W.shape[1] > 0]
+    return groups, np.diag(T).copy(), basis_cond
 
 
 def _matching_matrix(groups: list[_Group], Bs: list[np.ndarray], ends: np.ndarray) -> np.ndarray:
@@ -310,7 +416,9 @@ def solve_slab(
         if method == "eig" or basis_cond <= max_basis_condition:
             groups, used = _eig_groups(lam, V, depth, scale), "eig"
     if used == "schur":
-        groups, lam, basis_cond = _schur_groups(A, depth, scale, central_width, zero_tol)
+        groups, lam, basis_cond = _schur_groups(
+            A, depth, scale, central_width, zero_tol, max_basis_condition
+        )
     kept = sum(g.W.shape[1] for g in groups)
     if not finite and kept != p:
         raise ValueError(

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_bvp
 from scipy.linalg import expm
 
-from response.slab import SlabWarning, _eig_groups, _propagate, solve_slab
+from response.slab import SlabWarning, _eig_groups, _propagate, _schur_groups, solve_slab
 
 
 def _well_conditioned(n: int, rng: np.random.Generator, complex_: bool = False) -> np.ndarray:
@@ -128,6 +128,47 @@ def test_nearly_defective_matrix_uses_schur_and_stays_accurate(eps):
         A, 3.0, z, top=B_top, g_top=g_top, bottom=B_bot, g_bottom=g_bot, method="eig"
     )
     assert _rel_err(eig.u, ref) > 1e-9 and eig.residual_ode > 1e-10 and messages
+
+
+def _clustered_matrix(eps: float, rng: np.random.Generator) -> np.ndarray:
+    """A nearly defective pair ``1 +- eps`` (joined by a unit coupling) among growing
+    and decaying simple eigenvalues, like the strong-level clusters of 24-fold ladders."""
+    S = _well_conditioned(9, rng, complex_=True)
+    J = np.diag([1.0 + eps, 1.0 - eps, 0.4 + 1j, 1.7, 2.5 - 0.5j, -0.6, -1.3 + 2j, -2.0, -3.1])
+    J = J.astype(complex)
+    J[0, 1] = 1.0
+    return S @ J @ np.linalg.inv(S)
+
+
+@pytest.mark.parametrize("eps", [1e-5, 1e-8])
+def test_schur_path_splits_off_only_the_ill_conditioned_cluster(eps):
+    # The growing group is a triangular block holding the pair plus diagonal modes, the
+    # decaying group is diagonal; each group spans an invariant subspace of A.
+    A = _clustered_matrix(eps, np.random.default_rng(11))
+    scale = float(np.linalg.norm(A, 2))
+    groups, _, basis_cond = _schur_groups(A, 3.0, scale, 1.0, 1e-4, 1e6)
+    shapes = sorted((g.W.shape[1], g.T.ndim) for g in groups)
+    assert shapes == [(2, 2), (3, 1), (4, 1)]
+    for g in groups:
+        WT = g.W * g.T if g.T.ndim == 1 else g.W @ g.T
+        assert np.linalg.norm(A @ g.W - WT) <= 1e-12 * scale * np.linalg.norm(g.W)
+    assert basis_cond < 1e3  # measured 30 (the whole eigenvector basis: 7.5e5 and 1e8)
+
+
+@pytest.mark.parametrize("eps", [1e-5, 1e-8])
+def test_clustered_matrix_schur_path_matches_exact_expm(eps):
+    # Measured: 3.5e-12 (eps = 1e-5) and 2.3e-12 (1e-8), limited by the expm reference;
+    # forced "eig" 4.4e-12 and 4.0e-10.
+    rng = np.random.default_rng(11)
+    A = _clustered_matrix(eps, rng)
+    B_top, g_top, B_bot, g_bot = _problem(A, 4, rng)
+    z = np.linspace(0, 3.0, 31)
+    ref = _expm_reference(A, 3.0, z, B_top, g_top, B_bot, g_bot)
+    sol = solve_slab(
+        A, 3.0, z, top=B_top, g_top=g_top, bottom=B_bot, g_bottom=g_bot, method="schur"
+    )
+    assert _rel_err(sol.u, ref) < 1e-11
+    assert sol.residual_ode < 1e-12 and sol.residual_bc < 1e-12
 
 
 def test_jordan_block_deep_slab_vs_solve_bvp():
