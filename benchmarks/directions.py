@@ -17,6 +17,11 @@ and is no test of anything):
 * ``kernel N = 6``: :func:`response.kernel` at depth 100, ``tol = 1e-4``
   (the kernel needs every eigenpair at each ``k``: there is no sparse path).
 
+* ``crossover`` (``--crossover``): :func:`response.slow_modes` with
+  ``window="given"``, ``extend=[1]`` on 8- and 12-fold windows of growing
+  size, dense against sparse: where the sparse path starts to pay
+  (:data:`response.spectrum.SPARSE_MIN_SIZE`).
+
 Printed: median and min-max wall time over the runs, and the dense/sparse
 ratio from the same run.
 """
@@ -36,12 +41,15 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+import fixedpoints as fx  # noqa: E402
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio_member  # noqa: E402
 from fixedpoints.neutral import neutral_manifold  # noqa: E402
 from response import kernel, slow_modes  # noqa: E402
+from response.spectrum import SPARSE_MIN_SIZE  # noqa: E402
 
 
 def _times(fn, runs: int) -> tuple[np.ndarray, object]:
@@ -78,13 +86,48 @@ def _spread(S, R) -> tuple[float, float]:
     return dc, dr
 
 
+#: Windows of the crossover table: (label, fixed point).
+CROSSOVER = (
+    ("8-fold iso p=10", lambda lo: fx.isotropic(2, 10.0).with_window(lo, 2), (-8, -16, -24)),
+    ("8-fold j=1 p=10", lambda lo: fx.anisotropic(2, 1, 10.0).with_window(lo, 3), (-14, -22)),
+    ("12-fold j=1 p=10", lambda lo: fx.anisotropic(3, 1, 10.0).with_window(lo, 3), (-6, -10, -20)),
+)
+
+
+def crossover(runs: int) -> None:
+    """Dense against sparse slow modes on windows of growing sub-network order."""
+    print(f"\nSPARSE_MIN_SIZE = {SPARSE_MIN_SIZE}")
+    print("| member | window | sub-network order | dense [s] | sparse [s] | dense/sparse |")
+    print("|---|---|---|---|---|---|")
+    for label, make, los in CROSSOVER:
+        for lo in los:
+            fp = make(lo)
+            n = max(s.size for s in transport(fp).subnetworks)
+            med = {}
+            for solver in ("dense", "sparse"):
+                t, _ = _times(
+                    lambda s=solver, f=fp: slow_modes(f, window="given", extend=[1], solver=s),
+                    runs,
+                )
+                med[solver] = float(np.median(t))
+            print(
+                f"| {label} | {lo}..{int(fp.m[-1])} | {n} | {med['dense']:.2f} | "
+                f"{med['sparse']:.2f} | {med['dense'] / med['sparse']:.2f} |",
+                flush=True,
+            )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3, help="runs of each case [3]")
     parser.add_argument("--N", default="6,10", help="N of the slow-mode cases [6,10]")
     parser.add_argument("--no-kernel", action="store_true", help="skip the kernel case")
+    parser.add_argument("--crossover", action="store_true", help="only the crossover table")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.crossover:
+        crossover(args.runs)
+        return
     print("| case | path | median [s] | min-max [s] | dense/sparse | agreement |")
     print("|---|---|---|---|---|---|")
     for N in [int(n) for n in args.N.split(",")]:

@@ -219,6 +219,7 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
         # The default ladder first: the gap can open as the window grows (N = 4: 3e-5 on
         # the tol = 1e-4 window, 0.1 ten levels deeper); scaled by the gap if it fails.
         row["ladder"] = ladder(1.0)
+        S = None
         try:
             S = slow_modes(fp, **row["ladder"])
         except ValueError:
@@ -226,16 +227,17 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
             try:
                 S = slow_modes(fp, **row["ladder"])
             except ValueError as e:
+                # No separated slow subspace on any ladder: a result; the kernel still runs.
                 row.update(status="error", error=f"slow modes: {e}")
-                return row
         row["timings"]["slow_modes"] = time.perf_counter() - t0
-        row["windows"] = [list(w) for w in S.windows]
-        row["classification"] = S.classification
-        row["converged"] = S.converged
-        row["zero_modes"] = list(S.zero_modes)
-        row["modes"] = [_mode_row(m) for m in S.top]
-        row["bottom"] = [_mode_row(m) for m in S.modes if m.side == "bottom"]
-        if not S.converged and law_levels:
+        if S is not None:
+            row["windows"] = [list(w) for w in S.windows]
+            row["classification"] = S.classification
+            row["converged"] = S.converged
+            row["zero_modes"] = list(S.zero_modes)
+            row["modes"] = [_mode_row(m) for m in S.top]
+            row["bottom"] = [_mode_row(m) for m in S.modes if m.side == "bottom"]
+        if S is not None and not S.converged and law_levels:
             t = time.perf_counter()
             try:
                 row["window_law"] = window_law(fp, law_levels, row["ladder"])
@@ -251,7 +253,7 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
                     K.z,
                     K.sigma_zz,
                     symmetric=transport(fp).mirror.symmetric,
-                    elliptic=S.classification == "elliptic",
+                    elliptic=S is not None and S.classification == "elliptic",
                     fit_from_depth=0.2 * KERNEL_DEPTH,
                 )
                 ex = pa.exponents
@@ -367,11 +369,15 @@ def table(rows: list[dict]) -> str:
     )
     lines = []
     for r in rows:
+        k = r.get("kernel") or {}
+        dirs = ", ".join(f"{d:.3g}" for d in k.get("directions", []) if d >= -1e-9)
+        wexp = _fmt(k.get("width_exponent"))
+        kcells = f"{k.get('n_peaks_deepest', '-')} | {dirs or '-'} | {wexp}"
         if r["status"] != "ok":
-            reason = r["error"][:60]
+            reason = r["error"][:90]
             lines.append(
                 f"| {r['family']} | {r['N']} | {r['param']:g} | - | {r['status']} "
-                f"| {reason} | - | - | - |"
+                f"| {reason} | {kcells} |"
             )
             continue
         modes = sorted(r["modes"], key=lambda m: m["c"] if m["c"] is not None else 0)
@@ -384,14 +390,11 @@ def table(rows: list[dict]) -> str:
                 f"{m['kind'][:4]} c={_fmt(m['c'], m['converged'])} "
                 f"{sym}={_fmt(rate, m['converged'])} k^{_fmt(m['power'])}"
             )
-        k = r.get("kernel") or {}
-        dirs = ", ".join(f"{d:.3g}" for d in k.get("directions", []) if d >= -1e-9)
-        wexp = k.get("width_exponent")
         win = r["windows"][0]
         lines.append(
             f"| {r['family']} | {r['N']} | {r['param']:g} | {win[0]}..{win[1]} | "
             f"{r['classification']}{'' if r['converged'] else '?'} | {'; '.join(cells)} | "
-            f"{k.get('n_peaks_deepest', '-')} | {dirs or '-'} | {_fmt(wexp)} |"
+            f"{kcells} |"
         )
     return head + "\n".join(lines) + "\n"
 

@@ -113,8 +113,10 @@ MAX_SLOW_LEVELS = 64
 K_VALID_RTOL = 0.1
 
 #: ``solver="auto"`` uses the sparse shift-invert path on sub-networks of at least this
-#: order (below it a dense decomposition is as fast; ``benchmarks/directions.py``).
-SPARSE_MIN_SIZE = 300
+#: order: below about 80 the dense decomposition is faster, from about 100 the sparse
+#: path (dense/sparse 0.46 at order 44, 0.9 at 72-76, 1.1-1.8 at 104-108, 2.9 at 144;
+#: ``python benchmarks/directions.py --crossover``).
+SPARSE_MIN_SIZE = 100
 
 #: Eigenvalues beyond the slow ones that the sparse path computes at each ``k``: the
 #: nearest fast ones give ``fast_min`` and room for the branch assignment.
