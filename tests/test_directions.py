@@ -172,6 +172,39 @@ def test_headline_twelvefold_j1_diffusion_grows_linearly_with_weak_levels():
     assert D[0] == pytest.approx(11.141, rel=1e-3)
 
 
+def test_isotropic_slow_modes_are_those_of_an_isotropic_elastic_half_plane():
+    """README: the 12-fold isotropic state (p = 10) has four slow modes per sub-network, all
+    elliptic with |b| = 1.000 and c ~ 0: lambda = -|k| (top) and +|k| (bottom), each twice,
+    the double roots of isotropic plane elasticity (Flamant's e^{-|k| z} (1 + |k| z)); two
+    Jordan blocks at k = 0 are the double roots' k -> 0 limit. Measured: ||b| - 1| <= 2.1e-6,
+    |c| <= 1e-5, converged between m_lo = -19 and -29."""
+    S = slow_modes(fx.isotropic(3, 10.0))
+    assert S.classification == "elliptic" and S.converged
+    assert S.zero_modes == (4, 4) and not any(S.semisimple)
+    for m in S.modes:
+        assert m.kind == "elliptic"
+        assert abs(abs(m.b) - 1.0) < 2e-5 and abs(m.c) < 1e-4
+        assert (m.b > 0) == (m.side == "top")
+
+
+def test_sixteen_fold_j1_is_mixed_with_measured_powers():
+    """README: the 16-fold j = 1 member at K = 0.5 has one hyperbolic mode (c = 0.00671,
+    D = 3.446) and two elliptic pairs (b = 0.760, 1.058) per side, converged in the window;
+    the powers of |Re lambda| ~ k^p measured on the ladder are 1.988 and 1.0007, 1.0023."""
+    S = slow_modes(stress_ratio_member(4, 1, 0.5))
+    assert S.classification == "mixed" and S.converged
+    top = sorted(S.top, key=lambda m: m.c)
+    kinds = [m.kind for m in top if m.c >= 0]
+    assert kinds == ["hyperbolic", "elliptic", "elliptic"]
+    hyp = next(m for m in top if m.kind == "hyperbolic" and m.c > 0)
+    assert hyp.c == pytest.approx(0.006709, abs=1e-5)
+    assert hyp.D == pytest.approx(3.4458, rel=1e-3)
+    assert abs(hyp.power - 2) < 0.03
+    for m in top:
+        if m.kind == "elliptic":
+            assert abs(m.power - 1) < 0.01
+
+
 def test_study_script_scan_runs(tmp_path):
     """``examples/directions_study.py --scan --quick`` writes its table; the 8-fold j = 1 rows
     carry the three perturbative modes on every window."""
