@@ -12,7 +12,8 @@ block-diagonalised by Sylvester equations; the central group is propagated
 by ``expm``, and so is the cluster of ill-conditioned eigenvalues of the
 decaying and the growing group, split off again by a Schur reordering and a
 Sylvester equation, while the rest of each is diagonalised (Bavely and
-Stewart's block diagonalisation, ACM TOMS 1979, in its simplest form).
+Stewart's block diagonalisation, SIAM J. Numer. Anal. 16, 1979, in its simplest
+form).
 """
 
 from __future__ import annotations
