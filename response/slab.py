@@ -240,12 +240,12 @@ def _schur_groups(
     dec = _split_off(decaying)
     gro = _split_off(growing) if finite else [growing]
     basis_cond = float(np.linalg.cond(np.hstack([g.W for g in dec + [central] + gro])))
-    decaying, growing = dec, gro
     if basis_cond > limit:
         # The split groups, unless their basis is worse conditioned than the blocks' own.
         cond_W = float(np.linalg.cond(W))
         if cond_W < basis_cond:
-            decaying, growing, basis_cond = [decaying], [growing], cond_W
+            dec, gro, basis_cond = [decaying], [growing], cond_W
+    decaying, growing = dec, gro
     if not finite:  # only the null space of the zero cluster (constants) is bounded
         _, s, Vh = np.linalg.svd(T[j, j])
         N = Vh[s <= zero_tol * scale].conj().T
