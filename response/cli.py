@@ -23,6 +23,17 @@ family, with the run's status (``running``, ``complete``, ``interrupted``,
 ``failed``; :mod:`response.summary`); the folder of a family that was being
 computed when the run stopped is removed.
 
+The report runs its families in ``--processes`` worker processes (default:
+one per usable CPU, at most one per family; ``--processes 1`` runs them one
+after the other in this process). Each worker computes one family, with one
+kernel thread unless ``--workers`` is given and the BLAS held to one thread,
+and sends back only its summary row; the families are started largest model
+first (most chain directions: 12-fold, then 8-fold, then 6-fold; the spec
+order within a model), and the summary keeps the spec order. Workers ignore
+SIGINT (Ctrl-C reaches the whole process group: this process stops the run)
+and die on SIGTERM, which is how they are stopped; a worker that dies fails
+the run like an error (exit status 1), its family recorded as ``failed``.
+
 Exit status (:data:`EXIT_STATUS`):
 
 - 0: the run finished (families that failed are recorded in the summary);
@@ -41,6 +52,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import os
 import shutil
 import signal
@@ -48,13 +60,16 @@ import sys
 import tempfile
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from importlib.metadata import version
+from multiprocessing.connection import wait
 from pathlib import Path
 
 import matplotlib
+from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from fixedpoints.linear import transport
@@ -69,6 +84,7 @@ from .settings import Settings, default_settings, quick_settings
 from .summary import FamilyRow, save_kernel_npz, write_summary
 from .tables import modes_table, summary_table
 from .values import error_line
+from .workers import usable_cpus
 
 SUBCOMMANDS = ("report", "family", "modes", "kernel", "sweep", "select")
 
@@ -125,6 +141,7 @@ RANGES: dict[str, Range] = {
     "nz": Range(2, 1000),
     "max-doublings": Range(0, 4),
     "workers": Range(1, 64),
+    "processes": Range(1, 64),
 }
 
 
@@ -141,7 +158,9 @@ def _help_range(name: str) -> str:
     return str(RANGES[name])
 
 
-def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None:
+def _add_run_options(
+    p: argparse.ArgumentParser, *, kernel: bool = True, processes: bool = False
+) -> None:
     D, Q = DEFAULTS, QUICK
     g = p.add_argument_group("numerics")
     g.add_argument(
@@ -197,8 +216,19 @@ def _add_run_options(p: argparse.ArgumentParser, *, kernel: bool = True) -> None
         type=_number("workers", integer=True),
         metavar="N",
         help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
-        f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8]",
+        f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8"
+        + ("; 1 with several --processes]" if processes else "]"),
     )
+    if processes:
+        g.add_argument(
+            "--processes",
+            type=_number("processes", integer=True),
+            metavar="P",
+            help="worker processes running the families, one family at a time each, with one "
+            "kernel thread each unless --workers N is given (then P x N threads in all); 1 = "
+            f"one after the other in this process [integer {RANGES['processes']}; default: "
+            "one per usable CPU, at most one per family]",
+        )
     g.add_argument(
         "--grids",
         choices=("per-depth", "uniform"),
@@ -365,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run only these families (keys as in the summary: 6f-a1, 6f-a1.5, 6f-a2, 6f-a3, "
         "8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
     )
-    _add_run_options(rep)
+    _add_run_options(rep, processes=True)
     _add_output(rep)
 
     fam = sub.add_parser(
@@ -701,13 +731,16 @@ def _run(
     command: str = "",
     figures: bool = True,
     compute_kernel: bool = True,
+    processes: int = 1,
 ) -> _Run:
-    """Run ``specs`` one by one, the summary rewritten before and after each (see module notes).
+    """Run ``specs``, the summary rewritten before and after each (see module notes).
 
-    Never raises for an interrupt or a failure: the returned run says what
-    finished, its status and its exit status. A family being computed when
-    the run stops gets the row status ``interrupted`` or ``failed`` and its
-    folder is removed; the families after it are ``not-run``.
+    With ``processes`` 1 one by one in this process, else in that many
+    worker processes (:func:`_run_in_processes`). Never raises for an
+    interrupt or a failure: the returned run says what finished, its status
+    and its exit status. Every family being computed when the run stops gets
+    the row status ``interrupted`` or ``failed`` and its folder is removed;
+    the families not started are ``not-run``.
     """
     pending = "not started (the run is in progress)"
     run = _Run(
@@ -719,52 +752,214 @@ def _run(
         results=[],
     )
     t0 = time.perf_counter()
-    current = None
-    bar = tqdm(specs, desc="families", unit="family", disable=not progress, file=sys.stderr)
+    in_flight: list[int] = []  # the families being computed (their indices in specs)
+    parallel = processes > 1 and len(specs) > 1
+    bar = tqdm(
+        None if parallel else specs,
+        total=len(specs),
+        desc="families",
+        unit="family",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    kwargs = {"out_dir": out, "figures": figures, "compute_kernel": compute_kernel}
     try:
         run.save()
-        for i, spec in enumerate(bar):
-            bar.set_postfix_str(spec.key)
-            current = i
-            run.set_row(i, FamilyRow.unfinished(spec, "running", "being computed"))
-            run.elapsed = time.perf_counter() - t0
-            run.save()
-            res = run_family(
-                spec,
-                settings,
-                out_dir=out,
-                figures=figures,
-                compute_kernel=compute_kernel,
-                progress=progress,
-            )
-            run.results.append(res)
-            run.set_row(i, res.row)
-            current = None
-            run.elapsed = time.perf_counter() - t0
-            run.save()
+        if parallel:
+            _run_in_processes(run, in_flight, processes, bar, t0, kwargs)
+        else:
+            for i, spec in enumerate(bar):
+                bar.set_postfix_str(spec.key)
+                in_flight.append(i)
+                run.set_row(i, FamilyRow.unfinished(spec, "running", "being computed"))
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+                res = run_family(spec, settings, progress=progress, **kwargs)
+                run.results.append(res)
+                run.set_row(i, res.row)
+                in_flight.remove(i)
+                run.elapsed = time.perf_counter() - t0
+                run.save()
         run.status = "complete"
     except KeyboardInterrupt:
         run.stop("interrupted", "interrupted by SIGINT", EXIT_SIGINT)
     except _Terminated:
         run.stop("interrupted", "terminated by SIGTERM", EXIT_SIGTERM)
+    except _WorkerFailed as exc:
+        run.stop("failed", str(exc), EXIT_FAILED)
     except Exception as exc:  # noqa: BLE001 - recorded in the summary, one line on stderr
         run.stop("failed", error_line(exc), EXIT_FAILED)
     with _signals_held():
         bar.close()
         run.elapsed = time.perf_counter() - t0
-        if current is not None:
-            spec = specs[current]
-            run.reason = f"{run.reason} while computing {spec.key}"
+        if in_flight:
+            keys = ", ".join(specs[i].key for i in sorted(in_flight))
+            run.reason = f"{run.reason} while computing {keys}"
             status = "failed" if run.status == "failed" else "interrupted"
-            run.set_row(current, FamilyRow.unfinished(spec, status, run.reason))
-            if out is not None:
-                shutil.rmtree(out / spec.key, ignore_errors=True)
+            for i in in_flight:
+                run.set_row(i, FamilyRow.unfinished(specs[i], status, run.reason))
+                if out is not None:
+                    shutil.rmtree(out / specs[i].key, ignore_errors=True)
         for i, row in enumerate(run.rows):
             if row.status == "not-run":
                 reason = f"not started: the run was {run.status}"
                 run.set_row(i, FamilyRow.unfinished(specs[i], "not-run", reason))
         _save_final(run)
     return run
+
+
+class _WorkerFailed(Exception):
+    """A worker process raised (its one-line message) or died (how) while computing a family."""
+
+
+def _submission_order(specs: Sequence[FamilySpec]) -> list[int]:
+    """The order in which the worker processes start ``specs``: largest model first.
+
+    The models with more chain directions have the larger transfer matrices
+    and the dearer kernels (the default report's 12-fold and 8-fold families
+    take 5-40 s each, the 6-fold ones 1-2 s), so starting them first keeps
+    the last family to finish short. Within a model the spec order is kept
+    (a stable sort on the number of directions, no timing table).
+    """
+    return sorted(range(len(specs)), key=lambda i: -specs[i].model)
+
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    """Fork where the system has it (no re-import per family; test doubles carry over)."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
+def _family_process(conn, spec: FamilySpec, settings: Settings, kwargs: dict) -> None:
+    """A worker process: compute one family, send back ``("row", row)`` or ``("error", line)``.
+
+    It starts with SIGINT and SIGTERM blocked (see :func:`_start_family`):
+    SIGINT is ignored (the parent stops the run and then the worker) and
+    SIGTERM gets its default action (the worker dies; the parent's handler
+    must not run here) before they are unblocked. The BLAS is held to one
+    thread: the processes share the CPUs.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            res = run_family(spec, settings, progress=False, **kwargs)
+        message = ("row", res.row)
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent, which stops the run
+        message = ("error", error_line(exc))
+    try:
+        conn.send(message)
+    except Exception as exc:  # noqa: BLE001 - e.g. a row that cannot be pickled
+        conn.send(("error", f"cannot send the row of {spec.key}: {error_line(exc)}"))
+    finally:
+        conn.close()
+
+
+def _start_family(ctx, spec: FamilySpec, settings: Settings, kwargs: dict):
+    """Start a worker process for ``spec``; its process and the end of its pipe we read.
+
+    Call it with SIGINT and SIGTERM held (:func:`_signals_held`): the child
+    starts with them blocked until its own handlers are set, and the caller
+    records the process before a signal can stop the run.
+    """
+    receive, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(
+        target=_family_process,
+        args=(send, spec, settings, kwargs),
+        name=f"dfcn-{spec.key}",
+        daemon=True,
+    )
+    proc.start()
+    send.close()
+    return proc, receive
+
+
+def _death(proc) -> str:
+    """How a worker process ended without sending its row."""
+    code = proc.exitcode
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exited with status {code} before sending its row"
+
+
+def _run_in_processes(
+    run: _Run, in_flight: list[int], processes: int, bar, t0: float, kwargs: dict
+) -> None:
+    """Compute ``run.specs`` in at most ``processes`` worker processes (see module notes).
+
+    Fills ``run``'s rows as the families finish (the summary saved after
+    each start and each finish) and keeps ``in_flight`` the families being
+    computed, for :func:`_run` to mark if the run stops. Raises what stops
+    the run (KeyboardInterrupt, :class:`_Terminated`, :class:`_WorkerFailed`,
+    an error writing the summary); every worker still running is then
+    terminated (SIGTERM, SIGKILL after 5 s) and reaped before this returns.
+    Each worker's kernel gets one thread unless ``settings.workers`` is set.
+    """
+    specs = run.specs
+    settings = run.settings
+    if settings.workers is None:
+        settings = replace(settings, workers=1)
+    ctx = _mp_context()
+    todo = deque(_submission_order(specs))
+    workers: dict[int, tuple] = {}  # index in specs -> (process, pipe end)
+    try:
+        while todo or workers:
+            while todo and len(workers) < processes:
+                i = todo.popleft()
+                with _signals_held():
+                    workers[i] = _start_family(ctx, specs[i], settings, kwargs)
+                    in_flight.append(i)
+                run.set_row(i, FamilyRow.unfinished(specs[i], "running", "being computed"))
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+            bar.set_postfix_str(",".join(specs[i].key for i in workers))
+            ready = set(wait([w for proc, conn in workers.values() for w in (conn, proc.sentinel)]))
+            for i, (proc, conn) in list(workers.items()):
+                if conn not in ready and proc.sentinel not in ready:
+                    continue
+                message = None
+                if conn.poll():
+                    try:
+                        message = conn.recv()
+                    except (EOFError, OSError):
+                        message = None
+                proc.join()
+                conn.close()
+                del workers[i]
+                if message is None:
+                    raise _WorkerFailed(
+                        f"the worker process computing {specs[i].key} died ({_death(proc)})"
+                    )
+                kind, payload = message
+                if kind == "error":
+                    raise _WorkerFailed(payload)
+                run.results.append(FamilyResult(spec=specs[i], row=payload))
+                run.set_row(i, payload)
+                in_flight.remove(i)
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+                bar.update(1)
+    finally:
+        with _signals_held():
+            _stop_workers(list(workers.values()))
+
+
+def _stop_workers(workers: Sequence[tuple]) -> None:
+    """Terminate and reap worker processes: SIGTERM, then SIGKILL for any alive after 5 s."""
+    for proc, _ in workers:
+        if proc.is_alive():
+            proc.terminate()
+    for proc, conn in workers:
+        proc.join(5.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+        conn.close()
 
 
 def _save_final(run: _Run) -> None:
@@ -800,7 +995,15 @@ def _cmd_report(args, parser, argv) -> int:
         for spec in specs:
             _check_load(spec, settings, parser)
     out = _out_dir(args, parser, "dfcn-report")
-    run = _run(specs, settings, out=out, progress=not args.no_progress, command=_command_line(argv))
+    processes = args.processes if args.processes is not None else usable_cpus()
+    run = _run(
+        specs,
+        settings,
+        out=out,
+        progress=not args.no_progress,
+        command=_command_line(argv),
+        processes=min(processes, len(specs)),
+    )
     return _finish(run)
 
 
