@@ -864,6 +864,8 @@ def _start_family(ctx, spec: FamilySpec, settings: Settings, kwargs: dict):
     starts with them blocked until its own handlers are set, and the caller
     records the process before a signal can stop the run.
     """
+    for stream in (sys.stdout, sys.stderr):  # a forked child must not write them again
+        stream.flush()
     receive, send = ctx.Pipe(duplex=False)
     proc = ctx.Process(
         target=_family_process,

@@ -24,6 +24,9 @@ from response.summary import SCHEMA, FamilyRow, summary_dict, validate_summary
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 QUICK = ["--quick", "--no-progress"]
+# The runs whose test doubles count calls or writes in this process (tests/test_cli_parallel.py
+# has the worker processes).
+SEQUENTIAL = [*QUICK, "--processes", "1"]
 QUICK_SETTINGS = quick_settings()
 
 
@@ -57,6 +60,7 @@ TYPE_CASES = [
     (["--nz", "1e3"], "--nz", "1e3"),
     (["--grids", "uniform", "--max-doublings", "one"], "--max-doublings", "one"),
     (["--workers", "1.5"], "--workers", "1.5"),
+    (["--processes", "two"], "--processes", "two"),
     (["--w0", "wide"], "--w0", "wide"),
     (["--load", "tilted", "--angle", "10deg"], "--angle", "10deg"),
     (["--level", "-3.5"], "--level", "-3.5"),
@@ -95,6 +99,8 @@ RANGE_CASES = [
     (["--grids", "uniform", "--max-doublings", "-1"], "max-doublings", "-1"),
     (["--grids", "uniform", "--max-doublings", "9"], "max-doublings", "9"),
     (["--workers", "0"], "workers", "0"),
+    (["--processes", "0"], "processes", "0"),
+    (["--processes", "65"], "processes", "65"),
     (["--w0", "-1"], "w0", "-1"),
     (["--w0", "1e300"], "w0", "1e300"),
     (["--load", "tilted", "--angle", "100"], "angle", "100"),
@@ -319,7 +325,7 @@ def test_a_stopped_report_keeps_what_finished(
     out = tmp_path / "r"
     seen = {}
     calls = _stopping_run_family(monkeypatch, out, stop, seen)
-    rc = cli.main([*QUICK, "--out", str(out)])
+    rc = cli.main([*SEQUENTIAL, "--out", str(out)])
     assert rc == code and calls == three_families[:2]
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and why in err and "1 of 3 families" in err
@@ -346,7 +352,7 @@ def test_a_stopped_report_keeps_what_finished(
 
 def test_a_complete_report_says_so(three_families, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(cli, "run_family", _fake_run_family)
-    assert cli.main([*QUICK, "--out", str(tmp_path / "r")]) == 0
+    assert cli.main([*SEQUENTIAL, "--out", str(tmp_path / "r")]) == 0
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert validate_summary(summary) == []
     assert (summary["status"], summary["reason"], summary["finished"]) == ("complete", None, 3)
@@ -374,7 +380,7 @@ def test_a_summary_that_cannot_be_written_fails_the_run(
         return real(*args, **kwargs)
 
     monkeypatch.setattr(cli, "write_summary", write_summary)
-    rc = cli.main([*QUICK, "--out", str(tmp_path / "r")])
+    rc = cli.main([*SEQUENTIAL, "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1 and len(err) == 1
     assert "cannot write the summary" in err[0] and "No space left on device" in err[0]
@@ -460,7 +466,7 @@ def test_subprocess_sigint_leaves_a_summary(tmp_path):
     out = tmp_path / "r"
     exe = Path(sys.executable).with_name("dfcn-response")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "response"]
-    cmd += [*QUICK, "--only", "6f-a2,8f-iso,6f-a3", "--workers", "1", "--out", str(out)]
+    cmd += [*SEQUENTIAL, "--only", "6f-a2,8f-iso,6f-a3", "--workers", "1", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # until the second family is being computed
