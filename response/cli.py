@@ -851,6 +851,8 @@ def _family_process(conn, spec: FamilySpec, settings: Settings, kwargs: dict) ->
         message = ("error", error_line(exc))
     try:
         conn.send(message)
+    except OSError:  # the parent is gone: nobody to tell
+        pass
     except Exception as exc:  # noqa: BLE001 - e.g. a row that cannot be pickled
         conn.send(("error", f"cannot send the row of {spec.key}: {error_line(exc)}"))
     finally:
