@@ -32,6 +32,7 @@ from fixedpoints.nonlinear import NonlinearSlab, SelectionWarning, nonlinear_sla
 from fixedpoints.plates import chain_index
 
 from .kernel import Kernel, kernel
+from .options import Range, number, numbers
 
 __all__ = [
     "PRESETS",
@@ -93,6 +94,18 @@ def parse_plate(text: str, sixfold: bool) -> dict:
     return out
 
 
+#: Ranges of the numeric options (the API checks the same values again; these give
+#: one-line usage errors, exit status 2, before anything is computed).
+RANGES: dict[str, Range] = {
+    "a": Range(0.0, None, lo_open=True),
+    "N": Range(2, 8),
+    "depth": Range(0.0, 1e4, lo_open=True),
+    "levels": Range(-1000, 1000),
+    "window-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "h-max": Range(0.0, None, lo_open=True),
+}
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     """Register the ``select`` subcommand on the ``dfcn-response`` subparsers."""
     p = sub.add_parser(
@@ -102,18 +115,46 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description=__doc__.split("\n\n", 1)[1],
     )
     p.add_argument("--preset", choices=sorted(PRESETS), help="8-fold paper condition")
-    p.add_argument("--a", type=float, help="6-fold model: top density of chains n = 0, 1")
-    p.add_argument("--N", type=int, default=2, help="4N-fold model [default 2]")
+    p.add_argument(
+        "--a",
+        type=number("a", RANGES["a"]),
+        help=f"6-fold model: top density of chains n = 0, 1 [{RANGES['a']}]",
+    )
+    p.add_argument(
+        "--N",
+        type=number("N", RANGES["N"], integer=True),
+        default=2,
+        help=f"4N-fold model [integer {RANGES['N']}; default 2]",
+    )
     p.add_argument("--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2")')
     p.add_argument(
         "--bottom",
         default="mirror",
         help='"mirror" (default), "absorbing", "reflecting" or a condition like --top',
     )
-    p.add_argument("--depth", default="50", help="slab depths, comma-separated [default 50]")
-    p.add_argument("--levels", help="window m_lo,m_hi [default from --window-tol]")
-    p.add_argument("--window-tol", type=float, default=1e-4, help="[default 1e-4]")
-    p.add_argument("--h-max", type=float, default=0.5, help="bulk mesh spacing [default 0.5]")
+    p.add_argument(
+        "--depth",
+        type=numbers("depth", RANGES["depth"], unit="lambda"),
+        default=(50.0,),
+        help=f"slab depths, comma-separated [each {RANGES['depth']}; default 50]",
+    )
+    p.add_argument(
+        "--levels",
+        type=numbers("level", RANGES["levels"], integer=True),
+        help="window m_lo,m_hi, m_lo < m_hi [default from --window-tol]",
+    )
+    p.add_argument(
+        "--window-tol",
+        type=number("window-tol", RANGES["window-tol"]),
+        default=1e-4,
+        help=f"[{RANGES['window-tol']}; default 1e-4]",
+    )
+    p.add_argument(
+        "--h-max",
+        type=number("h-max", RANGES["h-max"]),
+        default=0.5,
+        help=f"bulk mesh spacing [{RANGES['h-max']}; default 0.5]",
+    )
     p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
     p.add_argument(
         "--no-relax",
@@ -122,9 +163,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--kernel-depth",
-        type=float,
+        type=number("kernel-depth", RANGES["depth"], unit="lambda"),
         help="also compute the needle kernel of the selected fixed point (deepest slab) "
-        "at this depth and print it",
+        f"at this depth and print it [{RANGES['depth']}]",
     )
     p.add_argument("--out", default="select", help="folder for figures and select.json")
     return p
@@ -196,21 +237,12 @@ def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
     return names
 
 
-def _levels(text: str | None):
-    if text is None:
-        return None
-    lo, hi = (int(v) for v in text.split(","))
-    return lo, hi
-
-
 def run(args, parser, argv) -> int:
     """Handler of ``dfcn-response select``."""
     star, top, bottom = _problem(args, parser)
-    try:
-        depths = [float(v) for v in args.depth.split(",")]
-        levels = _levels(args.levels)
-    except ValueError as err:
-        parser.error(f"--depth and --levels take comma-separated numbers: {err}")
+    depths, levels = list(args.depth), args.levels
+    if levels is not None and not (len(levels) == 2 and levels[0] < levels[1]):
+        parser.error(f"argument --levels: must be two integers m_lo < m_hi, got {args.levels}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stress = injected_stress(star, top)

@@ -58,3 +58,33 @@ def test_select_needs_one_condition(capsys):
     with pytest.raises(SystemExit):
         main(["select", "--a", "2", "--preset", "BC1"])
     assert "exactly one of" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--depth", "8,-1", "each depth must be a number in (0, 10000] lambda, got -1"),
+        ("--depth", "8,x", "each depth must be a number"),
+        ("--depth", "8,8", "must not repeat a value"),
+        ("--levels", "-10", "must be two integers m_lo < m_hi"),
+        ("--levels", "3,-10", "must be two integers m_lo < m_hi"),
+        ("--levels", "-10,2.5", "each level must be an integer in [-1000, 1000], got '2.5'"),
+        ("--window-tol", "0", "must be a number in (0, 1), got 0"),
+        ("--window-tol", "nan", "must be a finite number"),
+        ("--h-max", "-0.5", "must be a number > 0"),
+        ("--N", "9", "must be an integer in [2, 8], got 9"),
+        ("--a", "0", "must be a number > 0, got 0"),
+        ("--kernel-depth", "inf", "must be a finite number"),
+    ],
+)
+def test_select_refuses_bad_numbers_at_the_door(option, value, words, capsys, tmp_path):
+    given = f"{option}={value}"  # "--levels=-10" as the README writes it
+    argv = ["select", "--a", "2", "--out", str(tmp_path / "s"), given]
+    if option == "--a":
+        argv = ["select", "--out", str(tmp_path / "s"), given]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err and option in err
+    assert not (tmp_path / "s").exists()
