@@ -45,9 +45,9 @@ import fixedpoints as fx  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from examples.directions_study import ladder, spectral_gap  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio_member  # noqa: E402
-from fixedpoints.neutral import neutral_manifold  # noqa: E402
 from response import kernel, slow_modes  # noqa: E402
 from response.spectrum import SPARSE_MIN_SIZE  # noqa: E402
 
@@ -62,17 +62,9 @@ def _times(fn, runs: int) -> tuple[np.ndarray, object]:
 
 
 def _ladder(fp) -> dict:
-    """The study's ladder: the default one, scaled down where the spectral gap is small."""
-    base = fp.windowed(1e-4)
-    T = transport(base)
-    M0 = T.matrix(0.0)
-    nm = neutral_manifold(base)
-    gap = math.inf
-    for sub, nb in zip(T.subnetworks, nm.per_subnetwork, strict=True):
-        w = np.sort(np.abs(np.linalg.eigvals(M0[np.ix_(sub, sub)])))
-        gap = min(gap, float(w[nb.zero_modes]))
-    scale = min(1.0, gap / 0.05)
-    return {"k_max": 1e-2 * scale, "k_min": 1e-6 * scale}
+    """The study's ladder: the default one, scaled down where the spectral gap of the
+    ``tol = 1e-4`` window is small (``examples/directions_study.py``)."""
+    return ladder(spectral_gap(fp.windowed(1e-4))["gap"])
 
 
 def _spread(S, R) -> tuple[float, float]:
