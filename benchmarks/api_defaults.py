@@ -25,7 +25,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import fixedpoints as fx  # noqa: E402
-from response import kernel, slow_modes  # noqa: E402
+from response import (
+    kernel,
+    slow_modes,  # noqa: E402
+)
 
 CASES = [
     ("kernel(anisotropic(2, 1, 10.0), 250.0, z=[200.0])", 10.0,

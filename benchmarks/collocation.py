@@ -31,9 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
-from response.collocation import solve_collocation  # noqa: E402
-from response.loads import make_load  # noqa: E402
-from response.slab import solve_slab  # noqa: E402
+from response.bvp.collocation import solve_collocation  # noqa: E402
+from response.bvp.loads import make_load  # noqa: E402
+from response.bvp.slab import solve_slab  # noqa: E402
 
 
 def _cpu_times(fn, runs: int) -> np.ndarray:

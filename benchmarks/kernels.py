@@ -10,10 +10,10 @@ BLAS is single-threaded unless ``--threads`` says otherwise)::
 Cases (see the performance issue):
 
 1. 6-fold ``a = 2``, depth 200, 4097 wavenumbers (``L = 3200``, ``n_x = 8192``),
-   200 depths (and 100), through :func:`response.kernel.kernel`.
+   200 depths (and 100), through :func:`response.kernels.build.kernel`.
 2. 8-fold symmetric ``j = 1``, ``p = 10``, depth 250, needle at ``m = 0`` with
    footprint 1, depths 1, 5, 10, 20, 50, 100, 200 (and 14 depths), at
-   tolerances 1e-4 and 1e-6, through :func:`response.kernel.kernel` with
+   tolerances 1e-4 and 1e-6, through :func:`response.kernels.build.kernel` with
    ``grid=PerDepthGrid(tol)`` (one adaptively refined grid per depth) on a window chosen per
    tolerance, slab residuals checked at ``rtol = tol``.
 3. 12-fold ``j = 1``, ``p = 10``, depths 1, 5, 10, 20, 50 (and 10 depths),
@@ -68,11 +68,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
-from response.convergence import window_check  # noqa: E402
-from response.grids import PerDepthGrid, SpectrumCache, UniformGrid, plan_depth_grids  # noqa: E402
-from response.loads import make_load  # noqa: E402
-from response.wavenumbers import solve_wavenumbers  # noqa: E402
-from response.workers import n_workers  # noqa: E402
+from response.bvp.loads import make_load  # noqa: E402
+from response.bvp.wavenumbers import solve_wavenumbers  # noqa: E402
+from response.kernels.convergence import window_check  # noqa: E402
+from response.kernels.grids import PerDepthGrid, SpectrumCache, UniformGrid, plan_depth_grids  # noqa: E402
+from response.util.workers import n_workers  # noqa: E402
 
 # --------------------------------------------------------------------------- timing helpers
 

@@ -7,7 +7,7 @@ Run from the repository root on a finished report folder (seconds)::
 
 The report rewrites summary.json and summary.csv (atomically) before and
 after every family: ``2 n + 1`` one-line writes while it runs and one
-indented write at the end (:mod:`response.cli`). This script writes the
+indented write at the end (:mod:`response.cli.commands`). This script writes the
 folder's rows into a temporary folder the same ways and prints, per way, the
 median and range of the wall time of one write, and the cost of a whole run's
 writes against the run time the folder's summary records.
@@ -25,8 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from response.settings import default_settings  # noqa: E402
-from response.summary import write_summary  # noqa: E402
+from response.report.settings import default_settings  # noqa: E402
+from response.report.summary import write_summary  # noqa: E402
 
 
 def time_writes(rows: list[dict], indent: int | None, runs: int) -> list[float]:

@@ -29,7 +29,7 @@ import xarray as xr
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from response import sweep  # noqa: E402
-from response.workers import usable_cpus  # noqa: E402
+from response.util.workers import usable_cpus  # noqa: E402
 
 GRID = {"N": 2, "j": [1, 3], "p": [3.0, 10.0, 30.0]}
 SETTINGS = {"tol": 1e-3, "window": "given", "extend": 2}

@@ -47,7 +47,7 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio, stress_ratio_member  # noqa: E402
 from response import analyse_peaks, kernel, slow_modes  # noqa: E402
-from response.spectrum import _perturbative  # noqa: E402
+from response.modes.slow import _perturbative  # noqa: E402
 
 KERNEL_DEPTH = 100.0
 KERNEL_Z = tuple(np.geomspace(5.0, KERNEL_DEPTH, 10).round(3).tolist())

@@ -39,8 +39,8 @@ import numpy as np  # noqa: E402
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel, slow_modes, solve_wavenumbers  # noqa: E402
-from response.loads import make_load  # noqa: E402
-from response.plot import heatmap  # noqa: E402
+from response.bvp.loads import make_load  # noqa: E402
+from response.kernels.plot import heatmap  # noqa: E402
 
 
 def spectrum_ratio(fp: fx.FixedPoint, depth: float, z: list[float], k: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ admissible 8-fold family at ``p = 10`` (isotropic; ``j`` = 1, 3, 5, 7). The
 not decay) are listed as skipped with the fixed point's own ``issues``.
 
 For each family the needle kernel ``sigma_zz(x, z)`` (footprint ``w0 = 1``) is
-tracked in depth (:func:`response.peaks.track_peaks`, half width at half maximum,
+tracked in depth (:func:`response.peaks.analysis.track_peaks`, half width at half maximum,
 maxima of prominence >= 1 % of the profile's maximum). Every track present at
 some depth of the family's fit range gets a line (``left`` tracks are omitted
 where the operator is mirror symmetric, ``Transport.mirror``) and, with at
@@ -18,7 +18,7 @@ least four depths there, is fitted over that range by
 Hyperbolic modes predict ``a = 1``, ``b = 1/2`` (``width^2 = 2 D z + w^2``:
 offsets make the effective ``b`` differ at finite depth); elliptic ones a
 single peak with ``b = 1``. The "spectrum" column gives the classification of
-:func:`response.spectrum.slow_modes` and the directions ``c`` of its
+:func:`response.modes.slow.slow_modes` and the directions ``c`` of its
 top-controlled modes.
 
 Sizes (the ``--quick`` run shrinks all of them, for the test):
@@ -42,7 +42,7 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
   directions agree with ``m = -20 .. m_hi`` to 1e-3 (relative).
 
 Every kernel is on per-depth grids converged to ``TOL = 1e-4``
-(:class:`response.grids.PerDepthGrid`: k-truncation and periodic images
+(:class:`response.kernels.grids.PerDepthGrid`: k-truncation and periodic images
 below it at every depth). What the full run finds (115 s here):
 
 * 6-fold ``a > 1``: drift ``c = 0.577``; position exponents 1.01-1.07 (the peaks
@@ -92,10 +92,10 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
-from response.closedforms import sixfold_diffusion  # noqa: E402
-from response.grids import PerDepthGrid  # noqa: E402
-from response.peaks import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
-from response.spectrum import slow_modes  # noqa: E402
+from response.kernels.grids import PerDepthGrid  # noqa: E402
+from response.modes.closedforms import sixfold_diffusion  # noqa: E402
+from response.modes.slow import slow_modes  # noqa: E402
+from response.peaks.analysis import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 
 WIDTH_METHOD = "hwhm"
 REL_PROMINENCE = 1e-2
@@ -105,7 +105,7 @@ SIXFOLD_A = (1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 EIGHTFOLD_P = 10.0
 #: Weak end of the 8-fold window (the strong end is kept: see the module notes).
 M_LO = -14
-#: Relative accuracy of the kernels (per-depth grids, :class:`response.grids.PerDepthGrid`).
+#: Relative accuracy of the kernels (per-depth grids, :class:`response.kernels.grids.PerDepthGrid`).
 TOL = 1e-4
 
 

@@ -8,9 +8,9 @@ narrow in ``x / z`` as ``sqrt(2 D / z)``. A last panel compares the measured
 crossover depth with the scale ``2 D / c^2 = 6 D``.
 
 The printed table lists, per ``a``: ``c`` and ``D`` of the spectrum
-(:func:`response.spectrum.slow_modes`; the closed form
-:func:`response.closedforms.sixfold_diffusion` beside it), the crossover depth
-(:attr:`response.peaks.PeakTracks.crossover_depth` and its bracket), and the
+(:func:`response.modes.slow.slow_modes`; the closed form
+:func:`response.modes.closedforms.sixfold_diffusion` beside it), the crossover depth
+(:attr:`response.peaks.analysis.PeakTracks.crossover_depth` and its bracket), and the
 fits of the right-hand peak over a decade ``[z1, 10 z1]`` past the crossover
 (``z1 = max(20, 30 D)`` rounded up to tens, i.e. five times ``6 D``):
 ``x = c z - x0`` and, with Gaussian widths, ``width^2 = 2 D z + w^2``.
@@ -35,13 +35,13 @@ import numpy as np  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from response import Kernel, kernel  # noqa: E402
-from response.closedforms import sixfold_diffusion  # noqa: E402
-from response.grids import PerDepthGrid  # noqa: E402
-from response.peaks import track_peaks  # noqa: E402
-from response.spectrum import slow_modes  # noqa: E402
+from response.kernels.grids import PerDepthGrid  # noqa: E402
+from response.modes.closedforms import sixfold_diffusion  # noqa: E402
+from response.modes.slow import slow_modes  # noqa: E402
+from response.peaks.analysis import track_peaks  # noqa: E402
 
 A_VALUES = (1.2, 1.5, 2.0, 3.0, 5.0)
-#: Relative accuracy of the kernels (per-depth grids, :class:`response.grids.PerDepthGrid`).
+#: Relative accuracy of the kernels (per-depth grids, :class:`response.kernels.grids.PerDepthGrid`).
 TOL = 1e-4
 
 
@@ -56,7 +56,7 @@ class Benchmark:
     c, D : float
         Direction and diffusion constant of the right-moving top-controlled slow mode.
     D_formula : float
-        The closed form :func:`response.closedforms.sixfold_diffusion`.
+        The closed form :func:`response.modes.closedforms.sixfold_diffusion`.
     crossover, bracket
         Crossover depth and its bracket from the peak tracks.
     fit_range : tuple of float

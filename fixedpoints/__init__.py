@@ -13,7 +13,12 @@ from .fixedpoint import FixedPoint, Stress
 from .forces import ContactForces, TailFit, contact_forces, peak_level, tail_exponent
 from .linear import Block, MirrorInfo, Transport, transport
 from .neutral import NeutralManifold, SubnetworkNeutral, neutral_manifold
-from .nonlinear import NonlinearSlab, SelectionWarning, closed_fixed_point, nonlinear_slab
+from .nonlinear import (
+    NonlinearSlab,
+    SelectionWarning,
+    closed_fixed_point,
+    nonlinear_slab,
+)
 from .star import Star, fourfold_star, sixfold_star
 
 __all__ = [

@@ -2,15 +2,19 @@
 
 Data flow, one stage per module: a fixed point (:mod:`fixedpoints`) -> its
 transport operator (:mod:`fixedpoints.linear`) -> the slab solved at every
-wavenumber (:mod:`response.wavenumbers`, on :mod:`response.slab`) -> the
-wavenumber grids (:mod:`response.grids`) -> the kernel in ``x``
-(:mod:`response.kernel`) -> its peaks (:mod:`response.peaks`) -> the report.
-:func:`sweep` (:mod:`response.sweeps`) runs the slow modes and kernels of many
+wavenumber (:mod:`response.bvp.wavenumbers`, on :mod:`response.bvp.slab`) -> the
+wavenumber grids (:mod:`response.kernels.grids`) -> the kernel in ``x``
+(:mod:`response.kernels.build`) -> its peaks (:mod:`response.peaks.analysis`) -> the report.
+:func:`sweep` (:mod:`response.sweeps.runner`) runs the slow modes and kernels of many
 fixed points on any executor.
 """
 
-from .convergence import WindowCheck, window_check
-from .elastic import (
+from response.bvp.loads import Load, make_load
+from response.bvp.slab import SlabSolution, SlabWarning, solve_slab
+from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
+from response.kernels.build import Kernel, KernelErrors, KernelSettings, KernelWarning, kernel
+from response.kernels.convergence import WindowCheck, window_check
+from response.kernels.elastic import (
     ElasticFourier,
     ElasticKernel,
     IsotropicElastic,
@@ -20,10 +24,9 @@ from .elastic import (
     flamant,
     half_plane_kernel,
 )
-from .grids import GridWarning, PerDepthGrid, UniformGrid
-from .kernel import Kernel, KernelErrors, KernelSettings, KernelWarning, kernel
-from .loads import Load, make_load
-from .peaks import (
+from response.kernels.grids import GridWarning, PerDepthGrid, UniformGrid
+from response.modes.slow import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
+from response.peaks.analysis import (
     LinearFit,
     Peak,
     PeakAnalysis,
@@ -35,10 +38,7 @@ from .peaks import (
     fit_power_law,
     track_peaks,
 )
-from .slab import SlabSolution, SlabWarning, solve_slab
-from .spectrum import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
-from .sweeps import SweepRecord, SweepSettings, sweep
-from .wavenumbers import WavenumberSolution, solve_wavenumbers
+from response.sweeps.runner import SweepRecord, SweepSettings, sweep
 
 __all__ = [
     "ElasticFourier",

@@ -1,5 +1,5 @@
 """``python -m response``: the same as the ``dfcn-response`` console script."""
 
-from .cli import main
+from response.cli.commands import main
 
 raise SystemExit(main())

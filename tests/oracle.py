@@ -1,10 +1,10 @@
 """Test oracle of the wavenumber stage: the straightforward loop over ``k``.
 
-One :func:`response.slab.solve_slab` call per wavenumber and sub-network on
+One :func:`response.bvp.slab.solve_slab` call per wavenumber and sub-network on
 :meth:`fixedpoints.linear.Transport.matrix`, the horizontal chains rebuilt
 by :meth:`~fixedpoints.linear.Transport.rebuild`, the stresses formed with
 :attr:`~fixedpoints.linear.Transport.stress_weights`. It shares no stacked
-code with :func:`response.wavenumbers.solve_wavenumbers`, which the tests
+code with :func:`response.bvp.wavenumbers.solve_wavenumbers`, which the tests
 compare with it.
 """
 
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from fixedpoints.linear import Transport
-from response.loads import Load
-from response.slab import solve_slab
-from response.wavenumbers import FOOTPRINT_CUT, WavenumberSolution
+from response.bvp.loads import Load
+from response.bvp.slab import solve_slab
+from response.bvp.wavenumbers import FOOTPRINT_CUT, WavenumberSolution
 
 
 def reference_wavenumbers(

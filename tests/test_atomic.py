@@ -1,4 +1,4 @@
-"""response.atomic: a failed or interrupted write leaves the previous file and no temporary one.
+"""response.util.atomic: a failed or interrupted write leaves the old file and no temporary one.
 
 The one writer is used by the report's summary files and the sweep's case files; both are
 checked through their own functions as well.
@@ -11,10 +11,11 @@ import os
 
 import pytest
 
-from response import atomic, sweep_store
-from response.reportdir import prepare_report_folder, report_entries
-from response.settings import quick_settings
-from response.summary import SCHEMA, write_summary
+from response.report.folder import prepare_report_folder, report_entries
+from response.report.settings import quick_settings
+from response.report.summary import SCHEMA, write_summary
+from response.sweeps import store as sweep_store
+from response.util import atomic
 
 
 def _full_disk(fh):

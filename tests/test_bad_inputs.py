@@ -37,7 +37,7 @@ from response import (
     track_peaks,
     window_check,
 )
-from response.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 
 FP6 = fx.sixfold(2.0)
 FP8 = fx.anisotropic(2, 1, 10.0, tol=1e-4)

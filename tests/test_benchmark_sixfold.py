@@ -6,7 +6,7 @@ relative, are pinned in ``tests/test_spectrum.py::test_sixfold_hyperbolic_pair``
 and not repeated here. This file checks that the kernels *behave* as those
 values say: peak count and crossover, drift ``x = +-(c z - x0)`` and variance
 growth ``width^2 = 2 D z + w^2``, with ``c`` and ``D`` taken from
-:func:`response.spectrum.slow_modes`.
+:func:`response.modes.slow.slow_modes`.
 
 Measured (needle, ``a = 2``, depth 200, Gaussian widths, fit over z in [20, 200]):
 
@@ -32,10 +32,10 @@ import pytest
 
 import fixedpoints as fx
 from response import kernel
-from response.closedforms import sixfold_speed
-from response.grids import UniformGrid
-from response.peaks import track_peaks
-from response.spectrum import slow_modes
+from response.kernels.grids import UniformGrid
+from response.modes.closedforms import sixfold_speed
+from response.modes.slow import slow_modes
+from response.peaks.analysis import track_peaks
 
 #: Depths of the a = 2 kernels: fine through the crossover, then every 5 to 200.
 Z_SHALLOW = np.arange(1.0, 20.0, 0.5)
@@ -93,7 +93,7 @@ def test_drift_and_diffusion_match_the_spectrum(sixfold_a2):
 # The a = 1 point has all four reduced eigenvalues zero at k = 0; its smallest
 # wavenumbers take the Schur path, whose modal basis is ill-conditioned (cond
 # up to 5e7) while the slab residuals stay below 1e-11 (asserted below).
-@pytest.mark.filterwarnings("ignore::response.slab.SlabWarning")
+@pytest.mark.filterwarnings("ignore::response.bvp.slab.SlabWarning")
 def test_isotropic_point_is_elliptic_with_one_peak():
     """a = 1: one peak whose half width at half maximum grows linearly with depth.
 

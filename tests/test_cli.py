@@ -14,10 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from response import cli, report
-from response.catalogue import default_families
-from response.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
-from response.summary import FIGURES, REQUIRED_MODE_FIELDS, REQUIRED_ROW_FIELDS, validate_summary
+from response.cli import commands as cli
+from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.report.catalogue import default_families
+from response.report import stages as report
+from response.report.summary import (
+    FIGURES,
+    REQUIRED_MODE_FIELDS,
+    REQUIRED_ROW_FIELDS,
+    validate_summary,
+)
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 

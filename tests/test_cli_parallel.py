@@ -15,10 +15,10 @@ from pathlib import Path
 
 import pytest
 
-from response import cli
-from response.catalogue import default_families
-from response.summary import validate_summary
-from response.workers import n_workers
+from response.cli import commands as cli
+from response.report.catalogue import default_families
+from response.report.summary import validate_summary
+from response.util.workers import n_workers
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 QUICK = ["--quick", "--no-progress"]

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from response import cli
-from response.catalogue import FamilySpec
-from response.report import run_family
-from response.reportdir import ReportFolderError, prepare_report_folder, report_entries
-from response.settings import quick_settings
-from response.summary import SCHEMA, FamilyRow, summary_dict, validate_summary
+from response.cli import commands as cli
+from response.report.catalogue import FamilySpec
+from response.report.folder import ReportFolderError, prepare_report_folder, report_entries
+from response.report.settings import quick_settings
+from response.report.stages import run_family
+from response.report.summary import SCHEMA, FamilyRow, summary_dict, validate_summary
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 QUICK = ["--quick", "--no-progress"]

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from response.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
-from response.summary import Benchmark
-from response.values import clean
+from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.report.summary import Benchmark
+from response.util.values import clean
 
 
 def test_values_at_a_2():

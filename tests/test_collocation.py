@@ -1,4 +1,4 @@
-"""Tests of the multi-domain Chebyshev collocation solver (response.collocation).
+"""Tests of the multi-domain Chebyshev collocation solver (response.bvp.collocation).
 
 References that use no eigenvectors: the propagator solution
 ``u(z) = expm(M z) u(0)`` with ``u(0)`` from the boundary conditions through
@@ -14,9 +14,9 @@ from scipy.linalg import expm
 
 import fixedpoints as fx
 from fixedpoints.linear import Transport, transport
-from response.collocation import cheb, solve_collocation
-from response.grids import UniformGrid
-from response.slab import solve_slab
+from response.bvp.collocation import cheb, solve_collocation
+from response.bvp.slab import solve_slab
+from response.kernels.grids import UniformGrid
 
 SIXFOLD = {a: transport(fx.sixfold(a)) for a in (1.0, 2.0)}
 EIGHTFOLD = transport(fx.anisotropic(2, 1, 10.0, tol=1e-4).with_window(-8, 4))
@@ -222,7 +222,7 @@ def test_bad_input_names_the_parameter(name, value):
         solve_collocation(M, depth, z, **kw)
 
 
-@pytest.mark.filterwarnings("ignore::response.grids.GridWarning")
+@pytest.mark.filterwarnings("ignore::response.kernels.grids.GridWarning")
 @pytest.mark.parametrize(
     ("fp", "depth", "grid"),
     [
@@ -243,7 +243,7 @@ def test_kernels_agree_after_inverse_fft(fp, depth, grid):
     kernel warns about) are the same and cancel in the comparison.
     """
     from response import kernel, make_load
-    from response.fft import irfft
+    from response.kernels.fft import irfft
 
     z = np.array([1.0, depth / 2, depth])
     K = kernel(fp, depth, z=z, grid=grid, window="given", rtol=1e-8)

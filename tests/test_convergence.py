@@ -1,4 +1,4 @@
-"""The window-convergence check of a kernel (response.convergence.window_check)."""
+"""The window-convergence check of a kernel (response.kernels.convergence.window_check)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 
 import fixedpoints as fx
 from response import kernel
-from response.convergence import WindowCheck, window_check
-from response.values import clean
+from response.kernels.convergence import WindowCheck, window_check
+from response.util.values import clean
 
 
 @pytest.fixture(scope="module")

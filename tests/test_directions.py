@@ -21,7 +21,7 @@ from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
 from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from fixedpoints.neutral import neutral_manifold
-from response.spectrum import SPARSE_MIN_SIZE, _perturbative, _solver, slow_modes
+from response.modes.slow import SPARSE_MIN_SIZE, _perturbative, _solver, slow_modes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -12,7 +12,10 @@ from scipy.integrate import quad
 
 import fixedpoints as fx
 from fixedpoints.linear import transport
-from response.elastic import (
+from response.bvp.loads import make_load
+from response.bvp.slab import solve_slab
+from response.bvp.wavenumbers import solve_wavenumbers
+from response.kernels.elastic import (
     ElasticKernel,
     ElasticOperator,
     IsotropicElastic,
@@ -24,9 +27,6 @@ from response.elastic import (
     half_plane_kernel,
     system_matrix,
 )
-from response.loads import make_load
-from response.slab import solve_slab
-from response.wavenumbers import solve_wavenumbers
 
 ISO = IsotropicElastic(0.3)
 #: Mildly anisotropic, 2 s12 + s66 > 2 sqrt(s11 s22): mu = i beta_1, i beta_2.
@@ -339,7 +339,7 @@ def test_elastic_fourier_goes_through_solve_wavenumbers(monkeypatch):
     """Every k != 0 is solved by solve_wavenumbers on an ElasticOperator: a rigid slab at each
     |k| below the bottom cut, a half-plane (and the rigid slab above the cut) once at |k| = 1
     on the depths |k| z."""
-    import response.elastic as el
+    import response.kernels.elastic as el
 
     calls = []
 

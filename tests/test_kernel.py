@@ -11,8 +11,8 @@ from scipy.integrate import solve_bvp
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel, make_load, solve_slab
-from response.grids import UniformGrid
-from response.wavenumbers import solve_wavenumbers
+from response.bvp.wavenumbers import solve_wavenumbers
+from response.kernels.grids import UniformGrid
 
 DEPTHS = np.array([1.0, 5.0, 10.0, 20.0, 40.0])
 #: A grid that holds the 6-fold a >= 1.5 kernels to depth 40 (images < 1e-4 of the peak).
@@ -231,7 +231,7 @@ def test_exactly_defective_k0_matches_collocation(fp: fx.FixedPoint) -> None:
     """k = 0 exactly, where M(0) has Jordan blocks: the modal solver takes its
     Schur path and agrees with Chebyshev collocation, which uses no eigenvectors."""
     from fixedpoints.neutral import neutral_manifold
-    from response.collocation import solve_collocation
+    from response.bvp.collocation import solve_collocation
 
     nm = neutral_manifold(fp)
     assert nm.zero_modes > nm.null_dim  # a Jordan block at k = 0

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import fixedpoints as fx
-import response.fft as rfft
+import response.kernels.fft as rfft
 from fixedpoints.linear import transport
 from response import kernel, make_load
-from response.grids import UniformGrid
+from response.kernels.grids import UniformGrid
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The x-independent nonlinear slab (fixedpoints.nonlinear): conservation, two methods,
+"""The x-independent nonlinear slab (fixedpoints.nonlinear.slab): conservation, two methods,
 refinement, selection, non-uniqueness, and the cross-check with the linear response."""
 
 from __future__ import annotations
@@ -11,12 +11,17 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.linear import transport
-from fixedpoints.nearest import fit_fixed_points
-from fixedpoints.nonlinear import SelectionWarning, closed_fixed_point, nonlinear_slab, slab_mesh
-from fixedpoints.plates import chain_index, mirror_plate, plate_densities
-from response.closedforms import sixfold_transmitted
-from response.loads import make_load
-from response.wavenumbers import solve_wavenumbers
+from fixedpoints.nonlinear.nearest import fit_fixed_points
+from fixedpoints.nonlinear.plates import chain_index, mirror_plate, plate_densities
+from fixedpoints.nonlinear.slab import (
+    SelectionWarning,
+    closed_fixed_point,
+    nonlinear_slab,
+    slab_mesh,
+)
+from response.bvp.loads import make_load
+from response.bvp.wavenumbers import solve_wavenumbers
+from response.modes.closedforms import sixfold_transmitted
 
 SIX = fx.sixfold_star()
 EIGHT = fx.fourfold_star(2)

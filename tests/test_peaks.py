@@ -1,4 +1,4 @@
-"""Tests of response.peaks on synthetic profiles with known answers."""
+"""Tests of response.peaks.analysis on synthetic profiles with known answers."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
-from response.closedforms import sixfold_speed
-from response.peaks import (
+from response.modes.closedforms import sixfold_speed
+from response.peaks.analysis import (
     Peak,
     analyse_peaks,
     find_peaks_at_depth,

@@ -6,8 +6,8 @@ import numpy as np
 
 import fixedpoints as fx
 from response import kernel
-from response.grids import UniformGrid
-from response.plot import collapse
+from response.kernels.grids import UniformGrid
+from response.kernels.plot import collapse
 
 
 def test_collapse_overlays_flamant_and_labels_axes() -> None:

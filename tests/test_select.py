@@ -1,4 +1,4 @@
-"""``dfcn-response select`` (response.select): presets, the paper's stress claim, a run."""
+"""``dfcn-response select`` (response.cli.select): presets, the paper's stress claim, a run."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import math
 import pytest
 
 import fixedpoints as fx
-from response.cli import main
-from response.select import injected_stress, parse_plate, preset
+from fixedpoints.nonlinear import injected_stress, preset
+from response.cli.commands import main
+from response.cli.select import parse_plate
 
 
 def test_presets_and_the_papers_equal_stress_claim():

@@ -1,4 +1,4 @@
-"""Tests of the stable slab solver `response.slab.solve_slab`."""
+"""Tests of the stable slab solver `response.bvp.slab.solve_slab`."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_bvp
 from scipy.linalg import expm
 
-from response.slab import SlabWarning, _eig_groups, _propagate, _schur_groups, solve_slab
+from response.bvp.slab import SlabWarning, _eig_groups, _propagate, _schur_groups, solve_slab
 
 
 def _well_conditioned(n: int, rng: np.random.Generator, complex_: bool = False) -> np.ndarray:

@@ -21,13 +21,13 @@ import pytest
 import xarray as xr
 
 import fixedpoints as fx
-import response.sweeps as sweep_mod
+import response.sweeps.runner as sweep_mod
 from fixedpoints.linear import transport
 from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from response import analyse_peaks, kernel, slow_modes, sweep
-from response.catalogue import MATCHED_P, FamilySpec
-from response.cli import main
-from response.sweep_store import case_path
+from response.cli.commands import main
+from response.report.catalogue import MATCHED_P, FamilySpec
+from response.sweeps.store import case_path
 
 #: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
 GRID = {"N": 2, "j": [1, 2, 9], "p": [3.0, 10.0]}
@@ -201,7 +201,7 @@ def test_failed_case_is_reported_and_retried(direct, monkeypatch, tmp_path):
 
 
 def test_store_writes_are_atomic(monkeypatch, tmp_path):
-    from response import sweep_store
+    from response.sweeps import store as sweep_store
 
     def broken_dump(obj, fh):
         fh.write('{"key": ')
@@ -355,7 +355,7 @@ def test_cli_unwritable_out_exits_2(tmp_path, capsys):
 def test_phase_map_colours_each_case_by_its_kind(swept):
     from matplotlib.figure import Figure
 
-    from response.sweep_plot import KIND_COLOURS, modes_against_n, phase_map
+    from response.sweeps.plot import KIND_COLOURS, modes_against_n, phase_map
 
     ds, _ = swept
     ax = Figure().add_subplot()
@@ -372,7 +372,7 @@ def test_phase_map_colours_each_case_by_its_kind(swept):
 
 
 def test_cli_interrupted_says_how_to_resume(monkeypatch, tmp_path, capsys):
-    import response.sweep_cli as sweep_cli
+    import response.cli.sweep as sweep_cli
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
@@ -521,7 +521,7 @@ def test_cli_k_sweep_from_the_store(swept_k, tmp_path, capsys):
 
 
 def test_phase_map_over_k_labels_the_stress_ratio(swept_k):
-    from response.sweep_plot import modes_against_n, phase_map
+    from response.sweeps.plot import modes_against_n, phase_map
 
     ds, _ = swept_k
     ax = phase_map(ds, 1)

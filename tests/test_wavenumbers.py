@@ -2,8 +2,8 @@
 
 The reference is ``oracle.reference_wavenumbers``: a Python loop calling
 ``solve_slab`` per ``k`` and sub-network. The stacked solver
-(:func:`response.wavenumbers.solve_wavenumbers`) must reproduce it to ~1e-10 relative in the stress
-amplitudes, route defective ``k`` (the ``k = 0`` Jordan block of the 6-fold
+(:func:`response.bvp.wavenumbers.solve_wavenumbers`) must reproduce it to ~1e-10 relative in the
+stress amplitudes, route defective ``k`` (the ``k = 0`` Jordan block of the 6-fold
 ``a = 1`` point) through the Schur fallback, and use mirror shortcuts only
 where the operator is mirror-symmetric.
 """
@@ -19,10 +19,10 @@ from oracle import reference_wavenumbers
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import kernel
-from response.grids import PerDepthGrid, UniformGrid
-from response.loads import make_load
-from response.slab import SlabWarning
-from response.wavenumbers import solve_wavenumbers
+from response.bvp.loads import make_load
+from response.bvp.slab import SlabWarning
+from response.bvp.wavenumbers import solve_wavenumbers
+from response.kernels.grids import PerDepthGrid, UniformGrid
 
 FIELDS = ("sigma_zz", "sigma_xz", "sigma_xx")
 

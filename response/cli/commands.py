@@ -1,0 +1,1158 @@
+"""Command line: ``dfcn-response`` (the same as ``python -m response``).
+
+With no arguments it runs the default report (see README, "The default
+report"). Subcommands: ``report`` (the default), ``family`` (one family with
+chosen parameters), ``modes`` (the slow-mode table only) and ``kernel``
+(write one kernel to ``.npz``). This is the only module of the package that
+prints.
+
+Every option is checked before anything is computed: its type (a number is a
+number), finiteness, range (the ranges in :data:`RANGES`, quoted by
+``--help``; the converters of :mod:`response.cli.options`, shared with
+``dfcn-response sweep``), its consistency with the other options (``--depths`` within
+``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only with a tilted load,
+...), and that the output paths can be written. A bad one gives one line on
+stderr naming the option, the allowed range and the value given.
+
+The report folder (``--out``) must be new or empty, or an earlier report's
+(one holding its summary.json): that one is refused unless ``--overwrite`` is
+given, and then everything the earlier report wrote is removed before the run
+starts (:mod:`response.report.folder`); any other non-empty folder is refused.
+summary.json and summary.csv are rewritten (atomically) before and after every
+family, with the run's status (``running``, ``complete``, ``interrupted``,
+``failed``; :mod:`response.report.summary`); the folder of a family that was being
+computed when the run stopped is removed.
+
+The report runs its families in ``--processes`` worker processes (default:
+one per usable CPU, at most one per family; ``--processes 1`` runs them one
+after the other in this process). Each worker computes one family, with one
+kernel thread unless ``--workers`` is given and the BLAS held to one thread,
+and sends back only its summary row; the families are started largest model
+first (most chain directions: 12-fold, then 8-fold, then 6-fold; the spec
+order within a model), and the summary keeps the spec order. Workers ignore
+SIGINT (Ctrl-C reaches the whole process group: this process stops the run)
+and die on SIGTERM, which is how they are stopped; a worker that dies fails
+the run like an error (exit status 1), its family recorded as ``failed``.
+
+Exit status (:data:`EXIT_STATUS`):
+
+- 0: the run finished (families that failed are recorded in the summary);
+- 1: the run failed: an error outside the families' own stages, or
+  summary.json, summary.csv or the ``--npz`` file could not be written (one
+  line on stderr; summary.json says ``failed`` where it could still be
+  written). A figure that cannot be written is a failure of its family's
+  ``figures`` stage, recorded in its row like any other;
+- 2: invalid options, or an output path that cannot be used (nothing is
+  computed, nothing is written);
+- 130: interrupted by SIGINT (Ctrl-C), 143: terminated by SIGTERM (the
+  summary says ``interrupted`` and holds every family that finished).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from importlib.metadata import version
+from multiprocessing.connection import wait
+from pathlib import Path
+
+import matplotlib
+from threadpoolctl import threadpool_limits
+from tqdm.auto import tqdm
+
+from fixedpoints.linear import transport
+from response.bvp.loads import make_load
+from response.report.catalogue import FamilySpec, default_families
+from response.report.folder import ReportFolderError, prepare_report_folder
+from response.report.settings import Settings, default_settings, quick_settings
+from response.report.stages import FamilyResult, run_family
+from response.report.summary import FamilyRow, save_kernel_npz, write_summary
+from response.report.tables import modes_table, summary_table
+from response.util.values import error_line
+from response.util.workers import usable_cpus
+
+from . import select
+from . import sweep as sweep_cli
+from .options import Range, number, numbers
+
+SUBCOMMANDS = ("report", "family", "modes", "kernel", "sweep", "select")
+
+#: The default and the ``--quick`` settings (the defaults the help texts quote).
+DEFAULTS: Settings = default_settings()
+QUICK: Settings = quick_settings()
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message.splitlines()[0]}\n")
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=30, width=100)
+
+
+# ---------------------------------------------------- validation at the door
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 2, 130, 143
+
+#: Exit statuses of ``dfcn-response`` (see the module notes).
+EXIT_STATUS: dict[int, str] = {
+    EXIT_OK: "the run finished (failed families are recorded in the summary)",
+    EXIT_FAILED: "the run failed, or an output file could not be written",
+    EXIT_USAGE: "invalid options or an unusable output path (nothing computed)",
+    EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); the summary holds what finished",
+    EXIT_SIGTERM: "terminated by SIGTERM; the summary holds what finished",
+}
+
+
+#: The ranges of the numeric options. Beyond them the computation is not sound or
+#: not meaningful: 6-fold a outside [1e-2, 1e2] gives slow modes off the closed form
+#: D(a) by 1e-3 (a = 1e-3) to 8e-3 (a = 1e3), a misclassified pair at 1e4 and an
+#: overflow at 1e300; 4N-fold p = 1000 gives an ill-posed 8-fold j = 1 pair with a
+#: transmitted fraction above 1; tol below 1e-10 is below the slab residuals
+#: (2e-10), above 0.1 no result; N = 8 (32-fold) still takes 15 s for its slow modes
+#: at --quick; larger depth, n_z or w0 only cost time and memory (the kernel refuses
+#: arrays beyond half the available memory). --level's bound only keeps the number
+#: sane: it is then checked against the family's own window of levels.
+RANGES: dict[str, Range] = {
+    "a": Range(1e-2, 1e2),
+    "p": Range(1.0, 100.0, lo_open=True),
+    "N": Range(2, 8),
+    "j": Range(0, None),
+    "tol": Range(1e-10, 0.1),
+    "depth": Range(0.0, 1e4, lo_open=True),
+    "w0": Range(0.0, 100.0),
+    "angle": Range(-90.0, 90.0),
+    "level": Range(-1000, 1000),
+    "nz": Range(2, 1000),
+    "max-doublings": Range(0, 4),
+    "workers": Range(1, 64),
+    "processes": Range(1, 64),
+}
+
+
+def _number(name: str, *, integer: bool = False, unit: str = "") -> Callable[[str], float]:
+    """An argparse ``type=``: the text as a number in ``RANGES[name]`` (:func:`options.number`)."""
+    return number(name, RANGES[name], integer=integer, unit=unit)
+
+
+#: ``--depths``: comma-separated depths, each in ``RANGES["depth"]``; sorted, repeats merged.
+_depths = numbers("depth", RANGES["depth"], unit="lambda", merge=True)
+
+
+def _help_range(name: str) -> str:
+    return str(RANGES[name])
+
+
+def _add_run_options(
+    p: argparse.ArgumentParser, *, kernel: bool = True, processes: bool = False
+) -> None:
+    D, Q = DEFAULTS, QUICK
+    g = p.add_argument_group("numerics")
+    g.add_argument(
+        "--tol",
+        type=_number("tol"),
+        metavar="TOL",
+        help=f"relative tolerance on sigma_zz: picks the window of strength levels (tol= of "
+        f"the fixed-point constructors), bounds aliasing (sets dx) and periodic images, and "
+        f"sets the convergence flags [dimensionless, {_help_range('tol')}; default {D.tol:g}, "
+        f"--quick {Q.tol:g}]",
+    )
+    g.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"reduced sizes for tests: depth {Q.depth:g}, depths "
+        f"{','.join(f'{d:g}' for d in Q.depths)}, tol {Q.tol:g}, {Q.extend} extra levels in "
+        "the window checks, coarse grids (seconds per family)",
+    )
+    if not kernel:
+        return
+    g.add_argument(
+        "--depth",
+        type=_number("depth", unit="lambda"),
+        metavar="D",
+        help=f"slab thickness d [lambda, {_help_range('depth')}; default {D.depth:g}, "
+        f"--quick {Q.depth:g}]",
+    )
+    g.add_argument(
+        "--depths",
+        type=_depths,
+        metavar="Z1,Z2,..",
+        help=f"depths of the profile and collapse plots [lambda, each {_help_range('depth')} "
+        f"and <= depth; default {','.join(f'{d:g}' for d in D.depths)}]",
+    )
+    g.add_argument(
+        "--nz",
+        type=_number("nz", integer=True),
+        metavar="N",
+        help=f"number of uniformly spaced depths d/N..d of the heat map (geometrically spaced "
+        f"depths from {D.z_min:g} are added for the fits) [integer {RANGES['nz']}; "
+        f"default {D.n_z}]",
+    )
+    g.add_argument(
+        "--max-doublings",
+        type=_number("max-doublings", integer=True),
+        metavar="N",
+        help=f"--grids uniform only: period doublings allowed while the periodic-images "
+        f"estimate exceeds tol (not for elliptic kernels) [integer {RANGES['max-doublings']}; "
+        f"default {D.max_doublings}, --quick {Q.max_doublings}]",
+    )
+    g.add_argument(
+        "--workers",
+        type=_number("workers", integer=True),
+        metavar="N",
+        help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
+        f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8"
+        + ("; 1 with several --processes]" if processes else "]"),
+    )
+    if processes:
+        g.add_argument(
+            "--processes",
+            type=_number("processes", integer=True),
+            metavar="P",
+            help="worker processes running the families, one family at a time each, with one "
+            "kernel thread each unless --workers N is given (then P x N threads in all); 1 = "
+            f"one after the other in this process [integer {RANGES['processes']}; default: "
+            "one per usable CPU, at most one per family]",
+        )
+    g.add_argument(
+        "--grids",
+        choices=("per-depth", "uniform"),
+        help="wavenumber grids: one refined per depth until its truncation and "
+        "periodic-images errors are below tol, or one uniform grid for all depths "
+        f"(period 4 max(1,|c|) d) [default {D.grids}]",
+    )
+    ld = p.add_argument_group("load")
+    ld.add_argument(
+        "--load",
+        choices=("needle", "tilted", "proportional"),
+        help="top load: 'needle' = vertical force into the two chains nearest the vertical, "
+        "'tilted' = the same two chains weighted to tilt the force by --angle, "
+        "'proportional' = proportional to the background downward densities "
+        f"[default {D.load}]",
+    )
+    ld.add_argument(
+        "--w0",
+        "--footprint",
+        dest="w0",
+        type=_number("w0", unit="lambda"),
+        metavar="W",
+        help=f"Gaussian footprint width (standard deviation) of the load; 0 = point load "
+        f"[lambda, {_help_range('w0')}; default {D.w0:g}]",
+    )
+    ld.add_argument(
+        "--angle",
+        type=_number("angle", unit="degrees"),
+        metavar="DEG",
+        help="--load tilted only: tilt of the load from the vertical, towards +x; |angle| <= "
+        "theta_1, the needle chains' angle (30 deg 6-fold, 45/N deg 4N-fold) [degrees, "
+        f"{_help_range('angle')}; default 0]",
+    )
+    ld.add_argument(
+        "--level",
+        type=_number("level", integer=True),
+        metavar="M",
+        help="needle or tilted load only: strength level m of the load, within the fixed "
+        f"point's window of levels [integer {_help_range('level')}; default: the level "
+        "carrying most stress]",
+    )
+
+
+def _add_family_options(p: argparse.ArgumentParser, *, required: bool) -> None:
+    D = DEFAULTS
+    g = p.add_argument_group("family" + ("" if required else " (omit for every default family)"))
+    g.add_argument(
+        "--a",
+        type=_number("a"),
+        metavar="A",
+        help="6-fold model with P_down = a (a = 1 isotropic; a < 1 transmits no force) "
+        f"[dimensionless, {_help_range('a')}; no default]",
+    )
+    g.add_argument(
+        "--N",
+        type=_number("N", integer=True),
+        metavar="N",
+        help=f"4N-fold model (N = 2: 8-fold, N = 3: 12-fold) [integer {RANGES['N']}; no default]",
+    )
+    g.add_argument(
+        "--j",
+        type=_number("j", integer=True),
+        metavar="J",
+        help="anisotropic family j of the 4N-fold model, 1 <= j <= 4N-1 (j < 2N symmetric, "
+        "j >= 2N antisymmetric, as in Socolar 2003); 0 = the isotropic point [default 0]",
+    )
+    g.add_argument(
+        "--p",
+        type=_number("p"),
+        metavar="P",
+        help=f"4N-fold parameter p (P = p^(-2^m) ...) [dimensionless, {_help_range('p')}; "
+        f"default {D.p:g}]",
+    )
+    sym = g.add_mutually_exclusive_group()
+    sym.add_argument(
+        "--symmetric",
+        dest="symmetric",
+        action="store_const",
+        const=True,
+        help="for j < 2N: the mirror-symmetric vector sqrt2 cos(j theta_n) [the default]",
+    )
+    sym.add_argument(
+        "--antisymmetric",
+        dest="symmetric",
+        action="store_const",
+        const=False,
+        help="for j < 2N: its antisymmetric partner sqrt2 sin(j theta_n) (the paper's 4N - j)",
+    )
+
+
+def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
+    g = p.add_argument_group("output")
+    if out:
+        g.add_argument(
+            "--out",
+            metavar="DIR",
+            help="report folder: new or empty, or an earlier report's with --overwrite "
+            "[default ./dfcn-report-YYYYmmdd-HHMMSS]",
+        )
+        g.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="replace the earlier report in --out (everything its summary.json lists is "
+            "removed first); without it such a folder is refused, and a non-empty folder "
+            "that holds no report always is",
+        )
+    g.add_argument("--no-progress", action="store_true", help="do not show progress bars")
+
+
+_EXIT_EPILOG = "exit status:\n" + "\n".join(
+    f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (subcommands report, family, modes, kernel)."""
+    D = DEFAULTS
+    top = _Parser(
+        prog="dfcn-response",
+        formatter_class=_Formatter,
+        description=(
+            "Stress response of directed force chain network (DFCN) slabs.\n\n"
+            "With no subcommand, runs 'report': the 6-fold benchmark (a = 1, 1.5, 2, 3), every "
+            "8-fold family\n(isotropic, symmetric j = 1, 2, 3, antisymmetric j = 4..7) and the "
+            f"12-fold j = 1 family at p = {D.p:g},\ndepth {D.depth:g} lambda, tol {D.tol:g}; "
+            "writes figures, summary.json and summary.csv into a folder\nand prints a summary "
+            "table. Lengths are in units of the mean splitting length lambda."
+        ),
+        epilog=(
+            "subcommands (each has --help):\n"
+            "  report   the default report (all families)       dfcn-response [report] "
+            "[--out DIR] ...\n"
+            "  family   one family with chosen parameters       dfcn-response family --N 2 "
+            "--j 1 --p 10\n"
+            "  modes    print only the slow-mode table          dfcn-response modes [--a 2 | "
+            "--N 3 --j 1]\n"
+            "  kernel   write one kernel to .npz                dfcn-response kernel --a 2 "
+            "--npz k.npz\n"
+            "  sweep    slow modes over N x j x p, phase maps   dfcn-response sweep --quick\n"
+            "  select   which fixed point plate conditions select dfcn-response select "
+            "--preset BC1\n" + _EXIT_EPILOG
+        ),
+    )
+    top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = top.add_subparsers(dest="command", metavar="{report,family,modes,kernel,sweep,select}")
+
+    rep = sub.add_parser(
+        "report",
+        formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
+        help="the default report (all families)",
+        description="Run every default family and write the report folder.",
+    )
+    g = rep.add_argument_group("families")
+    g.add_argument(
+        "--p",
+        type=_number("p"),
+        metavar="P",
+        help=f"p of every 4N-fold family [dimensionless, {_help_range('p')}; default {D.p:g}]",
+    )
+    g.add_argument(
+        "--only",
+        metavar="KEY,..",
+        help="run only these families (keys as in the summary: 6f-a1, 6f-a1.5, 6f-a2, 6f-a3, "
+        "8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
+    )
+    _add_run_options(rep, processes=True)
+    _add_output(rep)
+
+    fam = sub.add_parser(
+        "family",
+        formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
+        help="one family with chosen parameters",
+        description="Run one family (figures, summary.json, summary.csv; optionally the kernel "
+        "as .npz). Give --a for the 6-fold model or --N [--j] for a 4N-fold one.",
+    )
+    _add_family_options(fam, required=True)
+    _add_run_options(fam)
+    _add_output(fam)
+    fam.add_argument(
+        "--npz",
+        metavar="FILE",
+        help="also write the kernel to this .npz file (as for 'kernel --npz'; checked before "
+        "the computation)",
+    )
+
+    mod = sub.add_parser(
+        "modes",
+        formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
+        help="print only the slow-mode table",
+        description="Print every slow mode (c, D or b, kind, controlling side, convergence) of "
+        "one family or of every default family; no kernel is computed.",
+    )
+    _add_family_options(mod, required=False)
+    _add_run_options(mod, kernel=False)
+    _add_output(mod, out=False)
+
+    ker = sub.add_parser(
+        "kernel",
+        formatter_class=_Formatter,
+        epilog=_EXIT_EPILOG,
+        help="write one kernel to .npz",
+        description="Compute one family's kernel and write x, z, k, sigma_zz, sigma_xz, "
+        "sigma_xx (shape (nz, nx)), transmitted and metadata (JSON) to .npz.",
+    )
+    _add_family_options(ker, required=True)
+    _add_run_options(ker)
+    _add_output(ker, out=False)
+    ker.add_argument(
+        "--npz",
+        metavar="FILE",
+        default="kernel.npz",
+        help="output file, overwritten if it exists ('.npz' is appended if missing; its folder "
+        "must exist) [default kernel.npz]",
+    )
+    sweep_cli.add_parser(sub, _Formatter).epilog = _EXIT_EPILOG
+    select.add_parser(sub).epilog = _EXIT_EPILOG
+    return top
+
+
+def _version() -> str:
+    try:
+        return version("dfcn")
+    except Exception:  # noqa: BLE001
+        return "unknown"
+
+
+# --------------------------------------------------------------- resolution
+
+
+def _settings(args, parser) -> Settings:
+    """The settings the options ask for, checked for consistency between options."""
+    s = QUICK if getattr(args, "quick", False) else DEFAULTS
+    changes = {}
+    if getattr(args, "tol", None) is not None:
+        changes["tol"] = args.tol
+    if getattr(args, "p", None) is not None:
+        changes["p"] = args.p
+    depth = getattr(args, "depth", None)
+    if depth is not None:
+        changes["depth"] = depth
+    d = depth if depth is not None else s.depth
+    depths = getattr(args, "depths", None)
+    if depths is not None:
+        bad = [z for z in depths if z > d]
+        if bad:
+            parser.error(
+                f"argument --depths: each depth must be <= --depth = {d:g}, got {bad[0]:g}"
+            )
+        changes["depths"] = depths
+    elif depth is not None:
+        changes["depths"] = tuple(sorted({z for z in s.depths if z <= d} | {d}))
+    for name, attr in (
+        ("nz", "n_z"),
+        ("max_doublings", "max_doublings"),
+        ("grids", "grids"),
+        ("workers", "workers"),
+        ("load", "load"),
+        ("w0", "w0"),
+        ("level", "level"),
+    ):
+        v = getattr(args, name, None)
+        if v is not None:
+            changes[attr] = v
+    if getattr(args, "angle", None) is not None:
+        changes["angle"] = math.radians(args.angle)
+    settings = replace(s, **changes)
+    if getattr(args, "angle", None) is not None and settings.load != "tilted":
+        parser.error(
+            f"argument --angle: applies to --load tilted only, got --angle {args.angle:g} "
+            f"with --load {settings.load}"
+        )
+    if getattr(args, "level", None) is not None and settings.load == "proportional":
+        parser.error(
+            f"argument --level: applies to --load needle or tilted only, got --level "
+            f"{args.level} with --load proportional"
+        )
+    if getattr(args, "max_doublings", None) is not None and settings.grids != "uniform":
+        parser.error(
+            f"argument --max-doublings: applies to --grids uniform only, got "
+            f"--max-doublings {args.max_doublings} with --grids {settings.grids}"
+        )
+    return settings
+
+
+def _one_family(args, parser, settings: Settings) -> FamilySpec | None:
+    """The family --a or --N/--j/--p ask for (None if neither is given), checked up front."""
+    if args.a is not None:
+        others = [f"--{n}" for n in ("N", "j", "p") if getattr(args, n) is not None]
+        if args.symmetric is not None:
+            others.append("--symmetric/--antisymmetric")
+        if others:
+            parser.error(
+                f"argument --a: selects the 6-fold model; do not combine it with {others[0]} "
+                "(4N-fold options)"
+            )
+        spec = FamilySpec(6, a=args.a)
+    elif args.N is None:
+        given = [f"--{n}" for n in ("j",) if getattr(args, n) is not None]
+        if args.symmetric is not None:
+            given.append("--symmetric/--antisymmetric")
+        if given:
+            parser.error(f"argument {given[0]}: needs --N (the 4N-fold model)")
+        return None
+    else:
+        j = args.j or 0
+        if j > 4 * args.N - 1:
+            parser.error(
+                f"argument --j: must be an integer in [0, 4N - 1] = [0, {4 * args.N - 1}] for "
+                f"--N {args.N}, got {j}"
+            )
+        if j == 0 and args.symmetric is not None:
+            parser.error(
+                "argument --symmetric/--antisymmetric: needs an anisotropic family (--j >= 1)"
+            )
+        spec = FamilySpec(4 * args.N, j=j or None, p=settings.p, symmetric=args.symmetric)
+        spec = replace(spec, key=f"{spec.key}-p{settings.p:g}")
+    try:
+        spec.build(settings.tol)
+    except (ValueError, TypeError, ArithmeticError) as exc:
+        parser.error(error_line(exc) if isinstance(exc, ArithmeticError) else str(exc))
+    if getattr(args, "level", None) is not None or settings.load == "tilted":
+        _check_load(spec, settings, parser)
+    return spec
+
+
+def _check_load(spec: FamilySpec, settings: Settings, parser) -> None:
+    """Reject an impossible load level or tilt before computing anything."""
+    fp = spec.build(settings.tol)
+    if not fp.admissible:
+        return
+    T = transport(fp)
+    try:
+        make_load(T, settings.load, w0=settings.w0, level=settings.level, angle=settings.angle)
+    except ValueError as exc:
+        if settings.load == "tilted" and "angle" in str(exc):
+            theta1 = math.degrees(fp.star.theta[0])
+            parser.error(
+                f"argument --angle: must satisfy |angle| <= theta_1 = {theta1:.6g} degrees "
+                f"(the needle chains' direction of {spec.key}), got "
+                f"{math.degrees(settings.angle):g}"
+            )
+        name = "--level" if "level" in str(exc) else "--load"
+        parser.error(f"argument {name}: {spec.key}: {exc}")
+
+
+def _only(args, parser, specs: Sequence[FamilySpec]) -> list[FamilySpec]:
+    """The families --only names (all of ``specs`` without it)."""
+    if args.only is None:
+        return list(specs)
+    keys = [k for k in args.only.replace(" ", "").split(",") if k]
+    known = {s.key for s in specs}
+    if not keys:
+        parser.error(f"argument --only: must name at least one family, got {args.only!r}")
+    unknown = [k for k in keys if k not in known]
+    if unknown:
+        known_list = ", ".join(sorted(known))
+        parser.error(f"argument --only: unknown family {unknown[0]!r} (known: {known_list})")
+    return [s for s in specs if s.key in keys]
+
+
+def _out_dir(args, parser, stem: str) -> Path:
+    """The report folder, checked and cleared up front (see :mod:`response.report.folder`)."""
+    out = (
+        Path(args.out)
+        if getattr(args, "out", None)
+        else Path(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}")
+    )
+    try:
+        return prepare_report_folder(out, overwrite=args.overwrite)
+    except ReportFolderError as exc:
+        parser.error(f"argument --out: {exc}")
+
+
+def _npz_path(path: str, parser) -> Path:
+    """The ``.npz`` file ``path`` names (numpy adds the suffix), checked to be writable now.
+
+    The folder must exist; a file is created and removed in it, and an
+    existing target must be a file that can be opened for writing, so that a
+    bad path fails before the computation, not after it.
+    """
+    target = Path(path).expanduser()
+    if target.is_dir():
+        parser.error(f"argument --npz: cannot write {path!r}: it is a folder")
+    if target.suffix != ".npz":
+        target = target.with_name(target.name + ".npz")
+    parent = target.parent
+    try:
+        if not parent.is_dir():
+            raise NotADirectoryError(f"folder {str(parent)!r} does not exist")
+        if target.is_dir():
+            raise IsADirectoryError(f"{str(target)!r} is a folder")
+        if target.exists():
+            with target.open("ab"):
+                pass
+        else:
+            with tempfile.TemporaryFile(dir=parent):
+                pass
+    except OSError as exc:
+        parser.error(f"argument --npz: cannot write {path!r}: {exc.strerror or exc}")
+    return target
+
+
+# ------------------------------------------------------------------ running
+
+
+class _Terminated(BaseException):
+    """Raised in the main thread by SIGTERM, so that the run stops like on Ctrl-C."""
+
+
+@contextmanager
+def _sigterm_stops_the_run() -> Iterator[None]:
+    """SIGTERM raises :class:`_Terminated` while the command runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise _Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait while the final summary is written (main thread, POSIX)."""
+    posix = hasattr(signal, "pthread_sigmask")
+    if not posix or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
+
+
+@dataclass
+class _Run:
+    """A run of families: what finished, the run's status and the exit status it gives."""
+
+    specs: Sequence[FamilySpec]
+    settings: Settings
+    out: Path | None
+    command: str
+    rows: list[FamilyRow]
+    results: list[FamilyResult]
+    status: str = "running"
+    reason: str | None = None
+    code: int = EXIT_OK
+    elapsed: float = 0.0
+    row_dicts: list[dict] = field(default_factory=list)  # rows as JSON, each converted once
+
+    def __post_init__(self) -> None:
+        self.row_dicts = [r.to_dict() for r in self.rows]
+
+    def set_row(self, i: int, row: FamilyRow) -> None:
+        self.rows[i], self.row_dicts[i] = row, row.to_dict()
+
+    @property
+    def finished_rows(self) -> list[FamilyRow]:
+        return [r for r in self.rows if r.finished]
+
+    def save(self, *, final: bool = False) -> dict[str, Path] | None:
+        """Write summary.json and summary.csv (atomically) when there is a report folder.
+
+        The summaries written while the run goes on are one-line JSON (fast);
+        the final one is indented.
+        """
+        if self.out is None:
+            return None
+        return write_summary(
+            self.out,
+            self.row_dicts,
+            self.settings,
+            self.elapsed,
+            self.command,
+            status=self.status,
+            reason=self.reason,
+            indent=1 if final else None,
+        )
+
+    def stop(self, status: str, reason: str, code: int) -> None:
+        self.status, self.reason, self.code = status, reason, code
+
+
+def _run(
+    specs: Sequence[FamilySpec],
+    settings: Settings,
+    *,
+    out: Path | None,
+    progress: bool,
+    command: str = "",
+    figures: bool = True,
+    compute_kernel: bool = True,
+    processes: int = 1,
+) -> _Run:
+    """Run ``specs``, the summary rewritten before and after each (see module notes).
+
+    With ``processes`` 1 one by one in this process, else in that many
+    worker processes (:func:`_run_in_processes`). Never raises for an
+    interrupt or a failure: the returned run says what finished, its status
+    and its exit status. Every family being computed when the run stops gets
+    the row status ``interrupted`` or ``failed`` and its folder is removed;
+    the families not started are ``not-run``.
+    """
+    pending = "not started (the run is in progress)"
+    run = _Run(
+        specs,
+        settings,
+        out,
+        command,
+        rows=[FamilyRow.unfinished(s, "not-run", pending) for s in specs],
+        results=[],
+    )
+    t0 = time.perf_counter()
+    in_flight: list[int] = []  # the families being computed (their indices in specs)
+    parallel = processes > 1 and len(specs) > 1
+    bar = tqdm(
+        None if parallel else specs,
+        total=len(specs),
+        desc="families",
+        unit="family",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    kwargs = {"out_dir": out, "figures": figures, "compute_kernel": compute_kernel}
+    try:
+        run.save()
+        if parallel:
+            _run_in_processes(run, in_flight, processes, bar, t0, kwargs)
+        else:
+            for i, spec in enumerate(bar):
+                bar.set_postfix_str(spec.key)
+                in_flight.append(i)
+                run.set_row(i, FamilyRow.unfinished(spec, "running", "being computed"))
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+                res = run_family(spec, settings, progress=progress, **kwargs)
+                run.results.append(res)
+                run.set_row(i, res.row)
+                in_flight.remove(i)
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+        run.status = "complete"
+    except KeyboardInterrupt:
+        run.stop("interrupted", "interrupted by SIGINT", EXIT_SIGINT)
+    except _Terminated:
+        run.stop("interrupted", "terminated by SIGTERM", EXIT_SIGTERM)
+    except _WorkerFailed as exc:
+        run.stop("failed", str(exc), EXIT_FAILED)
+    except Exception as exc:  # noqa: BLE001 - recorded in the summary, one line on stderr
+        run.stop("failed", error_line(exc), EXIT_FAILED)
+    with _signals_held():
+        bar.close()
+        run.elapsed = time.perf_counter() - t0
+        if in_flight:
+            keys = ", ".join(specs[i].key for i in sorted(in_flight))
+            run.reason = f"{run.reason} while computing {keys}"
+            status = "failed" if run.status == "failed" else "interrupted"
+            for i in in_flight:
+                run.set_row(i, FamilyRow.unfinished(specs[i], status, run.reason))
+                if out is not None:
+                    shutil.rmtree(out / specs[i].key, ignore_errors=True)
+        for i, row in enumerate(run.rows):
+            if row.status == "not-run":
+                reason = f"not started: the run was {run.status}"
+                run.set_row(i, FamilyRow.unfinished(specs[i], "not-run", reason))
+        _save_final(run)
+    return run
+
+
+class _WorkerFailed(Exception):
+    """A worker process raised (its one-line message) or died (how) while computing a family."""
+
+
+def _submission_order(specs: Sequence[FamilySpec]) -> list[int]:
+    """The order in which the worker processes start ``specs``: largest model first.
+
+    The models with more chain directions have the larger transfer matrices
+    and the dearer kernels (the default report's 12-fold and 8-fold families
+    take 5-40 s each, the 6-fold ones 1-2 s), so starting them first keeps
+    the last family to finish short. Within a model the spec order is kept
+    (a stable sort on the number of directions, no timing table).
+    """
+    return sorted(range(len(specs)), key=lambda i: -specs[i].model)
+
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    """Fork where the system has it (no re-import per family; test doubles carry over)."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
+def _family_process(conn, spec: FamilySpec, settings: Settings, kwargs: dict) -> None:
+    """A worker process: compute one family, send back ``("row", row)`` or ``("error", line)``.
+
+    It starts with SIGINT and SIGTERM blocked (see :func:`_start_family`):
+    SIGINT is ignored (the parent stops the run and then the worker) and
+    SIGTERM gets its default action (the worker dies; the parent's handler
+    must not run here) before they are unblocked. The BLAS is held to one
+    thread: the processes share the CPUs.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            res = run_family(spec, settings, progress=False, **kwargs)
+        message = ("row", res.row)
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent, which stops the run
+        message = ("error", error_line(exc))
+    try:
+        conn.send(message)
+    except OSError:  # the parent is gone: nobody to tell
+        pass
+    except Exception as exc:  # noqa: BLE001 - e.g. a row that cannot be pickled
+        conn.send(("error", f"cannot send the row of {spec.key}: {error_line(exc)}"))
+    finally:
+        conn.close()
+
+
+def _start_family(ctx, spec: FamilySpec, settings: Settings, kwargs: dict):
+    """Start a worker process for ``spec``; its process and the end of its pipe we read.
+
+    Call it with SIGINT and SIGTERM held (:func:`_signals_held`): the child
+    starts with them blocked until its own handlers are set, and the caller
+    records the process before a signal can stop the run.
+    """
+    for stream in (sys.stdout, sys.stderr):  # a forked child must not write them again
+        stream.flush()
+    receive, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(
+        target=_family_process,
+        args=(send, spec, settings, kwargs),
+        name=f"dfcn-{spec.key}",
+        daemon=True,
+    )
+    proc.start()
+    send.close()
+    return proc, receive
+
+
+def _death(proc) -> str:
+    """How a worker process ended without sending its row."""
+    code = proc.exitcode
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exited with status {code} before sending its row"
+
+
+def _run_in_processes(
+    run: _Run, in_flight: list[int], processes: int, bar, t0: float, kwargs: dict
+) -> None:
+    """Compute ``run.specs`` in at most ``processes`` worker processes (see module notes).
+
+    Fills ``run``'s rows as the families finish (the summary saved after
+    each start and each finish) and keeps ``in_flight`` the families being
+    computed, for :func:`_run` to mark if the run stops. Raises what stops
+    the run (KeyboardInterrupt, :class:`_Terminated`, :class:`_WorkerFailed`,
+    an error writing the summary); every worker still running is then
+    terminated (SIGTERM, SIGKILL after 5 s) and reaped before this returns.
+    Each worker's kernel gets one thread unless ``settings.workers`` is set.
+    """
+    specs = run.specs
+    settings = run.settings
+    if settings.workers is None:
+        settings = replace(settings, workers=1)
+    ctx = _mp_context()
+    todo = deque(_submission_order(specs))
+    workers: dict[int, tuple] = {}  # index in specs -> (process, pipe end)
+    try:
+        while todo or workers:
+            while todo and len(workers) < processes:
+                i = todo.popleft()
+                with _signals_held():
+                    workers[i] = _start_family(ctx, specs[i], settings, kwargs)
+                    in_flight.append(i)
+                run.set_row(i, FamilyRow.unfinished(specs[i], "running", "being computed"))
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+            bar.set_postfix_str(",".join(specs[i].key for i in workers))
+            ready = set(wait([w for proc, conn in workers.values() for w in (conn, proc.sentinel)]))
+            for i, (proc, conn) in list(workers.items()):
+                if conn not in ready and proc.sentinel not in ready:
+                    continue
+                message = None
+                if conn.poll():
+                    try:
+                        message = conn.recv()
+                    except (EOFError, OSError):
+                        message = None
+                proc.join()
+                conn.close()
+                del workers[i]
+                if message is None:
+                    raise _WorkerFailed(
+                        f"the worker process computing {specs[i].key} died ({_death(proc)})"
+                    )
+                kind, payload = message
+                if kind == "error":
+                    raise _WorkerFailed(payload)
+                run.results.append(FamilyResult(spec=specs[i], row=payload))
+                run.set_row(i, payload)
+                in_flight.remove(i)
+                run.elapsed = time.perf_counter() - t0
+                run.save()
+                bar.update(1)
+    finally:
+        with _signals_held():
+            _stop_workers(list(workers.values()))
+
+
+def _stop_workers(workers: Sequence[tuple]) -> None:
+    """Terminate and reap worker processes: SIGTERM, then SIGKILL for any alive after 5 s."""
+    for proc, _ in workers:
+        if proc.is_alive():
+            proc.terminate()
+    for proc, conn in workers:
+        proc.join(5.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+        conn.close()
+
+
+def _save_final(run: _Run) -> None:
+    """Write the final summary; a write error makes the run ``failed`` (exit status 1)."""
+    try:
+        run.save(final=True)
+    except OSError as exc:
+        where = f" to {str(run.out)!r}" if run.out is not None else ""
+        run.stop("failed", f"cannot write the summary{where}: {exc.strerror or exc}", EXIT_FAILED)
+
+
+def _command_line(argv: Sequence[str]) -> str:
+    return " ".join(["dfcn-response", *argv])
+
+
+def _report_stop(run: _Run) -> None:
+    """One line on stderr for a run that did not complete."""
+    n = len(run.finished_rows)
+    where = ""
+    if run.out is not None and (run.out / "summary.json").is_file():
+        where = f"; summary ({run.status}) in {run.out / 'summary.json'}"
+    print(
+        f"dfcn-response: {run.status}: {run.reason}; {n} of {_families(len(run.rows))} "
+        f"finished{where}",
+        file=sys.stderr,
+    )
+
+
+def _cmd_report(args, parser, argv) -> int:
+    settings = _settings(args, parser)
+    specs = _only(args, parser, default_families(settings.p))
+    if settings.level is not None or settings.load == "tilted":
+        for spec in specs:
+            _check_load(spec, settings, parser)
+    out = _out_dir(args, parser, "dfcn-report")
+    processes = args.processes if args.processes is not None else usable_cpus()
+    run = _run(
+        specs,
+        settings,
+        out=out,
+        progress=not args.no_progress,
+        command=_command_line(argv),
+        processes=min(processes, len(specs)),
+    )
+    return _finish(run)
+
+
+def _finish(run: _Run) -> int:
+    """Print the table and footer of a report run (and why it stopped); its exit status."""
+    rows = [r for r in run.rows if r.status != "not-run"]
+    if run.status != "complete":
+        if rows:
+            print(summary_table(rows))
+        _report_stop(run)
+        return run.code
+    s = run.settings
+    print(summary_table(rows))
+    print(
+        f"settings: p = {s.p:g}, depth = {s.depth:g} lambda, tol = {s.tol:g} "
+        f"on sigma_zz, load = {s.load} (w0 = {s.w0:g} lambda), dx = "
+        f"{s.dx():.3g} lambda" + (" [--quick]" if s.quick else "")
+    )
+    n_ok = sum(r.status == "ok" for r in rows)
+    print(f"{_families(len(rows))} ({n_ok} ok) in {run.elapsed:.1f} s")
+    print(f"summary: {run.out / 'summary.json'}  {run.out / 'summary.csv'}")
+    print(f"report written to {run.out.resolve()}")
+    return run.code
+
+
+def _families(n: int) -> str:
+    return f"{n} famil{'y' if n == 1 else 'ies'}"
+
+
+def _cmd_family(args, parser, argv) -> int:
+    settings = _settings(args, parser)
+    spec = _one_family(args, parser, settings)
+    if spec is None:
+        parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
+    npz = _npz_path(args.npz, parser) if args.npz else None
+    out = _out_dir(args, parser, f"dfcn-{spec.key}")
+    progress = not args.no_progress
+    run = _run([spec], settings, out=out, progress=progress, command=_command_line(argv))
+    if run.status == "complete" and npz is not None:
+        (res,) = run.results
+        if res.kernel is None:
+            print(f"no kernel to write: {res.row.reason}")
+        elif _write_npz(res, npz, run):
+            print(f"kernel written to {npz}")
+        else:
+            _save_final(run)
+    return _finish(run)
+
+
+def _write_npz(res: FamilyResult, path: Path, run: _Run) -> bool:
+    """Write the kernel; on an OSError, mark ``run`` failed (exit status 1) and return False."""
+    try:
+        save_kernel_npz(res.kernel, path)
+    except OSError as exc:
+        run.stop("failed", f"cannot write --npz {str(path)!r}: {exc.strerror or exc}", EXIT_FAILED)
+        return False
+    return True
+
+
+def _cmd_modes(args, parser, argv) -> int:
+    settings = _settings(args, parser)
+    spec = _one_family(args, parser, settings)
+    specs = [spec] if spec is not None else default_families(settings.p)
+    run = _run(
+        specs,
+        settings,
+        out=None,
+        progress=not args.no_progress,
+        figures=False,
+        compute_kernel=False,
+    )
+    rows = [r for r in run.rows if r.finished]
+    if rows:
+        print(modes_table(rows))
+    if run.status != "complete":
+        _report_stop(run)
+        return run.code
+    print(
+        f"slow modes: lambda(k) = -i c k - D k^2 (hyperbolic) or -i c k - b|k| (elliptic); "
+        f"converged = same c (abs) and D/b (rel) to {settings.slow_rtol:g} on windows extended "
+        f"by {settings.extend} weak levels; p = {settings.p:g}, tol = {settings.tol:g}"
+    )
+    print(f"{_families(len(rows))} in {run.elapsed:.1f} s")
+    return run.code
+
+
+def _cmd_kernel(args, parser, argv) -> int:
+    settings = _settings(args, parser)
+    spec = _one_family(args, parser, settings)
+    if spec is None:
+        parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
+    npz = _npz_path(args.npz, parser)
+    run = _run([spec], settings, out=None, progress=not args.no_progress, figures=False)
+    if run.status != "complete":
+        _report_stop(run)
+        return run.code
+    (res,) = run.results
+    print(summary_table([res.row]))
+    if res.kernel is None:
+        print(f"no kernel to write: {res.row.reason}")
+    elif _write_npz(res, npz, run):
+        K = res.kernel
+        print(
+            f"kernel written to {npz}: sigma_zz shape {K.sigma_zz.shape} (nz, nx), "
+            f"depth {K.depth:g}, period {K.period:g}, transmitted {K.transmitted:.6g}"
+        )
+    else:
+        _report_stop(run)
+        return run.code
+    print(f"took {run.elapsed:.1f} s")
+    return run.code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``dfcn-response``; returns the exit status (:data:`EXIT_STATUS`)."""
+    matplotlib.use("Agg")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help", "--version"):
+        argv = ["report", *argv]
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    sub = parser._subparsers._group_actions[0].choices[args.command]  # noqa: SLF001
+    handler = {
+        "report": _cmd_report,
+        "family": _cmd_family,
+        "modes": _cmd_modes,
+        "kernel": _cmd_kernel,
+        "sweep": sweep_cli.run,
+        "select": select.run,
+    }[args.command]
+    try:
+        with _sigterm_stops_the_run():
+            return handler(args, sub, argv)
+    except BrokenPipeError:  # output piped into e.g. head: stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
+    except KeyboardInterrupt:  # outside a run (checks, printing): nothing was written
+        print("dfcn-response: interrupted by SIGINT", file=sys.stderr)
+        return EXIT_SIGINT
+    except _Terminated:
+        print("dfcn-response: terminated by SIGTERM", file=sys.stderr)
+        return EXIT_SIGTERM
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,257 @@
+"""``dfcn-response select``: which fixed point do plate conditions select? (the nonlinear slab)
+
+Presets: :data:`fixedpoints.nonlinear.plates.PRESETS`.
+
+Custom conditions: ``--top "0,5=1 1,5=1"`` (pairs ``n,m=value``; 6-fold
+``n=value``) in the paper's indexing (:mod:`fixedpoints.nonlinear.plates`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+import fixedpoints as fx
+from fixedpoints.nonlinear import (
+    PRESETS,
+    NonlinearSlab,
+    SelectionWarning,
+    injected_stress,
+    nonlinear_slab,
+    preset,
+)
+from response.kernels.selected import selected_response
+
+from .options import Range, number, numbers
+
+__all__ = [
+    "add_parser",
+    "parse_plate",
+    "run",
+]
+
+
+def parse_plate(text: str, sixfold: bool) -> dict:
+    """``"0,5=1 1,5=1"`` -> ``{(0, 5): 1.0, (1, 5): 1.0}`` (6-fold: ``"0=2 1=2"``)."""
+    out: dict = {}
+    for item in text.replace(";", " ").split():
+        if "=" not in item:
+            raise ValueError(f"plate entries are n,m=value (6-fold n=value), got {item!r}")
+        key, value = item.split("=", 1)
+        parts = [int(v) for v in key.split(",")]
+        if sixfold != (len(parts) == 1) or len(parts) > 2:
+            raise ValueError(f"plate entry {item!r}: give {'n' if sixfold else 'n,m'}=value")
+        out[parts[0] if sixfold else tuple(parts)] = float(value)
+    return out
+
+
+#: Ranges of the numeric options (the API checks the same values again; these give
+#: one-line usage errors, exit status 2, before anything is computed).
+RANGES: dict[str, Range] = {
+    "a": Range(0.0, None, lo_open=True),
+    "N": Range(2, 8),
+    "depth": Range(0.0, 1e4, lo_open=True),
+    "levels": Range(-1000, 1000),
+    "window-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "h-max": Range(0.0, None, lo_open=True),
+}
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``select`` subcommand on the ``dfcn-response`` subparsers."""
+    p = sub.add_parser(
+        "select",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="which fixed point do plate conditions select (nonlinear slab)",
+        description=__doc__.split("\n\n", 1)[1],
+    )
+    p.add_argument("--preset", choices=sorted(PRESETS), help="8-fold paper condition")
+    p.add_argument(
+        "--a",
+        type=number("a", RANGES["a"]),
+        help=f"6-fold model: top density of chains n = 0, 1 [{RANGES['a']}]",
+    )
+    p.add_argument(
+        "--N",
+        type=number("N", RANGES["N"], integer=True),
+        default=2,
+        help=f"4N-fold model [integer {RANGES['N']}; default 2]",
+    )
+    p.add_argument("--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2")')
+    p.add_argument(
+        "--bottom",
+        default="mirror",
+        help='"mirror" (default), "absorbing", "reflecting" or a condition like --top',
+    )
+    p.add_argument(
+        "--depth",
+        type=numbers("depth", RANGES["depth"], unit="lambda"),
+        default=(50.0,),
+        help=f"slab depths, comma-separated [each {RANGES['depth']}; default 50]",
+    )
+    p.add_argument(
+        "--levels",
+        type=numbers("level", RANGES["levels"], integer=True),
+        help="window m_lo,m_hi, m_lo < m_hi [default from --window-tol]",
+    )
+    p.add_argument(
+        "--window-tol",
+        type=number("window-tol", RANGES["window-tol"]),
+        default=1e-4,
+        help=f"[{RANGES['window-tol']}; default 1e-4]",
+    )
+    p.add_argument(
+        "--h-max",
+        type=number("h-max", RANGES["h-max"]),
+        default=0.5,
+        help=f"bulk mesh spacing [{RANGES['h-max']}; default 0.5]",
+    )
+    p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
+    p.add_argument(
+        "--no-relax",
+        action="store_true",
+        help="Newton only: skip the pseudo-transient relaxation and the comparison",
+    )
+    p.add_argument(
+        "--kernel-depth",
+        type=number("kernel-depth", RANGES["depth"], unit="lambda"),
+        help="also compute the needle kernel of the selected fixed point (deepest slab) "
+        f"at this depth and print it [{RANGES['depth']}]",
+    )
+    p.add_argument("--out", default="select", help="folder for figures and select.json")
+    return p
+
+
+def _problem(args, parser):
+    if sum(x is not None for x in (args.preset, args.a, args.top)) != 1:
+        parser.error("give exactly one of --preset, --a (6-fold) or --top")
+    if args.a is not None:
+        star = fx.sixfold_star()
+        top = {0: args.a, 1: args.a}
+    else:
+        star = fx.sixfold_star() if args.top and "," not in args.top else fx.fourfold_star(args.N)
+        top = (
+            preset(args.preset, args.N) if args.preset else parse_plate(args.top, star.n_dirs == 6)
+        )
+    if args.bottom in ("mirror", "reflecting"):
+        bottom = args.bottom
+    elif args.bottom == "absorbing":
+        bottom = None
+    else:
+        bottom = parse_plate(args.bottom, star.n_dirs == 6)
+    return star, top, bottom
+
+
+def _row(r: NonlinearSlab) -> dict:
+    b = r.bulk
+    params = {k: b[k] for k in ("a", "theta0", "j", "p", "x0", "phase") if k in b}
+    return {
+        "depth": r.depth,
+        "status": r.status,
+        "family": b["family"],
+        **params,
+        "distance": b["distance"],
+        "z_nearest": b["z"],
+        "sigma_zz": float(r.sigma_zz[0]),
+        "sigma_xz": float(r.sigma_xz[0]),
+        "drift_zz": r.drift["zz"],
+        "layers": list(r.layers),
+        "messages": list(r.messages),
+        **{
+            k: v
+            for k, v in r.convergence.items()
+            if isinstance(v, int | float) or k.endswith("bulk")
+        },
+    }
+
+
+def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
+    deepest = results[-1]
+    names = []
+    for what in ("densities", "distance"):
+        fig = Figure(figsize=(7, 4.5))
+        deepest.plot(ax=fig.add_subplot(), what=what)
+        path = out / f"{what}_vs_z.png"
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        names.append(path.name)
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.add_subplot()
+    key = "a" if deepest.star.n_dirs == 6 else "p"
+    depths = [r.depth for r in results]
+    ax.plot(depths, [r.bulk.get(key, np.nan) for r in results], "o-", label=key)
+    ax.set_xlabel("slab depth d / lambda")
+    ax.set_ylabel(f"selected {key} (nearest fixed point in the bulk)")
+    ax.set_title(deepest.label.split(" d=")[0], fontsize="small")
+    path = out / "selected_vs_depth.png"
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    names.append(path.name)
+    return names
+
+
+def run(args, parser, argv) -> int:
+    """Handler of ``dfcn-response select``."""
+    star, top, bottom = _problem(args, parser)
+    depths, levels = list(args.depth), args.levels
+    if levels is not None and not (len(levels) == 2 and levels[0] < levels[1]):
+        parser.error(f"argument --levels: must be two integers m_lo < m_hi, got {args.levels}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stress = injected_stress(star, top)
+    print(f"{star.n_dirs}-fold, top {top}, bottom {args.bottom}")
+    print(f"vertical stress carried by the prescribed top chains: {stress:.6g}")
+    results, rows = [], []
+    for d in depths:
+        t0 = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SelectionWarning)
+            r = nonlinear_slab(
+                star,
+                d,
+                top,
+                bottom,
+                levels=levels,
+                window_tol=args.window_tol,
+                h_max=args.h_max,
+                check=not args.no_check,
+                relax_check=not args.no_relax,
+            )
+        row = _row(r) | {"seconds": time.perf_counter() - t0}
+        results.append(r)
+        rows.append(row)
+        key = ("a", "theta0") if star.n_dirs == 6 else ("j", "p", "x0")
+        params = ", ".join(f"{k}={row[k]:.6g}" for k in key if k in row)
+        print(
+            f"d={d:g}: {r.status}; bulk {row['family']} {params}, distance {row['distance']:.3g} "
+            f"at z={row['z_nearest']:.4g}; sigma_zz={row['sigma_zz']:.8g} (drift "
+            f"{row['drift_zz']:.1e}); Newton-relaxation difference "
+            f"{row['methods_difference']:.1e}; {row['seconds']:.1f} s"
+        )
+        for w in caught:
+            print(f"  warning: {w.message}")
+    figures = _figures(out, results)
+    if args.kernel_depth is not None:
+        try:
+            K = selected_response(results[-1], args.kernel_depth)
+            print(f"response of the selected state: {K}")
+        except ValueError as err:
+            print(f"no kernel: {err}")
+    summary = {"model": star.n_dirs, "top": {str(k): v for k, v in top.items()}}
+    summary |= {"bottom": args.bottom, "injected_stress": stress, "results": rows}
+    (out / "select.json").write_text(json.dumps(summary, indent=1, default=_json))
+    print(f"wrote {', '.join(figures)} and select.json to {out}/")
+    return 0
+
+
+def _json(value):
+    if isinstance(value, np.floating | np.integer):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return str(value)

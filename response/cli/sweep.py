@@ -1,0 +1,337 @@
+"""``dfcn-response sweep``: a sweep over ``N x j x p`` (or ``K``) into netCDF and phase maps.
+
+``--K`` (instead of ``--p``) sweeps the stress ratio ``K = sigma_xx /
+sigma_zz``: the members of each family matched by ``K``
+(:func:`fixedpoints.matching.stress_ratio_member`), comparable across ``N``.
+
+The subcommand of :mod:`response.cli.commands` (which registers it with
+:func:`add_parser` and dispatches to :func:`run`). It calls
+:func:`response.sweep` with a tqdm progress bar, keeps every finished
+case under ``--store`` (default ``OUT/cases``: the same command with the
+same ``--out`` resumes a killed run), and writes ``OUT/sweep.nc`` and
+``OUT/sweep.png`` (:func:`response.sweeps.plot.sweep_figure`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from response.modes.slow import MAX_SLOW_LEVELS
+from response.report.catalogue import MATCHED_P
+from response.sweeps.plot import sweep_figure
+from response.sweeps.runner import sweep
+
+from .options import Range, number, numbers
+
+__all__ = ["DEFAULTS", "QUICK", "RANGES", "add_parser", "run"]
+
+#: Defaults of the options (``--quick`` replaces those it names).
+DEFAULTS = {
+    "N": (2, 3, 4),
+    "j": (0, 1, 2, 3),
+    "p": (3.0, 10.0, 30.0),
+    "tol": 1e-4,
+    "window": "converge",
+    "extend": 10,
+    "depth": 100.0,
+    "nz": 12,
+}
+#: ``--quick``: the 8-fold j = 1, 2 families at p = 3, 10 on small windows (seconds).
+QUICK = {
+    "N": (2,),
+    "j": (1, 2),
+    "p": (3.0, 10.0),
+    "tol": 1e-3,
+    "window": "given",
+    "extend": 2,
+    "depth": 20.0,
+    "nz": 5,
+}
+
+
+#: The ranges of the numeric options: those :func:`response.sweep` accepts.
+RANGES: dict[str, Range] = {
+    "N": Range(2, None),
+    "j": Range(0, None),
+    "p": Range(1.0, None, lo_open=True),
+    "K": Range(0.0, None, lo_open=True),
+    "tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "extend": Range(1, None),
+    "max-levels": Range(2, None),
+    "depth": Range(1.0, None, lo_open=True),
+    "nz": Range(3, None),
+    "workers": Range(1, None),
+}
+
+
+def _number(name: str, *, integer: bool = False):
+    return number(name, RANGES[name], integer=integer)
+
+
+def _numbers(name: str, *, integer: bool = False):
+    return numbers(name, RANGES[name], integer=integer)
+
+
+def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
+    """Register ``sweep`` on the subparsers ``sub`` of ``dfcn-response``."""
+    D, Q = DEFAULTS, QUICK
+
+    def both(name: str, fmt=str) -> str:
+        d, q = D[name], Q[name]
+        show = (lambda v: ",".join(f"{x:g}" for x in v)) if isinstance(d, tuple) else fmt
+        return f"default {show(d)}, --quick {show(q)}"
+
+    par = sub.add_parser(
+        "sweep",
+        formatter_class=formatter_class,
+        help="slow modes (and kernels) over N x j x p (or K): netCDF and phase maps",
+        description="Sweep the 4N-fold families over N x j x p, or N x j x K with --K (the "
+        "members with stress ratio K = sigma_xx/sigma_zz, comparable across N): every case's "
+        "slow modes (kind, c, D or b, convergence between windows) and, with --kernel, its "
+        "kernel's peaks. Writes OUT/sweep.nc (one dimension per swept parameter; inadmissible "
+        "cases flagged with their reason) and OUT/sweep.png (response type and peak count over "
+        "(N, p) or (N, K) for each j; c and D against N). Finished cases are kept under "
+        "--store, so the same command resumes a killed run.",
+    )
+    g = par.add_argument_group("cases")
+    g.add_argument(
+        "--N",
+        type=_numbers("N", integer=True),
+        metavar="N,..",
+        help=f"4N-fold models [integers {RANGES['N']}; {both('N')}]",
+    )
+    g.add_argument(
+        "--j",
+        type=_numbers("j", integer=True),
+        metavar="J,..",
+        help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
+        f"invalid for that N) [integers {RANGES['j']}; {both('j')}]",
+    )
+    p_or_k = g.add_mutually_exclusive_group()
+    p_or_k.add_argument(
+        "--p",
+        type=_numbers("p"),
+        metavar="P,..",
+        help="family parameter p: normal-form members q0 = x0 = 1 "
+        f"[numbers {RANGES['p']}; {both('p')}]",
+    )
+    p_or_k.add_argument(
+        "--K",
+        type=_numbers("K"),
+        metavar="K,..",
+        help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
+        f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
+        f"cannot reach is flagged inadmissible) [numbers {RANGES['K']}; no default]",
+    )
+    g = par.add_argument_group("numerics")
+    g.add_argument(
+        "--kernel",
+        action="store_true",
+        help="also compute each case's kernel and its peaks (peak count in the phase maps)",
+    )
+    g.add_argument(
+        "--tol",
+        type=_number("tol"),
+        metavar="TOL",
+        help="window tolerance of the fixed points and the kernels' tol "
+        f"[{RANGES['tol']}; {both('tol', '{:g}'.format)}]",
+    )
+    g.add_argument(
+        "--window",
+        choices=("converge", "given"),
+        help="slow modes: extend the window until they agree (converge), or keep the one tol "
+        f"picks and compare with --extend more weak levels (given) [{both('window')}]",
+    )
+    g.add_argument(
+        "--extend",
+        type=_number("extend", integer=True),
+        metavar="E",
+        help=f"weak levels added per window comparison [levels {RANGES['extend']}; "
+        f"{both('extend')}]",
+    )
+    g.add_argument(
+        "--max-levels",
+        type=_number("max-levels", integer=True),
+        default=MAX_SLOW_LEVELS,
+        metavar="L",
+        help="most levels of a window (--window converge) "
+        f"[integer {RANGES['max-levels']}; default {MAX_SLOW_LEVELS}]",
+    )
+    g.add_argument(
+        "--depth",
+        type=_number("depth"),
+        metavar="D",
+        help=f"kernel depth [lambda, {RANGES['depth']}; {both('depth', '{:g}'.format)}]",
+    )
+    g.add_argument(
+        "--nz",
+        type=_number("nz", integer=True),
+        metavar="NZ",
+        help=f"kernel depths, geometric 1..depth [integer {RANGES['nz']}; {both('nz')}]",
+    )
+    g.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sweep on small windows (seconds): the --quick values above",
+    )
+    g = par.add_argument_group("execution and output")
+    ex = g.add_mutually_exclusive_group()
+    ex.add_argument(
+        "--workers",
+        type=_number("workers", integer=True),
+        metavar="W",
+        help=f"processes running the cases [integer {RANGES['workers']}; default: one per "
+        "usable CPU]",
+    )
+    ex.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run the cases on a Dask cluster: a scheduler address, or 'local' for a local "
+        'cluster (needs the dask extra: pip install -e ".[dask]")',
+    )
+    g.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder (created) [default ./dfcn-sweep-YYYYmmdd-HHMMSS]",
+    )
+    g.add_argument(
+        "--store",
+        metavar="DIR",
+        help="folder of the finished cases (resume) [default OUT/cases]",
+    )
+    g.add_argument("--no-progress", action="store_true", help="do not show the progress bar")
+    return par
+
+
+def _option(args, name: str):
+    given = getattr(args, name)
+    if given is not None:
+        return given
+    return (QUICK if args.quick else DEFAULTS)[name]
+
+
+def _folder(path: Path, option: str, parser) -> Path:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        parser.error(f"cannot write to {option} {str(path)!r}: {exc.strerror or exc}")
+    return path
+
+
+def _executor(args, parser, stack: ExitStack) -> Executor:
+    if args.dask is None:
+        return stack.enter_context(ProcessPoolExecutor(max_workers=args.workers))
+    try:
+        from distributed import Client
+    except ImportError:
+        parser.error('--dask needs the dask extra: pip install -e ".[dask]"')
+    address = None if args.dask == "local" else args.dask
+    try:
+        client = stack.enter_context(Client(address, timeout="10s"))
+    except (OSError, TimeoutError, ValueError) as exc:
+        parser.error(f"--dask: cannot connect to {args.dask!r}: {exc}")
+    return client.get_executor()
+
+
+def _resume_hint(store: Path) -> None:
+    """Said when the sweep stops early (interrupted, or a worker died)."""
+    done = len(list(store.glob("*.json")))
+    print(
+        f"dfcn-response sweep: stopped; {done} finished cases are kept in {store}: the same "
+        "command resumes from them",
+        file=sys.stderr,
+    )
+
+
+def run(args, parser, argv: Sequence[str]) -> int:
+    """Run ``dfcn-response sweep`` (parsed ``args``); returns the exit status."""
+    out = _folder(Path(args.out or f"dfcn-sweep-{time.strftime('%Y%m%d-%H%M%S')}"), "--out", parser)
+    store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
+    t0 = time.perf_counter()
+    with ExitStack() as stack:
+        executor = _executor(args, parser, stack)
+        parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
+        try:
+            ds = sweep(
+                _option(args, "N"),
+                _option(args, "j"),
+                **parameter,
+                quantities=("modes", "kernel") if args.kernel else ("modes",),
+                tol=_option(args, "tol"),
+                window=_option(args, "window"),
+                extend=_option(args, "extend"),
+                max_levels=args.max_levels,
+                depth=_option(args, "depth"),
+                n_z=_option(args, "nz"),
+                executor=executor,
+                store=store,
+                progress=not args.no_progress,
+            )
+        except BaseException:
+            _resume_hint(store)
+            raise
+    elapsed = time.perf_counter() - t0
+    ds.attrs["command"] = " ".join(["dfcn-response", *argv])
+    nc, png = out / "sweep.nc", out / "sweep.png"
+    ds.to_netcdf(nc)
+    sweep_figure(ds, png)
+    print(table(ds))
+    n = ds.attrs["n_cases"]
+    print(
+        f"{n} cases ({ds.attrs['n_ok']} ok; {ds.attrs['n_from_store']} read from {store}) "
+        f"in {elapsed:.1f} s"
+    )
+    print(f"dataset: {nc}\nfigure: {png}")
+    return 0
+
+
+def table(ds: xr.Dataset) -> str:
+    """One line per case: status, response type, slow modes, convergence (and peaks)."""
+    kernel = "n_peaks" in ds
+    par = ds.attrs["parameter"]
+    head = f"{'case':<16}{'status':<14}{'kind':<19}{'modes':>5} {'top':>4} {'conv':>5}"
+    head += f"{'peaks':>6}{'width exp':>11}" if kernel else ""
+    lines = [head + "  top-controlled |c| (D or b), distinct, first 3"]
+    for N in ds.N.values:
+        for j in ds.j.values:
+            for v in ds[par].values:
+                lines.append(_line(ds.sel({"N": N, "j": j, par: v}), par, kernel))
+    return "\n".join(lines)
+
+
+def _line(case: xr.Dataset, par: str, kernel: bool) -> str:
+    family = "j" + str(int(case.j)) if case.j else "iso"
+    key = f"{4 * int(case.N)}f-{family}-{par}{float(case[par]):g}"
+    status = str(case.status.values)
+    if status != "ok":
+        return f"{key:<16}{status:<14}{str(case.reason.values)[:70]}"
+    text = (
+        f"{key:<16}{status:<14}{str(case.kind.values):<19}{int(case.n_modes):>5} "
+        f"{int(case.n_top):>4} {'yes' if case.converged else 'no':>5}"
+    )
+    if kernel:
+        w = float(case.width_exponent)
+        text += (
+            f"{int(case.n_peaks):>6}{w:>11.3f}"
+            if np.isfinite(w)
+            else f"{int(case.n_peaks):>6}{'-':>11}"
+        )
+    top = (case.mode_side == "top").values
+    modes = sorted(
+        zip(np.abs(case.c.values[top]), case.D.values[top], case.b.values[top], strict=True)
+    )
+    texts = [f"{c:.4g} ({'D' if np.isfinite(d) else 'b'} {d if np.isfinite(d) else b:.4g})"
+             for c, d, b in modes]  # fmt: skip
+    return text + "  " + ", ".join(list(dict.fromkeys(texts))[:3])

@@ -1,0 +1,686 @@
+"""The kernel stage: stress response ``sigma_ab(x, z)`` of a slab to a load on its top surface.
+
+For each wavenumber ``k >= 0`` of the grids that the grid description asks
+for (:mod:`response.kernels.grids`) the linearised transport problem
+(:mod:`fixedpoints.linear`)::
+
+    du/dz = M(k) u,   u_down(0) = g phi_hat(k),   u_up(d) = g_bottom phi_hat(k),
+
+is solved (:func:`response.bvp.wavenumbers.solve_wavenumbers`), the stress
+amplitudes are
+
+    sigma_hat_ab(k, z) = sum_{n,m} f_m n_a n_b u[n, m](k, z),
+
+and ``sigma_ab(x, z) = (1/L) sum_k sigma_hat_ab(k, z) e^{i k x}`` follows by an
+inverse real FFT (``M(-k) = conj M(k)`` makes the kernel real). Kernels are
+normalised per unit transmitted vertical force, ``integral sigma_zz dx = 1``;
+the transmitted vertical force ``sigma_hat_zz(0, z)`` is the same at every
+depth because the conservative closure keeps force balance exact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import xarray as xr
+
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import transport
+from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import (
+    boolean,
+    choice,
+    instance,
+    integer,
+    positive,
+    real_array,
+    tolerance,
+)
+from response.bvp.loads import Load, make_load, vertical_magnitude
+from response.bvp.wavenumbers import WavenumberSolution
+from response.util.workers import n_workers
+
+from . import plot
+from .convergence import window_check
+from .grids import (
+    DepthGrid,
+    Grid,
+    PerDepthGrid,
+    UniformGrid,
+    assemble,
+    measure_uniform_images,
+    measure_uniform_k_tail,
+    plan_grids,
+)
+
+__all__ = [
+    "DEFAULT_TOL",
+    "MIN_INJECTED",
+    "MIN_TRANSMITTED",
+    "WINDOW_EXTEND",
+    "WINDOW_SAMPLE",
+    "Kernel",
+    "KernelErrors",
+    "KernelSettings",
+    "KernelWarning",
+    "kernel",
+]
+
+#: Default accuracy of a kernel: ``sigma_zz`` to 1e-4 of each depth's peak.
+DEFAULT_TOL = 1e-4
+
+#: Weak levels added to the window for the window-convergence check (as the report does).
+WINDOW_EXTEND = 10
+
+#: Solved wavenumbers (besides ``k = 0``) the window check recomputes.
+WINDOW_SAMPLE = 8
+
+#: Smallest transmitted fraction ``|integral sigma_zz dx| / t_z`` a kernel is
+#: normalised by. Below it the kernel per unit transmitted force magnifies the
+#: response by more than 1e6: the 6-fold ``a = 0.5`` slab (``transmitted`` 1.4e-11,
+#: none in the closed form) gave a "kernel" of minimum -371 against a peak of 147.
+MIN_TRANSMITTED = 1e-6
+
+#: A load injects no vertical force when ``|t_z|`` is below this fraction of
+#: ``sum_down f cos^2(theta) |g|`` (``load = [1, -1]`` gives 5.6e-16).
+MIN_INJECTED = 1e-9
+
+
+class KernelWarning(RuntimeWarning):
+    """A kernel failed one of its own accuracy checks."""
+
+
+@dataclass(frozen=True)
+class KernelErrors:
+    """Error estimates of a kernel (each relative, see the attribute).
+
+    Attributes
+    ----------
+    force_balance : float
+        Relative spread of ``integral sigma_zz dx`` over depth (exact force
+        balance makes it rounding).
+    periodic_images : float
+        Largest :func:`response.kernels.grids.images_estimate` of any depth, relative to
+        that depth's peak.
+    residual_bc, residual_ode : float
+        Largest slab residuals over all wavenumbers.
+    k_tail : float or None
+        The largest estimated k-truncation error of any depth, relative to
+        its peak: per-depth grids, what their refinement leaves beyond their
+        last wavenumber; a uniform grid, the part of the spectrum beyond the
+        Nyquist wavenumber ``pi / dx`` of its x-spacing
+        (:func:`response.kernels.grids.measure_uniform_k_tail`; it is what shows an
+        x-spacing too coarse for the load).
+    window : float or None
+        How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
+        on a sample of the solved wavenumbers) when ``WINDOW_EXTEND`` weak
+        levels are added to the window (:func:`response.kernels.convergence.window_check`);
+        0 for the 6-fold model (a single level, no truncation); **None when it
+        was not checked** (``kernel(..., check_window=False)``).
+    """
+
+    force_balance: float
+    periodic_images: float
+    residual_bc: float
+    residual_ode: float
+    k_tail: float | None = None
+    window: float | None = None
+
+    @property
+    def window_checked(self) -> bool:
+        """Whether the window convergence was checked (``window`` is not None)."""
+        return self.window is not None
+
+    def to_dict(self) -> dict[str, float]:
+        """The estimates by name (``k_tail`` and ``window`` only where they were estimated)."""
+        out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
+        if self.k_tail is not None:
+            out["k_tail"] = self.k_tail
+        if self.window is not None:
+            out["window"] = self.window
+        out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
+        return out
+
+    def largest(self) -> float:
+        """The largest of the estimates (the window's only where it was checked)."""
+        return max(self.to_dict().values())
+
+
+@dataclass(frozen=True, repr=False)
+class KernelSettings(ShortRepr):
+    """What a kernel was computed with.
+
+    Attributes
+    ----------
+    grid : UniformGrid or PerDepthGrid
+        The grid description asked for.
+    period, n_x, dx : float, int, float
+        The common x grid of the profiles (``x_i = (i - n_x/2) dx``, ``n_x dx = period``).
+    bands : tuple
+        Per depth, its bands as ``(period, n_k)`` pairs (one for a uniform grid).
+    n_k_solved, n_schur : int
+        Wavenumbers solved, and those that took the Schur path.
+    window : (int, int)
+        Strength levels ``m_lo .. m_hi`` of the fixed point.
+    matrix_size : int
+        Order of ``M(k)``.
+    subnetworks : tuple of int
+        Size of each independent sub-network.
+    rtol : float
+        Residual tolerance of the slab solves.
+    """
+
+    grid: Grid
+    period: float
+    n_x: int
+    dx: float
+    bands: tuple[tuple[tuple[float, int], ...], ...]
+    n_k_solved: int
+    n_schur: int
+    window: tuple[int, int]
+    matrix_size: int
+    subnetworks: tuple[int, ...]
+    rtol: float
+
+    def to_dict(self) -> dict:
+        """Plain values (the grid description as ``grid_kind`` and its fields)."""
+        out = {"period": self.period, "n_x": self.n_x, "dx": self.dx}
+        if isinstance(self.grid, PerDepthGrid):
+            out["tol"] = self.grid.tol
+            out["grids"] = [list(b) for b in self.bands]
+        out.update(
+            n_k_solved=self.n_k_solved,
+            n_schur=self.n_schur,
+            window=self.window,
+            matrix_size=self.matrix_size,
+            subnetworks=list(self.subnetworks),
+            rtol=self.rtol,
+        )
+        return out
+
+
+@dataclass(frozen=True, repr=False)
+class Kernel:
+    """Stress response of a slab to a top load, per unit transmitted vertical force.
+
+    Attributes
+    ----------
+    fixed_point : FixedPoint
+        The background state.
+    load : Load
+        The top load.
+    depth : float
+        Slab thickness ``d`` (units of ``lambda``).
+    x : ndarray, shape (nx,)
+        Horizontal positions, centred on the load (``-L/2 <= x < L/2``).
+    z : ndarray, shape (nz,)
+        Depths.
+    sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nz, nx)
+        Stresses normalised so that ``integral sigma_zz dx = 1`` at every depth
+        (unless ``normalised`` is False).
+    transmitted : float
+        Transmitted over injected vertical force,
+        ``integral sigma_zz dx / sum_down f cos^2(theta) g``; NaN (with a
+        :class:`KernelWarning`) when the load injects no vertical force.
+    normalised : bool
+        True: the stresses are per unit transmitted vertical force
+        (``integral sigma_zz dx = 1``). False (``kernel(..., normalise=False)``):
+        they are the response to the load as given, per unit footprint area.
+    period : float
+        x-period ``L`` of the common x grid.
+    k : ndarray
+        Wavenumbers solved (sorted union of the depths' grids).
+    errors : KernelErrors
+        Error estimates. The kernel is real by construction: ``M(-k) = conj M(k)``
+        makes the spectrum Hermitian.
+    settings : KernelSettings
+        Grid and solver settings used.
+    spectrum : WavenumberSolution
+        The per-wavenumber amplitudes and residuals on ``k``, every ``k``
+        solved at every depth.
+    grids : list of DepthGrid
+        Each depth's grid: its bands (period, number of wavenumbers) and its
+        ``k_tail`` and ``images`` error estimates.
+    """
+
+    fixed_point: FixedPoint
+    load: Load
+    depth: float
+    x: np.ndarray
+    z: np.ndarray
+    sigma_zz: np.ndarray
+    sigma_xz: np.ndarray
+    sigma_xx: np.ndarray
+    transmitted: float
+    period: float
+    k: np.ndarray
+    errors: KernelErrors
+    settings: KernelSettings
+    spectrum: WavenumberSolution = field(repr=False)
+    grids: list[DepthGrid] = field(repr=False)
+    normalised: bool = True
+
+    def __repr__(self) -> str:
+        z = self.z
+        checked = "" if self.errors.window_checked else " (window not checked)"
+        norm = "" if self.normalised else ", not normalised"
+        return (
+            f"<Kernel {self.fixed_point.label}: {self.load.kind} load (level "
+            f"{self.load.level}, w0 {self.load.w0:g}), depth {self.depth:g}, {z.size} depths "
+            f"{z.min():g}..{z.max():g}, {self.x.size} x points over period {self.period:g}, "
+            f"transmitted {self.transmitted:.6g}{norm}, largest error "
+            f"{self.errors.largest():.1e}{checked}>"
+        )
+
+    def to_xarray(self):
+        """The kernel as an :class:`xarray.Dataset`.
+
+        Coordinates ``x`` and ``z`` (units of ``lambda``); variables
+        ``sigma_zz``, ``sigma_xz``, ``sigma_xx`` (dims ``z, x``; per unit
+        transmitted vertical force, compression positive). The attributes hold
+        the fixed point, the load, ``transmitted``, every error estimate
+        (``error_<name>``) and the settings, as plain numbers and strings, so
+        the dataset saves to netCDF (``ds.to_netcdf(path)``) as it is.
+        """
+        attrs = {
+            "title": f"DFCN stress response kernel: {self.fixed_point.label}",
+            "fixed_point": self.fixed_point.label,
+            "family": self.fixed_point.family,
+            "window_m_lo": int(self.settings.window[0]),
+            "window_m_hi": int(self.settings.window[1]),
+            "load": self.load.kind,
+            "w0": float(self.load.w0),
+            "depth": float(self.depth),
+            "transmitted": float(self.transmitted),
+            "normalisation": (
+                "integral sigma_zz dx = 1 at every depth (compression positive)"
+                if self.normalised
+                else "none: the response to the load as given, per unit footprint area"
+            ),
+            "window_checked": int(self.errors.window_checked),
+            "grid": repr(self.settings.grid),
+            "period": float(self.settings.period),
+            "dx": float(self.settings.dx),
+            "n_k_solved": int(self.settings.n_k_solved),
+            "rtol": float(self.settings.rtol),
+        }
+        if self.load.level is not None:
+            attrs["load_level"] = int(self.load.level)
+        attrs.update({f"error_{k}": float(v) for k, v in self.errors.to_dict().items()})
+        units = {"units": "1/lambda (per unit transmitted vertical force)"}
+        return xr.Dataset(
+            {
+                name: (("z", "x"), getattr(self, name), dict(units, long_name=label))
+                for name, label in (
+                    ("sigma_zz", "vertical normal stress"),
+                    ("sigma_xz", "shear stress"),
+                    ("sigma_xx", "horizontal normal stress"),
+                )
+            },
+            coords={
+                "x": ("x", self.x, {"units": "lambda", "long_name": "horizontal position"}),
+                "z": ("z", self.z, {"units": "lambda", "long_name": "depth below the top"}),
+            },
+            attrs=attrs,
+        )
+
+    def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised)."""
+        i = integer(i, "i", lo=0, hi=self.z.size - 1)
+        want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
+        j = np.searchsorted(self.k, want * (1 - 1e-12))
+        if not np.allclose(self.k[j], want, rtol=1e-12, atol=0):
+            raise RuntimeError("depth grid wavenumbers are not in the solved set")
+        return self.k[j], self.spectrum.sigma_zz[j, i]
+
+    def plot(self, depths=None, ax=None, *, scaled: bool = False):
+        """Profiles ``sigma_zz(x)`` at chosen depths (see :mod:`response.kernels.plot`).
+
+        Parameters
+        ----------
+        depths : sequence of float, optional
+            Depths to draw (nearest grid depth); default a few spread over ``z``.
+        ax : matplotlib Axes, optional
+            Axes to draw into; a new figure is made if omitted.
+        scaled : bool
+            Plot ``z sigma_zz`` against ``x / z`` (the scaling collapse, with
+            the isotropic elastic response overlaid).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        draw = plot.collapse if scaled else plot.profiles
+        return draw(self, depths=depths, ax=ax, title=self.fixed_point.label)
+
+
+def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndarray]:
+    depth = positive(depth, "depth")
+    if z is None:
+        z = np.linspace(depth / 100, depth, 100)
+    z = real_array(z, "z")
+    if np.any((z < 0) | (z > depth)):
+        raise ValueError(
+            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
+        )
+    return depth, z
+
+
+def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
+    """The fixed point on the window the kernel uses (see :func:`kernel`'s ``window``)."""
+    instance(fixed_point, "fixed_point", FixedPoint)
+    choice(window, "window", ("tol", "given"))
+    if not fixed_point.admissible:
+        raise ValueError(
+            f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
+        )
+    wanted = fixed_point.windowed(tol)
+    if window == "tol":
+        return wanted
+    have, want = fixed_point.m, wanted.m
+    if want[0] < have[0] or want[-1] > have[-1]:
+        warnings.warn(
+            f"{fixed_point.label}: its window m = {have[0]}..{have[-1]} is shorter than the "
+            f"m = {want[0]}..{want[-1]} that tol = {tol:g} asks for; the kernel uses it as "
+            "given (window='tol' re-windows it)",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return fixed_point
+
+
+def kernel(
+    fixed_point: FixedPoint,
+    depth: float,
+    z: np.ndarray | None = None,
+    load: str | np.ndarray = "needle",
+    *,
+    tol: float = DEFAULT_TOL,
+    window: Literal["tol", "given"] = "tol",
+    grid: Grid | None = None,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+    g_bottom: np.ndarray | None = None,
+    rtol: float | None = None,
+    progress: bool = False,
+    workers: int | None = None,
+    check_window: bool = True,
+    normalise: bool = True,
+) -> Kernel:
+    """Stress response kernel of a slab ``0 <= z <= depth`` to a top load.
+
+    Parameters
+    ----------
+    fixed_point : FixedPoint
+        An admissible fixed point.
+    depth : float
+        Slab thickness ``d > 0`` (units of ``lambda``).
+    z : array_like, optional
+        Depths in ``[0, d]`` at which to report; default 100 depths ``d/100 .. d``.
+    load : {"needle", "tilted", "proportional"} or array_like
+        See :func:`response.bvp.loads.make_load`. The default needle injects a
+        unit vertical force into the two downward chains nearest the vertical
+        at the strength level ``level``.
+    tol : float
+        Target accuracy of ``sigma_zz``, relative to each depth's peak
+        (default ``1e-4``; docs/tolerances.rst). It sets the window of levels
+        (``window="tol"``), the default grids (``PerDepthGrid(tol)``) and the
+        default residual tolerance of the slab solves (``rtol = tol``).
+    window : {"tol", "given"}
+        ``"tol"`` (default): the fixed point is re-windowed from its closed form
+        at ``tol`` (:meth:`fixedpoints.FixedPoint.windowed`); ``"given"``: its
+        window is used as it is, with a :class:`KernelWarning` if it is shorter
+        than the one ``tol`` picks.
+    grid : UniformGrid or PerDepthGrid, optional
+        The wavenumber grids (:mod:`response.kernels.grids`). Default
+        ``PerDepthGrid(tol)``: one grid per depth, refined until its
+        k-truncation and periodic-images estimates are below ``tol``, all the
+        profiles put on one x grid (the largest period, the finest spacing;
+        each depth's profile is zero outside its own period). Shallow depths
+        need large ``k`` but a short period, deep ones a long period but small
+        ``k`` only, so this solves far fewer wavenumbers than one grid that
+        serves every depth. ``UniformGrid(...)`` gives one grid for all depths.
+    w0 : float
+        Gaussian footprint width (default 1; 0 is a point load, whose
+        unsplit chains give spikes at shallow depth that no grid resolves).
+    level : int, optional
+        Strength level of a needle/tilted load (default: the most
+        stress-carrying level of the window; 0 is the unit force ``f0``).
+    angle : float
+        Tilt of a tilted load (radians from the vertical).
+    g_bottom : array_like, optional
+        Upward-chain values at the bottom (ordered as ``transport(fp).up``);
+        default zero, a rigid bottom plate.
+    rtol : float, optional
+        Residual tolerance of the per-``k`` slab solutions (warns above it);
+        default ``tol``.
+    progress : bool
+        Show a progress bar over wavenumbers.
+    workers : int, optional
+        Threads for the wavenumber solves (default: one per usable CPU, at most 8).
+    check_window : bool
+        Check the convergence in the window of strength levels the way the
+        report does (:func:`response.kernels.convergence.window_check`): the
+        normalised ``sigma_hat_zz`` is recomputed on ``WINDOW_SAMPLE + 1``
+        of the solved wavenumbers with ``WINDOW_EXTEND = 10`` weak levels
+        added, its largest change is ``errors.window``, and a
+        :class:`KernelWarning` says when it exceeds ``tol``. Default on: it
+        costs a few eigen-decompositions of the larger operator (measured in
+        docs/tolerances.rst), nothing for the 6-fold model. ``False`` (or a
+        ``g_bottom``, which the check does not carry over) leaves
+        ``errors.window = None``, flagged "window not checked" in the repr.
+    normalise : bool
+        Default True: the stresses are per unit transmitted vertical force,
+        ``integral sigma_zz dx = 1``. A ``ValueError`` refuses a load that
+        injects no vertical force (``|t_z| < MIN_INJECTED sum f cos^2 |g|``,
+        for example ``load=[1, -1]``) and a slab that transmits less than
+        ``MIN_TRANSMITTED = 1e-6`` of it (the 6-fold ``a < 1``, whose slow
+        modes are controlled from the bottom): there the kernel per unit
+        transmitted force is no meaningful quantity. False: the stresses are
+        the response to the load as given, per unit footprint area, and
+        ``transmitted`` is NaN (with a :class:`KernelWarning`) when no vertical
+        force is injected.
+
+    Returns
+    -------
+    Kernel
+
+    Raises
+    ------
+    TypeError
+        For an argument of the wrong type (``fixed_point`` not a
+        :class:`~fixedpoints.FixedPoint`, a number given as a string or
+        ``bool``, ``grid`` not a grid description, ...).
+    ValueError
+        For an argument out of range or inconsistent with another (``depth
+        <= 0``, ``z`` outside ``[0, depth]``, ``tol`` outside ``(0, 1)``, a
+        ``level`` outside the window, ``g_bottom`` of the wrong shape, an
+        inadmissible fixed point) and, with ``normalise``, for a load or slab
+        that transmits no vertical force (above).
+
+    Warns
+    -----
+    KernelWarning
+        When force balance is broken (spread over depth above 1e-8), a uniform
+        grid's x-spacing leaves more than ``tol`` of the spectrum beyond its
+        Nyquist wavenumber (``errors.k_tail``), or the window is not converged
+        to ``tol`` (``errors.window``).
+    GridWarning
+        When a grid stops short of its tolerances.
+
+    Examples
+    --------
+    >>> import fixedpoints as fx
+    >>> from response import kernel
+    >>> K = kernel(fx.sixfold(2.0), 20.0, z=[5.0, 20.0])  # 6-fold a = 2, tol 1e-4
+    >>> round(K.transmitted, 10)  # 1 - a^-2 of the injected vertical force
+    0.75
+    >>> ds = K.to_xarray()  # x, z and sigma_zz, sigma_xz, sigma_xx; ds.to_netcdf(path) saves it
+    >>> sorted(ds.data_vars)
+    ['sigma_xx', 'sigma_xz', 'sigma_zz']
+    """
+    depth, z = _validate_depths(depth, z)
+    tol = tolerance(tol)
+    rtol = tol if rtol is None else tolerance(rtol, "rtol")
+    grid = (
+        PerDepthGrid(tol) if grid is None else instance(grid, "grid", (UniformGrid, PerDepthGrid))
+    )
+    progress = boolean(progress, "progress")
+    check_window = boolean(check_window, "check_window")
+    normalise = boolean(normalise, "normalise")
+    workers = n_workers(workers)
+    fixed_point = _window(fixed_point, tol, window)
+    T = transport(fixed_point)
+    ld = make_load(T, load, w0=w0, level=level, angle=angle)
+    if g_bottom is not None:
+        g_bottom = real_array(g_bottom, "g_bottom", shape=(T.up.size,))
+    cache, grids = plan_grids(
+        grid, T, ld, z, depth, g_bottom=g_bottom, rtol=rtol, workers=workers, progress=progress
+    )
+    spec = cache.get(np.array([0]))
+    transmitted_z = spec[0, 0].real
+    scale, fraction, force_scale = _normalisation(fixed_point, ld, T, transmitted_z, normalise)
+    x, fields, L = assemble(cache, grids, scale)
+    uniform = isinstance(grid, UniformGrid)
+    if uniform:
+        measure_uniform_images(grids, fields[0], grid.image_tol)
+        measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
+    spec = cache.solution()
+    errors = KernelErrors(
+        force_balance=float(np.ptp(transmitted_z) / force_scale),
+        periodic_images=float(max(g.images for g in grids)),
+        residual_bc=float(spec.residual_bc.max(initial=0.0)),
+        residual_ode=float(spec.residual_ode.max(initial=0.0)),
+        k_tail=float(max(g.k_tail for g in grids)),
+    )
+    _warn_errors(fixed_point, ld, errors, tol, grid, grids)
+    settings = KernelSettings(
+        grid=grid,
+        period=L,
+        n_x=int(x.size),
+        dx=float(x[1] - x[0]),
+        bands=tuple(tuple((b.period, b.n_k) for b in g.bands) for g in grids),
+        n_k_solved=int(np.sum(spec.methods != "skipped")),
+        n_schur=int(np.sum(spec.methods == "schur")),
+        window=(int(fixed_point.m[0]), int(fixed_point.m[-1])),
+        matrix_size=T.size,
+        subnetworks=tuple(len(b) for b in T.subnetworks),
+        rtol=rtol,
+    )
+    K = Kernel(
+        fixed_point=fixed_point,
+        load=ld,
+        depth=depth,
+        x=x,
+        z=z,
+        sigma_zz=fields[0],
+        sigma_xz=fields[1],
+        sigma_xx=fields[2],
+        transmitted=fraction,
+        period=L,
+        k=spec.k,
+        errors=errors,
+        settings=settings,
+        spectrum=spec,
+        grids=grids,
+        normalised=normalise,
+    )
+    if check_window and g_bottom is None:
+        K = _check_window(K, tol, rtol, workers)
+    return K
+
+
+def _normalisation(
+    fixed_point: FixedPoint, ld: Load, T, transmitted_z: np.ndarray, normalise: bool
+) -> tuple[float, float, float]:
+    """``(scale, fraction, force_scale)``: what the fields are divided by, the transmitted
+    fraction (NaN without injected vertical force) and the force the spread over depth
+    is measured against.
+
+    Raises
+    ------
+    ValueError
+        With ``normalise``, when the load injects no vertical force or the slab
+        transmits less than ``MIN_TRANSMITTED`` of it.
+    """
+    raw = float(transmitted_z.mean())
+    t_z = float(ld.injected_force[1])
+    size = vertical_magnitude(T, ld)
+    no_force = not abs(t_z) > MIN_INJECTED * size
+    fraction = np.nan if no_force else raw / t_z
+    if normalise:
+        if no_force:
+            raise ValueError(
+                f"{fixed_point.label}: the load transmits no vertical force: it injects none "
+                f"(t_z = {t_z:.3g}, "
+                f"{abs(t_z) / size:.2g} of sum f cos^2(theta) |g| = {size:.3g}), so no kernel "
+                "per unit transmitted force exists; pass normalise=False for the response to "
+                "the load as given"
+            )
+        if not abs(fraction) >= MIN_TRANSMITTED:
+            raise ValueError(
+                f"{fixed_point.label}: the slab transmits no vertical force to normalise by: "
+                f"the transmitted fraction {fraction:.3g} of the injected force is below "
+                f"MIN_TRANSMITTED = {MIN_TRANSMITTED:g} (the kernel per unit transmitted force "
+                f"would magnify the response {1 / max(abs(fraction), 1e-300):.2g} times); pass "
+                "normalise=False for the response per unit footprint area"
+            )
+        return raw, fraction, abs(raw)
+    if no_force:
+        warnings.warn(
+            f"{fixed_point.label}: the load injects no vertical force (t_z = {t_z:.3g}); "
+            "transmitted is NaN, the stresses are the response to the load as given",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return 1.0, fraction, max(abs(raw), size)
+
+
+def _warn_errors(
+    fixed_point: FixedPoint, ld: Load, errors: KernelErrors, tol: float, grid, grids
+) -> None:
+    """A :class:`KernelWarning` for broken force balance or a uniform grid's too coarse dx."""
+    if errors.force_balance > 1e-8:
+        warnings.warn(
+            f"{fixed_point.label}: integral sigma_zz dx varies by {errors.force_balance:.2e} "
+            "(relative) over depth; force balance is broken",
+            KernelWarning,
+            stacklevel=3,
+        )
+    if isinstance(grid, UniformGrid) and not errors.k_tail <= tol:
+        dx = grids[0].dx
+        warnings.warn(
+            f"{fixed_point.label}: the x-spacing dx = {dx:.3g} is too coarse for the load: the "
+            f"spectrum beyond the Nyquist wavenumber pi/dx = {np.pi / dx:.3g} is estimated at "
+            f"{errors.k_tail:.2e} of the peak (> tol = {tol:g}); pass a smaller dx"
+            + (" (a point load, w0 = 0, is resolved by no dx)" if ld.w0 == 0 else ""),
+            KernelWarning,
+            stacklevel=3,
+        )
+
+
+def _check_window(K: Kernel, tol: float, rtol: float, workers: int) -> Kernel:
+    """``K`` with ``errors.window`` set from :func:`response.kernels.convergence.window_check`
+    (``WINDOW_EXTEND`` weak levels added), warning when it exceeds ``tol``."""
+    fp = K.fixed_point
+    ext = None
+    if fp.star.level_shift:
+        ext = fp.with_window(int(fp.m[0]) - WINDOW_EXTEND, int(fp.m[-1]))
+    check = window_check(K, ext, n_sample=WINDOW_SAMPLE, rtol=rtol, workers=workers)
+    if check.window_error > tol:
+        warnings.warn(
+            f"{fp.label}: the window m = {fp.m[0]}..{fp.m[-1]} is not converged: adding "
+            f"{WINDOW_EXTEND} weak levels moves sigma_hat_zz by {check.window_error:.2e} of its "
+            f"peak (> tol = {tol:g}); pass the fixed point on a wider window (window='given') "
+            "or a smaller tol",
+            KernelWarning,
+            stacklevel=3,
+        )
+    return dataclasses.replace(
+        K, errors=dataclasses.replace(K.errors, window=float(check.window_error))
+    )

@@ -1,0 +1,20 @@
+"""The response of the state a nonlinear slab selects (plate conditions -> kernel)."""
+
+from __future__ import annotations
+
+from fixedpoints.nonlinear import NonlinearSlab
+
+from .build import Kernel, kernel
+
+__all__ = ["selected_response"]
+
+
+def selected_response(slab: NonlinearSlab, depth: float, z=None, **kernel_options) -> Kernel:
+    """The response kernel of the fixed point a slab's bulk selects (:func:`response.kernel`).
+
+    Raises
+    ------
+    ValueError
+        When the slab's answer is not unique (no single fixed point is selected).
+    """
+    return kernel(slab.bulk_fixed_point(), depth, z, **kernel_options)

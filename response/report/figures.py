@@ -1,0 +1,84 @@
+"""The four figures of a report family: heat map, profiles, scaling collapse, peaks vs depth."""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Sequence
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from response.kernels import plot
+from .catalogue import FEATURES
+from response.kernels.build import Kernel
+from response.peaks.analysis import PeakAnalysis
+from .summary import FIGURES
+
+__all__ = ["write_figures"]
+
+
+def write_figures(
+    out_dir: Path,
+    key: str,
+    K: Kernel,
+    peaks: PeakAnalysis,
+    *,
+    directions: Sequence[float] = (),
+    depths: Sequence[float] = (),
+    dpi: int = 110,
+) -> dict[str, str]:
+    """Draw :data:`response.report.summary.FIGURES` into ``out_dir / key``.
+
+    A family with an entry in :data:`response.report.catalogue.FEATURES` gets that line, saying
+    what its features are, under each figure.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Report folder.
+    key : str
+        The family's key (its subfolder).
+    K : Kernel
+        The family's kernel (its fixed point's label titles the figures).
+    peaks : PeakAnalysis
+        Its tracks, fits and x extent.
+    directions : sequence of float
+        Slow-mode directions ``c`` marked on the collapse.
+    depths : sequence of float
+        Depths of the profiles and the collapse.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    dict
+        Figure name to its path relative to ``out_dir``.
+    """
+    folder = out_dir / key
+    folder.mkdir(parents=True, exist_ok=True)
+    label = K.fixed_point.label
+    xlim = peaks.x_extent
+    note = FEATURES.get(key, "")
+    files = {}
+    for name in FIGURES:
+        fig = Figure(figsize=(6.4, 4.8))
+        ax = fig.add_subplot()
+        if name == "heatmap":
+            plot.heatmap(K.x, K.z, K.sigma_zz, ax=ax, xlim=xlim, title=label)
+        elif name == "profiles":
+            plot.profiles(K.x, K.z, K.sigma_zz, depths, ax=ax, xlim=xlim, title=label)
+        elif name == "collapse":
+            plot.collapse(K.x, K.z, K.sigma_zz, depths, ax=ax, directions=directions, title=label)
+        else:
+            plot.peaks_vs_depth(peaks.tracks, peaks.fits, ax=ax, title=label)
+        bottom = 0.11
+        if note:
+            fig.text(0.01, 0.005, textwrap.fill(note, 110), fontsize=6.5, va="bottom")
+            bottom = 0.17
+        fig.subplots_adjust(
+            left=0.14, right=0.97 if name != "heatmap" else 0.99, bottom=bottom, top=0.93
+        )
+        path = folder / f"{name}.png"
+        fig.savefig(path, dpi=dpi)
+        files[name] = str(path.relative_to(out_dir))
+    return files

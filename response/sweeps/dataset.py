@@ -1,0 +1,207 @@
+"""A sweep's records as an :class:`xarray.Dataset`: one dimension per swept parameter.
+
+:func:`records_to_dataset` turns the :class:`response.sweeps.runner.SweepRecord` of
+every case of a grid ``N x j x p`` into arrays over ``(N, j, p)``, and the
+slow modes (and kernel maxima) of each case into arrays padded along ``mode``
+(and ``peak``). Values are plain numbers, flags and strings with a
+``long_name`` each, and the settings are attributes, so the dataset saves to
+netCDF as it is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from importlib.metadata import version
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import xarray as xr
+
+from fixedpoints.validate import choice
+
+if TYPE_CHECKING:
+    from .runner import SweepRecord, SweepSettings
+
+__all__ = ["KINDS", "records_to_dataset"]
+
+#: Response types (:attr:`response.modes.slow.SlowModes.classification`).
+KINDS = ("hyperbolic", "elliptic", "ill-posed", "mixed", "bottom-controlled")
+
+_NAN = float("nan")
+
+_CASE_VARS: dict[str, tuple[str, str, str]] = {
+    # name: (record field, kind of value, description)
+    "status": (
+        "status",
+        "str",
+        "ok, inadmissible (member has issues), invalid "
+        "(parameters refused) or error (a computation raised)",
+    ),
+    "reason": ("reason", "str", "why the status is not ok"),
+    "label": ("label", "str", "the fixed point"),
+    "stress_ratio": ("stress_ratio", "float", "sigma_xx / sigma_zz of the fixed point"),
+    "x0": ("x0", "float", "x0 of the member at q0 = 1 (NaN: isotropic)"),
+    "normal_p": (
+        "normal_p",
+        "float",
+        "p of the member's normal form q0 = x0 = 1 (NaN: rescaling undefined)",
+    ),
+    "kind": ("classification", "str", "response type: " + ", ".join(KINDS)),
+    "n_modes": ("n_modes", "count", "slow modes (eigenvalues of M(k) that vanish at k = 0)"),
+    "n_top": ("n_top", "count", "slow modes controlled from the top"),
+    "converged": ("converged", "bool", "every slow mode agrees between windows"),
+    "transmitted_modes": (
+        "transmitted_modes",
+        "float",
+        "vertical force carried by the slow modes / injected",
+    ),
+    "warnings": ("warnings", "str", "every distinct warning of the case, ' | '-separated"),
+    "seconds": ("seconds", "float", "wall time of the case"),
+}
+
+_KERNEL_VARS: dict[str, tuple[str, str, str]] = {
+    "transmitted": ("kernel_transmitted", "float", "kernel's transmitted vertical force fraction"),
+    "kernel_error": ("kernel_error", "float", "largest error estimate of the kernel (relative)"),
+    "kernel_converged": ("kernel_converged", "bool", "kernel_error <= tol"),
+    "n_peaks": ("n_peaks", "count", "maxima of sigma_zz at the deepest depth"),
+    "width_exponent": ("width_exponent", "float", "main peak track: width ~ z^b"),
+    "width_exponent_error": ("width_exponent_error", "float", "standard error of width_exponent"),
+    "position_exponent": ("position_exponent", "float", "main peak track: |x| ~ z^a"),
+    "position_exponent_error": (
+        "position_exponent_error",
+        "float",
+        "standard error of position_exponent",
+    ),
+    "peaks_converged": ("peaks_converged", "bool", "width exponent error < 0.05 from >= 3 depths"),
+}
+
+_MODE_VARS: dict[str, tuple[str, str, str]] = {
+    "c": ("c", "float", "peak direction x/z: Im lambda = -c k + ..."),
+    "D": ("D", "float", "Re lambda = -D k^2 + ... (hyperbolic)"),
+    "b": ("b", "float", "Re lambda = -b |k| + ... (elliptic)"),
+    "mode_kind": ("kind", "str", "hyperbolic, elliptic or ill-posed"),
+    "mode_side": ("side", "str", "boundary that controls the mode: top or bottom"),
+    "mode_power": ("power", "float", "fitted p of |Re lambda| ~ k^p"),
+    "mode_converged": ("converged", "bool", "c and D or b agree between windows"),
+    "mode_subnetwork": ("subnetwork", "count", "sub-network of the mode"),
+}
+
+#: The third dimension of a sweep: its name and long name.
+_PARAMETERS = {
+    "p": "family parameter p",
+    "K": "stress ratio K = sigma_xx/sigma_zz (requested)",
+}
+
+_MISSING = {"float": _NAN, "count": -1, "bool": False, "str": ""}
+_DTYPES = {"float": np.float64, "count": np.int32, "bool": np.bool_, "str": object}
+
+
+def records_to_dataset(
+    records: Sequence[SweepRecord],
+    N: Sequence[int],
+    j: Sequence[int],
+    p: Sequence[float],
+    settings: SweepSettings,
+    *,
+    parameter: str = "p",
+) -> xr.Dataset:
+    """The records of the grid ``N x j x p`` (in that order) as an :class:`xarray.Dataset`.
+
+    With ``parameter="K"`` the third argument holds the stress ratios
+    ``K = sigma_xx / sigma_zz`` of the cases and the third dimension is
+    ``K`` (the requested values; each case's ``stress_ratio`` is the one
+    achieved), with the member's ``p`` as a per-case variable ``p``.
+
+    Per case (dims ``N, j, p``): ``status`` and ``reason``, ``label``,
+    ``stress_ratio``, ``x0``, ``normal_p``, ``kind``, ``n_modes``, ``n_top``, ``converged``,
+    ``transmitted_modes``, ``window_m_lo``, ``window_m_hi``, ``seconds``;
+    per slow mode (dims ``N, j, p, mode``, padded to the most modes of any
+    case): ``c``, ``D``, ``b``, ``mode_kind``, ``mode_side``, ``mode_power``,
+    ``mode_converged``, ``mode_subnetwork``; with the kernel also
+    ``transmitted``, ``kernel_error``, ``kernel_converged``, ``n_peaks``,
+    ``width_exponent(_error)``, ``position_exponent(_error)``,
+    ``peaks_converged`` and ``peak_x_over_z`` (dims ``N, j, p, peak``).
+    Where a value is missing (a case not ok, a padded mode) floats are NaN,
+    counts -1, flags False and strings empty; ``status`` says why. Every
+    variable has a ``long_name``; the settings are attributes, so
+    ``ds.to_netcdf(path)`` works as it is.
+    """
+    parameter = choice(parameter, "parameter", tuple(_PARAMETERS))
+    shape = (len(N), len(j), len(p))
+    if len(records) != math.prod(shape):
+        raise ValueError(f"need {math.prod(shape)} records for the grid, got {len(records)}")
+    grid = np.empty(shape, dtype=object)
+    for i, rec in enumerate(records):
+        grid[np.unravel_index(i, shape)] = rec
+    dims = ("N", "j", parameter)
+    data: dict[str, Any] = {}
+
+    def fill(spec: dict) -> None:
+        for name, (field, kind, text) in spec.items():
+            arr = np.empty(shape, dtype=_DTYPES[kind])
+            for idx, rec in np.ndenumerate(grid):
+                v = getattr(rec, field)
+                arr[idx] = " | ".join(v) if isinstance(v, tuple) else v
+            data[name] = (dims, arr, {"long_name": text})
+
+    fill(_CASE_VARS)
+    if parameter == "K":
+        fill({"p": ("p", "float", "p of the member, matched at this p (NaN: none built)")})
+    for end, pos in (("lo", 0), ("hi", 1)):
+        arr = np.array(
+            [r.window[pos] if r.n_modes >= 0 else -1 for r in grid.ravel()], dtype=np.int32
+        ).reshape(shape)
+        data[f"window_m_{end}"] = (dims, arr, {"long_name": f"m_{end} of the slow modes' window"})
+
+    n_mode = max([1] + [len(r.modes) for r in records])
+    for name, (field, kind, text) in _MODE_VARS.items():
+        arr = np.full((*shape, n_mode), _MISSING[kind], dtype=_DTYPES[kind])
+        for idx, rec in np.ndenumerate(grid):
+            for m, mode in enumerate(rec.modes):
+                arr[(*idx, m)] = getattr(mode, field)
+        data[name] = ((*dims, "mode"), arr, {"long_name": text})
+
+    if "kernel" in settings.quantities:
+        fill(_KERNEL_VARS)
+        n_peak = max([1] + [len(r.peak_x_over_z) for r in records])
+        arr = np.full((*shape, n_peak), _NAN)
+        for idx, rec in np.ndenumerate(grid):
+            arr[idx][: len(rec.peak_x_over_z)] = rec.peak_x_over_z
+        data["peak_x_over_z"] = (
+            (*dims, "peak"),
+            arr,
+            {"long_name": "maxima of sigma_zz at the deepest depth: x / z, increasing"},
+        )
+
+    coords = {
+        "N": ("N", np.asarray(N, dtype=np.int32), {"long_name": "4N-fold model"}),
+        "j": ("j", np.asarray(j, dtype=np.int32), {"long_name": "family j (0: isotropic)"}),
+        parameter: (parameter, np.asarray(p, dtype=float), {"long_name": _PARAMETERS[parameter]}),
+        "n_dirs": ("N", 4 * np.asarray(N, dtype=np.int32), {"long_name": "directions 4N"}),
+        "mode": ("mode", np.arange(n_mode, dtype=np.int32)),
+    }
+    if "kernel" in settings.quantities:
+        coords["peak"] = ("peak", np.arange(data["peak_x_over_z"][1].shape[-1], dtype=np.int32))
+    attrs = {
+        "title": "DFCN sweep: slow modes"
+        + (" and kernels" if "kernel" in settings.quantities else "")
+        + " of 4N-fold families",
+        "dfcn_version": _version(),
+        "missing_values": "float NaN, count -1, flag False (0), string empty; see status/reason",
+        "n_cases": len(records),
+        "n_ok": sum(r.status == "ok" for r in records),
+        "parameter": parameter,
+    }
+    for f in dataclasses.fields(settings):
+        v = getattr(settings, f.name)
+        attrs[f.name] = ",".join(v) if isinstance(v, tuple) else v
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _version() -> str:
+    try:
+        return version("dfcn")
+    except Exception:  # noqa: BLE001
+        return "unknown"

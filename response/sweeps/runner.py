@@ -1,0 +1,626 @@
+"""Sweeps over 4N-fold families and parameters: one fixed point per case, any executor, resumable.
+
+A *case* is one fixed point, described by a :class:`response.report.catalogue.FamilySpec`
+(``model = 4N``, family ``j``, and either ``p`` or the stress ratio ``K``).
+:func:`sweep` runs every case of the grid ``N x j x p`` (the normal-form
+members ``q0 = x0 = 1`` at each ``p``) or ``N x j x K`` (the members with
+``K = sigma_xx / sigma_zz``, :func:`fixedpoints.matching.stress_ratio_member`:
+the members to compare across ``N``, since the normal form at one ``p`` is a
+different state for each ``N``) through the public API, each in a call of
+:func:`run_case`:
+
+1. the fixed point (:meth:`FamilySpec.build`); a case whose parameters the
+   constructors refuse (``j > 4N - 1``; with ``K``: ``K != 1`` at the
+   isotropic point ``j = 0``, ``K = 1`` for ``j >= 1``) is *invalid*, one
+   whose member has ``issues`` (``zeta_j = 0`` at ``j = N``, ``|zeta_j| < 1``,
+   ...) is *inadmissible*, and so is a ``K`` that no admissible member of the
+   family reaches: all are kept in the result with the reason, never dropped;
+   each case records the stress ratio it has (``stress_ratio``), its ``x0``
+   (at ``q0 = 1``) and the ``p`` of its normal form (``normal_p``, Socolar
+   2003, Eqs. 3.13), so a ``K`` case says which member was computed;
+2. its slow modes (:func:`response.slow_modes`): the classification
+   (hyperbolic, elliptic, ill-posed, mixed, bottom-controlled), and each mode's
+   ``c``, ``D`` or ``b``, kind, controlling side, power of ``k`` and
+   convergence between windows;
+3. optionally (``quantities=("modes", "kernel")``) the kernel
+   (:func:`response.kernel`) on ``n_z`` geometric depths ``1 .. depth`` and its
+   peaks (:func:`response.analyse_peaks`): number of maxima and their
+   directions ``x/z`` at the deepest depth, width and position exponents.
+
+The cases run on any :class:`concurrent.futures.Executor` (by default a
+process pool over the usable CPUs; a Dask cluster through
+``distributed.Client(...).get_executor()``). Each finished case is written to
+``store`` (:mod:`response.sweeps.store`) as it arrives, so a sweep that was
+killed resumes where it stopped; a case that raised is reported with status
+``"error"`` and its reason, and is not stored, so the next run tries it again.
+The result is an :class:`xarray.Dataset` with one dimension per swept
+parameter (see :func:`sweep`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+import time
+import warnings
+from collections.abc import Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from tqdm.auto import tqdm
+
+from fixedpoints.families import normal_form
+from fixedpoints.linear import transport
+from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import (
+    boolean,
+    choice,
+    instance,
+    integer,
+    interval,
+    positive,
+    tolerance,
+)
+from response.kernels.build import kernel
+from response.modes.slow import MAX_SLOW_LEVELS, slow_modes
+from response.peaks.analysis import analyse_peaks
+from response.report.catalogue import MATCHED_P, FamilySpec
+from response.util.values import error_line
+from response.util.workers import usable_cpus
+
+from .dataset import records_to_dataset
+from .store import case_path, load_case, save_case
+
+__all__ = [
+    "QUANTITIES",
+    "STATUSES",
+    "ModeRecord",
+    "SweepRecord",
+    "SweepSettings",
+    "run_case",
+    "sweep",
+    "sweep_cases",
+]
+
+#: What a case can compute: the slow modes always, the kernel and its peaks on request.
+QUANTITIES = ("modes", "kernel")
+#: ``status`` of a case.
+STATUSES = ("ok", "inadmissible", "invalid", "error")
+
+_NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """What every case of a sweep computes, and how (see :func:`sweep` for each field)."""
+
+    quantities: tuple[str, ...] = ("modes",)
+    tol: float = 1e-4
+    window: str = "converge"
+    extend: int = 10
+    rtol: float = 1e-3
+    max_levels: int = MAX_SLOW_LEVELS
+    depth: float = 100.0
+    n_z: int = 12
+
+    def depths(self) -> np.ndarray:
+        """The kernel's depths: ``n_z`` geometric from 1 to ``depth``."""
+        return np.geomspace(1.0, self.depth, self.n_z)
+
+
+@dataclass(frozen=True, repr=False)
+class ModeRecord(ShortRepr):
+    """One slow mode of a case (the fields of :class:`response.SlowMode` a sweep keeps)."""
+
+    subnetwork: int
+    side: str
+    kind: str
+    power: float
+    c: float
+    D: float
+    b: float
+    converged: bool
+    n_fit: int
+
+
+@dataclass(frozen=True, repr=False)
+class SweepRecord(ShortRepr):
+    """What one case of a sweep found.
+
+    Attributes
+    ----------
+    key : str
+        The case's name (also its file name in the store).
+    N, j : int
+        ``4N``-fold model, family ``j`` (0: isotropic).
+    p : float
+        The family parameter ``p`` of the member (for a ``K`` case: the
+        ``p`` it was matched at, :data:`response.report.catalogue.MATCHED_P`; NaN
+        where no member was built).
+    status : {"ok", "inadmissible", "invalid", "error"}
+        ``"invalid"``: the constructors refuse the parameters; ``"inadmissible"``:
+        the member has ``issues``, or no admissible member of the family has
+        the requested ``K``; ``"error"``: a computation raised.
+    reason : str
+        Why the status is not ``"ok"`` (empty otherwise).
+    label : str
+        The fixed point's label.
+    stress_ratio : float
+        ``sigma_xx / sigma_zz`` of the fixed point on its window (for a ``K``
+        case: the ``K`` achieved, within
+        :data:`fixedpoints.matching.RATIO_RTOL` of the request).
+    K : float
+        The requested stress ratio (NaN for a ``p`` case).
+    x0 : float
+        The member's ``x0`` at ``q0 = 1`` (1 for a ``p`` case; NaN for the
+        isotropic point and where no member was built).
+    normal_p : float
+        ``p`` of the member's normal form ``q0 = x0 = 1``
+        (:func:`fixedpoints.normal_form`; the member's own ``p`` when it is
+        in normal form or isotropic; NaN where the rescaling is undefined,
+        ``zeta_j <= 0``).
+    classification : str
+        One of :data:`response.sweeps.dataset.KINDS` (empty where not computed).
+    n_modes, n_top : int
+        Slow modes, and those controlled from the top (-1 where not computed).
+    converged : bool
+        Every slow mode agrees between windows (:attr:`response.SlowModes.converged`).
+    window : tuple of int
+        ``(m_lo, m_hi)`` of the slow modes' reference window.
+    transmitted_modes : float
+        Vertical force carried by the slow modes over the injected one.
+    modes : tuple of ModeRecord
+        Every slow mode, in the order of :func:`response.slow_modes`.
+    kernel_transmitted, kernel_error : float
+        The kernel's transmitted fraction and largest error estimate
+        (:meth:`response.KernelErrors.largest`); NaN without a kernel.
+    kernel_converged : bool
+        ``kernel_error <= tol``.
+    n_peaks : int
+        Maxima of ``sigma_zz`` at the deepest depth (-1 without a kernel).
+    peak_x_over_z : tuple of float
+        Their positions over the depth, increasing.
+    width_exponent, width_exponent_error, position_exponent, position_exponent_error : float
+        The main peak track's ``width ~ z^b`` and ``|x| ~ z^a`` (NaN where not fitted).
+    peaks_converged : bool
+        :attr:`response.peaks.analysis.PeakExponents.converged`.
+    warnings : tuple of str
+        Every distinct warning the case raised, ``"Category: message"``.
+    seconds : float
+        Wall time of the case.
+    """
+
+    key: str
+    N: int
+    j: int
+    p: float
+    status: str
+    reason: str = ""
+    label: str = ""
+    stress_ratio: float = _NAN
+    K: float = _NAN
+    x0: float = _NAN
+    normal_p: float = _NAN
+    classification: str = ""
+    n_modes: int = -1
+    n_top: int = -1
+    converged: bool = False
+    window: tuple[int, int] = (0, 0)
+    transmitted_modes: float = _NAN
+    modes: tuple[ModeRecord, ...] = ()
+    kernel_transmitted: float = _NAN
+    kernel_error: float = _NAN
+    kernel_converged: bool = False
+    n_peaks: int = -1
+    peak_x_over_z: tuple[float, ...] = ()
+    width_exponent: float = _NAN
+    width_exponent_error: float = _NAN
+    position_exponent: float = _NAN
+    position_exponent_error: float = _NAN
+    peaks_converged: bool = False
+    warnings: tuple[str, ...] = ()
+    seconds: float = _NAN
+
+    @classmethod
+    def from_dict(cls, fields: dict[str, Any]) -> SweepRecord:
+        """The record back from its stored fields (:mod:`response.sweeps.store`)."""
+        out = dict(fields)
+        out["modes"] = tuple(ModeRecord(**m) for m in out.get("modes", ()))
+        for name in ("window", "peak_x_over_z", "warnings"):
+            if name in out:
+                out[name] = tuple(out[name])
+        return cls(**out)
+
+
+def sweep_cases(
+    N: Iterable[int],
+    j: Iterable[int],
+    p: Iterable[float] = (),
+    symmetric: bool | None = None,
+    *,
+    K: Iterable[float] | None = None,
+) -> list[FamilySpec]:
+    """The cases of the grid ``N x j x p``, or ``N x j x K``, in that order (``j = 0``: isotropic).
+
+    With ``K`` (and ``p`` empty) each case is the member with stress ratio
+    ``K`` (:attr:`FamilySpec.K`), its key ending in ``-K<K>``; else the
+    normal-form member at ``p``, its key ending in ``-p<p>``.
+    """
+    p = tuple(p)
+    if K is not None and p:
+        raise ValueError(f"give p or K, not both: got p = {list(p)}, K = {K!r}")
+    name, values = ("p", p) if K is None else ("K", K)
+    return [
+        FamilySpec(
+            4 * n,
+            j=jj or None,
+            symmetric=symmetric if jj else None,
+            key=f"{4 * n}f-{f'j{jj}' if jj else 'iso'}-{name}{v:g}",
+            **{name: v},
+        )
+        for n, jj, v in itertools.product(N, j, values)
+    ]
+
+
+def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
+    """Compute one case (see the module notes); never raises for a failing computation.
+
+    Parameters
+    ----------
+    spec : FamilySpec
+        A 4N-fold family at one ``p`` or one stress ratio ``K``.
+    settings : SweepSettings
+        What to compute.
+
+    Returns
+    -------
+    SweepRecord
+        A failure of any stage gives ``status = "error"`` with its reason;
+        what was computed before it is kept.
+    """
+    t0 = time.perf_counter()
+    head = {
+        "key": spec.key,
+        "N": spec.N,
+        "j": spec.j or 0,
+        "p": _NAN if spec.p is None else float(spec.p),
+        "K": _NAN if spec.K is None else float(spec.K),
+    }
+    try:
+        fp = spec.build(settings.tol)
+    except (ValueError, TypeError) as exc:
+        status = "inadmissible" if _unreachable(spec, settings.tol, exc) else "invalid"
+        return SweepRecord(**head, status=status, reason=error_line(exc), seconds=_since(t0))
+    head.update(p=float(fp.params["p"]), **_member_fields(fp, settings.tol))
+    if not fp.admissible:
+        return SweepRecord(
+            **head,
+            status="inadmissible",
+            reason="; ".join(fp.issues),
+            label=fp.label,
+            seconds=_since(t0),
+        )
+    found: dict[str, Any] = {"label": fp.label}
+    status, reason = "ok", ""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            stress = fp.stress()
+            found["stress_ratio"] = stress.xx / stress.zz
+            S = slow_modes(
+                fp,
+                window=settings.window,
+                extend=settings.extend,
+                rtol=settings.rtol,
+                max_levels=settings.max_levels,
+            )
+            found.update(_modes_fields(S))
+            if "kernel" in settings.quantities:
+                found.update(_kernel_fields(fp, S.classification == "elliptic", settings))
+        except Exception as exc:  # noqa: BLE001 - recorded in the case
+            status, reason = "error", error_line(exc)
+    notes = dict.fromkeys(_warning_line(w) for w in caught)
+    return SweepRecord(
+        **head,
+        status=status,
+        reason=reason,
+        **found,
+        warnings=tuple(notes),
+        seconds=_since(t0),
+    )
+
+
+def _unreachable(spec: FamilySpec, tol: float, exc: Exception) -> bool:
+    """Whether a ``K`` case failed because no admissible member has that ``K``.
+
+    True when the family's parameters are valid (its normal-form member can be
+    built) and ``K != 1``, so the refusal is
+    :func:`fixedpoints.matching.stress_ratio_member` finding no admissible
+    member with that ratio; False for refused parameters.
+    """
+    if spec.K is None or not spec.j or not isinstance(exc, ValueError) or spec.K == 1:
+        return False
+    try:
+        replace(spec, K=None, p=MATCHED_P if spec.p is None else spec.p).build(tol)
+    except (ValueError, TypeError):
+        return False
+    return True
+
+
+def _member_fields(fp, tol: float) -> dict[str, float]:
+    """``x0`` and the normal form's ``p`` of a member (see :class:`SweepRecord`)."""
+    prm = fp.params
+    if fp.family != "anisotropic":
+        return {"x0": _NAN, "normal_p": float(prm["p"])}
+    if prm["q0"] == 1.0 and prm["x0"] == 1.0:
+        return {"x0": 1.0, "normal_p": float(prm["p"])}
+    try:
+        normal_p = float(normal_form(fp, tol=tol).fixed_point.params["p"])
+    except ValueError:
+        normal_p = _NAN
+    return {"x0": float(prm["x0"] / prm["q0"]), "normal_p": normal_p}
+
+
+def _warning_line(w: warnings.WarningMessage) -> str:
+    return f"{w.category.__name__}: {str(w.message).splitlines()[0]}"
+
+
+def _since(t0: float) -> float:
+    return time.perf_counter() - t0
+
+
+def _modes_fields(S) -> dict[str, Any]:
+    injected = S.injected_force
+    return {
+        "classification": S.classification,
+        "n_modes": len(S),
+        "n_top": len(S.top),
+        "converged": S.converged,
+        "window": tuple(int(m) for m in S.windows[0]),
+        "transmitted_modes": S.transmitted.real / injected if injected else _NAN,
+        "modes": tuple(
+            ModeRecord(
+                subnetwork=int(m.subnetwork),
+                side=m.side,
+                kind=m.kind,
+                power=float(m.power),
+                c=float(m.c),
+                D=float(m.D),
+                b=float(m.b),
+                converged=bool(m.converged),
+                n_fit=int(m.n_fit),
+            )
+            for m in S
+        ),
+    }
+
+
+def _kernel_fields(fp, elliptic: bool, settings: SweepSettings) -> dict[str, Any]:
+    K = kernel(fp, settings.depth, z=settings.depths(), tol=settings.tol, workers=1)
+    A = analyse_peaks(
+        K.x, K.z, K.sigma_zz, symmetric=transport(fp).mirror.symmetric, elliptic=elliptic
+    )
+    e = A.exponents
+    deepest = [pk.position / K.z[-1] for pk in A.tracks.peaks[-1] if pk.kind == "maximum"]
+
+    def value(v: float | None) -> float:
+        return _NAN if v is None else float(v)
+
+    return {
+        "kernel_transmitted": float(K.transmitted),
+        "kernel_error": float(K.errors.largest()),
+        "kernel_converged": bool(K.errors.largest() <= settings.tol),
+        "n_peaks": int(e.n_peaks_deepest),
+        "peak_x_over_z": tuple(sorted(float(x) for x in deepest)),
+        "width_exponent": value(e.width_exponent),
+        "width_exponent_error": value(e.width_exponent_error),
+        "position_exponent": value(e.position_exponent),
+        "position_exponent_error": value(e.position_exponent_error),
+        "peaks_converged": bool(e.converged),
+    }
+
+
+def sweep(
+    N: int | Sequence[int],
+    j: int | Sequence[int] = 0,
+    p: float | Sequence[float] | None = None,
+    *,
+    K: float | Sequence[float] | None = None,
+    symmetric: bool | None = None,
+    quantities: Sequence[str] = ("modes",),
+    tol: float = 1e-4,
+    window: str = "converge",
+    extend: int = 10,
+    rtol: float = 1e-3,
+    max_levels: int = MAX_SLOW_LEVELS,
+    depth: float = 100.0,
+    n_z: int = 12,
+    executor: Executor | None = None,
+    store: str | Path | None = None,
+    progress: bool = False,
+) -> xr.Dataset:
+    """Slow modes (and kernels) of every 4N-fold family of the grid ``N x j x p`` or ``N x j x K``.
+
+    Parameters
+    ----------
+    N : int or sequence of int
+        ``N >= 2`` of the ``4N``-fold models.
+    j : int or sequence of int
+        Families, ``j >= 0`` (0: the isotropic point; else as in
+        :func:`fixedpoints.anisotropic`). A ``j > 4N - 1`` is an *invalid*
+        case of that ``N``, flagged, not an error.
+    p : float or sequence of float, optional
+        ``p > 1``: the normal-form members ``q0 = x0 = 1`` at each ``p``
+        (default 10 when ``K`` is not given either).
+    K : float or sequence of float, keyword-only
+        Stress ratios ``K = sigma_xx / sigma_zz > 0`` instead of ``p``: each
+        anisotropic case is the member with that ``K``
+        (:func:`fixedpoints.matching.stress_ratio_member`, at
+        ``p =`` :data:`response.report.catalogue.MATCHED_P`), the members to compare
+        across ``N``. The isotropic point has ``K = 1`` only: ``j = 0`` at
+        ``K != 1`` (and ``j >= 1`` at ``K = 1``) is an *invalid* case; a ``K``
+        that no admissible member of the family reaches (``j = 1``: ``K < 1``,
+        down to 0.17 at ``N = 2``) is an *inadmissible* one, with the range
+        reached as its reason. Each case records the ``K`` achieved
+        (``stress_ratio``), ``x0`` and ``normal_p``.
+    symmetric : bool or None, keyword-only
+        Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
+    quantities : sequence of {"modes", "kernel"}, keyword-only
+        ``("modes",)`` (default) or ``("modes", "kernel")``.
+    tol : float, keyword-only
+        Window tolerance of the fixed points (``tol=`` of the constructors)
+        and the kernel's ``tol`` (:func:`response.kernel`).
+    window, extend, rtol, max_levels : keyword-only
+        Passed to :func:`response.slow_modes` (``window="given"`` keeps the
+        window that ``tol`` picks, compared with one extended by ``extend``
+        weak levels).
+    depth : float, keyword-only
+        Kernel depth ``d > 1`` (units of ``lambda``).
+    n_z : int, keyword-only
+        Kernel depths, geometric from 1 to ``depth`` (at least 3, for the fits).
+    executor : concurrent.futures.Executor, keyword-only
+        Runs :func:`run_case` on each case not in the store. Default: a
+        process pool with one process per usable CPU, shut down at the end.
+        Each case records the warnings it raised; on threads (a thread pool,
+        an in-process Dask cluster) Python's warning capture is shared, so a
+        warning may land in a neighbouring case's record.
+    store : path, keyword-only
+        Folder keeping one file per finished case (:mod:`response.sweeps.store`);
+        cases found there with the same settings are not recomputed.
+    progress : bool, keyword-only
+        A tqdm progress bar over the cases (on stderr).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``N``, ``j``, and ``p`` or ``K`` (and ``mode``, ``peak``
+        for the padded per-mode and per-peak values); see
+        :func:`response.sweeps.dataset.records_to_dataset`. The
+        attribute ``n_from_store`` counts the cases read from ``store``,
+        ``symmetric`` records the argument and ``parameter`` is ``"p"`` or
+        ``"K"``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For invalid arguments (each names the parameter, its range and the
+        value given), and for ``p`` and ``K`` given together.
+
+    Examples
+    --------
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> from response import sweep
+    >>> with ThreadPoolExecutor(1) as ex:
+    ...     ds = sweep(2, [2, 9], 10.0, executor=ex)  # j = 2 = N: zeta_j = 0; j = 9 > 4N - 1
+    >>> [str(s) for s in ds.status.values.ravel()]
+    ['inadmissible', 'invalid']
+    """
+    Ns = _values(N, "N", lambda v, name: integer(v, name, lo=2))
+    js = _values(j, "j", lambda v, name: integer(v, name, lo=0))
+    if p is not None and K is not None:
+        raise ValueError(
+            f"give p (normal-form members) or K (stress-ratio members), not both: got p = {p!r}, "
+            f"K = {K!r}"
+        )
+    parameter = "p" if K is None else "K"
+    values = (
+        _values(10.0 if p is None else p, "p", lambda v, name: interval(v, name, 1.0, open_lo=True))
+        if K is None
+        else _values(K, "K", lambda v, name: positive(v, name))
+    )
+    if symmetric is not None:
+        symmetric = boolean(symmetric, "symmetric")
+    settings = SweepSettings(
+        quantities=_quantities(quantities),
+        tol=tolerance(tol),
+        window=choice(window, "window", ("converge", "given")),
+        extend=integer(extend, "extend", lo=1),
+        rtol=tolerance(rtol, "rtol"),
+        max_levels=integer(max_levels, "max_levels", lo=2),
+        depth=interval(
+            depth, "depth", 1.0, open_lo=True, why="the kernel depths run from 1 to depth"
+        ),
+        n_z=integer(n_z, "n_z", lo=3),
+    )
+    if executor is not None:
+        instance(executor, "executor", Executor)
+    specs = (
+        sweep_cases(Ns, js, values, symmetric)
+        if K is None
+        else sweep_cases(Ns, js, symmetric=symmetric, K=values)
+    )
+    root = None if store is None else Path(store)
+    if root is not None:
+        root.mkdir(parents=True, exist_ok=True)
+    paths = [None if root is None else case_path(root, s.key, (s, settings)) for s in specs]
+    records: dict[int, SweepRecord] = {}
+    for i, path in enumerate(paths):
+        fields = None if path is None else load_case(path)
+        if fields is not None:
+            records[i] = SweepRecord.from_dict(fields)
+    todo = [i for i in range(len(specs)) if i not in records]
+    _run(specs, paths, todo, settings, executor, records, progress)
+    ds = records_to_dataset(
+        [records[i] for i in range(len(specs))], Ns, js, values, settings, parameter=parameter
+    )
+    ds.attrs["n_from_store"] = len(specs) - len(todo)
+    ds.attrs["symmetric"] = {None: "paper labels", True: "symmetric", False: "antisymmetric"}[
+        symmetric
+    ]
+    return ds
+
+
+def _run(specs, paths, todo, settings, executor, records, progress) -> None:
+    """Run the cases ``todo`` on ``executor``, storing each as it finishes."""
+    bar = tqdm(
+        total=len(specs),
+        initial=len(specs) - len(todo),
+        desc="sweep",
+        unit="case",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    if not todo:
+        bar.close()
+        return
+    own = executor is None
+    pool = ProcessPoolExecutor(max_workers=min(usable_cpus(), len(todo))) if own else executor
+    finished = False
+    try:
+        futures = {pool.submit(run_case, specs[i], settings): i for i in todo}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            rec = fut.result()
+            records[i] = rec
+            if paths[i] is not None and rec.status != "error":
+                save_case(paths[i], rec)
+            bar.set_postfix_str(f"{rec.key} {rec.classification or rec.status}")
+            bar.update()
+        finished = True
+    finally:
+        bar.close()
+        if own:
+            pool.shutdown(wait=finished, cancel_futures=not finished)
+
+
+def _values(value, name: str, check) -> tuple:
+    listed = isinstance(value, Sequence | np.ndarray) and not isinstance(value, str | bytes)
+    vals = list(value) if listed else [value]
+    if not vals:
+        raise ValueError(f"{name} must hold at least one value, got {value!r}")
+    out = tuple(check(v, name) for v in vals)
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} must not repeat a value, got {list(out)}")
+    return out
+
+
+def _quantities(value) -> tuple[str, ...]:
+    """``value`` in the order of :data:`QUANTITIES`, if it is ``("modes",)`` or both."""
+    vals = (value,) if isinstance(value, str) else tuple(value)
+    if set(vals) <= set(QUANTITIES):
+        vals = tuple(q for q in QUANTITIES if q in vals)
+    return choice(vals, "quantities", (QUANTITIES[:1], QUANTITIES))

@@ -1,0 +1,56 @@
+"""The on-disk store of a sweep: one small JSON file per finished case, written atomically.
+
+A case file is named ``<key>.<digest>.json``, where ``digest`` hashes the
+case's family, the sweep settings and the store format, so that a sweep
+re-run with other settings never picks up a stale result. Each file is
+written atomically (:func:`response.util.atomic.write_atomically`): a sweep killed
+mid-write leaves no half-written case behind, at most a stray
+``<key>.<digest>.json.<hex>.tmp`` that no ``*.json`` pattern reads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+from response.util.atomic import write_atomically
+
+__all__ = ["FORMAT", "case_path", "load_case", "save_case"]
+
+#: Store format; part of every digest, so a change of the record invalidates old files
+#: (2: the records gained ``K``, ``x0`` and ``normal_p``).
+FORMAT = 2
+
+
+def _plain(obj: Any) -> Any:
+    """JSON-ready copy of a dataclass tree (tuples as lists; NaN stays JSON ``NaN``)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def case_path(store: Path, key: str, identity: Any) -> Path:
+    """Where the case ``identity`` (a dataclass tree: family and settings) is kept."""
+    text = json.dumps({"format": FORMAT, "case": _plain(identity)}, sort_keys=True)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    return store / f"{key}.{digest}.json"
+
+
+def save_case(path: Path, record: Any) -> None:
+    """Write ``record`` (a dataclass tree) to ``path`` atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomically(path, lambda fh: json.dump(_plain(record), fh))
+
+
+def load_case(path: Path) -> dict[str, Any] | None:
+    """The stored fields of a case, or None if there is no readable file."""
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
