@@ -6,7 +6,7 @@ admissible 8-fold family at ``p = 10`` (isotropic; ``j`` = 1, 3, 5, 7). The
 not decay) are listed as skipped with the fixed point's own ``issues``.
 
 For each family the needle kernel ``sigma_zz(x, z)`` (footprint ``w0 = 1``) is
-tracked in depth (:func:`response.peaks.analysis.track_peaks`, half width at half maximum,
+tracked in depth (:func:`response.peaks.tracking.track_peaks`, half width at half maximum,
 maxima of prominence >= 1 % of the profile's maximum). Every track present at
 some depth of the family's fit range gets a line (``left`` tracks are omitted
 where the operator is mirror symmetric, ``Transport.mirror``) and, with at
@@ -95,7 +95,7 @@ from response import kernel  # noqa: E402
 from response.kernels.grids import PerDepthGrid  # noqa: E402
 from response.modes.closedforms import sixfold_diffusion  # noqa: E402
 from response.modes.slow import slow_modes  # noqa: E402
-from response.peaks.analysis import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
+from response.peaks import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 
 WIDTH_METHOD = "hwhm"
 REL_PROMINENCE = 1e-2

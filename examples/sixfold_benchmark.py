@@ -10,7 +10,7 @@ crossover depth with the scale ``2 D / c^2 = 6 D``.
 The printed table lists, per ``a``: ``c`` and ``D`` of the spectrum
 (:func:`response.modes.slow.slow_modes`; the closed form
 :func:`response.modes.closedforms.sixfold_diffusion` beside it), the crossover depth
-(:attr:`response.peaks.analysis.PeakTracks.crossover_depth` and its bracket), and the
+(:attr:`response.peaks.tracking.PeakTracks.crossover_depth` and its bracket), and the
 fits of the right-hand peak over a decade ``[z1, 10 z1]`` past the crossover
 (``z1 = max(20, 30 D)`` rounded up to tens, i.e. five times ``6 D``):
 ``x = c z - x0`` and, with Gaussian widths, ``width^2 = 2 D z + w^2``.
@@ -38,7 +38,7 @@ from response import Kernel, kernel  # noqa: E402
 from response.kernels.grids import PerDepthGrid  # noqa: E402
 from response.modes.closedforms import sixfold_diffusion  # noqa: E402
 from response.modes.slow import slow_modes  # noqa: E402
-from response.peaks.analysis import track_peaks  # noqa: E402
+from response.peaks import track_peaks  # noqa: E402
 
 A_VALUES = (1.2, 1.5, 2.0, 3.0, 5.0)
 #: Relative accuracy of the kernels (per-depth grids, :class:`response.kernels.grids.PerDepthGrid`).

@@ -26,7 +26,7 @@ from response.kernels.elastic import (
 )
 from response.kernels.grids import GridWarning, PerDepthGrid, UniformGrid
 from response.modes.slow import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
-from response.peaks.analysis import (
+from response.peaks import (
     LinearFit,
     Peak,
     PeakAnalysis,

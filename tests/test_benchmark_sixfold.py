@@ -35,7 +35,7 @@ from response import kernel
 from response.kernels.grids import UniformGrid
 from response.modes.closedforms import sixfold_speed
 from response.modes.slow import slow_modes
-from response.peaks.analysis import track_peaks
+from response.peaks import track_peaks
 
 #: Depths of the a = 2 kernels: fine through the crossover, then every 5 to 200.
 Z_SHALLOW = np.arange(1.0, 20.0, 0.5)

@@ -1,4 +1,4 @@
-"""Tests of response.peaks.analysis on synthetic profiles with known answers."""
+"""Tests of response.peaks on synthetic profiles with known answers."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq, minimize_scalar
 
 from response.modes.closedforms import sixfold_speed
-from response.peaks.analysis import (
+from response.peaks import (
     Peak,
     analyse_peaks,
     find_peaks_at_depth,

@@ -1,8 +1,8 @@
 """The report's summary: typed family rows, summary.json, summary.csv, kernels as ``.npz``.
 
 A :class:`FamilyRow` is one family's entry of ``summary.json``; its nested
-parts are the dataclasses below and those of :mod:`response.peaks.analysis`
-(:class:`~response.peaks.analysis.PeakExponents`) and :mod:`response.kernels.convergence`
+parts are the dataclasses below and those of :mod:`response.peaks.records`
+(:class:`~response.peaks.records.PeakExponents`) and :mod:`response.kernels.convergence`
 (:class:`~response.kernels.convergence.WindowCheck`). :meth:`FamilyRow.to_dict` gives
 the JSON object (:func:`response.util.values.clean`): fields in declaration order,
 numpy values as Python ones, NaN/inf as null, and the optional keys (those
@@ -49,7 +49,7 @@ from .catalogue import FamilySpec
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.kernels.convergence import WindowCheck
 from response.kernels.build import Kernel
-from response.peaks.analysis import PeakExponents
+from response.peaks.records import PeakExponents
 from .settings import Settings
 from response.modes.slow import SlowMode, SlowModes
 from response.util.values import clean, optional

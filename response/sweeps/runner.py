@@ -187,7 +187,7 @@ class SweepRecord(ShortRepr):
     width_exponent, width_exponent_error, position_exponent, position_exponent_error : float
         The main peak track's ``width ~ z^b`` and ``|x| ~ z^a`` (NaN where not fitted).
     peaks_converged : bool
-        :attr:`response.peaks.analysis.PeakExponents.converged`.
+        :attr:`response.peaks.records.PeakExponents.converged`.
     warnings : tuple of str
         Every distinct warning the case raised, ``"Category: message"``.
     seconds : float
