@@ -265,6 +265,15 @@ def find_peaks_at_depth(
         Non-uniform or non-increasing ``x``, mismatched shapes, NaN/inf, or an
         invalid option.
 
+    Examples
+    --------
+    A Gaussian of std 2 centred at 1 is recovered exactly by the Gaussian fit:
+
+    >>> import numpy as np
+    >>> x = np.linspace(-10.0, 10.0, 401)
+    >>> (peak,) = find_peaks_at_depth(x, np.exp(-0.5 * ((x - 1.0) / 2.0) ** 2))
+    >>> peak.method, round(peak.position, 9), round(peak.width, 9), round(peak.height, 9)
+    ('gaussian', 1.0, 2.0, 1.0)
     """
     x = real_array(x, "x")
     f = real_array(profile, "profile", ndim=None)
