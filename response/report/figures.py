@@ -9,9 +9,10 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from response.kernels import plot
-from .catalogue import FEATURES
 from response.kernels.build import Kernel
 from response.peaks.analysis import PeakAnalysis
+
+from .catalogue import FEATURES
 from .summary import FIGURES
 
 __all__ = ["write_figures"]

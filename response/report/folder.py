@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 from response.util.atomic import TMP_SUFFIX, temporary_files
+
 from .summary import SCHEMA_PREFIX
 
 __all__ = ["ReportFolderError", "report_entries", "prepare_report_folder"]

@@ -1,4 +1,4 @@
-"""The stage runner: one report family, stage by stage, into a :class:`~response.report.summary.FamilyRow`.
+"""The stage runner: one report family, stage by stage, into a :class:`FamilyRow`.
 
 A *family* (:mod:`response.report.catalogue`) is one fixed point (a 6-fold member,
 the 4N-fold isotropic point or an anisotropic ``j``-member) at the report's
@@ -39,15 +39,16 @@ import numpy as np
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
+from response.kernels.build import Kernel, kernel
+from response.kernels.convergence import window_check
+from response.kernels.grids import PerDepthGrid, UniformGrid
+from response.modes.slow import SlowModes, slow_modes
+from response.peaks.analysis import PeakAnalysis, analyse_peaks
+from response.util.values import clean, error_line, finite
 
 from .catalogue import FamilySpec
-from response.kernels.convergence import window_check
 from .figures import write_figures
-from response.kernels.grids import PerDepthGrid, UniformGrid
-from response.kernels.build import Kernel, kernel
-from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from .settings import Settings
-from response.modes.slow import SlowModes, slow_modes
 from .summary import (
     Benchmark,
     FamilyRow,
@@ -58,7 +59,6 @@ from .summary import (
     Transmitted,
     Truncation,
 )
-from response.util.values import clean, error_line, finite
 
 __all__ = ["FamilyResult", "run_family"]
 

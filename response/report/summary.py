@@ -43,16 +43,16 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.neutral import NeutralManifold
-
-from response.util.atomic import write_atomically
-from .catalogue import FamilySpec
-from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
-from response.kernels.convergence import WindowCheck
 from response.kernels.build import Kernel
-from response.peaks.records import PeakExponents
-from .settings import Settings
+from response.kernels.convergence import WindowCheck
+from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.modes.slow import SlowMode, SlowModes
+from response.peaks.records import PeakExponents
+from response.util.atomic import write_atomically
 from response.util.values import clean, optional
+
+from .catalogue import FamilySpec
+from .settings import Settings
 
 __all__ = [
     "SCHEMA",
@@ -386,7 +386,7 @@ class Convergence:
 
 @dataclass
 class Benchmark:
-    """The 6-fold closed form (:mod:`response.modes.closedforms`) and, once measured, the deviations.
+    """The 6-fold closed form (:mod:`response.modes.closedforms`) and the measured deviations.
 
     ``c``, ``D``, ``transmitted`` are None at ``a = 1`` (``D`` diverges).
     """

@@ -5,9 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from response.util.values import finite
+
 from .catalogue import FEATURES
 from .summary import FamilyRow, SlowModesSummary
-from response.util.values import finite
 
 __all__ = ["summary_table", "modes_table"]
 
