@@ -18,6 +18,7 @@ import numpy as np
 __all__ = [
     "boolean",
     "choice",
+    "depths",
     "instance",
     "integer",
     "interval",
@@ -216,3 +217,24 @@ def real_array(
             f"{name} must lie in [{lo:g}, {hi:g}], got entries from {arr.min():g} to {arr.max():g}"
         )
     return arr
+
+
+def depths(value: object, depth: float, name: str = "z", *, nonempty: bool = True) -> np.ndarray:
+    """``value`` as a finite 1-D float array of depths in ``[0, depth]`` (see :func:`real_array`).
+
+    ``depth`` is the slab thickness, already checked (``np.inf`` for a half-space).
+
+    Raises
+    ------
+    TypeError
+        For non-numeric, boolean or complex entries.
+    ValueError
+        For a depth outside ``[0, depth]``, and as :func:`real_array` does.
+    """
+    z = real_array(value, name, nonempty=nonempty)
+    if np.any((z < 0) | (z > depth)):
+        raise ValueError(
+            f"{name} must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to "
+            f"{z.max():g}"
+        )
+    return z

@@ -33,6 +33,8 @@ from response import (
     kernel,
     make_load,
     slow_modes,
+    solve_slab,
+    solve_wavenumbers,
     spectrum,
     track_peaks,
     window_check,
@@ -316,6 +318,13 @@ def test_messages_name_the_parameter_the_range_and_the_value():
         kernel(FP6, None)
     with pytest.raises(ValueError, match=r"z must lie in \[0, depth\] = \[0, 10\], .* 11"):
         kernel(FP6, 10.0, z=[5.0, 11.0])
+    for call in (
+        lambda: solve_slab(np.eye(2), 10.0, [5.0, 11.0], top=[0], g_top=[1.0], bottom=[1]),
+        lambda: solve_wavenumbers(T6, make_load(T6), [0.5], [5.0, 11.0], 10.0),
+        lambda: elastic_kernel(IsotropicElastic(0.3), 10.0, [5.0, 11.0], period=64.0, n_x=64),
+    ):  # the one check (fixedpoints.validate.depths) behind every entry point
+        with pytest.raises(ValueError, match=r"z must lie in \[0, depth\] = \[0, 10\], .* 11"):
+            call()
     with pytest.raises(ValueError, match=r"max_doublings must be an integer >= 0, got -1"):
         UniformGrid(max_doublings=-1)
     with pytest.raises(ValueError, match=r"a must lie in \[1e-06, 1e\+06\] .* got a = 1e\+200"):

@@ -27,7 +27,7 @@ from scipy.linalg import expm, lapack, schur
 from scipy.optimize import linear_sum_assignment
 
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import choice, positive, real_array
+from fixedpoints.validate import choice, depths, positive
 
 __all__ = ["SlabSolution", "SlabWarning", "solve_slab"]
 
@@ -380,11 +380,7 @@ def solve_slab(
     if not (isinstance(depth, float | np.floating) and depth == np.inf):
         depth = positive(depth, "depth")  # finite, or np.inf for a half-space
     depth = float(depth)
-    z = real_array(z, "z", nonempty=False)
-    if np.any((z < 0) | (z > depth)):
-        raise ValueError(
-            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
-        )
+    z = depths(z, depth, nonempty=False)
     rtol = positive(rtol, "rtol")
     choice(method, "method", ("auto", "eig", "schur"))
     max_basis_condition = positive(max_basis_condition, "max_basis_condition")

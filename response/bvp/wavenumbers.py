@@ -63,7 +63,7 @@ from tqdm.auto import tqdm
 
 from fixedpoints.linear import Block, MirrorInfo
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import boolean, choice, integer, positive, real_array
+from fixedpoints.validate import boolean, choice, depths, integer, positive, real_array
 from response.util.workers import n_workers
 
 from .loads import Load
@@ -669,11 +669,7 @@ def solve_wavenumbers(
     if not (isinstance(depth, float | np.floating) and depth == np.inf):
         depth = positive(depth, "depth")  # finite, or np.inf for a half-plane
     depth = float(depth)
-    z = real_array(z, "z")
-    if np.any((z < 0) | (z > depth)):
-        raise ValueError(
-            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
-        )
+    z = depths(z, depth)
     finite = bool(np.isfinite(depth))
     if not finite and g_bottom is not None:
         raise ValueError("g_bottom must be None for depth=np.inf (a half-plane has no bottom)")

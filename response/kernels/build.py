@@ -34,6 +34,7 @@ from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import (
     boolean,
     choice,
+    depths,
     instance,
     integer,
     positive,
@@ -362,11 +363,7 @@ def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndar
     depth = positive(depth, "depth")
     if z is None:
         z = np.linspace(depth / 100, depth, 100)
-    z = real_array(z, "z")
-    if np.any((z < 0) | (z > depth)):
-        raise ValueError(
-            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
-        )
+    z = depths(z, depth)
     return depth, z
 
 

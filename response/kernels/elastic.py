@@ -57,7 +57,7 @@ import numpy as np
 
 from fixedpoints.linear import Block, MirrorInfo
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import choice, integer, positive, real, real_array
+from fixedpoints.validate import choice, depths, integer, positive, real, real_array
 from response.bvp.loads import Load
 from response.bvp.wavenumbers import solve_wavenumbers
 from response.util.workers import n_workers
@@ -447,11 +447,7 @@ def _validate_geometry(
             f"bottom={bottom!r} does not fit depth={depth}: 'rigid' needs a finite depth, "
             "'infinite' needs depth=np.inf"
         )
-    z = real_array(z, "z")
-    if np.any((z < 0) | (z > depth)):
-        raise ValueError(
-            f"z must lie in [0, depth] = [0, {depth:g}], got depths from {z.min():g} to {z.max():g}"
-        )
+    z = depths(z, depth)
     return depth, z, bottom
 
 
