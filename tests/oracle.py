@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from fixedpoints.linear import Transport
-from response.bvp.loads import Load
+from response.bvp.loads import FOOTPRINT_CUT, Load
 from response.bvp.slab import solve_slab
-from response.bvp.wavenumbers import FOOTPRINT_CUT, WavenumberSolution
+from response.bvp.wavenumbers import WavenumberSolution
 
 
 def reference_wavenumbers(

@@ -21,9 +21,12 @@ from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, instance, integer, nonnegative, real, real_array
 
-__all__ = ["Load", "make_load", "vertical_magnitude", "LOAD_KINDS"]
+__all__ = ["FOOTPRINT_CUT", "LOAD_KINDS", "Load", "make_load", "vertical_magnitude"]
 
 LOAD_KINDS = ("needle", "needle-f0", "tilted", "proportional")
+
+#: Footprint amplitudes below this are not solved (their stress is zero to rounding).
+FOOTPRINT_CUT = 1e-17
 
 
 @dataclass(frozen=True, repr=False)
@@ -56,6 +59,14 @@ class Load(ShortRepr):
     def footprint(self, k: np.ndarray) -> np.ndarray:
         """``phi_hat(k) = exp(-k^2 w0^2 / 2)``."""
         return np.exp(-0.5 * (np.asarray(k) * self.w0) ** 2)
+
+    @property
+    def k_cut(self) -> float:
+        """The wavenumber where the footprint falls to ``FOOTPRINT_CUT``.
+
+        ``sqrt(2 ln(1 / FOOTPRINT_CUT)) / w0``; ``inf`` for a point load (``w0 = 0``).
+        """
+        return np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / self.w0 if self.w0 > 0 else np.inf
 
 
 def _stress_level(T: Transport) -> int:

@@ -66,16 +66,13 @@ from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import boolean, choice, depths, integer, positive, real_array
 from response.util.workers import n_workers
 
-from .loads import Load
+from .loads import FOOTPRINT_CUT, Load
 from .slab import SlabWarning, solve_slab
 
-__all__ = ["FOOTPRINT_CUT", "SlabOperator", "WavenumberSolution", "solve_wavenumbers"]
+__all__ = ["SlabOperator", "WavenumberSolution", "solve_wavenumbers"]
 
 _EPS = np.finfo(float).eps
 _TINY = np.finfo(float).tiny
-
-#: Footprint amplitudes below this are not solved (their stress is zero to rounding).
-FOOTPRINT_CUT = 1e-17
 
 #: Target size (complex entries) of one stacked (chunk, n, n) array.
 _CHUNK_ENTRIES = 1 << 20

@@ -52,7 +52,7 @@ from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import integer, positive, real, tolerance
 from response.bvp.loads import Load
-from response.bvp.wavenumbers import FOOTPRINT_CUT, WavenumberSolution, solve_wavenumbers
+from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
 
 from .fft import irfft
 
@@ -578,7 +578,7 @@ def plan_depth_grids(
     if period0 is None:
         period0 = starting_period(z, w0, 4.0)
     period0 = np.broadcast_to(np.asarray(period0, dtype=float), z.shape)
-    k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
+    k_cut = cache.load.k_cut
     grids, dxs = [], []
     for zi, L0 in zip(z, period0, strict=True):
         a = int(np.ceil(np.log2(L0 / unit)))
@@ -782,8 +782,7 @@ def measure_uniform_k_tail(cache: SpectrumCache, grids: list[DepthGrid], peaks: 
     s = np.abs(cache.get(band.keys())[0])  # (n_k, nz)
     n = s.shape[0]
     dk = 2.0 * np.pi / band.period
-    w0 = cache.load.w0
-    k_cut = np.sqrt(2.0 * np.log(1.0 / FOOTPRINT_CUT)) / w0 if w0 > 0 else np.inf
+    k_cut = cache.load.k_cut
     phi = cache.load.footprint(dk * np.arange(n))
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(phi[:, None] > 0, s / phi[:, None], 0.0)
