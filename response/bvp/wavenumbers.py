@@ -20,7 +20,8 @@ overhead, and for the large ones repeats work that symmetry makes unnecessary:
 1. ``M_b(k)`` for every sub-network ``b`` and every ``k`` of a chunk, with the
    effective stress weights ``w_eff(k)`` (:meth:`Transport.matrices`,
    :meth:`Transport.weights`).
-2. One stacked :func:`numpy.linalg.eig` per chunk. Mirror symmetry is used
+2. One stacked :func:`numpy.linalg.eig` per chunk
+   (:func:`response.bvp.stacks.eig_stack`). Mirror symmetry is used
    only where it holds (checked entry by entry on ``J``, ``cos``, ``sin``,
    :attr:`Transport.mirror`):
 
@@ -33,15 +34,18 @@ overhead, and for the large ones repeats work that symmetry makes unnecessary:
      the mirror pairs, and gets a real eigen-decomposition.
 
 3. Per ``k`` the eigenvector-matrix condition is estimated from the stacked
-   inverse (1-norm, then the exact 2-norm where the estimate is not
-   conclusive); ``k`` with ``cond(V) > max_basis_condition`` (e.g. the Jordan
-   blocks at ``k = 0``) and ``k`` whose matching system is ill-conditioned are
-   handed to :func:`response.bvp.slab.solve_slab` per sub-network (Schur/expm
-   path, pseudo-inverse, its own warnings).
+   inverse (:class:`response.bvp.stacks.Factors`; 1-norm, then the exact
+   2-norm where the estimate is not conclusive); ``k`` with
+   ``cond(V) > max_basis_condition`` (e.g. the Jordan blocks at ``k = 0``) and
+   ``k`` whose matching system is ill-conditioned are handed to
+   :func:`response.bvp.slab.solve_slab` per sub-network (Schur/expm path,
+   pseudo-inverse, its own warnings).
 4. The DISORT-scaled matching system is solved by a stacked inverse, the
    stress amplitudes, ``u``, and the boundary and modal ODE residuals (the same
    definitions as ``solve_slab``; the ODE residual is normalised by a
-   power-iteration estimate of ``||M(k)||_2``) are formed by stacked products.
+   power-iteration estimate of ``||M(k)||_2``) are formed by stacked products
+   (:func:`response.bvp.modal.modal_solution`), the amplitudes summed at every
+   depth by :func:`response.bvp.depthsums.depth_sum_into`.
 
 The straightforward loop over ``k`` (one :func:`response.bvp.slab.solve_slab`
 call per ``k`` and sub-network) is the test oracle of this module
@@ -57,7 +61,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from scipy.linalg import lapack
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
@@ -66,13 +69,15 @@ from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import boolean, choice, depths, integer, positive, real_array
 from response.util.workers import n_workers
 
+from .depthsums import depth_sum_into
 from .loads import FOOTPRINT_CUT, Load
+from .modal import modal_solution
 from .slab import SlabWarning, solve_slab
+from .stacks import Factors, eig_stack, sq_norms
 
 __all__ = ["SlabOperator", "WavenumberSolution", "solve_wavenumbers"]
 
 _EPS = np.finfo(float).eps
-_TINY = np.finfo(float).tiny
 
 #: Target size (complex entries) of one stacked (chunk, n, n) array.
 _CHUNK_ENTRIES = 1 << 20
@@ -160,410 +165,6 @@ class WavenumberSolution(ShortRepr):
     methods: np.ndarray
     stats: dict = field(default_factory=dict, compare=False)
     extra: np.ndarray | None = None
-
-
-def _norm2_estimate(M: np.ndarray, iterations: int = 3) -> np.ndarray:
-    """Lower bound of ``||M||_2`` per matrix of the stack by power iteration on ``M^H M``."""
-    nc, n, _ = M.shape
-    x = np.ones((nc, n, 1), dtype=complex) / np.sqrt(n)
-    # Start from the largest column, a good first guess for non-normal ladders.
-    cols = np.linalg.norm(M, axis=1)
-    x[np.arange(nc), np.argmax(cols, axis=1), 0] += 1.0
-    x /= np.linalg.norm(x, axis=1, keepdims=True)
-    est = np.zeros(nc)
-    if iterations == 0:
-        return cols.max(axis=1)
-    MH = np.conj(np.swapaxes(M, 1, 2))
-    for _ in range(iterations):
-        y = M @ x
-        est = np.linalg.norm(y[..., 0], axis=1)
-        x = MH @ y
-        nx = np.linalg.norm(x[..., 0], axis=1)
-        x /= np.where(nx > 0, nx, 1.0)[:, None, None]
-    return np.maximum(est, cols.max(axis=1))
-
-
-def _cond_2(A: np.ndarray) -> np.ndarray:
-    s = np.linalg.svd(A, compute_uv=False)
-    with np.errstate(divide="ignore"):
-        return np.where(s[:, -1] > 0, s[:, 0] / s[:, -1], np.inf)
-
-
-#: From this size on, stacks are LU-factorised matrix by matrix (LAPACK getrf/gecon,
-#: a third of an inverse); smaller ones are inverted as a stack (no per-call overhead).
-_LU_MIN = 24
-
-
-class _Factors:
-    """Solves with each matrix of a stack, and which ones have ``cond_2 > limit``.
-
-    The 1- and infinity-norm conditions (exact from the inverse below
-    ``_LU_MIN``, else LAPACK's estimates from the LU factors) bound
-    ``cond_2 <= sqrt(cond_1 cond_inf)``; only matrices where that bound exceeds
-    ``limit`` get the exact 2-norm condition (an SVD). ``inv_norm1`` is
-    ``||A^-1||_1`` (exact or estimated).
-    """
-
-    def __init__(self, A: np.ndarray, limit: float) -> None:
-        nc, n = A.shape[0], A.shape[-1]
-        self.n = n
-        absA = np.abs(A)
-        norm1, norminf = absA.sum(axis=1).max(axis=1), absA.sum(axis=2).max(axis=1)
-        self.inv = None
-        self.lu: list = []
-        inv_norm1, inv_norminf = np.full(nc, np.inf), np.full(nc, np.inf)
-        finite = np.all(np.isfinite(A), axis=(1, 2))
-        with np.errstate(all="ignore"):
-            if n < _LU_MIN:
-                self.inv = np.full_like(A, np.nan)
-                try:
-                    self.inv[finite] = np.linalg.inv(A[finite])
-                except np.linalg.LinAlgError:
-                    for i in np.flatnonzero(finite):
-                        try:
-                            self.inv[i] = np.linalg.inv(A[i])
-                        except np.linalg.LinAlgError:
-                            pass
-                absinv = np.abs(self.inv)
-                inv_norm1, inv_norminf = (
-                    absinv.sum(axis=1).max(axis=1),
-                    absinv.sum(axis=2).max(axis=1),
-                )
-            else:
-                getrf, gecon = (
-                    (lapack.zgetrf, lapack.zgecon)
-                    if np.iscomplexobj(A)
-                    else (lapack.dgetrf, lapack.dgecon)
-                )
-                for i in range(nc):
-                    if not finite[i]:
-                        self.lu.append(None)
-                        continue
-                    lu, piv, info = getrf(A[i])
-                    if info != 0:
-                        self.lu.append(None)
-                        continue
-                    self.lu.append((lu, piv))
-                    r1, _ = gecon(lu, norm1[i], norm="1")
-                    ri, _ = gecon(lu, norminf[i], norm="I")
-                    if r1 > 0 and ri > 0:
-                        inv_norm1[i] = 1.0 / (r1 * norm1[i])
-                        inv_norminf[i] = 1.0 / (ri * norminf[i])
-        # ||B||_2 <= sqrt(||B||_1 ||B||_inf) for A and A^-1.
-        c2_bound = np.sqrt(norm1 * inv_norm1 * norminf * inv_norminf)
-        c2_bound = np.where(np.isfinite(c2_bound), c2_bound, np.inf)
-        bad = c2_bound > limit
-        if np.any(bad):
-            idx = np.flatnonzero(bad & finite)
-            c2 = _cond_2(A[idx]) if idx.size else np.zeros(0)
-            bad[idx] = ~(c2 <= limit)
-        self.bad = bad
-        self.inv_norm1 = np.where(np.isfinite(inv_norm1), inv_norm1, np.inf)
-        self._inv_norm2 = None
-
-    @property
-    def inv_norm2(self) -> np.ndarray:
-        """``||A^-1||_2`` per matrix (LU path), estimated on first use."""
-        if self._inv_norm2 is None:
-            self._inv_norm2 = self._power_inv_norm2()
-        return self._inv_norm2
-
-    def _power_inv_norm2(self, iterations: int = 6) -> np.ndarray:
-        """``||A^-1||_2`` per matrix by power iteration on ``A^-H A^-1`` (from below)."""
-        getrs = lapack.zgetrs
-        out = np.full(len(self.lu), np.inf)
-        for i, f in enumerate(self.lu):
-            if f is None:
-                continue
-            x = np.ones((self.n, 1), dtype=complex) / np.sqrt(self.n)
-            est = 0.0
-            for _ in range(iterations):
-                y, _ = getrs(f[0], f[1], x)
-                est = float(np.sqrt(np.vdot(y, y).real))
-                x, _ = getrs(f[0], f[1], y, trans=2)
-                nx = float(np.sqrt(np.vdot(x, x).real))
-                if not nx > 0:
-                    break
-                x /= nx
-            out[i] = est
-        return out
-
-    def solve(self, G: np.ndarray) -> np.ndarray:
-        """``A_i^-1 G_i`` for a (nc, n) right-hand side (NaN where singular)."""
-        if self.inv is not None:
-            return (self.inv @ G[:, :, None])[..., 0]
-        out = np.full(G.shape, np.nan, dtype=complex)
-        getrs = lapack.zgetrs
-        for i, f in enumerate(self.lu):
-            if f is not None:
-                x, _ = getrs(f[0], f[1], G[i].astype(complex))
-                out[i] = x
-        return out
-
-    def mirrored(self, perm: np.ndarray) -> _Factors:
-        """Factors of ``Pi conj(A)`` (rows permuted by ``perm``), for the residual bound only."""
-        out = object.__new__(_Factors)
-        out.n, out.bad, out.inv_norm1, out.lu = self.n, self.bad, self.inv_norm1, []
-        out._inv_norm2 = None if self.inv is not None else self.inv_norm2
-        out.inv = None if self.inv is None else np.conj(self.inv[:, :, perm])
-        return out
-
-    def right_inverse_product(self, R: np.ndarray) -> np.ndarray | None:
-        """``R_i A_i^-1`` where the inverse is at hand (small matrices), else None."""
-        return None if self.inv is None else R @ self.inv
-
-
-def _eig_stack(M: np.ndarray, real_basis: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """Eigen-decomposition of a stack; through the real form ``U^H M U`` when given ``U``."""
-    if real_basis is None:
-        return np.linalg.eig(M)
-    U = real_basis
-    R = (U.conj().T[None] @ M @ U[None]).real
-    lam, W = np.linalg.eig(R)
-    return lam.astype(complex), U[None] @ W
-
-
-def _uniform_blocks(z: np.ndarray) -> tuple[float, int, int] | None:
-    """``(dz, B, m)`` when ``z`` is a uniform grid worth factorising.
-
-    Then ``z_{B m' + r} = z_0 + (B m' + r) dz`` for ``m' < m``, ``r < B``.
-    """
-    nz = z.size
-    if nz < 16:
-        return None
-    dz = (z[-1] - z[0]) / (nz - 1)
-    if not (dz > 0 and np.allclose(np.diff(z), dz, rtol=1e-12, atol=0.0)):
-        return None
-    B = int(np.ceil(np.sqrt(nz)))
-    return dz, B, -(-nz // B)
-
-
-def _depth_sum(beta: np.ndarray, lam: np.ndarray, anchor: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``out[:, i, t] = sum_j beta[:, i, j] exp(lambda_j (z_t - a_j))``, shape (nc, r, nz)."""
-    out = np.empty((beta.shape[1], beta.shape[0], z.size), dtype=complex)
-    _depth_sum_into(out, slice(None), beta, lam, anchor, z, accumulate=False)
-    return np.moveaxis(out, 0, 1)
-
-
-def _depth_sum_into(
-    out: np.ndarray,
-    rows,
-    beta: np.ndarray,
-    lam: np.ndarray,
-    anchor: np.ndarray,
-    z: np.ndarray,
-    accumulate: bool,
-) -> None:
-    """``out[i, rows, :] (+)= sum_j beta[:, i, j] exp(lambda_j (z - a_j))`` for each ``i``.
-
-    Written component by component into the (r, nk, nz) result, so that no
-    (nc, r, nz) temporary is copied around. On a uniform grid of depths the
-    exponentials factor as ``exp(lambda (z_0 + B m dz - a)) exp(lambda r dz)``:
-    ``B + m ~ 2 sqrt(nz)`` exponentials per mode instead of ``nz``, and the sum
-    over modes is one stacked product ``(beta * base) @ mult``. Growing modes
-    take each block's last depth as reference, so both factors have modulus
-    <= 1 (no overflow); both are evaluated directly (a few ulps), and only
-    contributions below ~1e-300 of the anchored scale, which underflow in
-    either form, can differ.
-    """
-    nc, r, n = beta.shape
-    nz = z.size
-    blocks = _uniform_blocks(z)
-    with np.errstate(under="ignore", over="ignore", invalid="ignore"):
-        if blocks is None:
-            E = np.exp(lam[:, :, None] * (z[None, None, :] - anchor[:, :, None]))
-
-            def parts(i):
-                return (beta[:, i : i + 1, :] @ E)[:, 0]
-
-        else:
-            dz, B, m = blocks
-            shift = np.where(lam.real > 0, (B - 1) * dz, 0.0)
-            zb = z[0] + B * dz * np.arange(m)
-            base = np.exp(lam[:, None, :] * (zb[None, :, None] + (shift - anchor)[:, None, :]))
-            mult = np.exp(lam[:, :, None] * (dz * np.arange(B)[None, None, :] - shift[:, :, None]))
-
-            def parts(i):
-                return ((beta[:, i, None, :] * base) @ mult).reshape(nc, m * B)[:, :nz]
-
-        for i in range(r):
-            if accumulate:
-                out[i, rows] += parts(i)
-            else:
-                out[i, rows] = parts(i)
-
-
-def _modal_solution(
-    M: np.ndarray,
-    lam: np.ndarray,
-    V: np.ndarray,
-    Vf: _Factors,
-    depth: float,
-    z: np.ndarray,
-    spec: Block,
-    G: np.ndarray,
-    Wv: np.ndarray,
-    max_condition: float,
-    residuals: str,
-    r_sq: np.ndarray | None = None,
-    rtol: float = 1e-8,
-) -> tuple:
-    """Eig-path mode matching for a stack: stress, boundary and ODE residuals, bad-matching mask.
-
-    ``u(z) = sum_j V_j c_j exp(lambda_j (z - a_j))`` with ``a_j = d`` for
-    ``Re lambda_j > 0`` and 0 otherwise (no exponential exceeds one), and
-    ``[V_top E(0); V_bottom E(d)] c = G``; for ``d = inf`` the growing modes
-    get ``c_j = 0`` and only the top rows are matched
-    (:func:`_half_plane_coefficients`; ``G`` then holds the top values only).
-    Returns the output amplitudes of the modes, ``beta = (w_eff V) c`` with
-    shape (nc, r, n), so that ``sigma(z) = sum_j beta_j exp(lambda_j (z - a_j))``,
-    and the anchors ``a``.
-
-    ODE residual: ``u' - M u = R y(z)`` with ``R = M V - V Lambda``.
-    ``residuals="exact"`` evaluates ``||R y||_F / (||M||_2 ||u||_F)`` over all
-    depths as :func:`solve_slab` does; ``"bound"`` reports the z-independent
-    upper bound ``||R V^-1||_F / ||M||_2`` of that quantity: ``R y = (R V^-1) u``,
-    i.e. the computed ``u`` solves ``u' = (M - R V^-1) u`` exactly, so it is the
-    relative backward error of the modal solution. For large matrices
-    ``||R V^-1||_F <= ||R||_F ||V^-1||_2`` with a power-iteration estimate of
-    ``||V^-1||_2`` (from the LU factors); ``r_sq`` may pass a bound of ``||R||_F^2`` per matrix (the
-    mirror image of another sub-network's), which saves ``M V``. Where the
-    bound exceeds ``rtol`` the exact modal residual is computed and reported.
-    Returns ``beta, anchor, res_bc, res_ode, bad, ||R||_F^2``.
-    """
-    n = V.shape[-1]
-    finite = np.isfinite(depth)
-    # ||M||_2 is estimated from below (largest column norm refined by power
-    # iteration), which can only make the reported residual larger.
-    scale = _norm2_estimate(M)
-    if finite:
-        grow = lam.real > 0
-        with np.errstate(under="ignore", over="ignore"):
-            e = np.exp(np.where(grow, -lam, lam) * depth)
-        Et = np.where(grow, e, 1.0)
-        Eb = np.where(grow, 1.0, e)
-        Mm = np.concatenate(
-            [V[:, spec.top, :] * Et[:, None, :], V[:, spec.bottom, :] * Eb[:, None, :]], 1
-        )
-        Mf = _Factors(Mm, max_condition)
-        bad = Mf.bad.copy()
-        c = Mf.solve(G)
-        anchor = np.where(grow, depth, 0.0)
-    else:
-        c, bad, anchor = _half_plane_coefficients(V, lam, scale, spec.top, G, z, max_condition)
-    R = None
-    if residuals == "exact" or r_sq is None or Vf.inv is not None:
-        R = M @ V
-        R -= V * lam[:, None, :]
-        r_sq = _sq_norms(R)
-    beta = (Wv @ V) * c[:, None, :]
-    if residuals == "exact":
-        out = _depth_sum(np.concatenate([V, R], axis=1) * c[:, None, :], lam, anchor, z)
-        res_ode = np.sqrt(_sq_norms(out[:, n:])) / (scale * np.sqrt(_sq_norms(out[:, :n])) + _TINY)
-    else:
-        RVinv = None if R is None else Vf.right_inverse_product(R)
-        if RVinv is not None:
-            back = np.sqrt(_sq_norms(RVinv))
-        else:
-            # ||R V^-1||_F <= ||R||_F ||V^-1||_2 (power-iteration estimate of the latter).
-            back = np.sqrt(r_sq) * Vf.inv_norm2
-        res_ode = back / (scale + _TINY)
-        # Where the bound is not conclusive, the exact modal residual decides.
-        sub = np.flatnonzero(~(res_ode <= rtol))
-        if sub.size:
-            Rs = R[sub] if R is not None else M[sub] @ V[sub] - V[sub] * lam[sub, None, :]
-            out = _depth_sum(
-                np.concatenate([V[sub], Rs], axis=1) * c[sub, None, :], lam[sub], anchor[sub], z
-            )
-            res_ode[sub] = np.sqrt(_sq_norms(out[:, n:])) / (
-                scale[sub] * np.sqrt(_sq_norms(out[:, :n])) + _TINY
-            )
-    # Boundary residual, as in solve_slab (identity boundary rows).
-    p = spec.top.size
-    if finite:
-        ends = V @ np.stack([c * Et, c * Eb], axis=2)
-        u0, ud = ends[:, :, 0], ends[:, :, 1]
-        q = spec.bottom.size
-        r_bc = np.sqrt(
-            _sq_norms((u0[:, spec.top] - G[:, :p])[:, :, None])
-            + _sq_norms((ud[:, spec.bottom] - G[:, p:])[:, :, None])
-        )
-        norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None])) + np.sqrt(q * _sq_norms(ud[:, :, None]))
-    else:
-        # Only the top rows; the kept modes are anchored at z = 0, where E = 1.
-        u0 = (V @ c[:, :, None])[:, :, 0]
-        r_bc = np.sqrt(_sq_norms((u0[:, spec.top] - G)[:, :, None]))
-        norm_bc = np.sqrt(p * _sq_norms(u0[:, :, None]))
-    res_bc = r_bc / (norm_bc + np.sqrt(_sq_norms(G[:, :, None])) + _TINY)
-    bad |= ~np.isfinite(res_ode) | ~np.isfinite(res_bc) | ~np.all(np.isfinite(beta), axis=(1, 2))
-    return beta, anchor, res_bc, res_ode, bad, r_sq
-
-
-def _deepest_evaluated(z: np.ndarray) -> float:
-    """The largest depth at which :func:`_depth_sum_into` evaluates exponentials.
-
-    ``max z``, or on a factorised uniform grid the last depth of the last
-    (padded) block, ``z_0 + (B m - 1) dz``.
-    """
-    blocks = _uniform_blocks(z)
-    if blocks is None:
-        return float(z.max()) if z.size else 0.0
-    dz, B, m = blocks
-    return float(z[0] + (B * m - 1) * dz)
-
-
-def _half_plane_coefficients(
-    V: np.ndarray,
-    lam: np.ndarray,
-    scale: np.ndarray,
-    top: np.ndarray,
-    G: np.ndarray,
-    z: np.ndarray,
-    max_condition: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mode matching of a half-plane (``d = inf``, no bottom rows) for a stack.
-
-    A bounded ``u`` has no growing modes: as in :func:`response.bvp.slab.solve_slab`,
-    modes with ``Re lambda_j <= sqrt(eps) ||M||_2`` are kept (anchored at
-    ``z = 0``) and the others get ``c_j = 0``. The top rows on the kept modes,
-
-        V[top, kept] c_kept = G,
-
-    are the matching system: square where ``p = len(top)`` modes are kept;
-    elsewhere the wavenumber is marked bad (sent to ``solve_slab``, which
-    checks the count itself). The growing modes are anchored at the deepest
-    depth the depth sums evaluate (:func:`_deepest_evaluated`), so their
-    exponentials stay ``<= 1`` and meet their zero coefficients as ``0 * e``,
-    never ``0 * inf``.
-
-    Returns
-    -------
-    c : ndarray, shape (nc, n)
-        Mode coefficients (zero on the growing modes).
-    bad : ndarray of bool, shape (nc,)
-        Wrong count of kept modes or ``cond_2 > max_condition``.
-    anchor : ndarray, shape (nc, n)
-        ``a_j`` of ``exp(lambda_j (z - a_j))``.
-    """
-    nc, n = lam.shape
-    p = top.size
-    grow = lam.real > np.sqrt(_EPS) * scale[:, None]
-    bad = grow.sum(axis=1) != n - p
-    # The first p kept modes (all of them where the count is right).
-    kept = np.argsort(grow, axis=1, kind="stable")[:, :p]
-    Mf = _Factors(np.take_along_axis(V[:, top, :], kept[:, None, :], axis=2), max_condition)
-    bad |= Mf.bad
-    c = np.zeros((nc, n), dtype=complex)
-    np.put_along_axis(c, kept, Mf.solve(G), axis=1)
-    c[grow] = 0.0
-    anchor = np.where(grow, _deepest_evaluated(z), 0.0)
-    return c, bad, anchor
-
-
-def _sq_norms(a: np.ndarray) -> np.ndarray:
-    """Squared Frobenius norms of a complex (nc, r, c) stack over its last two axes."""
-    v = a.reshape(a.shape[0], -1)
-    return np.einsum("ij,ij->i", v.real, v.real) + np.einsum("ij,ij->i", v.imag, v.imag)
 
 
 def solve_wavenumbers(
@@ -719,10 +320,10 @@ def solve_wavenumbers(
             M = T.matrices(kc, spec.pos, X)
             src = info.source[b]
             if src == b:
-                lam, V = _eig_stack(M, bases[b])
+                lam, V = eig_stack(M, bases[b])
                 key = (spec.pos.size, "real" if bases[b] is not None else "complex")
                 eig_counts[key] = eig_counts.get(key, 0) + idx.size
-                Vf = _Factors(V, max_basis_condition)
+                Vf = Factors(V, max_basis_condition)
                 badV = Vf.bad
                 r_sq = None
             else:
@@ -734,7 +335,7 @@ def solve_wavenumbers(
                 # M_B V_B - V_B L_B = Pi conj(R_A) + D V_B, D = M_B - Pi conj(M_A) Pi^T
                 # (rounding of the mirror image), so ||R_B|| <= ||R_A|| + sqrt(n) ||D||.
                 D = M - np.conj(M_a[:, p_][:, :, p_])
-                r_sq = (np.sqrt(r_sq_a) + np.sqrt(spec.pos.size * _sq_norms(D))) ** 2
+                r_sq = (np.sqrt(r_sq_a) + np.sqrt(spec.pos.size * sq_norms(D))) ** 2
             if finite:
                 G = np.concatenate(
                     [
@@ -746,12 +347,12 @@ def solve_wavenumbers(
             else:
                 G = (ph[:, None] * load.g[spec.g_index][None, :]).astype(complex)
             Wv = Wall[:, :, spec.pos]
-            beta, anchor, rb, ro, bad_m, r_sq = _modal_solution(
+            beta, anchor, rb, ro, bad_m, r_sq = modal_solution(
                 M, lam, V, Vf, depth, z, spec, G, Wv, max_condition, residuals, r_sq, rtol
             )
             if src == b:
                 decomp[b] = (M, lam, V, Vf, r_sq)
-            _depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
+            depth_sum_into(sig, rows, beta, lam, anchor, z, accumulate=b > 0)
             for j in np.flatnonzero(badV):
                 schur_c.setdefault(int(idx[j]), set()).add(b)
             rbc_c = np.maximum(rbc_c, rb)
