@@ -71,7 +71,9 @@ from response import kernel  # noqa: E402
 from response.bvp.loads import make_load  # noqa: E402
 from response.bvp.wavenumbers import solve_wavenumbers  # noqa: E402
 from response.kernels.convergence import window_check  # noqa: E402
-from response.kernels.grids import PerDepthGrid, SpectrumCache, UniformGrid, plan_depth_grids  # noqa: E402
+from response.kernels.grids import PerDepthGrid, UniformGrid  # noqa: E402
+from response.kernels.planning import plan_depth_grids  # noqa: E402
+from response.kernels.spectra import SpectrumCache  # noqa: E402
 from response.util.workers import n_workers  # noqa: E402
 
 # --------------------------------------------------------------------------- timing helpers

@@ -46,17 +46,11 @@ from response.bvp.wavenumbers import WavenumberSolution
 from response.util.workers import n_workers
 
 from . import plot
+from .assembly import assemble
 from .convergence import window_check
-from .grids import (
-    DepthGrid,
-    Grid,
-    PerDepthGrid,
-    UniformGrid,
-    assemble,
-    measure_uniform_images,
-    measure_uniform_k_tail,
-    plan_grids,
-)
+from .grids import Grid, PerDepthGrid, UniformGrid
+from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
+from .spectra import DepthGrid
 
 __all__ = [
     "DEFAULT_TOL",
@@ -105,7 +99,7 @@ class KernelErrors:
         Relative spread of ``integral sigma_zz dx`` over depth (exact force
         balance makes it rounding).
     periodic_images : float
-        Largest :func:`response.kernels.grids.images_estimate` of any depth, relative to
+        Largest :func:`response.kernels.assembly.images_estimate` of any depth, relative to
         that depth's peak.
     residual_bc, residual_ode : float
         Largest slab residuals over all wavenumbers.
@@ -114,7 +108,7 @@ class KernelErrors:
         its peak: per-depth grids, what their refinement leaves beyond their
         last wavenumber; a uniform grid, the part of the spectrum beyond the
         Nyquist wavenumber ``pi / dx`` of its x-spacing
-        (:func:`response.kernels.grids.measure_uniform_k_tail`; it is what shows an
+        (:func:`response.kernels.planning.measure_uniform_k_tail`; it is what shows an
         x-spacing too coarse for the load).
     window : float or None
         How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
