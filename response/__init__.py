@@ -12,7 +12,7 @@ fixed points on any executor.
 from response.bvp.loads import Load, make_load
 from response.bvp.slab import SlabSolution, SlabWarning, solve_slab
 from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
-from response.kernels.build import Kernel, KernelErrors, KernelSettings, KernelWarning, kernel
+from response.kernels.build import kernel
 from response.kernels.convergence import WindowCheck, window_check
 from response.kernels.elastic import (
     ElasticFourier,
@@ -25,6 +25,13 @@ from response.kernels.elastic import (
     half_plane_kernel,
 )
 from response.kernels.grids import GridWarning, PerDepthGrid, UniformGrid
+from response.kernels.result import (
+    Kernel,
+    KernelErrors,
+    KernelSettings,
+    KernelWarning,
+    NoTransmissionError,
+)
 from response.modes.slow import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from response.peaks.analysis import (
     LinearFit,
@@ -51,6 +58,7 @@ __all__ = [
     "KernelWarning",
     "LinearFit",
     "Load",
+    "NoTransmissionError",
     "OrthotropicElastic",
     "Peak",
     "PeakAnalysis",

@@ -19,6 +19,7 @@ from fixedpoints.linear import transport
 from response import (
     IsotropicElastic,
     KernelWarning,
+    NoTransmissionError,
     OrthotropicElastic,
     PerDepthGrid,
     SlowModeWarning,
@@ -381,6 +382,21 @@ def _numerical_cases():
 def test_numerical_trouble_refused(call, error, match):
     with pytest.raises(error, match=match):
         call()
+
+
+def test_no_transmission_is_its_own_value_error():
+    """Both refusals of a kernel per unit transmitted force raise ``NoTransmissionError``, a
+    ``ValueError`` (what the report tells from other failures), with the messages as before."""
+    assert issubclass(NoTransmissionError, ValueError)
+    cases = _numerical_cases()
+    for name in ("slab transmits too little", "load injects no vertical force"):
+        call, _, match = cases[name]
+        with pytest.raises(NoTransmissionError, match=match) as info:
+            call()
+        assert "transmits no vertical force" in str(info.value)
+    with pytest.raises(ValueError) as info:
+        kernel(FP6, 10.0, z=[5.0, 11.0])
+    assert not isinstance(info.value, NoTransmissionError)
 
 
 def test_numerical_trouble_coarse_dx_warns_and_bounds_the_error():

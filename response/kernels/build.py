@@ -16,41 +16,38 @@ inverse real FFT (``M(-k) = conj M(k)`` makes the kernel real). Kernels are
 normalised per unit transmitted vertical force, ``integral sigma_zz dx = 1``;
 the transmitted vertical force ``sigma_hat_zz(0, z)`` is the same at every
 depth because the conservative closure keeps force balance exact.
+
+The records of the result (:class:`~response.kernels.result.Kernel`, its
+errors, settings and warnings) are in :mod:`response.kernels.result`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import xarray as xr
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
-from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import (
     boolean,
     choice,
     depths,
     instance,
-    integer,
     positive,
     real_array,
     tolerance,
 )
 from response.bvp.loads import Load, make_load, vertical_magnitude
-from response.bvp.wavenumbers import WavenumberSolution
 from response.util.workers import n_workers
 
-from . import plot
 from .assembly import assemble
 from .convergence import window_check
 from .grids import Grid, PerDepthGrid, UniformGrid
 from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
-from .spectra import DepthGrid
+from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
 __all__ = [
     "DEFAULT_TOL",
@@ -58,10 +55,6 @@ __all__ = [
     "MIN_TRANSMITTED",
     "WINDOW_EXTEND",
     "WINDOW_SAMPLE",
-    "Kernel",
-    "KernelErrors",
-    "KernelSettings",
-    "KernelWarning",
     "kernel",
 ]
 
@@ -83,274 +76,6 @@ MIN_TRANSMITTED = 1e-6
 #: A load injects no vertical force when ``|t_z|`` is below this fraction of
 #: ``sum_down f cos^2(theta) |g|`` (``load = [1, -1]`` gives 5.6e-16).
 MIN_INJECTED = 1e-9
-
-
-class KernelWarning(RuntimeWarning):
-    """A kernel failed one of its own accuracy checks."""
-
-
-@dataclass(frozen=True)
-class KernelErrors:
-    """Error estimates of a kernel (each relative, see the attribute).
-
-    Attributes
-    ----------
-    force_balance : float
-        Relative spread of ``integral sigma_zz dx`` over depth (exact force
-        balance makes it rounding).
-    periodic_images : float
-        Largest :func:`response.kernels.assembly.images_estimate` of any depth, relative to
-        that depth's peak.
-    residual_bc, residual_ode : float
-        Largest slab residuals over all wavenumbers.
-    k_tail : float or None
-        The largest estimated k-truncation error of any depth, relative to
-        its peak: per-depth grids, what their refinement leaves beyond their
-        last wavenumber; a uniform grid, the part of the spectrum beyond the
-        Nyquist wavenumber ``pi / dx`` of its x-spacing
-        (:func:`response.kernels.planning.measure_uniform_k_tail`; it is what shows an
-        x-spacing too coarse for the load).
-    window : float or None
-        How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
-        on a sample of the solved wavenumbers) when ``WINDOW_EXTEND`` weak
-        levels are added to the window (:func:`response.kernels.convergence.window_check`);
-        0 for the 6-fold model (a single level, no truncation); **None when it
-        was not checked** (``kernel(..., check_window=False)``).
-    """
-
-    force_balance: float
-    periodic_images: float
-    residual_bc: float
-    residual_ode: float
-    k_tail: float | None = None
-    window: float | None = None
-
-    @property
-    def window_checked(self) -> bool:
-        """Whether the window convergence was checked (``window`` is not None)."""
-        return self.window is not None
-
-    def to_dict(self) -> dict[str, float]:
-        """The estimates by name (``k_tail`` and ``window`` only where they were estimated)."""
-        out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
-        if self.k_tail is not None:
-            out["k_tail"] = self.k_tail
-        if self.window is not None:
-            out["window"] = self.window
-        out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
-        return out
-
-    def largest(self) -> float:
-        """The largest of the estimates (the window's only where it was checked)."""
-        return max(self.to_dict().values())
-
-
-@dataclass(frozen=True, repr=False)
-class KernelSettings(ShortRepr):
-    """What a kernel was computed with.
-
-    Attributes
-    ----------
-    grid : UniformGrid or PerDepthGrid
-        The grid description asked for.
-    period, n_x, dx : float, int, float
-        The common x grid of the profiles (``x_i = (i - n_x/2) dx``, ``n_x dx = period``).
-    bands : tuple
-        Per depth, its bands as ``(period, n_k)`` pairs (one for a uniform grid).
-    n_k_solved, n_schur : int
-        Wavenumbers solved, and those that took the Schur path.
-    window : (int, int)
-        Strength levels ``m_lo .. m_hi`` of the fixed point.
-    matrix_size : int
-        Order of ``M(k)``.
-    subnetworks : tuple of int
-        Size of each independent sub-network.
-    rtol : float
-        Residual tolerance of the slab solves.
-    """
-
-    grid: Grid
-    period: float
-    n_x: int
-    dx: float
-    bands: tuple[tuple[tuple[float, int], ...], ...]
-    n_k_solved: int
-    n_schur: int
-    window: tuple[int, int]
-    matrix_size: int
-    subnetworks: tuple[int, ...]
-    rtol: float
-
-    def to_dict(self) -> dict:
-        """Plain values (the grid description as ``grid_kind`` and its fields)."""
-        out = {"period": self.period, "n_x": self.n_x, "dx": self.dx}
-        if isinstance(self.grid, PerDepthGrid):
-            out["tol"] = self.grid.tol
-            out["grids"] = [list(b) for b in self.bands]
-        out.update(
-            n_k_solved=self.n_k_solved,
-            n_schur=self.n_schur,
-            window=self.window,
-            matrix_size=self.matrix_size,
-            subnetworks=list(self.subnetworks),
-            rtol=self.rtol,
-        )
-        return out
-
-
-@dataclass(frozen=True, repr=False)
-class Kernel:
-    """Stress response of a slab to a top load, per unit transmitted vertical force.
-
-    Attributes
-    ----------
-    fixed_point : FixedPoint
-        The background state.
-    load : Load
-        The top load.
-    depth : float
-        Slab thickness ``d`` (units of ``lambda``).
-    x : ndarray, shape (nx,)
-        Horizontal positions, centred on the load (``-L/2 <= x < L/2``).
-    z : ndarray, shape (nz,)
-        Depths.
-    sigma_zz, sigma_xz, sigma_xx : ndarray, shape (nz, nx)
-        Stresses normalised so that ``integral sigma_zz dx = 1`` at every depth
-        (unless ``normalised`` is False).
-    transmitted : float
-        Transmitted over injected vertical force,
-        ``integral sigma_zz dx / sum_down f cos^2(theta) g``; NaN (with a
-        :class:`KernelWarning`) when the load injects no vertical force.
-    normalised : bool
-        True: the stresses are per unit transmitted vertical force
-        (``integral sigma_zz dx = 1``). False (``kernel(..., normalise=False)``):
-        they are the response to the load as given, per unit footprint area.
-    period : float
-        x-period ``L`` of the common x grid.
-    k : ndarray
-        Wavenumbers solved (sorted union of the depths' grids).
-    errors : KernelErrors
-        Error estimates. The kernel is real by construction: ``M(-k) = conj M(k)``
-        makes the spectrum Hermitian.
-    settings : KernelSettings
-        Grid and solver settings used.
-    spectrum : WavenumberSolution
-        The per-wavenumber amplitudes and residuals on ``k``, every ``k``
-        solved at every depth.
-    grids : list of DepthGrid
-        Each depth's grid: its bands (period, number of wavenumbers) and its
-        ``k_tail`` and ``images`` error estimates.
-    """
-
-    fixed_point: FixedPoint
-    load: Load
-    depth: float
-    x: np.ndarray
-    z: np.ndarray
-    sigma_zz: np.ndarray
-    sigma_xz: np.ndarray
-    sigma_xx: np.ndarray
-    transmitted: float
-    period: float
-    k: np.ndarray
-    errors: KernelErrors
-    settings: KernelSettings
-    spectrum: WavenumberSolution = field(repr=False)
-    grids: list[DepthGrid] = field(repr=False)
-    normalised: bool = True
-
-    def __repr__(self) -> str:
-        z = self.z
-        checked = "" if self.errors.window_checked else " (window not checked)"
-        norm = "" if self.normalised else ", not normalised"
-        return (
-            f"<Kernel {self.fixed_point.label}: {self.load.kind} load (level "
-            f"{self.load.level}, w0 {self.load.w0:g}), depth {self.depth:g}, {z.size} depths "
-            f"{z.min():g}..{z.max():g}, {self.x.size} x points over period {self.period:g}, "
-            f"transmitted {self.transmitted:.6g}{norm}, largest error "
-            f"{self.errors.largest():.1e}{checked}>"
-        )
-
-    def to_xarray(self):
-        """The kernel as an :class:`xarray.Dataset`.
-
-        Coordinates ``x`` and ``z`` (units of ``lambda``); variables
-        ``sigma_zz``, ``sigma_xz``, ``sigma_xx`` (dims ``z, x``; per unit
-        transmitted vertical force, compression positive). The attributes hold
-        the fixed point, the load, ``transmitted``, every error estimate
-        (``error_<name>``) and the settings, as plain numbers and strings, so
-        the dataset saves to netCDF (``ds.to_netcdf(path)``) as it is.
-        """
-        attrs = {
-            "title": f"DFCN stress response kernel: {self.fixed_point.label}",
-            "fixed_point": self.fixed_point.label,
-            "family": self.fixed_point.family,
-            "window_m_lo": int(self.settings.window[0]),
-            "window_m_hi": int(self.settings.window[1]),
-            "load": self.load.kind,
-            "w0": float(self.load.w0),
-            "depth": float(self.depth),
-            "transmitted": float(self.transmitted),
-            "normalisation": (
-                "integral sigma_zz dx = 1 at every depth (compression positive)"
-                if self.normalised
-                else "none: the response to the load as given, per unit footprint area"
-            ),
-            "window_checked": int(self.errors.window_checked),
-            "grid": repr(self.settings.grid),
-            "period": float(self.settings.period),
-            "dx": float(self.settings.dx),
-            "n_k_solved": int(self.settings.n_k_solved),
-            "rtol": float(self.settings.rtol),
-        }
-        if self.load.level is not None:
-            attrs["load_level"] = int(self.load.level)
-        attrs.update({f"error_{k}": float(v) for k, v in self.errors.to_dict().items()})
-        units = {"units": "1/lambda (per unit transmitted vertical force)"}
-        return xr.Dataset(
-            {
-                name: (("z", "x"), getattr(self, name), dict(units, long_name=label))
-                for name, label in (
-                    ("sigma_zz", "vertical normal stress"),
-                    ("sigma_xz", "shear stress"),
-                    ("sigma_xx", "horizontal normal stress"),
-                )
-            },
-            coords={
-                "x": ("x", self.x, {"units": "lambda", "long_name": "horizontal position"}),
-                "z": ("z", self.z, {"units": "lambda", "long_name": "depth below the top"}),
-            },
-            attrs=attrs,
-        )
-
-    def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised)."""
-        i = integer(i, "i", lo=0, hi=self.z.size - 1)
-        want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
-        j = np.searchsorted(self.k, want * (1 - 1e-12))
-        if not np.allclose(self.k[j], want, rtol=1e-12, atol=0):
-            raise RuntimeError("depth grid wavenumbers are not in the solved set")
-        return self.k[j], self.spectrum.sigma_zz[j, i]
-
-    def plot(self, depths=None, ax=None, *, scaled: bool = False):
-        """Profiles ``sigma_zz(x)`` at chosen depths (see :mod:`response.kernels.plot`).
-
-        Parameters
-        ----------
-        depths : sequence of float, optional
-            Depths to draw (nearest grid depth); default a few spread over ``z``.
-        ax : matplotlib Axes, optional
-            Axes to draw into; a new figure is made if omitted.
-        scaled : bool
-            Plot ``z sigma_zz`` against ``x / z`` (the scaling collapse, with
-            the isotropic elastic response overlaid).
-
-        Returns
-        -------
-        matplotlib Axes
-        """
-        draw = plot.collapse if scaled else plot.profiles
-        return draw(self, depths=depths, ax=ax, title=self.fixed_point.label)
 
 
 def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndarray]:
@@ -467,7 +192,8 @@ def kernel(
         ``errors.window = None``, flagged "window not checked" in the repr.
     normalise : bool
         Default True: the stresses are per unit transmitted vertical force,
-        ``integral sigma_zz dx = 1``. A ``ValueError`` refuses a load that
+        ``integral sigma_zz dx = 1``. A :class:`NoTransmissionError` (a
+        ``ValueError``) refuses a load that
         injects no vertical force (``|t_z| < MIN_INJECTED sum f cos^2 |g|``,
         for example ``load=[1, -1]``) and a slab that transmits less than
         ``MIN_TRANSMITTED = 1e-6`` of it (the 6-fold ``a < 1``, whose slow
@@ -491,8 +217,10 @@ def kernel(
         For an argument out of range or inconsistent with another (``depth
         <= 0``, ``z`` outside ``[0, depth]``, ``tol`` outside ``(0, 1)``, a
         ``level`` outside the window, ``g_bottom`` of the wrong shape, an
-        inadmissible fixed point) and, with ``normalise``, for a load or slab
-        that transmits no vertical force (above).
+        inadmissible fixed point).
+    NoTransmissionError
+        A ``ValueError``: with ``normalise``, for a load or slab that transmits
+        no vertical force (above).
 
     Warns
     -----
@@ -595,7 +323,7 @@ def _normalisation(
 
     Raises
     ------
-    ValueError
+    NoTransmissionError
         With ``normalise``, when the load injects no vertical force or the slab
         transmits less than ``MIN_TRANSMITTED`` of it.
     """
@@ -606,7 +334,7 @@ def _normalisation(
     fraction = np.nan if no_force else raw / t_z
     if normalise:
         if no_force:
-            raise ValueError(
+            raise NoTransmissionError(
                 f"{fixed_point.label}: the load transmits no vertical force: it injects none "
                 f"(t_z = {t_z:.3g}, "
                 f"{abs(t_z) / size:.2g} of sum f cos^2(theta) |g| = {size:.3g}), so no kernel "
@@ -614,7 +342,7 @@ def _normalisation(
                 "the load as given"
             )
         if not abs(fraction) >= MIN_TRANSMITTED:
-            raise ValueError(
+            raise NoTransmissionError(
                 f"{fixed_point.label}: the slab transmits no vertical force to normalise by: "
                 f"the transmitted fraction {fraction:.3g} of the injected force is below "
                 f"MIN_TRANSMITTED = {MIN_TRANSMITTED:g} (the kernel per unit transmitted force "

@@ -9,7 +9,6 @@ normalised amplitudes and the transmitted fraction move.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,8 +20,7 @@ from response.bvp.wavenumbers import solve_wavenumbers
 from response.util.values import optional
 from response.util.workers import n_workers
 
-if TYPE_CHECKING:  # kernel() runs the check itself, so kernel.py imports this module
-    from .build import Kernel
+from .result import Kernel
 
 __all__ = ["WindowCheck", "window_check"]
 

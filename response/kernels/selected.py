@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from fixedpoints.nonlinear import NonlinearSlab
 
-from .build import Kernel, kernel
+from .build import kernel
+from .result import Kernel
 
 __all__ = ["selected_response"]
 

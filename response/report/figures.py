@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 
 from response.kernels import plot
 from .catalogue import FEATURES
-from response.kernels.build import Kernel
+from response.kernels.result import Kernel
 from response.peaks.analysis import PeakAnalysis
 from .summary import FIGURES
 

@@ -44,7 +44,8 @@ from .catalogue import FamilySpec
 from response.kernels.convergence import window_check
 from .figures import write_figures
 from response.kernels.grids import PerDepthGrid, UniformGrid
-from response.kernels.build import Kernel, kernel
+from response.kernels.build import kernel
+from response.kernels.result import Kernel, NoTransmissionError
 from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from .settings import Settings
 from response.modes.slow import SlowModes, slow_modes
@@ -270,7 +271,7 @@ def _kernel_stages(
     z = settings.z_grid()
     ok, K = _stage(row, "kernel", _kernel, fp, settings, z, c_max, elliptic, progress, kernel_fn)
     if not ok:
-        if isinstance(K, ValueError) and "transmits no vertical force" in str(K):
+        if isinstance(K, NoTransmissionError):
             del row.stage_errors["kernel"]
             row.status = "no-transmission"
             row.reason = error_line(K)

@@ -48,7 +48,7 @@ from response.util.atomic import write_atomically
 from .catalogue import FamilySpec
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.kernels.convergence import WindowCheck
-from response.kernels.build import Kernel
+from response.kernels.result import Kernel
 from response.peaks.analysis import PeakExponents
 from .settings import Settings
 from response.modes.slow import SlowMode, SlowModes
