@@ -15,6 +15,7 @@ from fixedpoints.nonlinear.nearest import fit_fixed_points
 from fixedpoints.nonlinear.plates import chain_index, mirror_plate, plate_densities
 from fixedpoints.nonlinear.slab import (
     SelectionWarning,
+    _remap,
     closed_fixed_point,
     nonlinear_slab,
     slab_mesh,
@@ -83,6 +84,19 @@ def test_bad_input():
         nonlinear_slab(SIX, 10.0, {0: 0.0})
     with pytest.raises(ValueError, match="h_min must be <="):
         slab_mesh(10.0, h_min=1.0, h_max=0.5)
+
+
+@pytest.mark.parametrize("depth", [3.7, 10.0, 40.0])
+def test_remap_onto_the_mirrored_mesh_is_plain_interpolation(depth):
+    """The mirror check maps a solution onto ``d - z`` of the same depth: the query depths
+    are then ``z`` itself, bitwise, and each column is ``np.interp`` of the old one."""
+    z = slab_mesh(depth, h_max=0.3)
+    z_mirror = depth - z[::-1]
+    P = np.random.default_rng(0).uniform(size=(z.size, 3, 2))
+    plain = np.stack([np.interp(z, z_mirror, c) for c in P.reshape(z.size, -1).T], axis=1).reshape(
+        P.shape
+    )
+    assert np.array_equal(_remap(z_mirror, P, z), plain)
 
 
 def test_sixfold_absorbing_bottom_selects_the_top_density():

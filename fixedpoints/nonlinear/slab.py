@@ -107,7 +107,13 @@ def _start(star: Star, m: np.ndarray, top: np.ndarray) -> FixedPoint:
 
 
 def _remap(z_old: np.ndarray, P_old: np.ndarray, z_new: np.ndarray) -> np.ndarray:
-    """Continue a solution to a deeper slab: keep both plates' layers, fill the middle."""
+    """Densities ``P_old`` on the mesh ``z_old`` interpolated onto ``z_new``, column by column.
+
+    Onto a deeper slab (the continuation in depth) both plates' layers are kept
+    and the middle is filled with the densities at ``d_old / 2``; onto a slab
+    of the same depth (``z_new[-1] == z_old[-1]``) every query depth is
+    ``z_new`` itself, so this is plain linear interpolation.
+    """
     d_old, d_new = z_old[-1], z_new[-1]
     zq = np.where(
         z_new <= d_old / 2,
@@ -566,7 +572,7 @@ def nonlinear_slab(
         flipped = mirror_plate(star, np.moveaxis(P_newton[::-1], 0, 1))
         flipped = np.moveaxis(flipped, 0, 1)
         z_mirror = depth - z_final[::-1]
-        flipped = _remap_same(z_mirror, flipped, z_final)
+        flipped = _remap(z_mirror, flipped, z_final)
         asym = float(np.max(np.abs(flipped - P_newton)) / scale)
         if asym > 1e3 * AGREE_TOL:
             status = "non-unique"
@@ -655,12 +661,6 @@ def nonlinear_slab(
         convergence=convergence,
         alternatives=tuple(alternatives),
     )
-
-
-def _remap_same(z_old: np.ndarray, P: np.ndarray, z_new: np.ndarray) -> np.ndarray:
-    flat = P.reshape(z_old.size, -1)
-    out = np.stack([np.interp(z_new, z_old, flat[:, k]) for k in range(flat.shape[1])], axis=1)
-    return out.reshape((z_new.size,) + P.shape[1:])
 
 
 def _window(star: Star, top, levels, window_tol: float) -> np.ndarray:
