@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -80,7 +83,7 @@ def test_irfft_backends_agree_with_numpy(n: int, monkeypatch) -> None:
     ref = np.fft.irfft(spec, n=n, axis=0)
     np.testing.assert_allclose(rfft.irfft(spec, n), ref, atol=1e-14)
     np.testing.assert_allclose(rfft.irfft(spec, n), ref, atol=1e-14)  # cached plan
-    monkeypatch.setattr(rfft, "pyfftw", None)
+    monkeypatch.setitem(sys.modules, "pyfftw", None)  # a cached plan needs no pyfftw import
     np.testing.assert_allclose(rfft.irfft(spec, n), ref, atol=1e-14)
 
 
@@ -122,3 +125,14 @@ def test_kernel_plot_returns_labelled_axes() -> None:
         "z = 10"
     ]
     plt.close("all")
+
+
+def test_importing_the_kernel_stage_loads_no_plotting_and_no_fft_library() -> None:
+    """matplotlib and pyFFTW (half a second each) are imported when a figure is drawn or a
+    first FFT plan made, not by ``import response`` or ``from response.kernels import plot``."""
+    code = (
+        "import sys; import response; from response.kernels import plot; "
+        "print(sorted(m for m in ('matplotlib', 'pyfftw') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -56,7 +56,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import brentq
 from scipy.sparse.linalg import spsolve
 
 from fixedpoints.reprs import ShortRepr
@@ -161,6 +160,8 @@ def _widths(depth: float, n_domains: int, first: float) -> np.ndarray:
     ).astype(float)
     if n_domains <= 2 or n_domains * first >= depth:
         return np.full(n_domains, depth / n_domains)
+
+    from scipy.optimize import brentq  # scipy.optimize: slow to import
 
     def excess(log_q: float) -> float:
         return first * np.exp(log_q * exponents).sum() - depth

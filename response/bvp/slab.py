@@ -24,7 +24,6 @@ from typing import Literal
 
 import numpy as np
 from scipy.linalg import expm, lapack, schur
-from scipy.optimize import linear_sum_assignment
 
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, depths, positive
@@ -170,6 +169,8 @@ def _split_off(g: _Group) -> list[_Group]:
     lam, X, left = _eigen_conditions(T)
     if np.all(left <= _CLUSTER_CONDITIONS[0]):
         return [_Group(g.W @ X, lam, g.anchor)]
+    from scipy.optimize import linear_sum_assignment  # scipy.optimize: slow to import
+
     # T is triangular: its eigenvalues are its diagonal; find which entry each one is.
     _, on_diag = linear_sum_assignment(np.abs(lam[:, None] - np.diag(T)[None, :]))
     for threshold in _CLUSTER_CONDITIONS:

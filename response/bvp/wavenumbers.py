@@ -62,7 +62,6 @@ from typing import Protocol
 
 import numpy as np
 from threadpoolctl import threadpool_limits
-from tqdm.auto import tqdm
 
 from fixedpoints.linear import Block, MirrorInfo
 from fixedpoints.reprs import ShortRepr
@@ -380,6 +379,8 @@ def solve_wavenumbers(
             run = pool.map if pool is not None else map
             results = run(one_chunk, starts)
             if progress:
+                from tqdm.auto import tqdm  # slow to import: only for a progress bar
+
                 results = tqdm(results, total=len(starts), desc="wavenumber chunks", leave=False)
             for idx, bad_c, eig_counts, schur_c in results:
                 fallback.update(int(i) for i in idx[bad_c])

@@ -1,10 +1,12 @@
-"""The one inverse-FFT route: inverse real FFT along one axis, through pyFFTW with cached plans."""
+"""The one inverse-FFT route: inverse real FFT along one axis, through pyFFTW with cached plans.
+
+pyFFTW is imported when the first plan is made, not with this module (its
+import takes about half a second).
+"""
 
 from __future__ import annotations
 
 import numpy as np
-import pyfftw
-import pyfftw.builders
 
 __all__ = ["irfft"]
 
@@ -36,6 +38,9 @@ def irfft(spectrum: np.ndarray, n: int, axis: int = 0, threads: int = 1) -> np.n
     key = (spectrum.shape, n, axis % spectrum.ndim, threads)
     plan = _PLANS.get(key)
     if plan is None:
+        import pyfftw
+        import pyfftw.builders
+
         template = pyfftw.empty_aligned(spectrum.shape, dtype="complex128")
         plan = pyfftw.builders.irfft(template, n=n, axis=axis, avoid_copy=False, threads=threads)
         _PLANS[key] = plan

@@ -3,7 +3,8 @@
 Every function takes an optional ``ax=`` (a matplotlib Axes) and returns the
 Axes it drew into. Without ``ax`` a new :class:`matplotlib.figure.Figure` is
 made (no pyplot, so no window opens and no global figure state is kept;
-save it with ``ax.figure.savefig(path)``). The stress arguments are either
+save it with ``ax.figure.savefig(path)``). matplotlib is imported when a
+figure is drawn, not with this module. The stress arguments are either
 arrays ``x (nx,)``, ``z (nz,)``, ``sigma (nz, nx)`` or a
 :class:`response.Kernel` passed as ``x`` (then ``z`` and ``sigma`` are read
 from it). Lengths are in units of the mean splitting length ``lambda``;
@@ -13,21 +14,26 @@ from it). Lengths are in units of the mean splitting length ``lambda``;
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.colors import LogNorm
-from matplotlib.figure import Figure
 
 from .elastic import flamant
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 __all__ = ["heatmap", "profiles", "collapse", "peaks_vs_depth"]
 
 _SIGMA_UNIT = r"$\sigma_{zz}$  [per unit transmitted force, $1/\lambda$]"
 
 
-def _axes(ax):
+def _axes(ax: Axes | None) -> Axes:
+    """``ax``, or the Axes of a new figure (no pyplot)."""
     if ax is not None:
         return ax
+    from matplotlib.figure import Figure
+
     return Figure(figsize=(6.4, 4.8)).add_subplot()
 
 
@@ -53,12 +59,12 @@ def heatmap(
     x,
     z=None,
     sigma=None,
-    ax=None,
+    ax: Axes | None = None,
     *,
     xlim: float | None = None,
     floor: float = 1e-3,
     title: str | None = None,
-):
+) -> Axes:
     """``sigma_zz(x, z)`` as a heat map, depth downward, logarithmic colours.
 
     Parameters
@@ -73,6 +79,8 @@ def heatmap(
         lowest colour.
     title : str, optional
     """
+    from matplotlib.colors import LogNorm
+
     x, z, sigma = _unpack(x, z, sigma)
     ax = _axes(ax)
     if xlim is not None:
@@ -105,11 +113,11 @@ def profiles(
     z=None,
     sigma=None,
     depths: Sequence[float] | None = None,
-    ax=None,
+    ax: Axes | None = None,
     *,
     xlim: float | None = None,
     title: str | None = None,
-):
+) -> Axes:
     """Profiles ``sigma_zz(x)`` at the grid depths nearest ``depths`` (default five)."""
     x, z, sigma = _unpack(x, z, sigma)
     ax = _axes(ax)
@@ -131,13 +139,13 @@ def collapse(
     z=None,
     sigma=None,
     depths: Sequence[float] | None = None,
-    ax=None,
+    ax: Axes | None = None,
     *,
     directions: Sequence[float] = (),
     xlim: float | None = None,
     title: str | None = None,
     elastic: bool = True,
-):
+) -> Axes:
     """Scaled collapse ``z sigma_zz`` against ``x / z``.
 
     Hyperbolic kernels sharpen onto the slow-mode directions ``x/z = c``
@@ -176,7 +184,9 @@ def collapse(
     return ax
 
 
-def peaks_vs_depth(tracks, fits: dict | None = None, ax=None, *, title: str | None = None):
+def peaks_vs_depth(
+    tracks, fits: dict | None = None, ax: Axes | None = None, *, title: str | None = None
+) -> Axes:
     """Peak positions ``|x|`` and widths against depth on log-log axes, with fitted power laws.
 
     Parameters
