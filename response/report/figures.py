@@ -9,7 +9,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from response.kernels import plot
-from response.kernels.build import Kernel
+from response.kernels.result import Kernel
 from response.peaks.analysis import PeakAnalysis
 
 from .catalogue import FEATURES

@@ -39,9 +39,10 @@ import numpy as np
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
-from response.kernels.build import Kernel, kernel
+from response.kernels.build import kernel
 from response.kernels.convergence import window_check
 from response.kernels.grids import PerDepthGrid, UniformGrid
+from response.kernels.result import Kernel, NoTransmissionError
 from response.modes.slow import SlowModes, slow_modes
 from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from response.util.values import clean, error_line, finite
@@ -270,7 +271,7 @@ def _kernel_stages(
     z = settings.z_grid()
     ok, K = _stage(row, "kernel", _kernel, fp, settings, z, c_max, elliptic, progress, kernel_fn)
     if not ok:
-        if isinstance(K, ValueError) and "transmits no vertical force" in str(K):
+        if isinstance(K, NoTransmissionError):
             del row.stage_errors["kernel"]
             row.status = "no-transmission"
             row.reason = error_line(K)

@@ -43,8 +43,8 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.neutral import NeutralManifold
-from response.kernels.build import Kernel
 from response.kernels.convergence import WindowCheck
+from response.kernels.result import Kernel
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.modes.slow import SlowMode, SlowModes
 from response.peaks.records import PeakExponents
