@@ -20,7 +20,7 @@ and is no test of anything):
 * ``crossover`` (``--crossover``): :func:`response.slow_modes` with
   ``window="given"``, ``extend=[1]`` on 8- and 12-fold windows of growing
   size, dense against sparse: where the sparse path starts to pay
-  (:data:`response.modes.slow.SPARSE_MIN_SIZE`).
+  (:data:`response.modes.SPARSE_MIN_SIZE`).
 
 Printed: median and min-max wall time over the runs, and the dense/sparse
 ratio from the same run.
@@ -49,7 +49,7 @@ from examples.directions_study import ladder, spectral_gap  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio_member  # noqa: E402
 from response import kernel, slow_modes  # noqa: E402
-from response.modes.slow import SPARSE_MIN_SIZE  # noqa: E402
+from response.modes import SPARSE_MIN_SIZE  # noqa: E402
 
 
 def _times(fn, runs: int) -> tuple[np.ndarray, object]:

@@ -47,7 +47,7 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio, stress_ratio_member  # noqa: E402
 from response import analyse_peaks, kernel, slow_modes  # noqa: E402
-from response.modes.slow import _perturbative  # noqa: E402
+from response.modes import perturbative_modes  # noqa: E402
 
 KERNEL_DEPTH = 100.0
 KERNEL_Z = tuple(np.geomspace(5.0, KERNEL_DEPTH, 10).round(3).tolist())
@@ -175,7 +175,7 @@ def scan_case(c: dict) -> dict:
             c_pt, D_pt = [], []
             if semisimple and nb.zero_modes:
                 c_pt, D_pt = (
-                    v.tolist() for v in _perturbative(M0[ix], M1[ix], M2[ix], nb.zero_modes)
+                    v.tolist() for v in perturbative_modes(M0[ix], M1[ix], M2[ix], nb.zero_modes)
                 )
             subs.append(
                 {

@@ -93,8 +93,8 @@ from fixedpoints import FixedPoint  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
 from response.kernels.grids import PerDepthGrid  # noqa: E402
+from response.modes import slow_modes  # noqa: E402
 from response.modes.closedforms import sixfold_diffusion  # noqa: E402
-from response.modes.slow import slow_modes  # noqa: E402
 from response.peaks.analysis import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
 
 WIDTH_METHOD = "hwhm"

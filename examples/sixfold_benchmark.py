@@ -36,8 +36,8 @@ import numpy as np  # noqa: E402
 import fixedpoints as fx  # noqa: E402
 from response import Kernel, kernel  # noqa: E402
 from response.kernels.grids import PerDepthGrid  # noqa: E402
+from response.modes import slow_modes  # noqa: E402
 from response.modes.closedforms import sixfold_diffusion  # noqa: E402
-from response.modes.slow import slow_modes  # noqa: E402
 from response.peaks.analysis import track_peaks  # noqa: E402
 
 A_VALUES = (1.2, 1.5, 2.0, 3.0, 5.0)

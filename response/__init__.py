@@ -25,7 +25,7 @@ from response.kernels.elastic import (
     half_plane_kernel,
 )
 from response.kernels.grids import GridWarning, PerDepthGrid, UniformGrid
-from response.modes.slow import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
+from response.modes import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from response.peaks.analysis import (
     LinearFit,
     Peak,

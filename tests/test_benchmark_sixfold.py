@@ -33,8 +33,8 @@ import pytest
 import fixedpoints as fx
 from response import kernel
 from response.kernels.grids import UniformGrid
+from response.modes import slow_modes
 from response.modes.closedforms import sixfold_speed
-from response.modes.slow import slow_modes
 from response.peaks.analysis import track_peaks
 
 #: Depths of the a = 2 kernels: fine through the crossover, then every 5 to 200.

@@ -21,7 +21,8 @@ from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
 from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from fixedpoints.neutral import neutral_manifold
-from response.modes.slow import SPARSE_MIN_SIZE, _perturbative, _solver, slow_modes
+from response.modes import SPARSE_MIN_SIZE, perturbative_modes, slow_modes
+from response.modes.branches import choose_solver
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -121,9 +122,10 @@ def test_solver_switch():
     assert slow_modes(fx.sixfold(2.0)).solvers == ("dense",)
     T = transport(fx.anisotropic(2, 1, 10, tol=1e-6))
     small, big = np.arange(SPARSE_MIN_SIZE - 1), np.arange(SPARSE_MIN_SIZE)
-    assert (_solver(T, small, "auto"), _solver(T, big, "auto")) == ("dense", "sparse")
-    assert _solver(T, big, "dense") == "dense" and _solver(T, small, "sparse") == "sparse"
-    assert _solver(transport(fx.sixfold(2.0)), big, "auto") == "dense"  # horizontal chains
+    assert (choose_solver(T, small, "auto"), choose_solver(T, big, "auto")) == ("dense", "sparse")
+    assert choose_solver(T, big, "dense") == "dense"
+    assert choose_solver(T, small, "sparse") == "sparse"
+    assert choose_solver(transport(fx.sixfold(2.0)), big, "auto") == "dense"  # horizontal chains
     with pytest.raises(ValueError, match="horizontal"):
         slow_modes(fx.sixfold(2.0), solver="sparse")
     with pytest.raises(ValueError, match="solver must be"):
@@ -139,7 +141,7 @@ def _pt_modes(fp: fx.FixedPoint) -> list[tuple[float, float]]:
     out = []
     for sub, dim in zip(T.subnetworks, dims, strict=True):
         ix = np.ix_(sub, sub)
-        c, D = _perturbative(M0[ix], M1[ix], M2[ix], dim)
+        c, D = perturbative_modes(M0[ix], M1[ix], M2[ix], dim)
         out += list(zip(c.tolist(), D.tolist(), strict=True))
     return out
 

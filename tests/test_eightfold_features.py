@@ -14,7 +14,7 @@ import fixedpoints as fx
 from fixedpoints.linear import transport
 from response import solve_wavenumbers
 from response.bvp.loads import make_load
-from response.modes.slow import K_VALID_RTOL, slow_modes, spectrum, validity_range
+from response.modes import K_VALID_RTOL, slow_modes, spectrum, validity_range
 
 #: Sum of the speeds of the down-going (top) and up-going (bottom) slow modes of
 #: one sub-network of the 8-fold j = 7 member at p = 10: 1.0969 + 1.1886.

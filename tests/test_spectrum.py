@@ -13,7 +13,7 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
-from response.modes.slow import SlowModes, slow_modes, spectrum
+from response.modes import SlowModes, slow_modes, spectrum
 
 SQRT3 = np.sqrt(3.0)
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from response.modes.slow import MAX_SLOW_LEVELS
+from response.modes import MAX_SLOW_LEVELS
 from response.report.catalogue import MATCHED_P
 from response.sweeps.plot import sweep_figure
 from response.sweeps.runner import sweep

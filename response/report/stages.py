@@ -47,7 +47,7 @@ from response.kernels.grids import PerDepthGrid, UniformGrid
 from response.kernels.build import Kernel, kernel
 from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from .settings import Settings
-from response.modes.slow import SlowModes, slow_modes
+from response.modes import SlowModes, slow_modes
 from .summary import (
     Benchmark,
     FamilyRow,

@@ -51,7 +51,7 @@ from response.kernels.convergence import WindowCheck
 from response.kernels.build import Kernel
 from response.peaks.analysis import PeakExponents
 from .settings import Settings
-from response.modes.slow import SlowMode, SlowModes
+from response.modes import SlowMode, SlowModes
 from response.util.values import clean, optional
 
 __all__ = [

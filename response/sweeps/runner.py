@@ -66,7 +66,7 @@ from fixedpoints.validate import (
     tolerance,
 )
 from response.kernels.build import kernel
-from response.modes.slow import MAX_SLOW_LEVELS, slow_modes
+from response.modes import MAX_SLOW_LEVELS, slow_modes
 from response.peaks.analysis import analyse_peaks
 from response.report.catalogue import MATCHED_P, FamilySpec
 from response.util.values import error_line

@@ -1,0 +1,328 @@
+"""Slow modes of a window of strength levels, and their convergence as the window grows.
+
+One window is analysed per sub-network (:func:`fixedpoints.neutral.zero_modes`
+for the zero modes, :func:`response.modes.branches.track_branches`,
+:func:`response.modes.fits.fit_branch`, the controlling side by counting);
+its modes are compared with those of windows extended at the weak end
+(:func:`given_windows`, :func:`converged_window`), and the load amplitudes
+of the reference window are solved from the half-space problem. The result
+is a :class:`response.modes.records.SlowModes` (see the notes of
+:mod:`response.modes.slow`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import Transport, transport
+from fixedpoints.neutral import zero_modes
+from response.bvp.loads import make_load
+
+from .branches import Branches, choose_solver, subnetwork_matrix, track_branches
+from .fits import MIN_POINTS, BranchFit, branch_kind, fit_branch, validity_range
+from .perturbation import perturbative_modes
+from .records import SlowMode, SlowModes, SlowModeWarning
+
+__all__ = ["MAX_SLOW_LEVELS", "converged_window", "given_windows"]
+
+_EPS = np.finfo(float).eps
+
+#: Starting window of ``slow_modes(window="converge")``: the one this stress tolerance picks.
+_START_TOL = 1e-4
+
+#: Most levels of a reference window of ``slow_modes(window="converge")``.
+MAX_SLOW_LEVELS = 64
+
+#: Slow eigenvalues must be this many zero-eigenvalue floors apart where the amplitudes
+#: are evaluated.
+_AMPLITUDE_SEPARATION = 1e3
+
+
+@dataclass(frozen=True)
+class _Window:
+    """Every slow branch of one window, per sub-network."""
+
+    T: Transport
+    counts: tuple[tuple[int, int], ...]
+    floors: tuple[float, ...]
+    branches: tuple[Branches, ...]
+    fits: tuple[tuple[BranchFit, ...], ...]
+    sides: tuple[tuple[str, ...], ...]
+
+
+def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
+    """Zero modes, tracked branches, fits and controlling sides of every sub-network of ``fp``."""
+    T = transport(fp)
+    zm = zero_modes(T, rtol=rank_rtol)
+    counts, floors, branches, fits, sides = [], [], [], [], []
+    for sub, nb, norm in zip(T.subnetworks, zm.kernel_dims, zm.norms, strict=True):
+        geo, alg = nb[0], nb[-1]
+        w_A0 = np.linalg.eigvals(zm.A0[np.ix_(sub, sub)])
+        w0 = np.sort(np.abs(w_A0))
+        e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * norm)
+        br = track_branches(T, sub, ks, alg, choose_solver(T, sub, solver), w_A0)
+        fs = tuple(fit_branch(ks, br.lam[:, j], br.fast_min, e0) for j in range(alg))
+        n_down = int(np.sum(T.cos[T.active][sub] > 0))
+        n_top = min(max(n_down - br.n_fast_decaying, 0), alg)
+        # Decaying modes first, then by Re lambda at k_max.
+        order = sorted(range(alg), key=lambda j: (not fs[j].rate > 0, br.lam[0, j].real))
+        side = np.full(alg, "bottom", dtype=object)
+        side[order[:n_top]] = "top"
+        counts.append((geo, alg))
+        floors.append(e0)
+        branches.append(br)
+        fits.append(fs)
+        sides.append(tuple(side))
+    return _Window(T, tuple(counts), tuple(floors), tuple(branches), tuple(fits), tuple(sides))
+
+
+def _matching_sub(own: Transport, other: Transport, sub: np.ndarray) -> int:
+    """Index of the sub-network of ``other`` holding the chain ``sub[0]`` of ``own``."""
+    fp, fq = own.fixed_point, other.fixed_point
+    flat = own.active[sub[0]]
+    n, level = divmod(int(flat), fp.n_levels)
+    flat_other = n * fq.n_levels + int(fp.m[level] - fq.m[0])
+    pos = int(np.flatnonzero(other.active == flat_other)[0])
+    return next(i for i, s in enumerate(other.subnetworks) if pos in s)
+
+
+def _match_branches(a: np.ndarray, b: np.ndarray) -> dict[int, int]:
+    """Pair branches of two windows by their relative distance along the ladder."""
+    cost = np.mean(
+        np.abs(a[:, :, None] - b[:, None, :]) / (np.abs(a[:, :, None]) + np.abs(b[:, None, :])),
+        axis=0,
+    )
+    rows, cols = linear_sum_assignment(cost)
+    return dict(zip(rows.tolist(), cols.tolist(), strict=True))
+
+
+def _agree(values: list[float], rtol: float, absolute: bool) -> bool:
+    """All NaN, or all finite and within ``rtol`` (absolute, or relative to the largest)."""
+    v = np.asarray(values, dtype=float)
+    if np.all(np.isnan(v)):
+        return True
+    if np.any(np.isnan(v)):
+        return False
+    spread = np.max(v) - np.min(v)
+    return bool(spread <= rtol * (1.0 if absolute else np.max(np.abs(v))))
+
+
+def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float, np.ndarray]]:
+    """``sigma_zz`` contribution of every slow branch at small ``k`` (half-space problem).
+
+    On each sub-network ``u(z) = sum_j a_j v_j e^{lambda_j z}`` over the
+    top-controlled modes (slow ones on the top side and the decaying fast
+    ones) with ``u_down(0) = g``; slow mode ``j`` contributes
+    ``a_j sum_i f_i cos^2 theta_i rebuild(v_j)_i``. ``Re sigma`` is even in
+    ``k`` and ``Im sigma`` odd, so the smallest ``k`` is best, as long as the
+    slow eigenvalues are apart by ``10^3 e0`` (else their eigenvectors are
+    mixed by the zero-eigenvalue floor): that smallest ``k`` is used, or
+    ``k_max`` where none qualifies (then near-Jordan pairs may carry large,
+    cancelling amplitudes; their sum is still meaningful).
+
+    Returns
+    -------
+    list of (k, sigma) per sub-network
+    """
+    T = win.T
+    weight = T.stress_weights[0]
+    g_full = np.zeros(T.size)
+    g_full[T.down] = g
+    is_down = T.cos[T.active] > 0
+    out = []
+    for sub, br, side, e0 in zip(T.subnetworks, win.branches, win.sides, win.floors, strict=True):
+        sep = np.abs(br.lam[:, :, None] - br.lam[:, None, :])
+        sep[:, np.arange(sep.shape[1]), np.arange(sep.shape[1])] = np.inf
+        ok = np.flatnonzero(np.min(sep, axis=(1, 2), initial=np.inf) >= _AMPLITUDE_SEPARATION * e0)
+        i = int(ok[-1]) if ok.size else 0
+        w, V, slow = br.decompositions[i]
+        if br.solver == "sparse":  # the half-space problem needs every decaying mode
+            w, V = np.linalg.eig(subnetwork_matrix(T, ks[i], sub))
+            V = V / np.linalg.norm(V, axis=0)
+            slow = linear_sum_assignment(np.abs(br.lam[i][:, None] - w[None, :]))[1]
+        fast = np.setdiff1d(np.arange(sub.size), slow)
+        top = np.concatenate([slow[np.asarray(side) == "top"], fast[w[fast].real < 0]])
+        d = is_down[sub]
+        a = np.linalg.lstsq(V[np.ix_(d, top)], g_full[sub][d].astype(complex), rcond=None)[0]
+        sig = np.zeros(slow.size, dtype=complex)
+        for j, s in enumerate(slow):
+            hit = np.flatnonzero(top == s)
+            if hit.size:
+                u = np.zeros(T.size, dtype=complex)
+                u[sub] = V[:, s]
+                sig[j] = a[hit[0]] * np.sum(weight * T.rebuild(ks[i], u))
+        out.append((float(ks[i]), sig))
+    return out
+
+
+def given_windows(
+    fixed_point: FixedPoint,
+    ks: np.ndarray,
+    load: str | np.ndarray,
+    extend: int | Sequence[int],
+    rtol: float,
+    rank_rtol: float,
+    solver: str,
+) -> SlowModes:
+    """``slow_modes(window="given")``: the own window against each extension."""
+    fps = [fixed_point]
+    if fixed_point.star.level_shift:
+        lo, hi = int(fixed_point.m[0]), int(fixed_point.m[-1])
+        for e in np.atleast_1d(extend):  # each >= 1: checked by slow_modes
+            fps.append(fixed_point.with_window(lo - int(e), hi))
+    return _modes([_analyse(fp, ks, rank_rtol, solver) for fp in fps], ks, load, rtol)
+
+
+def converged_window(
+    fixed_point: FixedPoint,
+    ks: np.ndarray,
+    load: str | np.ndarray,
+    extend: int | Sequence[int],
+    rtol: float,
+    rank_rtol: float,
+    max_levels: int,
+    solver: str,
+) -> SlowModes:
+    """``slow_modes(window="converge")``: extend the weak end until the modes agree."""
+    step = int(extend) if np.ndim(extend) == 0 else -1
+    if step < 1:
+        raise ValueError(f"window='converge' needs one extension step extend >= 1, got {extend}")
+    base = fixed_point.windowed(_START_TOL)
+    wins = [
+        _analyse(base, ks, rank_rtol, solver),
+        _analyse(_extended(base, step), ks, rank_rtol, solver),
+    ]
+    while True:
+        S = _modes(wins, ks, load, rtol, amplitudes=False)
+        if S.converged:
+            return _modes(wins, ks, load, rtol)
+        nxt = _extended(wins[1].T.fixed_point, step)
+        if nxt.n_levels > max_levels:
+            S = _modes(wins, ks, load, rtol)
+            warnings.warn(
+                f"{fixed_point.label}: slow modes still differ between the windows "
+                f"m_lo = {wins[0].T.fixed_point.m[0]} and {wins[1].T.fixed_point.m[0]} "
+                f"(rtol {rtol:g}); a larger window would exceed max_levels = {max_levels}",
+                SlowModeWarning,
+                stacklevel=3,
+            )
+            return S
+        wins = [wins[1], _analyse(nxt, ks, rank_rtol, solver)]
+
+
+def _extended(fp: FixedPoint, step: int) -> FixedPoint:
+    """``fp`` on its window with ``step`` more weak levels."""
+    return fp.with_window(int(fp.m[0]) - step, int(fp.m[-1]))
+
+
+def _modes(
+    wins: list[_Window],
+    ks: np.ndarray,
+    load: str | np.ndarray,
+    rtol: float,
+    amplitudes: bool = True,
+) -> SlowModes:
+    """The slow modes of the reference window ``wins[0]``, compared with ``wins[1:]``.
+
+    ``amplitudes=False`` leaves every ``sigma_zz`` 0 (a comparison that is not
+    returned to the user does not need the half-space problem, which costs a
+    full eigen-decomposition per sub-network).
+    """
+    fps = [w.T.fixed_point for w in wins]
+    fixed_point = fps[0]
+    own = wins[0]
+    T = own.T
+    ld = make_load(T, load, w0=0.0)
+    if amplitudes:
+        sigma = _amplitudes(own, ld.g, ks)
+    else:
+        sigma = [(float(ks[-1]), np.zeros(alg, dtype=complex)) for _, alg in own.counts]
+    M0, M1, M2 = T.expansion()
+    windows = tuple((int(fp.m[0]), int(fp.m[-1])) for fp in fps)
+
+    modes = []
+    for s, sub in enumerate(T.subnetworks):
+        geo, alg = own.counts[s]
+        c_pt = D_pt = np.full(alg, np.nan)
+        if geo == alg and alg:
+            ix = np.ix_(sub, sub)
+            c_pt, D_pt = perturbative_modes(M0[ix], M1[ix], M2[ix], alg)
+            _, pt_of = linear_sum_assignment(
+                np.abs(np.array([f.c for f in own.fits[s]])[:, None] - c_pt[None, :])
+            )
+            c_pt, D_pt = c_pt[pt_of], D_pt[pt_of]
+        per_window = []
+        for win in wins[1:]:
+            t = _matching_sub(T, win.T, sub)
+            pairs = _match_branches(own.branches[s].lam, win.branches[t].lam)
+            per_window.append((t, pairs))
+        for j, fit in enumerate(own.fits[s]):
+            if fit.n_fit < MIN_POINTS and np.isfinite(D_pt[j]):
+                # No point resolved: the fit is rounding noise, perturbation theory is not.
+                fit = BranchFit(2.0, float(c_pt[j]), float(D_pt[j]), np.nan, fit.n_fit)
+            fits, kinds = [fit], [branch_kind(own.sides[s][j], fit)]
+            for win, (t, pairs) in zip(wins[1:], per_window, strict=True):
+                if j in pairs:
+                    f = win.fits[t][pairs[j]]
+                    fits.append(f)
+                    kinds.append(branch_kind(win.sides[t][pairs[j]], f))
+                else:
+                    fits.append(BranchFit(np.nan, np.nan, np.nan, np.nan, 0))
+                    kinds.append("")
+            converged = (
+                len(set(kinds)) == 1
+                and all(f.n_fit >= MIN_POINTS for f in fits)
+                and _agree([f.c for f in fits], rtol, absolute=True)
+                and _agree([f.D for f in fits], rtol, absolute=False)
+                and _agree([f.b for f in fits], rtol, absolute=False)
+            )
+            modes.append(
+                SlowMode(
+                    subnetwork=s,
+                    side=own.sides[s][j],
+                    kind=kinds[0],
+                    power=fit.power,
+                    c=fit.c,
+                    D=fit.D,
+                    b=fit.b,
+                    c_pt=float(c_pt[j]),
+                    D_pt=float(D_pt[j]),
+                    sigma_zz=complex(sigma[s][1][j]),
+                    sigma_k=sigma[s][0],
+                    k=tuple(ks.tolist()),
+                    eigenvalues=tuple(own.branches[s].lam[:, j].tolist()),
+                    n_fit=fit.n_fit,
+                    resolved=fit.n_fit >= MIN_POINTS,
+                    windows=windows,
+                    c_windows=tuple(f.c for f in fits),
+                    D_windows=tuple(f.D for f in fits),
+                    b_windows=tuple(f.b for f in fits),
+                    kind_windows=tuple(kinds),
+                    converged=bool(converged),
+                    k_valid=validity_range(
+                        ks,
+                        own.branches[s].lam[:, j],
+                        fit.c,
+                        fit.rate,
+                        fit.power,
+                        floor=own.floors[s],
+                    ),
+                )
+            )
+    modes.sort(key=lambda m: (m.subnetwork, m.side != "top", m.c))
+    return SlowModes(
+        fixed_point=fixed_point,
+        modes=tuple(modes),
+        zero_modes=tuple(a for _, a in own.counts),
+        semisimple=tuple(g == a for g, a in own.counts),
+        zero_floor=own.floors,
+        windows=windows,
+        injected_force=float(ld.injected_force[1]),
+        solvers=tuple(b.solver for b in own.branches),
+    )
