@@ -38,7 +38,7 @@ from response.peaks.analysis import (
     fit_power_law,
     track_peaks,
 )
-from response.sweeps.runner import SweepRecord, SweepSettings, sweep
+from response.sweeps import SweepRecord, SweepSettings, sweep
 
 __all__ = [
     "ElasticFourier",

@@ -13,7 +13,8 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
-from response.modes import SlowModes, slow_modes, spectrum
+from response.modes import ModeRecord, SlowModes, slow_modes, spectrum
+from response.sweeps.records import MODE_FIELDS
 
 SQRT3 = np.sqrt(3.0)
 
@@ -177,3 +178,18 @@ def test_bad_ladder_is_refused():
         slow_modes(fx.sixfold(2.0), k_max=1e-6, k_min=1e-2)
     with pytest.raises(ValueError):
         slow_modes(fx.sixfold(2.0), n_k=2)
+
+
+def test_mode_record_round_trip(j1_modes):
+    """One record for summary.json (every field) and for a sweep (MODE_FIELDS only)."""
+    for m in j1_modes.modes:
+        full = ModeRecord.of(m)
+        np.testing.assert_equal(full.to_dict(), {f: getattr(m, f) for f in full.to_dict()})
+        np.testing.assert_equal(ModeRecord.from_dict(full.to_dict()).to_dict(), full.to_dict())
+        kept = ModeRecord.of(m, MODE_FIELDS)
+        assert list(kept.to_dict(MODE_FIELDS)) == list(MODE_FIELDS)
+        np.testing.assert_equal(kept.to_dict(MODE_FIELDS), full.to_dict(MODE_FIELDS))
+        np.testing.assert_equal(
+            ModeRecord.from_dict(kept.to_dict(MODE_FIELDS)).to_dict(), kept.to_dict()
+        )
+        assert np.isnan(kept.c_pt) and kept.resolved is None and kept.c_windows == ()

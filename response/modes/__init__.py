@@ -4,7 +4,8 @@ The stage after the fixed point and its transport operator
 (:mod:`fixedpoints.linear`): :func:`slow_modes` finds every eigenvalue branch
 of ``M(k)`` that vanishes at ``k = 0`` and reports each as a
 :class:`SlowMode` (theory and fitting: :mod:`response.modes.slow`). Modules,
-one step each: ``records`` (the results), ``branches`` (eigen-solves and tracking on the ``k``
+one step each: ``records`` (results and the serialisable
+:class:`ModeRecord`), ``branches`` (eigen-solves and tracking on the ``k``
 ladder), ``fits`` (power, ``c``, ``D`` or ``b``, kind, :func:`validity_range`),
 ``perturbation`` (:func:`perturbative_modes` on ``ker M(0)``), ``windows``
 (one window, the comparison of windows, load amplitudes), ``slow``
@@ -15,7 +16,7 @@ benchmark).
 from .branches import SPARSE_MIN_SIZE
 from .fits import K_VALID_RTOL, validity_range
 from .perturbation import perturbative_modes
-from .records import SlowMode, SlowModes, SlowModeWarning
+from .records import ModeRecord, SlowMode, SlowModes, SlowModeWarning
 from .slow import slow_modes, spectrum
 from .windows import MAX_SLOW_LEVELS
 
@@ -23,6 +24,7 @@ __all__ = [
     "K_VALID_RTOL",
     "MAX_SLOW_LEVELS",
     "SPARSE_MIN_SIZE",
+    "ModeRecord",
     "SlowMode",
     "SlowModeWarning",
     "SlowModes",

@@ -1,19 +1,26 @@
-"""Records of the slow modes: :class:`SlowMode` and :class:`SlowModes`.
+"""Records of the slow modes: :class:`SlowMode`, :class:`SlowModes` and the plain ModeRecord.
 
 :func:`response.modes.slow.slow_modes` returns a :class:`SlowModes`, one
 :class:`SlowMode` per slow branch (see :mod:`response.modes.slow` for the
-theory).
+theory). :class:`ModeRecord` is the one serialisable form of a slow mode:
+plain Python values, ``to_dict``/``from_dict``, the whole record in the
+report's ``summary.json`` and the fields a sweep keeps
+(:data:`response.sweeps.records.MODE_FIELDS`) in its store and dataset.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, fields
+from typing import Any
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.reprs import ShortRepr
 
-__all__ = ["SlowMode", "SlowModeWarning", "SlowModes"]
+__all__ = ["ModeRecord", "SlowMode", "SlowModeWarning", "SlowModes"]
+
+_NAN = math.nan
 
 
 class SlowModeWarning(RuntimeWarning):
@@ -183,3 +190,82 @@ class SlowModes(ShortRepr):
     def transmitted(self) -> complex:
         """``sum_j sigma_zz_j``: the vertical force the slow modes carry to depth."""
         return complex(sum(m.sigma_zz for m in self.modes))
+
+
+@dataclass(frozen=True, repr=False, kw_only=True)
+class ModeRecord(ShortRepr):
+    """One slow mode (:class:`SlowMode`) as plain values, in the order of ``summary.json``.
+
+    A record may keep only some fields (``ModeRecord.of(mode, keep)``, as a
+    sweep does); the others hold their default, meaning *not kept*: NaN,
+    None or ``()``. Floats are Python floats (NaN where not defined), flags
+    Python bools, the per-window values tuples.
+
+    Attributes
+    ----------
+    c, D, b, kind, side, power, subnetwork, c_pt, D_pt, n_fit, resolved, converged
+        As in :class:`SlowMode`.
+    c_windows, D_windows, b_windows : tuple of float
+        As in :class:`SlowMode`.
+    k_valid : float or None
+        :attr:`SlowMode.k_valid`: up to which ``k`` the expansion holds (None:
+        not kept).
+    """
+
+    c: float
+    D: float
+    b: float
+    kind: str
+    side: str
+    power: float
+    subnetwork: int
+    c_pt: float = _NAN
+    D_pt: float = _NAN
+    n_fit: int
+    resolved: bool | None = None
+    converged: bool
+    c_windows: tuple[float, ...] = ()
+    D_windows: tuple[float, ...] = ()
+    b_windows: tuple[float, ...] = ()
+    k_valid: float | None = None
+
+    @classmethod
+    def of(cls, mode: SlowMode, keep: Sequence[str] | None = None) -> ModeRecord:
+        """The record of ``mode``: every field, or only those named in ``keep``."""
+        values = {
+            "c": float(mode.c),
+            "D": float(mode.D),
+            "b": float(mode.b),
+            "kind": str(mode.kind),
+            "side": str(mode.side),
+            "power": float(mode.power),
+            "subnetwork": int(mode.subnetwork),
+            "c_pt": float(mode.c_pt),
+            "D_pt": float(mode.D_pt),
+            "n_fit": int(mode.n_fit),
+            "resolved": bool(mode.resolved),
+            "converged": bool(mode.converged),
+            "c_windows": tuple(float(v) for v in mode.c_windows),
+            "D_windows": tuple(float(v) for v in mode.D_windows),
+            "b_windows": tuple(float(v) for v in mode.b_windows),
+            "k_valid": float(mode.k_valid),
+        }
+        return cls(**(values if keep is None else {name: values[name] for name in keep}))
+
+    def to_dict(self, keep: Sequence[str] | None = None) -> dict[str, Any]:
+        """JSON-ready fields (tuples as lists): all in declaration order, or ``keep`` in its own."""
+        names = [f.name for f in fields(self)] if keep is None else keep
+        values = {name: getattr(self, name) for name in names}
+        return {name: list(v) if isinstance(v, tuple) else v for name, v in values.items()}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> ModeRecord:
+        """The record back from :meth:`to_dict` (lists as tuples); fields not given keep defaults.
+
+        Raises
+        ------
+        TypeError
+            If ``values`` names a field the record does not have, or lacks one
+            without a default.
+        """
+        return cls(**{name: tuple(v) if isinstance(v, list) else v for name, v in values.items()})

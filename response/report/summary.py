@@ -43,16 +43,16 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.neutral import NeutralManifold
-
-from response.util.atomic import write_atomically
-from .catalogue import FamilySpec
-from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
-from response.kernels.convergence import WindowCheck
 from response.kernels.build import Kernel
+from response.kernels.convergence import WindowCheck
+from response.modes import ModeRecord, SlowModes
+from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.peaks.analysis import PeakExponents
-from .settings import Settings
-from response.modes import SlowMode, SlowModes
+from response.util.atomic import write_atomically
 from response.util.values import clean, optional
+
+from .catalogue import FamilySpec
+from .settings import Settings
 
 __all__ = [
     "SCHEMA",
@@ -66,7 +66,6 @@ __all__ = [
     "Params",
     "NeutralWindow",
     "NeutralSummary",
-    "ModeSummary",
     "SlowModesSummary",
     "Transmitted",
     "NoTransmission",
@@ -227,56 +226,13 @@ class NeutralSummary:
 
 
 @dataclass(frozen=True)
-class ModeSummary:
-    """One slow mode (:class:`response.modes.slow.SlowMode`) as summary.json lists it."""
-
-    c: float
-    D: float
-    b: float
-    kind: str
-    side: str
-    power: float
-    subnetwork: int
-    c_pt: float
-    D_pt: float
-    n_fit: int
-    resolved: bool
-    converged: bool
-    c_windows: tuple[float, ...]
-    D_windows: tuple[float, ...]
-    b_windows: tuple[float, ...]
-    k_valid: float | None = None  # SlowMode.k_valid: where the expansion holds
-
-    @classmethod
-    def of(cls, m: SlowMode) -> ModeSummary:
-        """The summary of ``m``."""
-        return cls(
-            m.c,
-            m.D,
-            m.b,
-            m.kind,
-            m.side,
-            m.power,
-            m.subnetwork,
-            m.c_pt,
-            m.D_pt,
-            m.n_fit,
-            m.resolved,
-            m.converged,
-            tuple(m.c_windows),
-            tuple(m.D_windows),
-            tuple(m.b_windows),
-            m.k_valid,
-        )
-
-
-@dataclass(frozen=True)
 class SlowModesSummary:
     """The slow modes (:func:`response.modes.slow.slow_modes`) of a family.
 
     ``transmitted_fraction`` is the spectrum's transmitted over injected
     vertical force (None when nothing is injected); ``load`` the load the
-    modes were computed for.
+    modes were computed for; ``modes`` every slow mode as a
+    :class:`response.modes.records.ModeRecord` with all its fields.
     """
 
     classification: str
@@ -288,7 +244,7 @@ class SlowModesSummary:
     transmitted_fraction: float | None
     rtol: float
     load: str
-    modes: tuple[ModeSummary, ...]
+    modes: tuple[ModeRecord, ...]
 
     @classmethod
     def of(cls, S: SlowModes, rtol: float, load: str) -> SlowModesSummary:
@@ -304,7 +260,7 @@ class SlowModesSummary:
             transmitted_fraction=(S.transmitted.real / injected) if injected else None,
             rtol=rtol,
             load=load,
-            modes=tuple(ModeSummary.of(m) for m in S),
+            modes=tuple(ModeRecord.of(m) for m in S),
         )
 
 

@@ -1,6 +1,6 @@
 """A sweep's records as an :class:`xarray.Dataset`: one dimension per swept parameter.
 
-:func:`records_to_dataset` turns the :class:`response.sweeps.runner.SweepRecord` of
+:func:`records_to_dataset` turns the :class:`response.sweeps.records.SweepRecord` of
 every case of a grid ``N x j x p`` into arrays over ``(N, j, p)``, and the
 slow modes (and kernel maxima) of each case into arrays padded along ``mode``
 (and ``peak``). Values are plain numbers, flags and strings with a
@@ -14,19 +14,18 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from importlib.metadata import version
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from fixedpoints.validate import choice
 
-if TYPE_CHECKING:
-    from .runner import SweepRecord, SweepSettings
+from .records import SweepRecord, SweepSettings
 
 __all__ = ["KINDS", "records_to_dataset"]
 
-#: Response types (:attr:`response.modes.slow.SlowModes.classification`).
+#: Response types (:attr:`response.modes.records.SlowModes.classification`).
 KINDS = ("hyperbolic", "elliptic", "ill-posed", "mixed", "bottom-controlled")
 
 _NAN = float("nan")

@@ -45,7 +45,7 @@ import time
 import warnings
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +55,6 @@ from tqdm.auto import tqdm
 
 from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
-from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import (
     boolean,
     choice,
@@ -66,174 +65,19 @@ from fixedpoints.validate import (
     tolerance,
 )
 from response.kernels.build import kernel
-from response.modes import MAX_SLOW_LEVELS, slow_modes
+from response.modes import MAX_SLOW_LEVELS, ModeRecord, SlowModes, slow_modes
 from response.peaks.analysis import analyse_peaks
 from response.report.catalogue import MATCHED_P, FamilySpec
 from response.util.values import error_line
 from response.util.workers import usable_cpus
 
 from .dataset import records_to_dataset
+from .records import MODE_FIELDS, QUANTITIES, SweepRecord, SweepSettings
 from .store import case_path, load_case, save_case
 
-__all__ = [
-    "QUANTITIES",
-    "STATUSES",
-    "ModeRecord",
-    "SweepRecord",
-    "SweepSettings",
-    "run_case",
-    "sweep",
-    "sweep_cases",
-]
-
-#: What a case can compute: the slow modes always, the kernel and its peaks on request.
-QUANTITIES = ("modes", "kernel")
-#: ``status`` of a case.
-STATUSES = ("ok", "inadmissible", "invalid", "error")
+__all__ = ["run_case", "sweep", "sweep_cases"]
 
 _NAN = float("nan")
-
-
-@dataclass(frozen=True)
-class SweepSettings:
-    """What every case of a sweep computes, and how (see :func:`sweep` for each field)."""
-
-    quantities: tuple[str, ...] = ("modes",)
-    tol: float = 1e-4
-    window: str = "converge"
-    extend: int = 10
-    rtol: float = 1e-3
-    max_levels: int = MAX_SLOW_LEVELS
-    depth: float = 100.0
-    n_z: int = 12
-
-    def depths(self) -> np.ndarray:
-        """The kernel's depths: ``n_z`` geometric from 1 to ``depth``."""
-        return np.geomspace(1.0, self.depth, self.n_z)
-
-
-@dataclass(frozen=True, repr=False)
-class ModeRecord(ShortRepr):
-    """One slow mode of a case (the fields of :class:`response.SlowMode` a sweep keeps)."""
-
-    subnetwork: int
-    side: str
-    kind: str
-    power: float
-    c: float
-    D: float
-    b: float
-    converged: bool
-    n_fit: int
-
-
-@dataclass(frozen=True, repr=False)
-class SweepRecord(ShortRepr):
-    """What one case of a sweep found.
-
-    Attributes
-    ----------
-    key : str
-        The case's name (also its file name in the store).
-    N, j : int
-        ``4N``-fold model, family ``j`` (0: isotropic).
-    p : float
-        The family parameter ``p`` of the member (for a ``K`` case: the
-        ``p`` it was matched at, :data:`response.report.catalogue.MATCHED_P`; NaN
-        where no member was built).
-    status : {"ok", "inadmissible", "invalid", "error"}
-        ``"invalid"``: the constructors refuse the parameters; ``"inadmissible"``:
-        the member has ``issues``, or no admissible member of the family has
-        the requested ``K``; ``"error"``: a computation raised.
-    reason : str
-        Why the status is not ``"ok"`` (empty otherwise).
-    label : str
-        The fixed point's label.
-    stress_ratio : float
-        ``sigma_xx / sigma_zz`` of the fixed point on its window (for a ``K``
-        case: the ``K`` achieved, within
-        :data:`fixedpoints.matching.RATIO_RTOL` of the request).
-    K : float
-        The requested stress ratio (NaN for a ``p`` case).
-    x0 : float
-        The member's ``x0`` at ``q0 = 1`` (1 for a ``p`` case; NaN for the
-        isotropic point and where no member was built).
-    normal_p : float
-        ``p`` of the member's normal form ``q0 = x0 = 1``
-        (:func:`fixedpoints.normal_form`; the member's own ``p`` when it is
-        in normal form or isotropic; NaN where the rescaling is undefined,
-        ``zeta_j <= 0``).
-    classification : str
-        One of :data:`response.sweeps.dataset.KINDS` (empty where not computed).
-    n_modes, n_top : int
-        Slow modes, and those controlled from the top (-1 where not computed).
-    converged : bool
-        Every slow mode agrees between windows (:attr:`response.SlowModes.converged`).
-    window : tuple of int
-        ``(m_lo, m_hi)`` of the slow modes' reference window.
-    transmitted_modes : float
-        Vertical force carried by the slow modes over the injected one.
-    modes : tuple of ModeRecord
-        Every slow mode, in the order of :func:`response.slow_modes`.
-    kernel_transmitted, kernel_error : float
-        The kernel's transmitted fraction and largest error estimate
-        (:meth:`response.KernelErrors.largest`); NaN without a kernel.
-    kernel_converged : bool
-        ``kernel_error <= tol``.
-    n_peaks : int
-        Maxima of ``sigma_zz`` at the deepest depth (-1 without a kernel).
-    peak_x_over_z : tuple of float
-        Their positions over the depth, increasing.
-    width_exponent, width_exponent_error, position_exponent, position_exponent_error : float
-        The main peak track's ``width ~ z^b`` and ``|x| ~ z^a`` (NaN where not fitted).
-    peaks_converged : bool
-        :attr:`response.peaks.analysis.PeakExponents.converged`.
-    warnings : tuple of str
-        Every distinct warning the case raised, ``"Category: message"``.
-    seconds : float
-        Wall time of the case.
-    """
-
-    key: str
-    N: int
-    j: int
-    p: float
-    status: str
-    reason: str = ""
-    label: str = ""
-    stress_ratio: float = _NAN
-    K: float = _NAN
-    x0: float = _NAN
-    normal_p: float = _NAN
-    classification: str = ""
-    n_modes: int = -1
-    n_top: int = -1
-    converged: bool = False
-    window: tuple[int, int] = (0, 0)
-    transmitted_modes: float = _NAN
-    modes: tuple[ModeRecord, ...] = ()
-    kernel_transmitted: float = _NAN
-    kernel_error: float = _NAN
-    kernel_converged: bool = False
-    n_peaks: int = -1
-    peak_x_over_z: tuple[float, ...] = ()
-    width_exponent: float = _NAN
-    width_exponent_error: float = _NAN
-    position_exponent: float = _NAN
-    position_exponent_error: float = _NAN
-    peaks_converged: bool = False
-    warnings: tuple[str, ...] = ()
-    seconds: float = _NAN
-
-    @classmethod
-    def from_dict(cls, fields: dict[str, Any]) -> SweepRecord:
-        """The record back from its stored fields (:mod:`response.sweeps.store`)."""
-        out = dict(fields)
-        out["modes"] = tuple(ModeRecord(**m) for m in out.get("modes", ()))
-        for name in ("window", "peak_x_over_z", "warnings"):
-            if name in out:
-                out[name] = tuple(out[name])
-        return cls(**out)
 
 
 def sweep_cases(
@@ -373,7 +217,8 @@ def _since(t0: float) -> float:
     return time.perf_counter() - t0
 
 
-def _modes_fields(S) -> dict[str, Any]:
+def _modes_fields(S: SlowModes) -> dict[str, Any]:
+    """The slow-mode fields of a :class:`SweepRecord`."""
     injected = S.injected_force
     return {
         "classification": S.classification,
@@ -382,20 +227,7 @@ def _modes_fields(S) -> dict[str, Any]:
         "converged": S.converged,
         "window": tuple(int(m) for m in S.windows[0]),
         "transmitted_modes": S.transmitted.real / injected if injected else _NAN,
-        "modes": tuple(
-            ModeRecord(
-                subnetwork=int(m.subnetwork),
-                side=m.side,
-                kind=m.kind,
-                power=float(m.power),
-                c=float(m.c),
-                D=float(m.D),
-                b=float(m.b),
-                converged=bool(m.converged),
-                n_fit=int(m.n_fit),
-            )
-            for m in S
-        ),
+        "modes": tuple(ModeRecord.of(m, MODE_FIELDS) for m in S),
     }
 
 
@@ -597,7 +429,7 @@ def _run(specs, paths, todo, settings, executor, records, progress) -> None:
             rec = fut.result()
             records[i] = rec
             if paths[i] is not None and rec.status != "error":
-                save_case(paths[i], rec)
+                save_case(paths[i], rec.to_dict())
             bar.set_postfix_str(f"{rec.key} {rec.classification or rec.status}")
             bar.update()
         finished = True

@@ -41,10 +41,11 @@ def case_path(store: Path, key: str, identity: Any) -> Path:
     return store / f"{key}.{digest}.json"
 
 
-def save_case(path: Path, record: Any) -> None:
-    """Write ``record`` (a dataclass tree) to ``path`` atomically."""
+def save_case(path: Path, fields: dict[str, Any]) -> None:
+    """Write a case's JSON-ready ``fields`` (:meth:`response.sweeps.records.SweepRecord.to_dict`)
+    to ``path`` atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomically(path, lambda fh: json.dump(_plain(record), fh))
+    write_atomically(path, lambda fh: json.dump(fields, fh))
 
 
 def load_case(path: Path) -> dict[str, Any] | None:
