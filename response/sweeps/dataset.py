@@ -14,14 +14,16 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from importlib.metadata import version
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from fixedpoints.validate import choice
 
 from .records import SweepRecord, SweepSettings
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["KINDS", "records_to_dataset"]
 
@@ -127,6 +129,8 @@ def records_to_dataset(
     variable has a ``long_name``; the settings are attributes, so
     ``ds.to_netcdf(path)`` works as it is.
     """
+    import xarray as xr
+
     parameter = choice(parameter, "parameter", tuple(_PARAMETERS))
     shape = (len(N), len(j), len(p))
     if len(records) != math.prod(shape):

@@ -13,14 +13,16 @@ and ``D`` of the top-controlled slow modes against ``N``.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
-from matplotlib.colors import BoundaryNorm, ListedColormap
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
 from .dataset import KINDS
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["modes_against_n", "phase_map", "sweep_figure"]
 
@@ -45,11 +47,16 @@ def _parameter(ds: xr.Dataset) -> str:
     return "K" if "K" in ds.dims else "p"
 
 
-def _axes(ax):
-    return ax if ax is not None else Figure(figsize=(5.0, 4.0)).add_subplot()
+def _axes(ax: Axes | None) -> Axes:
+    """``ax``, or the Axes of a new Figure."""
+    if ax is not None:
+        return ax
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(5.0, 4.0)).add_subplot()
 
 
-def phase_map(ds: xr.Dataset, j: int, ax=None):
+def phase_map(ds: xr.Dataset, j: int, ax: Axes | None = None) -> Axes:
     """Response type over ``(N, p)`` or ``(N, K)`` for family ``j``, with the peak count per cell.
 
     Cells are coloured by ``kind`` (:data:`KIND_COLOURS`); a case that is not
@@ -57,6 +64,8 @@ def phase_map(ds: xr.Dataset, j: int, ax=None):
     cell is the number of maxima at the deepest depth (when the sweep computed
     kernels) and ``?`` when a slow mode did not converge between windows.
     """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
     ax = _axes(ax)
     par = _parameter(ds)
     case = ds.sel(j=j)
@@ -84,7 +93,7 @@ def phase_map(ds: xr.Dataset, j: int, ax=None):
     return ax
 
 
-def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax=None):
+def modes_against_n(ds: xr.Dataset, quantity: str = "c", ax: Axes | None = None) -> Axes:
     """``c`` or ``D`` of every top-controlled slow mode against ``N``, one marker per ``(j, p)``.
 
     (One per ``(j, K)`` for a sweep over the stress ratio.)
@@ -131,6 +140,9 @@ def sweep_figure(ds: xr.Dataset, path: str | Path | None = None, *, dpi: int = 1
 
     Saved to ``path`` when given.
     """
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
     n_j = ds.sizes["j"]
     cols = n_j + 2
     fig = Figure(figsize=(3.6 * cols, 3.8), layout="constrained")

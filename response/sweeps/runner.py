@@ -47,10 +47,9 @@ from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 from tqdm.auto import tqdm
 
 from fixedpoints.families import normal_form
@@ -74,6 +73,9 @@ from response.util.workers import usable_cpus
 from .dataset import records_to_dataset
 from .records import MODE_FIELDS, QUANTITIES, SweepRecord, SweepSettings
 from .store import case_path, load_case, save_case
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["run_case", "sweep", "sweep_cases"]
 
