@@ -12,8 +12,10 @@ and is no test of anything):
 
 * ``slow modes N``: :func:`response.slow_modes` with its window check
   (``window="converge"``), ``solver="sparse"`` against ``solver="dense"``,
-  on the ladder that the study uses (``k_max = 1e-2 min(1, gap/0.05)``,
-  ``examples/directions_study.py``); the values of the two are compared too;
+  on the ladder that the study uses (:func:`response.modes.k_ladder` of the
+  spectral gap of ``M(0)``, :func:`response.modes.spectral_gap`, on the
+  ``tol = 1e-4`` window: ``k_max = 1e-2 min(1, gap/0.05)``); the values of
+  the two are compared too;
 * ``kernel N = 6``: :func:`response.kernel` at depth 100, ``tol = 1e-4``
   (the kernel needs every eigenpair at each ``k``: there is no sparse path).
 
@@ -31,10 +33,8 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 import time
 import warnings
-from pathlib import Path
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -42,14 +42,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from examples.directions_study import ladder, spectral_gap  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio_member  # noqa: E402
 from response import kernel, slow_modes  # noqa: E402
-from response.modes import SPARSE_MIN_SIZE  # noqa: E402
+from response.modes import SPARSE_MIN_SIZE, k_ladder, spectral_gap  # noqa: E402
 
 
 def _times(fn, runs: int) -> tuple[np.ndarray, object]:
@@ -63,8 +59,8 @@ def _times(fn, runs: int) -> tuple[np.ndarray, object]:
 
 def _ladder(fp) -> dict:
     """The study's ladder: the default one, scaled down where the spectral gap of the
-    ``tol = 1e-4`` window is small (``examples/directions_study.py``)."""
-    return ladder(spectral_gap(fp.windowed(1e-4))["gap"])
+    ``tol = 1e-4`` window is small (:func:`response.modes.k_ladder`)."""
+    return k_ladder(spectral_gap(fp.windowed(1e-4)))
 
 
 def _spread(S, R) -> tuple[float, float]:

@@ -47,7 +47,12 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from fixedpoints.matching import stress_ratio, stress_ratio_member  # noqa: E402
 from response import analyse_peaks, kernel, slow_modes  # noqa: E402
-from response.modes import perturbative_modes  # noqa: E402
+from response.modes import (  # noqa: E402
+    k_ladder,
+    perturbative_modes,
+    spectral_gap,
+    spectral_gaps,
+)
 
 KERNEL_DEPTH = 100.0
 KERNEL_Z = tuple(np.geomspace(5.0, KERNEL_DEPTH, 10).round(3).tolist())
@@ -130,22 +135,16 @@ def window_law(fp: fx.FixedPoint, max_levels: int, ks: dict) -> dict:
     }
 
 
-def spectral_gap(fp: fx.FixedPoint) -> dict:
-    """Zero modes (ranks of powers of ``M(0)``) and the gap: the smallest ``|lambda|`` of
-    ``M(0)`` beyond them, per sub-network."""
-    T = transport(fp)
-    M0 = T.matrix(0.0)
+def window_spectrum(fp: fx.FixedPoint) -> dict:
+    """Zero modes (ranks of powers of ``M(0)``) and the spectral gap of ``M(0)`` beyond them
+    (:func:`response.modes.spectral_gap`) on the window of ``fp``."""
     nm = fx.neutral_manifold(fp)
-    gaps = []
-    for sub, nb in zip(T.subnetworks, nm.per_subnetwork, strict=True):
-        w = np.sort(np.abs(np.linalg.eigvals(M0[np.ix_(sub, sub)])))
-        gaps.append(float(w[nb.zero_modes]) if w.size > nb.zero_modes else math.inf)
     return {
         "window": [int(fp.m[0]), int(fp.m[-1])],
         "zero_modes": [b.zero_modes for b in nm.per_subnetwork],
         "kernel_dims": [list(b.kernel_dims) for b in nm.per_subnetwork],
         "margin": list(nm.margin),
-        "gap": min(gaps),
+        "gap": spectral_gap(fp),
     }
 
 
@@ -168,9 +167,8 @@ def scan_case(c: dict) -> dict:
         M0, M1, M2 = T.expansion()
         nm = fx.neutral_manifold(fp)
         subs = []
-        for sub, nb in zip(T.subnetworks, nm.per_subnetwork, strict=True):
+        for sub, nb, gap in zip(T.subnetworks, nm.per_subnetwork, spectral_gaps(fp), strict=True):
             ix = np.ix_(sub, sub)
-            w = np.sort(np.abs(np.linalg.eigvals(M0[ix])))
             semisimple = nb.kernel_dims[0] == nb.zero_modes
             c_pt, D_pt = [], []
             if semisimple and nb.zero_modes:
@@ -181,7 +179,7 @@ def scan_case(c: dict) -> dict:
                 {
                     "zero_modes": nb.zero_modes,
                     "kernel_dims": list(nb.kernel_dims),
-                    "gap": float(w[nb.zero_modes]) if w.size > nb.zero_modes else None,
+                    "gap": gap if math.isfinite(gap) else None,
                     "c_pt": c_pt,
                     "D_pt": D_pt,
                 }
@@ -191,16 +189,6 @@ def scan_case(c: dict) -> dict:
         )
     row["time"] = time.perf_counter() - t0
     return row
-
-
-def ladder(gap: float) -> dict:
-    """The ``k`` ladder of :func:`response.slow_modes`, scaled down where the gap is small.
-
-    The fit needs ``|lambda| <= 0.1 |lambda_fast|``: the default ladder
-    (``k <= 1e-2``) assumes a gap of at least ``0.05``.
-    """
-    scale = min(1.0, gap / 0.05)
-    return {"k_max": 1e-2 * scale, "k_min": 1e-6 * scale}
 
 
 def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
@@ -216,16 +204,16 @@ def run_case(c: dict, with_kernel: bool, law_levels: int) -> dict:
         warnings.simplefilter("ignore")
         base = fp.windowed(1e-4)
         extended = base.with_window(int(base.m[0]) - 10, int(base.m[-1]))
-        row["spectrum"] = [spectral_gap(base), spectral_gap(extended)]
+        row["spectrum"] = [window_spectrum(base), window_spectrum(extended)]
         row["timings"]["gap"] = time.perf_counter() - t0
         # The default ladder first: the gap can open as the window grows (N = 4: 3e-5 on
         # the tol = 1e-4 window, 0.1 ten levels deeper); scaled by the gap if it fails.
-        row["ladder"] = ladder(1.0)
+        row["ladder"] = k_ladder(math.inf)
         S = None
         try:
             S = slow_modes(fp, **row["ladder"])
         except ValueError:
-            row["ladder"] = ladder(min(s["gap"] for s in row["spectrum"]))
+            row["ladder"] = k_ladder(min(s["gap"] for s in row["spectrum"]))
             try:
                 S = slow_modes(fp, **row["ladder"])
             except ValueError as e:

@@ -13,7 +13,19 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
-from response.modes import ModeRecord, SlowModes, slow_modes, spectrum
+from response.modes import (
+    K_MAX,
+    K_MIN,
+    LADDER_GAP,
+    ModeRecord,
+    SlowModes,
+    k_ladder,
+    perturbative_modes,
+    slow_modes,
+    spectral_gap,
+    spectral_gaps,
+    spectrum,
+)
 from response.sweeps.records import MODE_FIELDS
 
 SQRT3 = np.sqrt(3.0)
@@ -178,6 +190,57 @@ def test_bad_ladder_is_refused():
         slow_modes(fx.sixfold(2.0), k_max=1e-6, k_min=1e-2)
     with pytest.raises(ValueError):
         slow_modes(fx.sixfold(2.0), n_k=2)
+
+
+@pytest.mark.parametrize("a", [0.5, 1.5, 2.0, 5.0])
+def test_perturbative_modes_are_the_sixfold_closed_forms(a):
+    """Degenerate perturbation theory on ker M(0), against c = 1/sqrt3 and D(a) (measured
+    |dc| <= 1.6e-15, |dD|/D <= 3.1e-15)."""
+    T = transport(fx.sixfold(a))
+    M0, M1, M2 = T.expansion()
+    (sub,) = T.subnetworks
+    ix = np.ix_(sub, sub)
+    c, D = perturbative_modes(M0[ix], M1[ix], M2[ix], 2)
+    np.testing.assert_allclose(np.sort(c), [-1 / SQRT3, 1 / SQRT3], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(D, [d_sixfold(a)] * 2, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "fp",
+    [
+        fx.sixfold(2.0),
+        fx.anisotropic(2, 1, 10, tol=1e-6).with_window(-15, 3),
+        fx.isotropic(2, 10.0, tol=1e-3),
+        fx.anisotropic(3, 1, 10.0),
+    ],
+    ids=["6-fold", "8-fold j=1", "8-fold iso", "12-fold j=1"],
+)
+def test_spectral_gap_is_the_first_eigenvalue_beyond_the_zero_modes(fp):
+    """Independent route: the eigenvalue moduli of the whole M(0) (spectrum at k = 0) past the
+    zero modes that neutral_manifold counts from the ranks of J's blocks' A0 powers."""
+    w = np.sort(np.abs(spectrum(fp, 0.0)))
+    n0 = neutral_manifold(fp).zero_modes
+    assert w[n0 - 1] < 1e-6 * w[n0]  # the zero modes are apart from the gap
+    assert spectral_gap(fp) == pytest.approx(w[n0], rel=1e-12)
+    gaps = spectral_gaps(fp)
+    assert len(gaps) == len(transport(fp).subnetworks) and min(gaps) == spectral_gap(fp)
+
+
+def test_k_ladder_scales_the_default_ladder_by_the_gap():
+    S = slow_modes(fx.sixfold(2.0))
+    assert (S.modes[0].k[0], S.modes[0].k[-1]) == (K_MAX, K_MIN)  # slow_modes' own default
+    default = {"k_max": 1e-2, "k_min": 1e-6}
+    assert k_ladder(1.0) == k_ladder(LADDER_GAP) == k_ladder(np.inf) == default
+    small = k_ladder(0.005)  # a tenth of LADDER_GAP: both ends a tenth
+    assert small["k_max"] == pytest.approx(1e-3, rel=1e-15)
+    assert small["k_min"] == pytest.approx(1e-7, rel=1e-15)
+    # The 12-fold j = 1 member at p = 10 has a gap of 6.2e-3 on its default window.
+    gap = spectral_gap(fx.anisotropic(3, 1, 10.0))
+    assert gap == pytest.approx(6.1638e-3, rel=1e-4)
+    assert k_ladder(gap)["k_max"] == pytest.approx(1e-2 * gap / 0.05, rel=1e-15)
+    for bad, exc in ((0.0, ValueError), (-1.0, ValueError), (np.nan, ValueError), ("1", TypeError)):
+        with pytest.raises(exc, match="gap"):
+            k_ladder(bad)
 
 
 def test_mode_record_round_trip(j1_modes):

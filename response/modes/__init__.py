@@ -8,28 +8,36 @@ one step each: ``records`` (results and the serialisable
 :class:`ModeRecord`), ``branches`` (eigen-solves and tracking on the ``k``
 ladder), ``fits`` (power, ``c``, ``D`` or ``b``, kind, :func:`validity_range`),
 ``perturbation`` (:func:`perturbative_modes` on ``ker M(0)``), ``windows``
-(one window, the comparison of windows, load amplitudes), ``slow``
+(one window, the comparison of windows, load amplitudes), ``ladder`` (the
+``k`` ladder and the :func:`spectral_gap` that scales it), ``slow``
 (:func:`slow_modes`, :func:`spectrum`) and ``closedforms`` (the 6-fold
 benchmark).
 """
 
 from .branches import SPARSE_MIN_SIZE
 from .fits import K_VALID_RTOL, validity_range
+from .ladder import K_MAX, K_MIN, LADDER_GAP, k_ladder, spectral_gap, spectral_gaps
 from .perturbation import perturbative_modes
 from .records import ModeRecord, SlowMode, SlowModes, SlowModeWarning
 from .slow import slow_modes, spectrum
 from .windows import MAX_SLOW_LEVELS
 
 __all__ = [
+    "K_MAX",
+    "K_MIN",
     "K_VALID_RTOL",
+    "LADDER_GAP",
     "MAX_SLOW_LEVELS",
     "SPARSE_MIN_SIZE",
     "ModeRecord",
     "SlowMode",
     "SlowModeWarning",
     "SlowModes",
+    "k_ladder",
     "perturbative_modes",
     "slow_modes",
+    "spectral_gap",
+    "spectral_gaps",
     "spectrum",
     "validity_range",
 ]

@@ -62,8 +62,9 @@ as not converged (:mod:`response.modes.windows`).
 **Where each step lives.** :mod:`response.modes.records` (the results),
 :mod:`response.modes.branches` (eigen-solves and tracking on the ladder),
 :mod:`response.modes.fits` (fits, kind, range of validity),
-:mod:`response.modes.perturbation` and :mod:`response.modes.windows` (one
-window, the comparison of windows, load amplitudes).
+:mod:`response.modes.perturbation`, :mod:`response.modes.windows` (one window,
+the comparison of windows, load amplitudes) and :mod:`response.modes.ladder`
+(the default ladder and its scaling by the spectral gap of ``M(0)``).
 """
 
 from __future__ import annotations
@@ -82,6 +83,7 @@ from fixedpoints.validate import choice, instance, integer, positive, real_array
 
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
+from .ladder import K_MAX, K_MIN
 from .records import SlowModes, SlowModeWarning
 from .windows import MAX_SLOW_LEVELS, converged_window, given_windows
 
@@ -121,8 +123,8 @@ def slow_modes(
     window: Literal["converge", "given"] = "converge",
     load: str | np.ndarray = "needle",
     extend: int | Sequence[int] = 10,
-    k_max: float = 1e-2,
-    k_min: float = 1e-6,
+    k_max: float = K_MAX,
+    k_min: float = K_MIN,
     n_k: int = 14,
     rtol: float = 1e-3,
     rank_rtol: float = DEFAULT_RTOL,
@@ -155,7 +157,9 @@ def slow_modes(
     extend : int or sequence of int, keyword-only
         Weak levels added for the comparison (an int for ``window="converge"``).
     k_max, k_min, n_k : keyword-only
-        Geometric ladder of ``n_k`` wavenumbers from ``k_max`` down to ``k_min``.
+        Geometric ladder of ``n_k`` wavenumbers from ``k_max`` down to ``k_min``
+        (:mod:`response.modes.ladder`: where the spectral gap of ``M(0)`` is
+        below 0.05, ``**k_ladder(spectral_gap(fixed_point))`` scales it down).
     rtol : float, keyword-only
         Agreement between windows required for ``converged`` (relative for
         ``D`` and ``b``, absolute for ``c``).
