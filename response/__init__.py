@@ -32,7 +32,7 @@ from response.kernels.result import (
     KernelWarning,
     NoTransmissionError,
 )
-from response.modes.slow import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
+from response.modes import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from response.peaks import (
     LinearFit,
     Peak,
@@ -45,7 +45,7 @@ from response.peaks import (
     fit_power_law,
     track_peaks,
 )
-from response.sweeps.runner import SweepRecord, SweepSettings, sweep
+from response.sweeps import SweepRecord, SweepSettings, sweep
 
 __all__ = [
     "ElasticFourier",

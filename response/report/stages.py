@@ -43,7 +43,7 @@ from response.kernels.build import kernel
 from response.kernels.convergence import window_check
 from response.kernels.grids import PerDepthGrid, UniformGrid
 from response.kernels.result import Kernel, NoTransmissionError
-from response.modes.slow import SlowModes, slow_modes
+from response.modes import SlowModes, slow_modes
 from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from response.util.values import clean, error_line, finite
 

@@ -1,6 +1,6 @@
 """A sweep's records as an :class:`xarray.Dataset`: one dimension per swept parameter.
 
-:func:`records_to_dataset` turns the :class:`response.sweeps.runner.SweepRecord` of
+:func:`records_to_dataset` turns the :class:`response.sweeps.records.SweepRecord` of
 every case of a grid ``N x j x p`` into arrays over ``(N, j, p)``, and the
 slow modes (and kernel maxima) of each case into arrays padded along ``mode``
 (and ``peak``). Values are plain numbers, flags and strings with a
@@ -17,16 +17,17 @@ from importlib.metadata import version
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from fixedpoints.validate import choice
 
+from .records import SweepRecord, SweepSettings
+
 if TYPE_CHECKING:
-    from .runner import SweepRecord, SweepSettings
+    import xarray as xr
 
 __all__ = ["KINDS", "records_to_dataset"]
 
-#: Response types (:attr:`response.modes.slow.SlowModes.classification`).
+#: Response types (:attr:`response.modes.records.SlowModes.classification`).
 KINDS = ("hyperbolic", "elliptic", "ill-posed", "mixed", "bottom-controlled")
 
 _NAN = float("nan")
@@ -128,6 +129,8 @@ def records_to_dataset(
     variable has a ``long_name``; the settings are attributes, so
     ``ds.to_netcdf(path)`` works as it is.
     """
+    import xarray as xr
+
     parameter = choice(parameter, "parameter", tuple(_PARAMETERS))
     shape = (len(N), len(j), len(p))
     if len(records) != math.prod(shape):
