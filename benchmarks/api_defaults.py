@@ -16,19 +16,12 @@ largest error estimate (kernels) or convergence (slow modes).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-import fixedpoints as fx  # noqa: E402
-from response import (
-    kernel,
-    slow_modes,  # noqa: E402
-)
+import fixedpoints as fx
+from response import kernel, slow_modes
 
 CASES = [
     ("kernel(anisotropic(2, 1, 10.0), 250.0, z=[200.0])", 10.0,

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 # Single-threaded BLAS unless asked otherwise: the machine is shared, and the
 # floor and the kernel are timed under the same setting either way.
@@ -62,8 +61,6 @@ import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import fixedpoints as fx  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402

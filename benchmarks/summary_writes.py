@@ -18,15 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from response.report.settings import default_settings  # noqa: E402
-from response.report.summary import write_summary  # noqa: E402
+from response.report.settings import default_settings
+from response.report.summary import write_summary
 
 
 def time_writes(rows: list[dict], indent: int | None, runs: int) -> list[float]:

@@ -17,7 +17,6 @@ resuming. The datasets of every executor are checked to be equal.
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -26,10 +25,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from response import sweep  # noqa: E402
-from response.util.workers import usable_cpus  # noqa: E402
+from response import sweep
+from response.util.workers import usable_cpus
 
 GRID = {"N": 2, "j": [1, 3], "p": [3.0, 10.0, 30.0]}
 SETTINGS = {"tol": 1e-3, "window": "given", "extend": 2}

@@ -15,17 +15,13 @@ level and is not recomputed).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-import fixedpoints as fx  # noqa: E402
-from response import KernelWarning, kernel  # noqa: E402
+import fixedpoints as fx
+from response import KernelWarning, kernel
 
 CASES = [
     ("kernel(sixfold(2.0), 20.0, z=[5, 20])",
