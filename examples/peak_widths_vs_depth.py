@@ -30,44 +30,43 @@ Sizes (the ``--quick`` run shrinks all of them, for the test):
 * 6-fold ``a = 1``: depth 2000, z <= 200, fit over [20, 200]. An elliptic slab's
   kernel also has a broad hump at ``|x| ~ 0.8 d`` (relative height ~ 0.8
   ``(z/d)^2``); a deep slab keeps it below the prominence threshold.
-* 8-fold: the window cut at the weak end only, ``m = -14 .. m_hi`` (``m_hi`` the
-  fixed point's own: 3 for the ``j``-families, 2 for the isotropic point), for
-  the kernels and the spectra alike; depth 100, ``dx <= 1`` (isotropic:
-  ``dx <= 2``), fit over [10, 100] (isotropic: [4, 30],
-  before the central peak merges with the slab-scale humps at ``|x| ~ 0.64 d``).
-  Measured for ``j = 1`` against ``m = -30 .. 3`` at depths 10, 50, 100: largest
-  kernel error 2e-5, 3e-5, 3e-5 relative to the peak (cutting the strong end
-  too, ``m = -14 .. 2``, gives 3e-4, 8.5e-3, 2.3e-2 and moves the slow
-  directions from +-0.03, +-0.84, +-0.91 to +-0.38, +-0.48). The slow-mode
-  directions agree with ``m = -20 .. m_hi`` to 1e-3 (relative).
+* 8-fold: depth 100, fit over [10, 100] (isotropic: [4, 30], before the
+  central peak merges with the slab-scale humps at ``|x| ~ 0.64 d``).
 
-Every kernel is on per-depth grids converged to ``TOL = 1e-4``
-(:class:`response.kernels.grids.PerDepthGrid`: k-truncation and periodic images
-below it at every depth). What the full run finds (115 s here):
+Every kernel and spectrum runs on the library's defaults: the kernel on the
+window of levels ``tol = 1e-4`` picks from the closed form (``m = -24 .. 3``
+for the ``j``-families, ``-30 .. 2`` for the isotropic point), checked
+against 10 more weak levels, on per-depth grids whose k-truncation and
+periodic images stay below ``tol`` at every depth
+(:class:`response.kernels.grids.PerDepthGrid`); the slow modes on the window
+that makes them converge (:func:`response.modes.slow.slow_modes`). The
+``--quick`` run loosens the 8-fold kernels' ``tol`` to ``1e-3``.
+
+What the full run finds (346 s on a shared 2-core machine at load 5-6):
 
 * 6-fold ``a > 1``: drift ``c = 0.577``; position exponents 1.01-1.07 (the peaks
   lag by ``x0 > 0``, so ``|x| = c z - x0`` steepens the log-log slope) and width
   exponents 0.47-0.52 (``w^2`` of either sign); ``a`` = 1.2, 1.5, 2 agree
   because their fit ranges scale with ``D``. ``a = 1``: one central peak,
   width exponent 0.999.
-* 8-fold isotropic: central peak, width exponent 1.09 +- 0.06 over [4, 30];
+* 8-fold isotropic: central peak, width exponent 1.09 +- 0.05 over [4, 30];
   the ``right`` track is the slab-scale hump (position exponent ~ 0, it does
   not travel).
 * 8-fold ``j = 1``: the needle mostly excites the ``c = +-0.03`` pair, unresolved
   as one central peak (width exponent 0.58); the weak side peaks (``c`` ~ 0.84,
   0.91, merged) exceed the prominence threshold only at the two deepest depths.
 * 8-fold ``j = 3``, ``j = 7``: one travelling peak per side (``j = 7``: right
-  only); drift 1.13 and 1.12, below the spectrum's 1.19 (``j = 7``: 1.10, 1.19
+  only); drift 1.135 and 1.124, below the spectrum's 1.19 (``j = 7``: 1.10, 1.19
   merged); for ``j = 3`` the local slope rises with depth, 1.10 over [10, 50],
-  1.17 over [50, 100]. The second ``right`` tracks (7 depths, z ~ 9-58,
-  drift -1.13 and -1.21) are weak structure far out that moves inwards.
+  1.17 over [50, 100]. The second ``right`` tracks (z ~ 12-58 and 9-58, 7
+  depths in the fit range, drift -1.13 and -1.21) are weak structure far out
+  that moves inwards.
 * 8-fold ``j = 5`` (not mirror symmetric): one peak near the centre, off to the
   left by at most ~3 (the ``c = +0.03`` mode; its position fit is not a power
   law, exponent -0.46), and from z ~ 45 a side peak with drift -0.85 (the
   ``c = -0.84`` mode) and width exponent 0.52.
-* The one note printed after the table: ``SlabWarning`` for ``a = 1``
-  (ill-conditioned modal basis at the smallest ``k``, residuals below 1e-10);
-  no grid or kernel convergence warning.
+* No warning is printed (the script would list any after the table, one note
+  per family and category).
 
 Run ``python examples/peak_widths_vs_depth.py [--quick] [--out DIR]``; it prints
 the table and writes ``peak_widths_sixfold.png`` and ``peak_widths_eightfold.png``
@@ -92,7 +91,6 @@ import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
 from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
-from response.kernels.grids import PerDepthGrid  # noqa: E402
 from response.modes.closedforms import sixfold_diffusion  # noqa: E402
 from response.modes.slow import slow_modes  # noqa: E402
 from response.peaks.analysis import PeakTracks, PowerLawFit, track_peaks  # noqa: E402
@@ -103,10 +101,8 @@ REL_PROMINENCE = 1e-2
 MIN_POINTS = 4
 SIXFOLD_A = (1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 EIGHTFOLD_P = 10.0
-#: Weak end of the 8-fold window (the strong end is kept: see the module notes).
-M_LO = -14
-#: Relative accuracy of the kernels (per-depth grids, :class:`response.kernels.grids.PerDepthGrid`).
-TOL = 1e-4
+#: Kernel tolerance of the ``--quick`` run (the full run keeps the library's ``1e-4``).
+QUICK_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -118,15 +114,15 @@ class Case:
     model : str
         ``"6-fold"`` or ``"8-fold"`` (which figure it goes into).
     fixed_point : FixedPoint
-        The fixed point on the window used for its kernel and spectrum.
+        The fixed point (the kernel and the spectrum choose their own windows).
     depth : float
         Slab depth (units of ``lambda``).
     z : ndarray
         Depths at which peaks are tracked.
     fit_range : tuple of float
         ``(z_min, z_max)`` of the power-law fits.
-    dx : float or None
-        Largest x-spacing of the kernel (``None``: the per-depth default).
+    tol : float or None
+        Kernel tolerance (``None``: the library's default).
     """
 
     model: str
@@ -134,7 +130,7 @@ class Case:
     depth: float = 0.0
     z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fit_range: tuple[float, float] = (0.0, 0.0)
-    dx: float | None = None
+    tol: float | None = None
 
 
 @dataclass(frozen=True)
@@ -167,38 +163,37 @@ def cases(quick: bool) -> list[Case]:
     out = []
     for a in SIXFOLD_A:
         if quick:
-            d, z_lo, dx = (500.0, 5.0, 1.0) if a == 1.0 else (50.0, 5.0, 0.5)
+            d, z_lo = (500.0, 5.0) if a == 1.0 else (50.0, 5.0)
         elif a == 1.0:
-            d, z_lo, dx = 2000.0, 20.0, 1.0
+            d, z_lo = 2000.0, 20.0
         else:
             z_lo = 10.0 * np.ceil(max(20.0, 30.0 * sixfold_diffusion(a)) / 10.0)
-            d, dx = 10.0 * z_lo, None
+            d = 10.0 * z_lo
         z_hi = 10.0 * z_lo
         z = np.geomspace(2.0, z_hi, 9 if quick else 25)
-        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi), dx))
-    families = [fx.isotropic(2, EIGHTFOLD_P, tol=1e-6)]
-    families += [fx.anisotropic(2, j, EIGHTFOLD_P, tol=1e-6) for j in range(1, 8)]
+        out.append(Case("6-fold", fx.sixfold(a), d, z, (z_lo, z_hi)))
+    families = [fx.isotropic(2, EIGHTFOLD_P)]
+    families += [fx.anisotropic(2, j, EIGHTFOLD_P) for j in range(1, 8)]
     for fp in families:
         if not fp.admissible:
             out.append(Case("8-fold", fp))
             continue
         elliptic = fp.family == "isotropic"
         if quick:
-            d, dx = 20.0, 1.0
+            d = 20.0
             fit = (2.0, 6.0) if elliptic else (4.0, 20.0)
             z = np.geomspace(2.0, d, 6)
         else:
-            d, dx = (100.0, 2.0) if elliptic else (100.0, 1.0)
+            d = 100.0
             fit = (4.0, 30.0) if elliptic else (10.0, 100.0)
             z = np.geomspace(4.0, d, 13)
-        window = fp.with_window(M_LO, int(fp.m[-1]))
-        out.append(Case("8-fold", window, d, z, fit, dx))
+        out.append(Case("8-fold", fp, d, z, fit, QUICK_TOL if quick else None))
     return out
 
 
 def describe_spectrum(fp: FixedPoint) -> str:
     """Classification and the directions ``c`` of the top-controlled slow modes."""
-    S = slow_modes(fp, window="given", extend=())
+    S = slow_modes(fp)
     cs = ",".join(f"{m.c:+.2f}" for m in sorted(S.top, key=lambda m: m.c))
     return f"{S.classification} c={cs}" if cs else S.classification
 
@@ -242,14 +237,8 @@ def analyse(case: Case) -> tuple[list[Row], list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         spectrum = describe_spectrum(fp)
-        K = kernel(
-            fp,
-            case.depth,
-            z=case.z,
-            tol=TOL,
-            window="given",
-            grid=PerDepthGrid(tol=TOL, dx=case.dx),
-        )
+        tol = {} if case.tol is None else {"tol": case.tol}
+        K = kernel(fp, case.depth, z=case.z, **tol)
     P = track_peaks(
         K.x,
         K.z,
