@@ -21,7 +21,7 @@ the zero modes of ``M(0)`` from the ranks of its powers, the gap to the other
 eigenvalues, and ``c``, ``D`` by degenerate perturbation theory.
 
 Run times on the project's shared 2-core machine (under load): ``--scan`` for
-``j = 1``, ``N = 2 .. 10``, about 5 minutes; the study of the README (``j = 1,
+``j = 1``, ``N = 2 .. 10``, about 5 minutes; the study of docs/findings.rst (``j = 1,
 2`` at ``K = 0.5``, isotropic and ``j = 3`` at ``p = 10``, ``N = 2 .. 10``,
 kernels for ``N <= 6``) about 40 minutes, a case taking 5 s to 4 minutes
 (the 24-fold ``j = 1`` kernel); ``--quick`` (``N = 2, 3``, no kernels) about

@@ -149,7 +149,7 @@ def _pt_D(fp: fx.FixedPoint, c: float) -> float:
 
 
 def test_headline_eightfold_j1_diffusion_converges_in_the_window():
-    """README: at N = 2 (K = 0.5) every slow mode is hyperbolic with a D converged in the
+    """findings.rst: at N = 2 (K = 0.5) every slow mode is hyperbolic with a D converged in the
     window (ladder fits: D = 0.9194, 1.610, 1.604 at c = 0.660, 0.041, 0.709). Perturbation
     theory on two windows ten levels apart gives the same D to 1e-4."""
     fp = stress_ratio_member(2, 1, 0.5)
@@ -160,7 +160,7 @@ def test_headline_eightfold_j1_diffusion_converges_in_the_window():
 
 
 def test_headline_twelvefold_j1_diffusion_grows_linearly_with_weak_levels():
-    """README: at N = 3 (K = 0.5) the hyperbolic mode c = 0.0167 has a D that grows by 0.762
+    """findings.rst: at N = 3 (K = 0.5) the hyperbolic mode c = 0.0167 has a D that grows by 0.762
     per weak level added (ladder fits on m_lo = -15 .. -55: 11.14, 14.95, ..., 41.61). The same
     law from perturbation theory, with no ladder and no fit: equal increments (to 4e-6)."""
     fp = stress_ratio_member(3, 1, 0.5)
@@ -173,7 +173,7 @@ def test_headline_twelvefold_j1_diffusion_grows_linearly_with_weak_levels():
 
 
 def test_isotropic_slow_modes_are_those_of_an_isotropic_elastic_half_plane():
-    """README: the 12-fold isotropic state (p = 10) has four slow modes per sub-network, all
+    """findings.rst: the 12-fold isotropic state (p = 10) has four slow modes per sub-network, all
     elliptic with |b| = 1.000 and c ~ 0: lambda = -|k| (top) and +|k| (bottom), each twice,
     the double roots of isotropic plane elasticity (Flamant's e^{-|k| z} (1 + |k| z)); two
     Jordan blocks at k = 0 are the double roots' k -> 0 limit. Measured: ||b| - 1| <= 2.1e-6,
@@ -188,7 +188,7 @@ def test_isotropic_slow_modes_are_those_of_an_isotropic_elastic_half_plane():
 
 
 def test_sixteen_fold_j1_is_mixed_with_measured_powers():
-    """README: the 16-fold j = 1 member at K = 0.5 has one hyperbolic mode (c = 0.00671,
+    """findings.rst: the 16-fold j = 1 member at K = 0.5 has one hyperbolic mode (c = 0.00671,
     D = 3.446) and two elliptic pairs (b = 0.760, 1.058) per side, converged in the window;
     the powers of |Re lambda| ~ k^p measured on the ladder are 1.988 and 1.0007, 1.0023."""
     S = slow_modes(stress_ratio_member(4, 1, 0.5))
