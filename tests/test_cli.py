@@ -16,8 +16,8 @@ import pytest
 
 from response.cli import commands as cli
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
-from response.report.catalogue import default_families
 from response.report import stages as report
+from response.report.catalogue import default_families
 from response.report.summary import (
     FIGURES,
     REQUIRED_MODE_FIELDS,

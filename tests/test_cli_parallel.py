@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from response.cli import commands as cli
+from response.report import runner
 from response.report.catalogue import default_families
 from response.report.summary import validate_summary
 from response.util.workers import n_workers
@@ -67,7 +68,7 @@ def _alive(pid: int) -> bool:
 
 def test_submission_order_is_largest_model_first():
     specs = default_families()
-    order = cli._submission_order(specs)
+    order = runner._submission_order(specs)
     assert sorted(order) == list(range(len(specs)))
     models = [specs[i].model for i in order]
     assert models == sorted(models, reverse=True) and models[0] == 12 and models[-1] == 6
@@ -103,14 +104,14 @@ def test_processes_give_the_sequential_rows(tmp_path, capsys):
 
 def test_an_error_in_a_worker_fails_the_run(tmp_path, monkeypatch, capsys):
     # The test double reaches the forked workers; it raises in the 8-fold one only.
-    real = cli.run_family
+    real = runner.run_family
 
     def run_family(spec, settings, **kwargs):
         if spec.model == 8:
             raise RuntimeError("solver on fire")
         return real(spec, settings, **kwargs)
 
-    monkeypatch.setattr(cli, "run_family", run_family)
+    monkeypatch.setattr(runner, "run_family", run_family)
     out = tmp_path / "r"
     rc = cli.main([*QUICK, "--only", "6f-a2,8f-iso", "--processes", "2", "--out", str(out)])
     err = capsys.readouterr().err

@@ -16,10 +16,11 @@ from pathlib import Path
 import pytest
 
 from response.cli import commands as cli
+from response.report import runner
 from response.report.catalogue import FamilySpec
 from response.report.folder import ReportFolderError, prepare_report_folder, report_entries
 from response.report.settings import quick_settings
-from response.report.stages import run_family
+from response.report.stages import FamilyResult, run_family
 from response.report.summary import SCHEMA, FamilyRow, summary_dict, validate_summary
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
@@ -36,7 +37,7 @@ def _fail_if_run(*args, **kwargs):
 
 def _refused(argv, capsys, monkeypatch) -> str:
     """Run ``argv``; assert exit status 2, one line on stderr, nothing computed; the line."""
-    monkeypatch.setattr(cli, "run_family", _fail_if_run)
+    monkeypatch.setattr(runner, "run_family", _fail_if_run)
     with pytest.raises(SystemExit) as info:
         cli.main(argv)
     assert info.value.code == 2
@@ -282,7 +283,7 @@ def three_families(monkeypatch):
 def _stopping_run_family(monkeypatch, out: Path, exc_on_second, seen: dict):
     """run_family that computes the first family, and on the second writes half a folder,
     reads the summary as it stands, then raises ``exc_on_second()``."""
-    real = cli.run_family
+    real = runner.run_family
     calls = []
 
     def run_family(spec, settings, **kwargs):
@@ -294,7 +295,7 @@ def _stopping_run_family(monkeypatch, out: Path, exc_on_second, seen: dict):
             exc_on_second()
         return real(spec, settings, **kwargs)
 
-    monkeypatch.setattr(cli, "run_family", run_family)
+    monkeypatch.setattr(runner, "run_family", run_family)
     return calls
 
 
@@ -351,7 +352,7 @@ def test_a_stopped_report_keeps_what_finished(
 
 
 def test_a_complete_report_says_so(three_families, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(cli, "run_family", _fake_run_family)
+    monkeypatch.setattr(runner, "run_family", _fake_run_family)
     assert cli.main([*SEQUENTIAL, "--out", str(tmp_path / "r")]) == 0
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert validate_summary(summary) == []
@@ -361,7 +362,7 @@ def test_a_complete_report_says_so(three_families, tmp_path, monkeypatch, capsys
 
 def _fake_run_family(spec, settings, **kwargs):
     """A family that 'finishes' at once: a skipped row (no computation)."""
-    res = cli.FamilyResult(spec=spec, row=FamilyRow.empty(spec))
+    res = FamilyResult(spec=spec, row=FamilyRow.empty(spec))
     res.row.status, res.row.reason = "skipped", "test double"
     return res
 
@@ -369,8 +370,8 @@ def _fake_run_family(spec, settings, **kwargs):
 def test_a_summary_that_cannot_be_written_fails_the_run(
     three_families, tmp_path, monkeypatch, capsys
 ):
-    monkeypatch.setattr(cli, "run_family", _fake_run_family)
-    real = cli.write_summary
+    monkeypatch.setattr(runner, "run_family", _fake_run_family)
+    real = runner.write_summary
     n = []
 
     def write_summary(*args, **kwargs):
@@ -379,7 +380,7 @@ def test_a_summary_that_cannot_be_written_fails_the_run(
             raise OSError(28, "No space left on device")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(cli, "write_summary", write_summary)
+    monkeypatch.setattr(runner, "write_summary", write_summary)
     rc = cli.main([*SEQUENTIAL, "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1 and len(err) == 1
