@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from response.cli import commands as cli
+from response.cli.options import RANGES, Range
 from response.report import runner
 from response.report.catalogue import FamilySpec
 from response.report.folder import ReportFolderError, prepare_report_folder, report_entries
@@ -165,7 +166,7 @@ def test_range_errors(argv, name, value, capsys, monkeypatch):
     line = _refused(argv, capsys, monkeypatch)
     option = "--depths" if argv[-2] == "--depths" else f"--{name}"
     assert f"argument {option}" in line, line
-    assert str(cli.RANGES[name]) in line and value in line, line
+    assert str(RANGES[name]) in line and value in line, line
 
 
 @pytest.mark.parametrize(("argv", "words"), CONSISTENCY_CASES)
@@ -178,19 +179,19 @@ def test_consistency_errors(argv, words, capsys, monkeypatch):
 def test_ranges_admit_the_defaults():
     # The presets and the default report's families lie inside the ranges they are checked by.
     for s in (cli.DEFAULTS, cli.QUICK):
-        assert s.tol in cli.RANGES["tol"] and s.depth in cli.RANGES["depth"]
-        assert s.w0 in cli.RANGES["w0"] and s.p in cli.RANGES["p"]
-        assert s.n_z in cli.RANGES["nz"] and s.max_doublings in cli.RANGES["max-doublings"]
-        assert all(z in cli.RANGES["depth"] for z in s.depths)
+        assert s.tol in RANGES["tol"] and s.depth in RANGES["depth"]
+        assert s.w0 in RANGES["w0"] and s.p in RANGES["p"]
+        assert s.n_z in RANGES["nz"] and s.max_doublings in RANGES["max-doublings"]
+        assert all(z in RANGES["depth"] for z in s.depths)
     for a in (1.0, 1.5, 2.0, 3.0):
-        assert a in cli.RANGES["a"]
-    assert 3 in cli.RANGES["N"] and 1 not in cli.RANGES["N"]
+        assert a in RANGES["a"]
+    assert 3 in RANGES["N"] and 1 not in RANGES["N"]
 
 
 def test_range_text():
-    assert str(cli.Range(0.0, 1e4, lo_open=True)) == "in (0, 10000]"
-    assert str(cli.Range(1, None)) == ">= 1" and str(cli.Range(None, 2, hi_open=True)) == "< 2"
-    r = cli.Range(1.0, 2.0, lo_open=True, hi_open=True)
+    assert str(Range(0.0, 1e4, lo_open=True)) == "in (0, 10000]"
+    assert str(Range(1, None)) == ">= 1" and str(Range(None, 2, hi_open=True)) == "< 2"
+    r = Range(1.0, 2.0, lo_open=True, hi_open=True)
     assert 1.5 in r and 1.0 not in r and 2.0 not in r
 
 

@@ -8,9 +8,8 @@ one kernel to ``.npz``), ``sweep`` (:mod:`response.cli.sweep`) and ``select``
 package that prints.
 
 Every option is checked before anything is computed: its type (a number is a
-number), finiteness, range (the ranges in :data:`RANGES`, quoted by
-``--help``; the converters of :mod:`response.cli.options`, shared with
-``dfcn-response sweep``), its consistency with the other options (``--depths``
+number), finiteness, range (the ranges in :data:`response.cli.options.RANGES`,
+quoted by ``--help``), its consistency with the other options (``--depths``
 within ``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only with a tilted
 load, ...), and that the output paths can be written. A bad one gives one
 line on stderr naming the option, the allowed range and the value given.
@@ -78,7 +77,7 @@ from response.util.workers import usable_cpus
 
 from . import select
 from . import sweep as sweep_cli
-from .options import Range, number, numbers
+from .options import RANGES, number, numbers
 
 SUBCOMMANDS = ("report", "family", "modes", "kernel", "sweep", "select")
 
@@ -112,32 +111,6 @@ EXIT_STATUS: dict[int, str] = {
     EXIT_USAGE: "invalid options or an unusable output path (nothing computed)",
     EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); the summary holds what finished",
     EXIT_SIGTERM: "terminated by SIGTERM; the summary holds what finished",
-}
-
-
-#: The ranges of the numeric options. Beyond them the computation is not sound or
-#: not meaningful: 6-fold a outside [1e-2, 1e2] gives slow modes off the closed form
-#: D(a) by 1e-3 (a = 1e-3) to 8e-3 (a = 1e3), a misclassified pair at 1e4 and an
-#: overflow at 1e300; 4N-fold p = 1000 gives an ill-posed 8-fold j = 1 pair with a
-#: transmitted fraction above 1; tol below 1e-10 is below the slab residuals
-#: (2e-10), above 0.1 no result; N = 8 (32-fold) still takes 15 s for its slow modes
-#: at --quick; larger depth, n_z or w0 only cost time and memory (the kernel refuses
-#: arrays beyond half the available memory). --level's bound only keeps the number
-#: sane: it is then checked against the family's own window of levels.
-RANGES: dict[str, Range] = {
-    "a": Range(1e-2, 1e2),
-    "p": Range(1.0, 100.0, lo_open=True),
-    "N": Range(2, 8),
-    "j": Range(0, None),
-    "tol": Range(1e-10, 0.1),
-    "depth": Range(0.0, 1e4, lo_open=True),
-    "w0": Range(0.0, 100.0),
-    "angle": Range(-90.0, 90.0),
-    "level": Range(-1000, 1000),
-    "nz": Range(2, 1000),
-    "max-doublings": Range(0, 4),
-    "workers": Range(1, 64),
-    "processes": Range(1, 64),
 }
 
 

@@ -1,7 +1,9 @@
-"""Command-line option converters: text to a checked number, or to a list of them.
+"""Command-line option ranges and converters: text to a checked number, or to a list of them.
 
-The argparse ``type=`` functions of every ``dfcn-response`` subcommand
-(:mod:`response.cli.commands`, :mod:`response.cli.sweep`). Each checks the type (a
+:data:`RANGES` holds the allowed values of every numeric option of every
+``dfcn-response`` subcommand, and :func:`number` and :func:`numbers` are the
+argparse ``type=`` functions that check them (:mod:`response.cli.commands`,
+:mod:`response.cli.sweep`, :mod:`response.cli.select`). Each checks the type (a
 number is a number: :func:`fixedpoints.validate.real`,
 :func:`fixedpoints.validate.integer`), finiteness and the option's
 :class:`Range`; its error (which argparse prefixes with ``argument --name:``)
@@ -21,7 +23,7 @@ from dataclasses import dataclass
 
 from fixedpoints import validate
 
-__all__ = ["Range", "number", "numbers"]
+__all__ = ["RANGES", "Range", "number", "numbers"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,60 @@ class Range:
             return f"{'<' if self.hi_open else '<='} {self.hi:g}"
         left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
         return f"in {left}{self.lo:g}, {self.hi:g}{right}"
+
+
+#: The ranges of the numeric options, by option name; a name that two subcommands
+#: use with different bounds has one key per meaning ("sweep-N", "select-a").
+#:
+#: report, family, modes and kernel (and select where it has the option): beyond these
+#: the computation is not sound or not meaningful. 6-fold a outside [1e-2, 1e2] gives
+#: slow modes off the closed form D(a) by 1e-3 (a = 1e-3) to 8e-3 (a = 1e3), a
+#: misclassified pair at 1e4 and an overflow at 1e300; 4N-fold p = 1000 gives an
+#: ill-posed 8-fold j = 1 pair with a transmitted fraction above 1; tol below 1e-10 is
+#: below the slab residuals (2e-10), above 0.1 no result; N = 8 (32-fold) still takes
+#: 15 s for its slow modes at --quick; larger depth, n_z or w0 only cost time and memory
+#: (the kernel refuses arrays beyond half the available memory). The bound of --level
+#: (and of select's --levels) only keeps the number sane: it is then checked against
+#: the window of levels.
+#:
+#: sweep: the values :func:`response.sweep` accepts. A sweep explores the parameters:
+#: each case is checked again there and one it cannot compute (j > 4N - 1, an
+#: inadmissible member) is flagged in the dataset with its reason, not refused, so N,
+#: p and tol have no soundness caps. Its --depth is the deepest of the geometric depths
+#: 1..depth (so > 1) and --nz counts those depths, three at least for the exponent fits
+#: (the report's --nz counts the uniform depths d/N..d of the heat map); its --workers
+#: are processes, not kernel threads.
+#:
+#: select: --a is a density on the top plate, any positive one (the report's --a is the
+#: parameter of a fixed point); --window-tol and --h-max as
+#: :func:`fixedpoints.nonlinear.nonlinear_slab` accepts them.
+RANGES: dict[str, Range] = {
+    "a": Range(1e-2, 1e2),
+    "p": Range(1.0, 100.0, lo_open=True),
+    "N": Range(2, 8),
+    "j": Range(0, None),
+    "tol": Range(1e-10, 0.1),
+    "depth": Range(0.0, 1e4, lo_open=True),
+    "w0": Range(0.0, 100.0),
+    "angle": Range(-90.0, 90.0),
+    "level": Range(-1000, 1000),
+    "nz": Range(2, 1000),
+    "max-doublings": Range(0, 4),
+    "workers": Range(1, 64),
+    "processes": Range(1, 64),
+    "sweep-N": Range(2, None),
+    "sweep-p": Range(1.0, None, lo_open=True),
+    "K": Range(0.0, None, lo_open=True),
+    "sweep-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "extend": Range(1, None),
+    "max-levels": Range(2, None),
+    "sweep-depth": Range(1.0, None, lo_open=True),
+    "sweep-nz": Range(3, None),
+    "sweep-workers": Range(1, None),
+    "select-a": Range(0.0, None, lo_open=True),
+    "window-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "h-max": Range(0.0, None, lo_open=True),
+}
 
 
 def number(

@@ -29,7 +29,7 @@ from fixedpoints.nonlinear import (
 )
 from response.kernels.selected import selected_response
 
-from .options import Range, number, numbers
+from .options import RANGES, Range, number, numbers
 
 __all__ = [
     "add_parser",
@@ -52,16 +52,21 @@ def parse_plate(text: str, sixfold: bool) -> dict:
     return out
 
 
-#: Ranges of the numeric options (the API checks the same values again; these give
-#: one-line usage errors, exit status 2, before anything is computed).
-RANGES: dict[str, Range] = {
-    "a": Range(0.0, None, lo_open=True),
-    "N": Range(2, 8),
-    "depth": Range(0.0, 1e4, lo_open=True),
-    "levels": Range(-1000, 1000),
-    "window-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
-    "h-max": Range(0.0, None, lo_open=True),
+#: The key in :data:`response.cli.options.RANGES` of each numeric option (the API
+#: checks the same values again; these give one-line usage errors, exit status 2,
+#: before anything is computed).
+_RANGE_KEYS = {
+    "a": "select-a",
+    "N": "N",
+    "depth": "depth",
+    "levels": "level",
+    "window-tol": "window-tol",
+    "h-max": "h-max",
 }
+
+
+def _range(name: str) -> Range:
+    return RANGES[_RANGE_KEYS[name]]
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -75,14 +80,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=sorted(PRESETS), help="8-fold paper condition")
     p.add_argument(
         "--a",
-        type=number("a", RANGES["a"]),
-        help=f"6-fold model: top density of chains n = 0, 1 [{RANGES['a']}]",
+        type=number("a", _range("a")),
+        help=f"6-fold model: top density of chains n = 0, 1 [{_range('a')}]",
     )
     p.add_argument(
         "--N",
-        type=number("N", RANGES["N"], integer=True),
+        type=number("N", _range("N"), integer=True),
         default=2,
-        help=f"4N-fold model [integer {RANGES['N']}; default 2]",
+        help=f"4N-fold model [integer {_range('N')}; default 2]",
     )
     p.add_argument("--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2")')
     p.add_argument(
@@ -92,26 +97,26 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--depth",
-        type=numbers("depth", RANGES["depth"], unit="lambda"),
+        type=numbers("depth", _range("depth"), unit="lambda"),
         default=(50.0,),
-        help=f"slab depths, comma-separated [each {RANGES['depth']}; default 50]",
+        help=f"slab depths, comma-separated [each {_range('depth')}; default 50]",
     )
     p.add_argument(
         "--levels",
-        type=numbers("level", RANGES["levels"], integer=True),
+        type=numbers("level", _range("levels"), integer=True),
         help="window m_lo,m_hi, m_lo < m_hi [default from --window-tol]",
     )
     p.add_argument(
         "--window-tol",
-        type=number("window-tol", RANGES["window-tol"]),
+        type=number("window-tol", _range("window-tol")),
         default=1e-4,
-        help=f"[{RANGES['window-tol']}; default 1e-4]",
+        help=f"[{_range('window-tol')}; default 1e-4]",
     )
     p.add_argument(
         "--h-max",
-        type=number("h-max", RANGES["h-max"]),
+        type=number("h-max", _range("h-max")),
         default=0.5,
-        help=f"bulk mesh spacing [{RANGES['h-max']}; default 0.5]",
+        help=f"bulk mesh spacing [{_range('h-max')}; default 0.5]",
     )
     p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
     p.add_argument(
@@ -121,9 +126,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--kernel-depth",
-        type=number("kernel-depth", RANGES["depth"], unit="lambda"),
+        type=number("kernel-depth", _range("depth"), unit="lambda"),
         help="also compute the needle kernel of the selected fixed point (deepest slab) "
-        f"at this depth and print it [{RANGES['depth']}]",
+        f"at this depth and print it [{_range('depth')}]",
     )
     p.add_argument("--out", default="select", help="folder for figures and select.json")
     return p

@@ -30,9 +30,9 @@ from response.report.catalogue import MATCHED_P
 from response.sweeps.plot import sweep_figure
 from response.sweeps.runner import sweep
 
-from .options import Range, number, numbers
+from .options import RANGES, Range, number, numbers
 
-__all__ = ["DEFAULTS", "QUICK", "RANGES", "add_parser", "run"]
+__all__ = ["DEFAULTS", "QUICK", "add_parser", "run"]
 
 #: Defaults of the options (``--quick`` replaces those it names).
 DEFAULTS = {
@@ -58,27 +58,32 @@ QUICK = {
 }
 
 
-#: The ranges of the numeric options: those :func:`response.sweep` accepts.
-RANGES: dict[str, Range] = {
-    "N": Range(2, None),
-    "j": Range(0, None),
-    "p": Range(1.0, None, lo_open=True),
-    "K": Range(0.0, None, lo_open=True),
-    "tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
-    "extend": Range(1, None),
-    "max-levels": Range(2, None),
-    "depth": Range(1.0, None, lo_open=True),
-    "nz": Range(3, None),
-    "workers": Range(1, None),
+#: The key in :data:`response.cli.options.RANGES` of each numeric option (the
+#: sweep's own bounds where the report's differ: see there).
+_RANGE_KEYS = {
+    "N": "sweep-N",
+    "j": "j",
+    "p": "sweep-p",
+    "K": "K",
+    "tol": "sweep-tol",
+    "extend": "extend",
+    "max-levels": "max-levels",
+    "depth": "sweep-depth",
+    "nz": "sweep-nz",
+    "workers": "sweep-workers",
 }
 
 
+def _range(name: str) -> Range:
+    return RANGES[_RANGE_KEYS[name]]
+
+
 def _number(name: str, *, integer: bool = False):
-    return number(name, RANGES[name], integer=integer)
+    return number(name, _range(name), integer=integer)
 
 
 def _numbers(name: str, *, integer: bool = False):
-    return numbers(name, RANGES[name], integer=integer)
+    return numbers(name, _range(name), integer=integer)
 
 
 def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
@@ -107,14 +112,14 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--N",
         type=_numbers("N", integer=True),
         metavar="N,..",
-        help=f"4N-fold models [integers {RANGES['N']}; {both('N')}]",
+        help=f"4N-fold models [integers {_range('N')}; {both('N')}]",
     )
     g.add_argument(
         "--j",
         type=_numbers("j", integer=True),
         metavar="J,..",
         help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
-        f"invalid for that N) [integers {RANGES['j']}; {both('j')}]",
+        f"invalid for that N) [integers {_range('j')}; {both('j')}]",
     )
     p_or_k = g.add_mutually_exclusive_group()
     p_or_k.add_argument(
@@ -122,7 +127,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         type=_numbers("p"),
         metavar="P,..",
         help="family parameter p: normal-form members q0 = x0 = 1 "
-        f"[numbers {RANGES['p']}; {both('p')}]",
+        f"[numbers {_range('p')}; {both('p')}]",
     )
     p_or_k.add_argument(
         "--K",
@@ -130,7 +135,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         metavar="K,..",
         help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
         f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
-        f"cannot reach is flagged inadmissible) [numbers {RANGES['K']}; no default]",
+        f"cannot reach is flagged inadmissible) [numbers {_range('K')}; no default]",
     )
     g = par.add_argument_group("numerics")
     g.add_argument(
@@ -143,7 +148,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         type=_number("tol"),
         metavar="TOL",
         help="window tolerance of the fixed points and the kernels' tol "
-        f"[{RANGES['tol']}; {both('tol', '{:g}'.format)}]",
+        f"[{_range('tol')}; {both('tol', '{:g}'.format)}]",
     )
     g.add_argument(
         "--window",
@@ -155,7 +160,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--extend",
         type=_number("extend", integer=True),
         metavar="E",
-        help=f"weak levels added per window comparison [levels {RANGES['extend']}; "
+        help=f"weak levels added per window comparison [levels {_range('extend')}; "
         f"{both('extend')}]",
     )
     g.add_argument(
@@ -164,19 +169,19 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         default=MAX_SLOW_LEVELS,
         metavar="L",
         help="most levels of a window (--window converge) "
-        f"[integer {RANGES['max-levels']}; default {MAX_SLOW_LEVELS}]",
+        f"[integer {_range('max-levels')}; default {MAX_SLOW_LEVELS}]",
     )
     g.add_argument(
         "--depth",
         type=_number("depth"),
         metavar="D",
-        help=f"kernel depth [lambda, {RANGES['depth']}; {both('depth', '{:g}'.format)}]",
+        help=f"kernel depth [lambda, {_range('depth')}; {both('depth', '{:g}'.format)}]",
     )
     g.add_argument(
         "--nz",
         type=_number("nz", integer=True),
         metavar="NZ",
-        help=f"kernel depths, geometric 1..depth [integer {RANGES['nz']}; {both('nz')}]",
+        help=f"kernel depths, geometric 1..depth [integer {_range('nz')}; {both('nz')}]",
     )
     g.add_argument(
         "--quick",
@@ -189,7 +194,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--workers",
         type=_number("workers", integer=True),
         metavar="W",
-        help=f"processes running the cases [integer {RANGES['workers']}; default: one per "
+        help=f"processes running the cases [integer {_range('workers')}; default: one per "
         "usable CPU]",
     )
     ex.add_argument(
