@@ -11,8 +11,9 @@ Every option is checked before anything is computed: its type (a number is a
 number), finiteness, range (the ranges in :data:`response.cli.options.RANGES`,
 quoted by ``--help``), its consistency with the other options (``--depths``
 within ``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only with a tilted
-load, ...), and that the output paths can be written. A bad one gives one
-line on stderr naming the option, the allowed range and the value given.
+load, ...; :mod:`response.cli.resolve`), and that the output paths can be
+written. A bad one gives one line on stderr naming the option, the allowed
+range and the value given.
 
 The report folder (``--out``) must be new or empty, or an earlier report's
 (one holding its summary.json): that one is refused unless ``--overwrite`` is
@@ -41,22 +42,15 @@ Exit status (:data:`EXIT_STATUS`):
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
-import tempfile
-import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
 
 import matplotlib
 
-from fixedpoints.linear import transport
-from response.bvp.loads import make_load
-from response.report.catalogue import FamilySpec, default_families
-from response.report.folder import ReportFolderError, prepare_report_folder
+from response.report.catalogue import default_families
 from response.report.runner import (
     EXIT_FAILED,
     EXIT_OK,
@@ -68,22 +62,26 @@ from response.report.runner import (
     save_final,
     sigterm_stops_the_run,
 )
-from response.report.settings import Settings, default_settings, quick_settings
 from response.report.stages import FamilyResult
 from response.report.summary import save_kernel_npz
 from response.report.tables import modes_table, summary_table
-from response.util.values import error_line
 from response.util.workers import usable_cpus
 
 from . import select
 from . import sweep as sweep_cli
 from .options import RANGES, number, numbers
+from .resolve import (
+    DEFAULTS,
+    QUICK,
+    check_load,
+    npz_path,
+    one_family,
+    only_families,
+    report_folder,
+    run_settings,
+)
 
 SUBCOMMANDS = ("report", "family", "modes", "kernel", "sweep", "select")
-
-#: The default and the ``--quick`` settings (the defaults the help texts quote).
-DEFAULTS: Settings = default_settings()
-QUICK: Settings = quick_settings()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -427,182 +425,6 @@ def _version() -> str:
         return "unknown"
 
 
-# --------------------------------------------------------------- resolution
-
-
-def _settings(args, parser) -> Settings:
-    """The settings the options ask for, checked for consistency between options."""
-    s = QUICK if getattr(args, "quick", False) else DEFAULTS
-    changes = {}
-    if getattr(args, "tol", None) is not None:
-        changes["tol"] = args.tol
-    if getattr(args, "p", None) is not None:
-        changes["p"] = args.p
-    depth = getattr(args, "depth", None)
-    if depth is not None:
-        changes["depth"] = depth
-    d = depth if depth is not None else s.depth
-    depths = getattr(args, "depths", None)
-    if depths is not None:
-        bad = [z for z in depths if z > d]
-        if bad:
-            parser.error(
-                f"argument --depths: each depth must be <= --depth = {d:g}, got {bad[0]:g}"
-            )
-        changes["depths"] = depths
-    elif depth is not None:
-        changes["depths"] = tuple(sorted({z for z in s.depths if z <= d} | {d}))
-    for name, attr in (
-        ("nz", "n_z"),
-        ("max_doublings", "max_doublings"),
-        ("grids", "grids"),
-        ("workers", "workers"),
-        ("load", "load"),
-        ("w0", "w0"),
-        ("level", "level"),
-    ):
-        v = getattr(args, name, None)
-        if v is not None:
-            changes[attr] = v
-    if getattr(args, "angle", None) is not None:
-        changes["angle"] = math.radians(args.angle)
-    settings = replace(s, **changes)
-    if getattr(args, "angle", None) is not None and settings.load != "tilted":
-        parser.error(
-            f"argument --angle: applies to --load tilted only, got --angle {args.angle:g} "
-            f"with --load {settings.load}"
-        )
-    if getattr(args, "level", None) is not None and settings.load == "proportional":
-        parser.error(
-            f"argument --level: applies to --load needle or tilted only, got --level "
-            f"{args.level} with --load proportional"
-        )
-    if getattr(args, "max_doublings", None) is not None and settings.grids != "uniform":
-        parser.error(
-            f"argument --max-doublings: applies to --grids uniform only, got "
-            f"--max-doublings {args.max_doublings} with --grids {settings.grids}"
-        )
-    return settings
-
-
-def _one_family(args, parser, settings: Settings) -> FamilySpec | None:
-    """The family --a or --N/--j/--p ask for (None if neither is given), checked up front."""
-    if args.a is not None:
-        others = [f"--{n}" for n in ("N", "j", "p") if getattr(args, n) is not None]
-        if args.symmetric is not None:
-            others.append("--symmetric/--antisymmetric")
-        if others:
-            parser.error(
-                f"argument --a: selects the 6-fold model; do not combine it with {others[0]} "
-                "(4N-fold options)"
-            )
-        spec = FamilySpec(6, a=args.a)
-    elif args.N is None:
-        given = [f"--{n}" for n in ("j",) if getattr(args, n) is not None]
-        if args.symmetric is not None:
-            given.append("--symmetric/--antisymmetric")
-        if given:
-            parser.error(f"argument {given[0]}: needs --N (the 4N-fold model)")
-        return None
-    else:
-        j = args.j or 0
-        if j > 4 * args.N - 1:
-            parser.error(
-                f"argument --j: must be an integer in [0, 4N - 1] = [0, {4 * args.N - 1}] for "
-                f"--N {args.N}, got {j}"
-            )
-        if j == 0 and args.symmetric is not None:
-            parser.error(
-                "argument --symmetric/--antisymmetric: needs an anisotropic family (--j >= 1)"
-            )
-        spec = FamilySpec(4 * args.N, j=j or None, p=settings.p, symmetric=args.symmetric)
-        spec = replace(spec, key=f"{spec.key}-p{settings.p:g}")
-    try:
-        spec.build(settings.tol)
-    except (ValueError, TypeError, ArithmeticError) as exc:
-        parser.error(error_line(exc) if isinstance(exc, ArithmeticError) else str(exc))
-    if getattr(args, "level", None) is not None or settings.load == "tilted":
-        _check_load(spec, settings, parser)
-    return spec
-
-
-def _check_load(spec: FamilySpec, settings: Settings, parser) -> None:
-    """Reject an impossible load level or tilt before computing anything."""
-    fp = spec.build(settings.tol)
-    if not fp.admissible:
-        return
-    T = transport(fp)
-    try:
-        make_load(T, settings.load, w0=settings.w0, level=settings.level, angle=settings.angle)
-    except ValueError as exc:
-        if settings.load == "tilted" and "angle" in str(exc):
-            theta1 = math.degrees(fp.star.theta[0])
-            parser.error(
-                f"argument --angle: must satisfy |angle| <= theta_1 = {theta1:.6g} degrees "
-                f"(the needle chains' direction of {spec.key}), got "
-                f"{math.degrees(settings.angle):g}"
-            )
-        name = "--level" if "level" in str(exc) else "--load"
-        parser.error(f"argument {name}: {spec.key}: {exc}")
-
-
-def _only(args, parser, specs: Sequence[FamilySpec]) -> list[FamilySpec]:
-    """The families --only names (all of ``specs`` without it)."""
-    if args.only is None:
-        return list(specs)
-    keys = [k for k in args.only.replace(" ", "").split(",") if k]
-    known = {s.key for s in specs}
-    if not keys:
-        parser.error(f"argument --only: must name at least one family, got {args.only!r}")
-    unknown = [k for k in keys if k not in known]
-    if unknown:
-        known_list = ", ".join(sorted(known))
-        parser.error(f"argument --only: unknown family {unknown[0]!r} (known: {known_list})")
-    return [s for s in specs if s.key in keys]
-
-
-def _out_dir(args, parser, stem: str) -> Path:
-    """The report folder, checked and cleared up front (see :mod:`response.report.folder`)."""
-    out = (
-        Path(args.out)
-        if getattr(args, "out", None)
-        else Path(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}")
-    )
-    try:
-        return prepare_report_folder(out, overwrite=args.overwrite)
-    except ReportFolderError as exc:
-        parser.error(f"argument --out: {exc}")
-
-
-def _npz_path(path: str, parser) -> Path:
-    """The ``.npz`` file ``path`` names (numpy adds the suffix), checked to be writable now.
-
-    The folder must exist; a file is created and removed in it, and an
-    existing target must be a file that can be opened for writing, so that a
-    bad path fails before the computation, not after it.
-    """
-    target = Path(path).expanduser()
-    if target.is_dir():
-        parser.error(f"argument --npz: cannot write {path!r}: it is a folder")
-    if target.suffix != ".npz":
-        target = target.with_name(target.name + ".npz")
-    parent = target.parent
-    try:
-        if not parent.is_dir():
-            raise NotADirectoryError(f"folder {str(parent)!r} does not exist")
-        if target.is_dir():
-            raise IsADirectoryError(f"{str(target)!r} is a folder")
-        if target.exists():
-            with target.open("ab"):
-                pass
-        else:
-            with tempfile.TemporaryFile(dir=parent):
-                pass
-    except OSError as exc:
-        parser.error(f"argument --npz: cannot write {path!r}: {exc.strerror or exc}")
-    return target
-
-
 def _command_line(argv: Sequence[str]) -> str:
     return " ".join(["dfcn-response", *argv])
 
@@ -621,12 +443,12 @@ def _report_stop(run: Run) -> None:
 
 
 def _cmd_report(args, parser, argv) -> int:
-    settings = _settings(args, parser)
-    specs = _only(args, parser, default_families(settings.p))
+    settings = run_settings(args, parser)
+    specs = only_families(args, parser, default_families(settings.p))
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
-            _check_load(spec, settings, parser)
-    out = _out_dir(args, parser, "dfcn-report")
+            check_load(spec, settings, parser)
+    out = report_folder(args, parser, "dfcn-report")
     processes = args.processes if args.processes is not None else usable_cpus()
     run = run_families(
         specs,
@@ -666,12 +488,12 @@ def _families(n: int) -> str:
 
 
 def _cmd_family(args, parser, argv) -> int:
-    settings = _settings(args, parser)
-    spec = _one_family(args, parser, settings)
+    settings = run_settings(args, parser)
+    spec = one_family(args, parser, settings)
     if spec is None:
         parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
-    npz = _npz_path(args.npz, parser) if args.npz else None
-    out = _out_dir(args, parser, f"dfcn-{spec.key}")
+    npz = npz_path(args.npz, parser) if args.npz else None
+    out = report_folder(args, parser, f"dfcn-{spec.key}")
     progress = not args.no_progress
     run = run_families([spec], settings, out=out, progress=progress, command=_command_line(argv))
     if run.status == "complete" and npz is not None:
@@ -696,8 +518,8 @@ def _write_npz(res: FamilyResult, path: Path, run: Run) -> bool:
 
 
 def _cmd_modes(args, parser, argv) -> int:
-    settings = _settings(args, parser)
-    spec = _one_family(args, parser, settings)
+    settings = run_settings(args, parser)
+    spec = one_family(args, parser, settings)
     specs = [spec] if spec is not None else default_families(settings.p)
     run = run_families(
         specs,
@@ -723,11 +545,11 @@ def _cmd_modes(args, parser, argv) -> int:
 
 
 def _cmd_kernel(args, parser, argv) -> int:
-    settings = _settings(args, parser)
-    spec = _one_family(args, parser, settings)
+    settings = run_settings(args, parser)
+    spec = one_family(args, parser, settings)
     if spec is None:
         parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
-    npz = _npz_path(args.npz, parser)
+    npz = npz_path(args.npz, parser)
     run = run_families([spec], settings, out=None, progress=not args.no_progress, figures=False)
     if run.status != "complete":
         _report_stop(run)

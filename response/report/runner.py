@@ -107,7 +107,31 @@ def _signals_held() -> Iterator[None]:
 
 @dataclass
 class Run:
-    """A run of families: what finished, the run's status and the exit status it gives."""
+    """A run of families: what finished, the run's status and the exit status it gives.
+
+    Attributes
+    ----------
+    specs : sequence of FamilySpec
+        The families, in the summary's order.
+    settings : Settings
+        The run's settings.
+    out : Path or None
+        The report folder (None: nothing is written).
+    command : str
+        The command line, recorded in summary.json.
+    rows : list of FamilyRow
+        One per spec: its result, or why it has none (``running``, ``not-run``, ...).
+    results : list of FamilyResult
+        The families that finished, in the order they finished.
+    status, reason : str, str or None
+        The run's status (:data:`response.report.summary.RUN_STATUSES`) and why it stopped.
+    code : int
+        The exit status the run gives.
+    elapsed : float
+        Seconds since the run started.
+    row_dicts : list of dict
+        ``rows`` as JSON, each converted once (the summary is rewritten often).
+    """
 
     specs: Sequence[FamilySpec]
     settings: Settings
@@ -125,10 +149,12 @@ class Run:
         self.row_dicts = [r.to_dict() for r in self.rows]
 
     def set_row(self, i: int, row: FamilyRow) -> None:
+        """Replace the row of ``specs[i]`` (and its JSON)."""
         self.rows[i], self.row_dicts[i] = row, row.to_dict()
 
     @property
     def finished_rows(self) -> list[FamilyRow]:
+        """The rows of the families whose computation finished (:attr:`FamilyRow.finished`)."""
         return [r for r in self.rows if r.finished]
 
     def save(self, *, final: bool = False) -> dict[str, Path] | None:
@@ -151,6 +177,7 @@ class Run:
         )
 
     def stop(self, status: str, reason: str, code: int) -> None:
+        """Record that the run stopped: its status, why, and the exit status it gives."""
         self.status, self.reason, self.code = status, reason, code
 
 
