@@ -7,7 +7,7 @@ Run from the repository root on a finished report folder (seconds)::
 
 The report rewrites summary.json and summary.csv (atomically) before and
 after every family: ``2 n + 1`` one-line writes while it runs and one
-indented write at the end (:mod:`response.cli.commands`). This script writes the
+indented write at the end (:mod:`response.report.runner`). This script writes the
 folder's rows into a temporary folder the same ways and prints, per way, the
 median and range of the wall time of one write, and the cost of a whole run's
 writes against the run time the folder's summary records.
