@@ -24,6 +24,7 @@ from response.report.summary import (
     REQUIRED_ROW_FIELDS,
     validate_summary,
 )
+from response.report.tables import WIDTH
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
@@ -177,6 +178,36 @@ def test_python_m_response_help():
         "130",
     ):
         assert text in proc.stdout
+
+
+@pytest.mark.parametrize("sub", [[], *([c] for c in cli.SUBCOMMANDS)], ids=repr)
+def test_help_is_plain_text(sub, capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main([*sub, "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    for markup in ("``", ":mod:", ":func:", ":data:", ":class:"):
+        assert markup not in text, (sub, markup)
+    assert text.count("exit status") == 1
+    if not sub:  # the default report, as default_families has it
+        assert f"runs 'report': the {len(default_families())} default families" in text
+        assert "antisymmetric j = 6..11" in text
+    if sub == ["select"]:
+        assert "[default ./select]" in text and "summary" not in text
+
+
+def test_default_table_fits_the_terminal_and_wide_has_every_column(quick_report, tmp_path, capsys):
+    _, proc, _ = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = proc.stdout.split("\nsettings:")[0].splitlines()
+    assert len(table) > 25 and max(len(line) for line in table) <= WIDTH
+    assert table[0].split() == "family status kind top |c| D or b T max err conv time".split()
+    argv = ["family", "--a", "2", "--quick", "--no-progress", "--wide"]
+    assert cli.main([*argv, "--out", str(tmp_path)]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    columns = ("family", "status", "window", "ker/0", "slow modes (top side; ? = not converged)")
+    columns += ("T", "width exp", "pos exp", "max err", "conv", "time")
+    assert re.split(r"\s{2,}", head.strip()) == list(columns)
 
 
 @pytest.mark.parametrize(

@@ -89,3 +89,23 @@ def test_select_refuses_bad_numbers_at_the_door(option, value, words, capsys, tm
     err = capsys.readouterr().err
     assert words in err and option in err
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--top", "0,5", "plate entries are n,m=value"),
+        ("--top", "0,x=1", "invalid literal"),
+        ("--bottom", "0=1", "give n,m=value"),
+    ],
+)
+def test_select_refuses_bad_plates_at_the_door(option, value, words, capsys, tmp_path):
+    argv = ["select", "--out", str(tmp_path / "s"), f"{option}={value}"]
+    if option == "--bottom":
+        argv += ["--preset", "BC1"]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"argument {option}" in err and words in err
+    assert not (tmp_path / "s").exists()

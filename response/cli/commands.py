@@ -23,7 +23,10 @@ The families run in :func:`response.report.runner.run_families`, which keeps
 summary.json and summary.csv current with the run's status and runs the
 families in ``--processes`` worker processes (default: one per usable CPU, at
 most one per family; ``--processes 1`` runs them one after the other in this
-process).
+process). The report, family and kernel subcommands print the main columns of
+the summary table, at most 100 characters wide, and ``--wide`` every column
+(:func:`response.report.tables.summary_table`); summary.csv has every field
+either way.
 
 Exit status (:data:`EXIT_STATUS`):
 
@@ -47,6 +50,7 @@ import sys
 from collections.abc import Callable, Sequence
 from importlib.metadata import version
 from pathlib import Path
+from textwrap import fill
 
 import matplotlib
 
@@ -64,7 +68,7 @@ from response.report.runner import (
 )
 from response.report.stages import FamilyResult
 from response.report.summary import save_kernel_npz
-from response.report.tables import modes_table, summary_table
+from response.report.tables import WIDTH, modes_table, summary_table
 from response.util.workers import usable_cpus
 
 from . import select
@@ -92,8 +96,22 @@ class _Parser(argparse.ArgumentParser):
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Help 100 characters wide; descriptions and epilogs keep their line breaks.
+
+    A line longer than the width is wrapped (the descriptions given as one
+    long line), the others are printed as written.
+    """
+
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=30, width=100)
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        return "\n".join(
+            fill(line, width, initial_indent=indent, subsequent_indent=indent)
+            if len(indent + line) > width
+            else indent + line
+            for line in text.splitlines()
+        )
 
 
 # ---------------------------------------------------- validation at the door
@@ -107,8 +125,8 @@ EXIT_STATUS: dict[int, str] = {
     EXIT_OK: "the run finished (failed families are recorded in the summary)",
     EXIT_FAILED: "the run failed, or an output file could not be written",
     EXIT_USAGE: "invalid options or an unusable output path (nothing computed)",
-    EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); the summary holds what finished",
-    EXIT_SIGTERM: "terminated by SIGTERM; the summary holds what finished",
+    EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); a report's summary holds what finished",
+    EXIT_SIGTERM: "terminated by SIGTERM; a report's summary holds what finished",
 }
 
 
@@ -286,14 +304,15 @@ def _add_family_options(p: argparse.ArgumentParser, *, required: bool) -> None:
     )
 
 
-def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
+def _add_output(p: argparse.ArgumentParser, *, out: str | None = None, table: bool = True) -> None:
+    """The output options; ``out``: the default of ``--out``, if it has one."""
     g = p.add_argument_group("output")
-    if out:
+    if out is not None:
         g.add_argument(
             "--out",
             metavar="DIR",
             help="report folder: new or empty, or an earlier report's with --overwrite "
-            "[default ./dfcn-report-YYYYmmdd-HHMMSS]",
+            f"[default {out}]",
         )
         g.add_argument(
             "--overwrite",
@@ -302,27 +321,36 @@ def _add_output(p: argparse.ArgumentParser, *, out: bool = True) -> None:
             "removed first); without it such a folder is refused, and a non-empty folder "
             "that holds no report always is",
         )
+    if table:
+        g.add_argument(
+            "--wide",
+            action="store_true",
+            help="print every column of the summary table (window, neutral counts, all "
+            "top-controlled slow modes, both peak exponents; over 200 characters wide) "
+            f"[default: the main columns, at most {WIDTH} characters wide]",
+        )
     g.add_argument("--no-progress", action="store_true", help="do not show progress bars")
 
 
-_EXIT_EPILOG = "exit status:\n" + "\n".join(
-    f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()
-)
+_EXIT_LINES = "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items())
+_EXIT_EPILOG = "exit status:\n" + _EXIT_LINES
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (subcommands report, family, modes, kernel)."""
+    """The argument parser (subcommands report, family, modes, kernel, sweep, select)."""
     D = DEFAULTS
     top = _Parser(
         prog="dfcn-response",
         formatter_class=_Formatter,
         description=(
             "Stress response of directed force chain network (DFCN) slabs.\n\n"
-            "With no subcommand, runs 'report': the 6-fold benchmark (a = 1, 1.5, 2, 3), every "
-            "8-fold family\n(isotropic, symmetric j = 1, 2, 3, antisymmetric j = 4..7) and the "
-            f"12-fold j = 1 family at p = {D.p:g},\ndepth {D.depth:g} lambda, tol {D.tol:g}; "
-            "writes figures, summary.json and summary.csv into a folder\nand prints a summary "
-            "table. Lengths are in units of the mean splitting length lambda."
+            f"With no subcommand, runs 'report': the {len(default_families())} default families, "
+            "the 6-fold benchmark (a = 1, 1.5, 2, 3),\nevery 8-fold family (isotropic, "
+            "symmetric j = 1, 2, 3, antisymmetric j = 4..7) and every 12-fold\nfamily "
+            f"(symmetric j = 1..5, antisymmetric j = 6..11) at p = {D.p:g}, depth {D.depth:g} "
+            f"lambda, tol {D.tol:g};\nwrites figures, summary.json and summary.csv into a "
+            "folder and prints a summary table.\nLengths are in units of the mean splitting "
+            "length lambda."
         ),
         epilog=(
             "subcommands (each has --help):\n"
@@ -335,8 +363,9 @@ def build_parser() -> argparse.ArgumentParser:
             "  kernel   write one kernel to .npz                dfcn-response kernel --a 2 "
             "--npz k.npz\n"
             "  sweep    slow modes over N x j x p, phase maps   dfcn-response sweep --quick\n"
-            "  select   which fixed point plate conditions select dfcn-response select "
-            "--preset BC1\n" + _EXIT_EPILOG
+            "  select   which fixed point the plates select    dfcn-response select "
+            "--preset BC1\n\nexit status of report, family, modes and kernel (sweep and "
+            "select: see their --help):\n" + _EXIT_LINES
         ),
     )
     top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
@@ -363,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
         "8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
     )
     _add_run_options(rep, processes=True)
-    _add_output(rep)
+    _add_output(rep, out="./dfcn-report-YYYYmmdd-HHMMSS")
 
     fam = sub.add_parser(
         "family",
@@ -375,7 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_family_options(fam, required=True)
     _add_run_options(fam)
-    _add_output(fam)
+    _add_output(fam, out="./dfcn-KEY-YYYYmmdd-HHMMSS, KEY the family's key, e.g. 8f-j1-p10")
     fam.add_argument(
         "--npz",
         metavar="FILE",
@@ -393,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_family_options(mod, required=False)
     _add_run_options(mod, kernel=False)
-    _add_output(mod, out=False)
+    _add_output(mod, table=False)
 
     ker = sub.add_parser(
         "kernel",
@@ -405,7 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_family_options(ker, required=True)
     _add_run_options(ker)
-    _add_output(ker, out=False)
+    _add_output(ker)
     ker.add_argument(
         "--npz",
         metavar="FILE",
@@ -413,8 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="output file, overwritten if it exists ('.npz' is appended if missing; its folder "
         "must exist) [default kernel.npz]",
     )
-    sweep_cli.add_parser(sub, _Formatter).epilog = _EXIT_EPILOG
-    select.add_parser(sub).epilog = _EXIT_EPILOG
+    sweep_cli.add_parser(sub, _Formatter)
+    select.add_parser(sub, _Formatter)
     return top
 
 
@@ -458,19 +487,19 @@ def _cmd_report(args, parser, argv) -> int:
         command=_command_line(argv),
         processes=min(processes, len(specs)),
     )
-    return _finish(run)
+    return _finish(run, wide=args.wide)
 
 
-def _finish(run: Run) -> int:
+def _finish(run: Run, *, wide: bool) -> int:
     """Print the table and footer of a report run (and why it stopped); its exit status."""
     rows = [r for r in run.rows if r.status != "not-run"]
     if run.status != "complete":
         if rows:
-            print(summary_table(rows))
+            print(summary_table(rows, wide=wide))
         _report_stop(run)
         return run.code
     s = run.settings
-    print(summary_table(rows))
+    print(summary_table(rows, wide=wide))
     print(
         f"settings: p = {s.p:g}, depth = {s.depth:g} lambda, tol = {s.tol:g} "
         f"on sigma_zz, load = {s.load} (w0 = {s.w0:g} lambda), dx = "
@@ -504,7 +533,7 @@ def _cmd_family(args, parser, argv) -> int:
             print(f"kernel written to {npz}")
         else:
             save_final(run)
-    return _finish(run)
+    return _finish(run, wide=args.wide)
 
 
 def _write_npz(res: FamilyResult, path: Path, run: Run) -> bool:
@@ -555,7 +584,7 @@ def _cmd_kernel(args, parser, argv) -> int:
         _report_stop(run)
         return run.code
     (res,) = run.results
-    print(summary_table([res.row]))
+    print(summary_table([res.row], wide=args.wide))
     if res.kernel is None:
         print(f"no kernel to write: {res.row.reason}")
     elif _write_npz(res, npz, run):

@@ -4,6 +4,8 @@ Presets: :data:`fixedpoints.nonlinear.plates.PRESETS`.
 
 Custom conditions: ``--top "0,5=1 1,5=1"`` (pairs ``n,m=value``; 6-fold
 ``n=value``) in the paper's indexing (:mod:`fixedpoints.nonlinear.plates`).
+The subcommand's ``--help`` says the same in plain text (:data:`DESCRIPTION`)
+and lists its exit statuses (:data:`EXIT_STATUS`).
 """
 
 from __future__ import annotations
@@ -32,10 +34,36 @@ from response.kernels.selected import selected_response
 from .options import RANGES, Range, number, numbers
 
 __all__ = [
+    "DESCRIPTION",
+    "EXIT_STATUS",
     "add_parser",
     "parse_plate",
     "run",
 ]
+
+#: The description ``dfcn-response select --help`` prints.
+DESCRIPTION = """\
+Solve the x-independent nonlinear slab (Newton with continuation, and pseudo-transient
+relaxation from rest) under the given plate conditions at each --depth, and find the
+homogeneous fixed point its bulk selects.
+
+Plate conditions: --preset BC1, BC2 or BC2-equal (the 8-fold top conditions of Socolar
+2003; with the default --bottom mirror, the paper's slabs), --a A (6-fold: density A on
+the top chains n = 0, 1), or a custom --top "0,5=1 1,5=1": pairs n,m=value (6-fold
+n=value), n the paper's direction index (n = 0, 1: the two downward directions next to
+the vertical), m the strength level.
+
+Prints one line per depth and writes densities_vs_z.png, distance_vs_z.png,
+selected_vs_depth.png and select.json into --out."""
+
+#: Exit statuses of ``dfcn-response select``.
+EXIT_STATUS: dict[int, str] = {
+    0: "every depth was solved (an answer that is not unique or not converged is a warning)",
+    1: "an error stopped the run (its traceback on stderr)",
+    2: "invalid options (nothing computed, nothing written)",
+    130: "interrupted by SIGINT (Ctrl-C) before select.json was written",
+    143: "terminated by SIGTERM; the same",
+}
 
 
 def parse_plate(text: str, sixfold: bool) -> dict:
@@ -69,19 +97,25 @@ def _range(name: str) -> Range:
     return RANGES[_RANGE_KEYS[name]]
 
 
-def add_parser(sub) -> argparse.ArgumentParser:
-    """Register the ``select`` subcommand on the ``dfcn-response`` subparsers."""
+def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
+    """Register ``select`` on the subparsers ``sub`` of ``dfcn-response``."""
     p = sub.add_parser(
         "select",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=formatter_class,
         help="which fixed point do plate conditions select (nonlinear slab)",
-        description=__doc__.split("\n\n", 1)[1],
+        description=DESCRIPTION,
+        epilog="exit status:\n"
+        + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
-    p.add_argument("--preset", choices=sorted(PRESETS), help="8-fold paper condition")
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="8-fold top condition of Socolar 2003",
+    )
     p.add_argument(
         "--a",
         type=number("a", _range("a")),
-        help=f"6-fold model: top density of chains n = 0, 1 [{_range('a')}]",
+        help=f"6-fold model: top density of chains n = 0, 1 [{_range('a')}; no default]",
     )
     p.add_argument(
         "--N",
@@ -89,34 +123,39 @@ def add_parser(sub) -> argparse.ArgumentParser:
         default=2,
         help=f"4N-fold model [integer {_range('N')}; default 2]",
     )
-    p.add_argument("--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2")')
+    p.add_argument(
+        "--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2") [no default]'
+    )
     p.add_argument(
         "--bottom",
         default="mirror",
-        help='"mirror" (default), "absorbing", "reflecting" or a condition like --top',
+        help='"mirror" (the top reflected through the horizontal), "absorbing" (no ingoing '
+        'chains), "reflecting" (a specular plate) or a condition like --top [default mirror]',
     )
     p.add_argument(
         "--depth",
         type=numbers("depth", _range("depth"), unit="lambda"),
         default=(50.0,),
-        help=f"slab depths, comma-separated [each {_range('depth')}; default 50]",
+        help=f"slab depths, comma-separated [lambda, each {_range('depth')}; default 50]",
     )
     p.add_argument(
         "--levels",
         type=numbers("level", _range("levels"), integer=True),
-        help="window m_lo,m_hi, m_lo < m_hi [default from --window-tol]",
+        help="window of strength levels m_lo,m_hi, m_lo < m_hi, each "
+        f"{_range('levels')} (4N-fold) [default: from --window-tol]",
     )
     p.add_argument(
         "--window-tol",
         type=number("window-tol", _range("window-tol")),
         default=1e-4,
-        help=f"[{_range('window-tol')}; default 1e-4]",
+        help="stress tolerance of the default window's weak end "
+        f"[{_range('window-tol')}; default 1e-4]",
     )
     p.add_argument(
         "--h-max",
         type=number("h-max", _range("h-max")),
         default=0.5,
-        help=f"bulk mesh spacing [{_range('h-max')}; default 0.5]",
+        help=f"bulk mesh spacing [lambda, {_range('h-max')}; default 0.5]",
     )
     p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
     p.add_argument(
@@ -128,9 +167,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--kernel-depth",
         type=number("kernel-depth", _range("depth"), unit="lambda"),
         help="also compute the needle kernel of the selected fixed point (deepest slab) "
-        f"at this depth and print it [{_range('depth')}]",
+        f"at this depth and print it [lambda, {_range('depth')}; default: none]",
     )
-    p.add_argument("--out", default="select", help="folder for figures and select.json")
+    p.add_argument(
+        "--out",
+        default="select",
+        metavar="DIR",
+        help="folder for the figures and select.json (created; files in it are replaced) "
+        "[default ./select]",
+    )
     return p
 
 
@@ -142,16 +187,23 @@ def _problem(args, parser):
         top = {0: args.a, 1: args.a}
     else:
         star = fx.sixfold_star() if args.top and "," not in args.top else fx.fourfold_star(args.N)
-        top = (
-            preset(args.preset, args.N) if args.preset else parse_plate(args.top, star.n_dirs == 6)
-        )
+        top = preset(args.preset, args.N) if args.preset else _plate(args, "top", star, parser)
     if args.bottom in ("mirror", "reflecting"):
         bottom = args.bottom
     elif args.bottom == "absorbing":
         bottom = None
     else:
-        bottom = parse_plate(args.bottom, star.n_dirs == 6)
+        bottom = _plate(args, "bottom", star, parser)
     return star, top, bottom
+
+
+def _plate(args, name: str, star, parser) -> dict:
+    """``--top`` or ``--bottom`` parsed (:func:`parse_plate`); a bad one is a usage error."""
+    text = getattr(args, name)
+    try:
+        return parse_plate(text, star.n_dirs == 6)
+    except ValueError as exc:
+        parser.error(f"argument --{name}: {exc}, got {text!r}")
 
 
 def _row(r: NonlinearSlab) -> dict:

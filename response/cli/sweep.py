@@ -32,7 +32,7 @@ from response.sweeps.runner import sweep
 
 from .options import RANGES, Range, number, numbers
 
-__all__ = ["DEFAULTS", "QUICK", "add_parser", "run"]
+__all__ = ["DEFAULTS", "EXIT_STATUS", "QUICK", "add_parser", "run"]
 
 #: Defaults of the options (``--quick`` replaces those it names).
 DEFAULTS = {
@@ -55,6 +55,17 @@ QUICK = {
     "extend": 2,
     "depth": 20.0,
     "nz": 5,
+}
+
+
+#: Exit statuses of ``dfcn-response sweep``.
+EXIT_STATUS: dict[int, str] = {
+    0: "the sweep finished (a case it could not compute is flagged with its reason)",
+    1: "an error stopped the sweep (its traceback on stderr); finished cases are kept in --store",
+    2: "invalid options or an unusable --out or --store (nothing computed)",
+    130: "interrupted by SIGINT (Ctrl-C); finished cases are kept in --store: the same command "
+    "resumes",
+    143: "terminated by SIGTERM; the same",
 }
 
 
@@ -106,6 +117,8 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "cases flagged with their reason) and OUT/sweep.png (response type and peak count over "
         "(N, p) or (N, K) for each j; c and D against N). Finished cases are kept under "
         "--store, so the same command resumes a killed run.",
+        epilog="exit status:\n"
+        + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
     g = par.add_argument_group("cases")
     g.add_argument(

@@ -1,15 +1,30 @@
-"""Terminal tables of a report: one line per family, and every slow mode."""
+"""Terminal tables of a report: one line per family, and every slow mode.
+
+:func:`summary_table` prints the main columns by default, in at most
+:data:`WIDTH` columns for the default report's families (its notes wrapped to
+that width); ``wide=True`` gives every column (the top-controlled slow modes
+listed, the window, the neutral counts and both peak exponents), unwrapped.
+summary.csv has every field either way (:mod:`response.report.summary`).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from textwrap import wrap
 from typing import Any
+
+from response.util.values import finite
 
 from .catalogue import FEATURES
 from .summary import FamilyRow, SlowModesSummary
-from response.util.values import finite
 
-__all__ = ["summary_table", "modes_table"]
+__all__ = ["WIDTH", "summary_table", "modes_table"]
+
+#: The width of the default summary table and its notes, in characters.
+WIDTH = 100
+
+#: The shorter name of a classification in the default table (the rest as they are).
+_KIND = {"bottom-controlled": "bottom"}
 
 
 def _fmt(v: Any, spec: str = ".3g") -> str:
@@ -28,22 +43,36 @@ def _align(head: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
     return out + [fmt.format(*line) for line in lines]
 
 
-def _mode_summary(sm: SlowModesSummary | None) -> str:
-    """Distinct top-controlled slow modes as ``kind c/D`` (mirror pairs merged)."""
+def _top_modes(sm: SlowModesSummary | None) -> list[tuple[float, str, float | None, bool]]:
+    """The distinct top-controlled slow modes: ``(|c|, "D" or "b", rate, converged)``.
+
+    Mirror pairs (the same ``|c|``, rate and kind) are merged; the order is
+    the summary's.
+    """
     if not sm:
-        return "-"
-    seen, parts = set(), []
+        return []
+    seen, out = set(), []
     for m in sm.modes:
         if m.side != "top":
             continue
-        rate = m.D if finite(m.D) is not None else m.b
         tag = "D" if finite(m.D) is not None else "b"
+        rate = m.D if tag == "D" else m.b
         key = (round(abs(m.c), 3), round(finite(rate) or 0.0, 3), m.kind)
         if key in seen:
             continue
         seen.add(key)
-        ok = "" if m.converged else "?"
-        parts.append(f"|c|={abs(m.c):.4g} {tag}={_fmt(rate, '.4g')}{ok}")
+        out.append((abs(m.c), tag, rate, m.converged))
+    return out
+
+
+def _mode_summary(sm: SlowModesSummary | None) -> str:
+    """Distinct top-controlled slow modes as ``kind c/D`` (mirror pairs merged)."""
+    if not sm:
+        return "-"
+    parts = [
+        f"|c|={c:.4g} {tag}={_fmt(rate, '.4g')}{'' if ok else '?'}"
+        for c, tag, rate, ok in _top_modes(sm)
+    ]
     n_bottom = sum(m.side == "bottom" for m in sm.modes)
     text = sm.classification[:4] + ": " + (", ".join(parts) if parts else "none from top")
     return text + (f" (+{n_bottom} bottom)" if n_bottom else "")
@@ -56,8 +85,97 @@ def _flags(r: FamilyRow) -> str:
     return "".join("-" if v is None else ("Y" if v else "n") for v in flags)
 
 
-def summary_table(rows: Sequence[FamilyRow]) -> str:
-    """A compact text table of the summary rows (one line per family, plus reasons)."""
+def _max_error(r: FamilyRow) -> float | None:
+    """The largest of the kernel's error estimates (residuals apart)."""
+    errs = [
+        v
+        for k, v in r.errors.items()
+        if k.startswith("kernel_") and "residual" not in k and finite(v) is not None
+    ]
+    return max(errs) if errs else None
+
+
+def _notes(rows: Sequence[FamilyRow], legend: str, width: int | None) -> list[str]:
+    """The legend, the reasons and the features of ``rows``, wrapped to ``width`` if given."""
+
+    def lines(text: str, indent: str = "") -> list[str]:
+        if width is None:
+            return [indent + text]
+        more = indent + "    "
+        return wrap(
+            text, width, initial_indent=indent, subsequent_indent=more, break_on_hyphens=False
+        )
+
+    out = lines(legend)
+    reasons = [f"{r.key}: {r.reason}" for r in rows if r.reason]
+    if reasons:
+        out += ["reasons:", *(line for text in reasons for line in lines(text, "  "))]
+    features = [f"{r.key}: {FEATURES[r.key]}" for r in rows if r.key in FEATURES]
+    if features:
+        features = [line for text in features for line in lines(text, "  ")]
+        out += ["features (docs/physics.rst, 'What the 8-fold kernels show'):", *features]
+    return out
+
+
+def summary_table(rows: Sequence[FamilyRow], *, wide: bool = False) -> str:
+    """A text table of the summary rows: one line per family, then the legend and reasons.
+
+    Parameters
+    ----------
+    rows : sequence of FamilyRow
+        The families, in the order to print.
+    wide : bool
+        Every column (the window, the neutral counts, every distinct
+        top-controlled slow mode, both peak exponents), the notes unwrapped.
+        Default: the main columns (status, classification, the first top
+        mode's ``|c|`` and ``D`` or ``b``, the transmitted fraction, the
+        largest kernel error, the convergence flags, the time), in at most
+        :data:`WIDTH` columns for the default report's families, the notes
+        wrapped to :data:`WIDTH`.
+
+    Returns
+    -------
+    str
+    """
+    return "\n".join(_wide(rows) if wide else _main(rows))
+
+
+def _main(rows: Sequence[FamilyRow]) -> list[str]:
+    """The default table: the main columns, the notes wrapped to :data:`WIDTH`."""
+    head = ("family", "status", "kind", "top", "|c|", "D or b", "T", "max err", "conv", "time")
+    lines = []
+    for r in rows:
+        sm = r.slow_modes
+        top = _top_modes(sm)
+        if top:
+            c, tag, rate, ok = top[0]
+            first = (_fmt(c, ".4g"), f"{tag}={_fmt(rate, '.4g')}{'' if ok else '?'}")
+        else:
+            first = ("-", "-")
+        lines.append(
+            (
+                r.key,
+                r.status,
+                _KIND.get(sm.classification, sm.classification) if sm else "-",
+                str(len(top)) if sm else "-",
+                *first,
+                _fmt(r.transmitted.value if r.transmitted else None, ".4g"),
+                _fmt(_max_error(r), ".1e"),
+                _flags(r),
+                f"{r.elapsed_s:.1f}s",
+            )
+        )
+    legend = (
+        "kind: slow-mode classification (bottom: no slow mode from the top); top: distinct "
+        "top-controlled slow modes, the first one's |c| and D or b (? not converged; all of "
+        "them: --wide); T: transmitted fraction; max err: largest kernel error estimate; conv: "
+        "neutral, slow modes, T, kernel, exponents (Y converged, n not, - not computed)"
+    )
+    return _align(head, lines) + _notes(rows, legend, WIDTH)
+
+
+def _wide(rows: Sequence[FamilyRow]) -> list[str]:
+    """The table with every column, the notes unwrapped."""
     head = (
         "family",
         "status",
@@ -72,15 +190,9 @@ def summary_table(rows: Sequence[FamilyRow]) -> str:
         "time",
     )
     lines = []
-    notes = []
     for r in rows:
         nm, ex = r.neutral, r.exponents
         win = r.truncation.window if r.truncation else None
-        errs = [
-            v
-            for k, v in r.errors.items()
-            if k.startswith("kernel_") and "residual" not in k and finite(v) is not None
-        ]
         w_exp = ex.width_exponent if ex else None
         p_exp = ex.position_exponent if ex else None
         lines.append(
@@ -95,27 +207,17 @@ def summary_table(rows: Sequence[FamilyRow]) -> str:
                 _fmt(r.transmitted.value if r.transmitted else None, ".4g"),
                 "-" if w_exp is None else f"{w_exp:.3f}+-{ex.width_exponent_error:.2g}",
                 "-" if p_exp is None else f"{p_exp:.3f}+-{ex.position_exponent_error:.2g}",
-                _fmt(max(errs) if errs else None, ".1e"),
+                _fmt(_max_error(r), ".1e"),
                 _flags(r),
                 f"{r.elapsed_s:.1f}s",
             )
         )
-        if r.reason:
-            notes.append(f"  {r.key}: {r.reason}")
-    out = _align(head, lines)
-    out.append(
+    legend = (
         "ker/0 = dim ker J / zero modes of M(0); T = transmitted fraction; exponents: "
         "|x_peak| ~ z^a, width ~ z^b (main track); conv = neutral, slow modes, T, kernel, "
         "exponents (Y converged, n not, - not computed)"
     )
-    if notes:
-        out.append("reasons:")
-        out += notes
-    features = [f"  {r.key}: {FEATURES[r.key]}" for r in rows if r.key in FEATURES]
-    if features:
-        out.append("features (docs/physics.rst, 'What the 8-fold kernels show'):")
-        out += features
-    return "\n".join(out)
+    return _align(head, lines) + _notes(rows, legend, None)
 
 
 def modes_table(rows: Sequence[FamilyRow]) -> str:
