@@ -109,3 +109,22 @@ def test_select_refuses_bad_plates_at_the_door(option, value, words, capsys, tmp
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and f"argument {option}" in err and words in err
     assert not (tmp_path / "s").exists()
+
+
+def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
+    from response.util import atomic
+
+    out = tmp_path / "sel"
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "8", "--out", str(out)]
+    assert main([*argv, "--no-check", "--no-relax"]) == 0
+    first = (out / "select.json").read_text()
+    assert json.loads(first)["results"][0]["depth"] == 8.0
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "replace", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        main([*argv, "--no-check"])
+    assert (out / "select.json").read_text() == first  # the previous file, whole
+    assert not list(out.glob("*.tmp"))

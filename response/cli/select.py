@@ -5,14 +5,16 @@ Presets: :data:`fixedpoints.nonlinear.plates.PRESETS`.
 Custom conditions: ``--top "0,5=1 1,5=1"`` (pairs ``n,m=value``; 6-fold
 ``n=value``) in the paper's indexing (:mod:`fixedpoints.nonlinear.plates`).
 The subcommand's ``--help`` says the same in plain text (:data:`DESCRIPTION`)
-and lists its exit statuses (:data:`EXIT_STATUS`).
+and lists its exit statuses (:data:`EXIT_STATUS`). ``select.json`` is written
+as the report's summary is: its values made plain JSON
+(:func:`response.util.values.clean`: NaN and infinities as null) and the file
+replaced atomically (:func:`response.util.atomic.write_atomically`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 import warnings
 from pathlib import Path
@@ -30,6 +32,8 @@ from fixedpoints.nonlinear import (
     preset,
 )
 from response.kernels.selected import selected_response
+from response.util.atomic import write_atomically
+from response.util.values import clean
 
 from .options import RANGES, Range, number, numbers
 
@@ -301,14 +305,7 @@ def run(args, parser, argv) -> int:
             print(f"no kernel: {err}")
     summary = {"model": star.n_dirs, "top": {str(k): v for k, v in top.items()}}
     summary |= {"bottom": args.bottom, "injected_stress": stress, "results": rows}
-    (out / "select.json").write_text(json.dumps(summary, indent=1, default=_json))
+    text = json.dumps(clean(summary), indent=1, allow_nan=False) + "\n"
+    write_atomically(out / "select.json", lambda fh: fh.write(text))
     print(f"wrote {', '.join(figures)} and select.json to {out}/")
     return 0
-
-
-def _json(value):
-    if isinstance(value, np.floating | np.integer):
-        return value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return str(value)
