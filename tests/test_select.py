@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 import fixedpoints as fx
-from fixedpoints.nonlinear import injected_stress, preset
+from fixedpoints.nonlinear import injected_stress, nonlinear_slab, preset
 from response.cli.commands import main
 from response.cli.select import parse_plate
 
@@ -128,3 +129,28 @@ def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
         main([*argv, "--no-check"])
     assert (out / "select.json").read_text() == first  # the previous file, whole
     assert not list(out.glob("*.tmp"))
+
+
+def test_select_shows_its_progress_on_stderr(tmp_path, capsys):
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "6,8", "--no-check"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    captured = capsys.readouterr()
+    assert "slabs" in captured.err and "Newton iteration" in captured.err
+    assert "d=8: unique" in captured.out and "slabs" not in captured.out
+    assert main([*argv, "--out", str(tmp_path / "b"), "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and "d=8: unique" in captured.out
+
+
+def test_nonlinear_slab_progress_changes_nothing():
+    star, top = fx.sixfold_star(), {0: 2.0, 1: 2.0}
+    lines: list[str] = []
+    quiet = nonlinear_slab(star, 8.0, top, None)
+    told = nonlinear_slab(star, 8.0, top, None, progress=lines.append)
+    assert np.array_equal(told.P, quiet.P) and told.convergence == quiet.convergence
+    assert told.bulk == quiet.bulk and told.status == quiet.status
+    assert any(line.startswith("depth 8/8, Newton iteration") for line in lines)
+    assert any("relaxation" in line for line in lines)
+    assert any(line.startswith("mesh check: ") for line in lines)  # the check re-solves
+    with pytest.raises(TypeError, match="progress must be callable or None, got str"):
+        nonlinear_slab(star, 8.0, top, None, progress="loud")

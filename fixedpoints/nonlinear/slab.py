@@ -128,10 +128,12 @@ def _continue(
     depth: float,
     mesh: dict[str, float],
     tol: float,
+    tell: Callable[[str], None],
 ) -> tuple[np.ndarray, np.ndarray, SolveInfo]:
     """Newton with continuation: plate data on a short slab, then depth.
 
-    Returns the densities, their mesh (the last one reached) and what happened.
+    Returns the densities, their mesh (the last one reached) and what happened;
+    ``tell`` hears how far it got after every Newton solve.
     """
     fp = _start(star, m, top)
     d0 = min(depth, 4.0)
@@ -147,22 +149,15 @@ def _continue(
         pr = problem_at(z, (1 - s_try) * top0 + s_try * top, (1 - s_try) * bot0 + s_try * bottom)
         x, info = newton(pr, pr.pack(P), tol=tol)
         steps += info.iterations
+        tell(f"plate data {s_try:.3g}/1, Newton iteration {steps}, residual {info.residual:.1e}")
         if info.converged:
             s, P = s_try, pr.full(x)
             ds = min(2 * ds, 1.0)
         else:
             ds /= 4
             if ds < 1e-4:
-                return (
-                    P,
-                    z,
-                    SolveInfo(
-                        False,
-                        steps,
-                        info.residual,
-                        f"continuation in the plate data stalled at s = {s:.4g}",
-                    ),
-                )
+                stalled = f"continuation in the plate data stalled at s = {s:.4g}"
+                return P, z, SolveInfo(False, steps, info.residual, stalled)
     d = d0
     dd = d0
     while d < depth:
@@ -171,19 +166,15 @@ def _continue(
         pr = problem_at(z_new, top, bottom)
         x, info = newton(pr, pr.pack(_remap(z, P, z_new)), tol=tol)
         steps += info.iterations
+        tell(f"depth {d_try:.4g}/{depth:g}, Newton iteration {steps}, residual {info.residual:.1e}")
         if info.converged:
             d, z, P = d_try, z_new, pr.full(x)
             dd *= 2
         else:
             dd /= 4
             if dd < 1e-2:
-                return (
-                    P,
-                    z,
-                    SolveInfo(
-                        False, steps, info.residual, f"continuation in depth stalled at d = {d:.4g}"
-                    ),
-                )
+                stalled = f"continuation in depth stalled at d = {d:.4g}"
+                return P, z, SolveInfo(False, steps, info.residual, stalled)
     return P, z, SolveInfo(True, steps, info.residual, "converged")
 
 
@@ -409,6 +400,7 @@ def nonlinear_slab(
     tol: float = 1e-12,
     check: bool = True,
     relax_check: bool = True,
+    progress: Callable[[str], None] | None = None,
 ) -> NonlinearSlab:
     """Solve the ``x``-independent nonlinear slab and find the fixed point its bulk selects.
 
@@ -448,6 +440,10 @@ def nonlinear_slab(
         Also solve on the mesh with twice the spacing and (4N-fold) on a
         window two levels shorter at the weak end, and report the changes of
         ``sigma_zz`` and of the bulk parameters in ``convergence``.
+    progress : callable, optional
+        Called with a status line as the solve goes on (the depth the
+        continuation tries, its Newton iterations so far and residual; the
+        relaxation; the same for the ``check`` re-solves). Changes nothing else.
 
     Returns
     -------
@@ -475,6 +471,9 @@ def nonlinear_slab(
         raise TypeError(
             f"model must be a Star (sixfold_star() or fourfold_star(N)), got {type(model).__name__}"
         )
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be callable or None, got {type(progress).__name__}")
+    tell = progress if progress is not None else (lambda text: None)
     star = model
     depth = positive(depth, "depth")
     tol = tolerance(tol, "tol")
@@ -514,9 +513,10 @@ def nonlinear_slab(
 
         if not (P_top.ravel()[chains].any() or P_bot.ravel()[chains].any()):
             continue  # an unloaded sub-network stays empty
-        Pn, zn, info_n = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol)
+        Pn, zn, info_n = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol, tell)
         pr = problem_at(z_final, P_top, P_bot)
         if relax_check or not info_n.converged:
+            tell(f"relaxation of the slab of depth {depth:g} from rest")
             fp = _start(star, m, P_top)
             xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
         else:
@@ -632,6 +632,7 @@ def nonlinear_slab(
                 tol,
                 sigma_zz[0],
                 bulk,
+                tell,
             )
         )
     if status != "unique":
@@ -705,7 +706,7 @@ def _label(star: Star, depth: float, top, bottom) -> str:
 
 
 def _refinement(
-    star, depth, top, bottom, m, levels, window_tol, h_min, h_max, tol, s_zz, bulk
+    star, depth, top, bottom, m, levels, window_tol, h_min, h_max, tol, s_zz, bulk, tell
 ) -> dict:
     """Changes of ``sigma_zz`` and the bulk on twice the spacing and two weak levels fewer."""
     out = {}
@@ -731,6 +732,7 @@ def _refinement(
                 tol=tol,
                 check=False,
                 relax_check=False,
+                progress=lambda text, name=name: tell(f"{name} check: {text}"),
                 **kw,
             )
         out[f"{name}_error_sigma_zz"] = float(abs(other.sigma_zz[0] - s_zz) / abs(s_zz))

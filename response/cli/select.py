@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from tqdm.auto import tqdm
 
 import fixedpoints as fx
 from fixedpoints.nonlinear import (
@@ -58,7 +60,9 @@ n=value), n the paper's direction index (n = 0, 1: the two downward directions n
 the vertical), m the strength level.
 
 Prints one line per depth and writes densities_vs_z.png, distance_vs_z.png,
-selected_vs_depth.png and select.json into --out."""
+selected_vs_depth.png and select.json into --out. A progress bar on stderr follows the
+slabs, and within a slab the depth the continuation has reached, its Newton iterations
+and residual, and the relaxation (--no-progress: none)."""
 
 #: Exit statuses of ``dfcn-response select``.
 EXIT_STATUS: dict[int, str] = {
@@ -180,6 +184,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         help="folder for the figures and select.json (created; files in it are replaced) "
         "[default ./select]",
     )
+    p.add_argument("--no-progress", action="store_true", help="do not show the progress bar")
     return p
 
 
@@ -233,6 +238,31 @@ def _row(r: NonlinearSlab) -> dict:
     }
 
 
+class _Status:
+    """Shows the status lines of one slab's solve in the progress bar, at most ten a second."""
+
+    def __init__(self, bar: tqdm, depth: float) -> None:
+        self.bar, self.depth, self.shown = bar, depth, float("-inf")
+
+    def __call__(self, text: str) -> None:
+        now = time.monotonic()
+        if now - self.shown >= 0.1:
+            self.bar.set_postfix_str(f"d={self.depth:g}: {text}")
+            self.shown = now
+
+
+def _line(r: NonlinearSlab, row: dict) -> str:
+    """What one slab selected, in a line."""
+    key = ("a", "theta0") if r.star.n_dirs == 6 else ("j", "p", "x0")
+    params = ", ".join(f"{k}={row[k]:.6g}" for k in key if k in row)
+    return (
+        f"d={r.depth:g}: {r.status}; bulk {row['family']} {params}, distance "
+        f"{row['distance']:.3g} at z={row['z_nearest']:.4g}; sigma_zz={row['sigma_zz']:.8g} "
+        f"(drift {row['drift_zz']:.1e}); Newton-relaxation difference "
+        f"{row['methods_difference']:.1e}; {row['seconds']:.1f} s"
+    )
+
+
 def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
     deepest = results[-1]
     names = []
@@ -268,34 +298,31 @@ def run(args, parser, argv) -> int:
     print(f"{star.n_dirs}-fold, top {top}, bottom {args.bottom}")
     print(f"vertical stress carried by the prescribed top chains: {stress:.6g}")
     results, rows = [], []
-    for d in depths:
-        t0 = time.perf_counter()
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", SelectionWarning)
-            r = nonlinear_slab(
-                star,
-                d,
-                top,
-                bottom,
-                levels=levels,
-                window_tol=args.window_tol,
-                h_max=args.h_max,
-                check=not args.no_check,
-                relax_check=not args.no_relax,
-            )
-        row = _row(r) | {"seconds": time.perf_counter() - t0}
-        results.append(r)
-        rows.append(row)
-        key = ("a", "theta0") if star.n_dirs == 6 else ("j", "p", "x0")
-        params = ", ".join(f"{k}={row[k]:.6g}" for k in key if k in row)
-        print(
-            f"d={d:g}: {r.status}; bulk {row['family']} {params}, distance {row['distance']:.3g} "
-            f"at z={row['z_nearest']:.4g}; sigma_zz={row['sigma_zz']:.8g} (drift "
-            f"{row['drift_zz']:.1e}); Newton-relaxation difference "
-            f"{row['methods_difference']:.1e}; {row['seconds']:.1f} s"
-        )
-        for w in caught:
-            print(f"  warning: {w.message}")
+    progress = not args.no_progress
+    bar = tqdm(depths, desc="slabs", unit="slab", disable=not progress, file=sys.stderr)
+    with bar:
+        for d in bar:
+            t0 = time.perf_counter()
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", SelectionWarning)
+                r = nonlinear_slab(
+                    star,
+                    d,
+                    top,
+                    bottom,
+                    levels=levels,
+                    window_tol=args.window_tol,
+                    h_max=args.h_max,
+                    check=not args.no_check,
+                    relax_check=not args.no_relax,
+                    progress=_Status(bar, d) if progress else None,
+                )
+            row = _row(r) | {"seconds": time.perf_counter() - t0}
+            results.append(r)
+            rows.append(row)
+            bar.write(_line(r, row), file=sys.stdout)
+            for w in caught:
+                bar.write(f"  warning: {w.message}", file=sys.stdout)
     figures = _figures(out, results)
     if args.kernel_depth is not None:
         try:
