@@ -23,7 +23,8 @@ recorded as ``failed``.
 SIGTERM stops a run like Ctrl-C inside :func:`sigterm_stops_the_run` (it
 raises :class:`Terminated` in the main thread), and the final summary is
 written with both signals held, so that it is never cut short. Nothing here
-prints: the command line (:mod:`response.cli.commands`) does.
+prints but the progress bar (tqdm, on stderr, with ``progress=True``): the
+command line (:mod:`response.cli.commands`) prints the tables and messages.
 """
 
 from __future__ import annotations
