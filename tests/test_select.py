@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 import fixedpoints as fx
-from fixedpoints.nonlinear import injected_stress, preset
+from fixedpoints.nonlinear import injected_stress, nonlinear_slab, preset
 from response.cli.commands import main
 from response.cli.select import parse_plate
 
@@ -89,3 +90,67 @@ def test_select_refuses_bad_numbers_at_the_door(option, value, words, capsys, tm
     err = capsys.readouterr().err
     assert words in err and option in err
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--top", "0,5", "plate entries are n,m=value"),
+        ("--top", "0,x=1", "invalid literal"),
+        ("--bottom", "0=1", "give n,m=value"),
+    ],
+)
+def test_select_refuses_bad_plates_at_the_door(option, value, words, capsys, tmp_path):
+    argv = ["select", "--out", str(tmp_path / "s"), f"{option}={value}"]
+    if option == "--bottom":
+        argv += ["--preset", "BC1"]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"argument {option}" in err and words in err
+    assert not (tmp_path / "s").exists()
+
+
+def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
+    from response.util import atomic
+
+    out = tmp_path / "sel"
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "8", "--out", str(out)]
+    assert main([*argv, "--no-check", "--no-relax"]) == 0
+    first = (out / "select.json").read_text()
+    assert json.loads(first)["results"][0]["depth"] == 8.0
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "replace", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        main([*argv, "--no-check"])
+    assert (out / "select.json").read_text() == first  # the previous file, whole
+    assert not list(out.glob("*.tmp"))
+
+
+def test_select_shows_its_progress_on_stderr(tmp_path, capsys):
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "6,8", "--no-check"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    captured = capsys.readouterr()
+    assert "slabs" in captured.err and "Newton iteration" in captured.err
+    assert "d=8: unique" in captured.out and "slabs" not in captured.out
+    assert main([*argv, "--out", str(tmp_path / "b"), "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and "d=8: unique" in captured.out
+
+
+def test_nonlinear_slab_progress_changes_nothing():
+    star, top = fx.sixfold_star(), {0: 2.0, 1: 2.0}
+    lines: list[str] = []
+    quiet = nonlinear_slab(star, 8.0, top, None)
+    told = nonlinear_slab(star, 8.0, top, None, progress=lines.append)
+    assert np.array_equal(told.P, quiet.P) and told.convergence == quiet.convergence
+    assert told.bulk == quiet.bulk and told.status == quiet.status
+    assert any(line.startswith("depth 8/8, Newton iteration") for line in lines)
+    assert any("relaxation" in line for line in lines)
+    assert any(line.startswith("mesh check: ") for line in lines)  # the check re-solves
+    with pytest.raises(TypeError, match="progress must be callable or None, got str"):
+        nonlinear_slab(star, 8.0, top, None, progress="loud")
