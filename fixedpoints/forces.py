@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import logsumexp
 
 from .families import eigenvector
 from .fixedpoint import FixedPoint
@@ -127,6 +126,8 @@ def contact_forces(fp: FixedPoint) -> ContactForces:
     if not fp.admissible:
         raise ValueError(f"{fp.label} is not admissible: {'; '.join(fp.issues)}")
     if fp.log_density is not None:
+        from scipy.special import logsumexp
+
         log_level = logsumexp(fp.log_density(fp.m), axis=0)
     else:
         with np.errstate(divide="ignore"):

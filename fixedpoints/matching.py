@@ -34,8 +34,6 @@ from __future__ import annotations
 
 import math
 
-from scipy.optimize import brentq
-
 from .families import DEFAULT_TOL, anisotropic
 from .fixedpoint import FixedPoint
 from .validate import integer, positive, real, tolerance
@@ -132,6 +130,8 @@ def stress_ratio_member(
     ratio = positive(ratio, "ratio")
     p = real(p, "p")
     tol = tolerance(tol)
+    from scipy.optimize import brentq
+
     if ratio == 1.0:
         raise ValueError("ratio = 1 is the isotropic point (fixedpoints.isotropic), got 1.0")
 

@@ -31,7 +31,6 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from fixedpoints.boltzmann import jacobian
 from fixedpoints.star import Star
@@ -268,6 +267,8 @@ def _norm(r: np.ndarray, scale: float) -> float:
 
 def _lu(A: sp.csc_matrix):
     """Sparse LU of a banded matrix (the rows are ordered by node): natural column order."""
+    import scipy.sparse.linalg as spla
+
     return spla.splu(A, permc_spec="NATURAL")
 
 

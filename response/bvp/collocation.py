@@ -56,7 +56,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
 
 from fixedpoints.reprs import ShortRepr
 
@@ -300,6 +299,8 @@ def _solve(
     rhs = np.zeros((n_nodes * n,) + g_top.shape[1:], dtype=dtype)
     rhs[top] = g_top
     rhs[(n_nodes - 1) * n + bottom] = g_bottom
+    from scipy.sparse.linalg import spsolve
+
     U = np.asarray(spsolve(A, rhs))
     if not np.all(np.isfinite(U)):
         raise np.linalg.LinAlgError(f"the collocation matrix with N = {N} is singular")

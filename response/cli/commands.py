@@ -52,8 +52,6 @@ from importlib.metadata import version
 from pathlib import Path
 from textwrap import fill
 
-import matplotlib
-
 from response.report.catalogue import default_families
 from response.report.runner import (
     EXIT_FAILED,
@@ -600,9 +598,22 @@ def _cmd_kernel(args, parser, argv) -> int:
     return run.code
 
 
+def _file_backend() -> None:
+    """The command line only writes files: matplotlib's non-interactive Agg backend.
+
+    Set through ``MPLBACKEND`` while matplotlib is not imported yet, so ``--help``
+    never imports it (and a user's ``MPLBACKEND`` naming an unusable backend cannot
+    break a run); switched with ``matplotlib.use`` where it already is.
+    """
+    if "matplotlib" in sys.modules:
+        sys.modules["matplotlib"].use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``dfcn-response``; returns the exit status (:data:`EXIT_STATUS`)."""
-    matplotlib.use("Agg")
+    _file_backend()
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help", "--version"):
         argv = ["report", *argv]

@@ -19,10 +19,9 @@ import sys
 import time
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
-from tqdm.auto import tqdm
 
 import fixedpoints as fx
 from fixedpoints.nonlinear import (
@@ -38,6 +37,9 @@ from response.util.atomic import write_atomically
 from response.util.values import clean
 
 from .options import RANGES, Range, number, numbers
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = [
     "DESCRIPTION",
@@ -264,6 +266,8 @@ def _line(r: NonlinearSlab, row: dict) -> str:
 
 
 def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
+    from matplotlib.figure import Figure
+
     deepest = results[-1]
     names = []
     for what in ("densities", "distance"):
@@ -288,6 +292,8 @@ def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
 
 def run(args, parser, argv) -> int:
     """Handler of ``dfcn-response select``."""
+    from tqdm.auto import tqdm
+
     star, top, bottom = _problem(args, parser)
     depths, levels = list(args.depth), args.levels
     if levels is not None and not (len(levels) == 2 and levels[0] < levels[1]):

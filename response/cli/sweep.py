@@ -21,9 +21,9 @@ from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import ExitStack
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from response.modes import MAX_SLOW_LEVELS
 from response.report.catalogue import MATCHED_P
@@ -31,6 +31,9 @@ from response.sweeps.plot import sweep_figure
 from response.sweeps.runner import sweep
 
 from .options import RANGES, Range, number, numbers
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["DEFAULTS", "EXIT_STATUS", "QUICK", "add_parser", "run"]
 

@@ -42,7 +42,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.special import erfc
 
 from fixedpoints.linear import Transport
 from response.bvp.loads import Load
@@ -301,6 +300,8 @@ def _choose_split(s, last: Band, profile: np.ndarray, peak: float, budget: float
     best, best_cost = None, np.inf
     if top <= 5 * dk:
         return None
+    from scipy.special import erfc
+
     for cut in np.geomspace(3 * dk, 0.7 * top, 24):
         for width in (cut / 2.0, cut / 3.0, cut / 5.0):
             width = max(width, dk)

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import erfc
 
 from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
@@ -169,6 +168,8 @@ class Band:
         """The band's low-pass ``chi(k) = erfc((k - cut) / width) / 2`` (1 without a cut)."""
         if not np.isfinite(self.cut):
             return np.ones_like(k)
+        from scipy.special import erfc
+
         return 0.5 * erfc((k - self.cut) / self.width)
 
 

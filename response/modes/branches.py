@@ -12,8 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse.linalg import LinearOperator, eigs, splu
 
 from fixedpoints.linear import Transport
 
@@ -121,6 +119,8 @@ def eig_nearest_zero(
     the caller decomposes that ``M(k)`` densely.
     """
     M = T.sparse_matrix(k, sub)
+    from scipy.sparse.linalg import LinearOperator, eigs, splu
+
     lu = splu(M)
     op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
     v0 = np.ones(sub.size, dtype=complex)
@@ -168,6 +168,8 @@ def track_branches(
         If at the smallest ``k`` the slow eigenvalues are not separated from
         the fast ones (``max |slow| >= 0.5 min |fast|``).
     """
+    from scipy.optimize import linear_sum_assignment
+
     nk, n = ks.size, sub.size
     lam = np.empty((nk, n0), dtype=complex)
     fast_min = np.full(nk, np.inf)

@@ -17,7 +17,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
@@ -94,6 +93,8 @@ def _matching_sub(own: Transport, other: Transport, sub: np.ndarray) -> int:
 
 def _match_branches(a: np.ndarray, b: np.ndarray) -> dict[int, int]:
     """Pair branches of two windows by their relative distance along the ladder."""
+    from scipy.optimize import linear_sum_assignment
+
     cost = np.mean(
         np.abs(a[:, :, None] - b[:, None, :]) / (np.abs(a[:, :, None]) + np.abs(b[:, None, :])),
         axis=0,
@@ -130,6 +131,8 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
     -------
     list of (k, sigma) per sub-network
     """
+    from scipy.optimize import linear_sum_assignment
+
     T = win.T
     weight = T.stress_weights[0]
     g_full = np.zeros(T.size)
@@ -234,6 +237,8 @@ def _modes(
     returned to the user does not need the half-space problem, which costs a
     full eigen-decomposition per sub-network).
     """
+    from scipy.optimize import linear_sum_assignment
+
     fps = [w.T.fixed_point for w in wins]
     fixed_point = fps[0]
     own = wins[0]

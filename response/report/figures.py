@@ -6,8 +6,6 @@ import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
-from matplotlib.figure import Figure
-
 from response.kernels import plot
 from response.kernels.result import Kernel
 from response.peaks.analysis import PeakAnalysis
@@ -55,6 +53,8 @@ def write_figures(
     dict
         Figure name to its path relative to ``out_dir``.
     """
+    from matplotlib.figure import Figure
+
     folder = out_dir / key
     folder.mkdir(parents=True, exist_ok=True)
     label = K.fixed_point.label

@@ -43,7 +43,6 @@ from multiprocessing.connection import wait
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
-from tqdm.auto import tqdm
 
 from response.util.values import error_line
 
@@ -202,6 +201,8 @@ def run_families(
     the row status ``interrupted`` or ``failed`` and its folder is removed;
     the families not started are ``not-run``.
     """
+    from tqdm.auto import tqdm
+
     pending = "not started (the run is in progress)"
     run = Run(
         specs,

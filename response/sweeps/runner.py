@@ -50,7 +50,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from fixedpoints.families import normal_form
 from fixedpoints.linear import transport
@@ -410,6 +409,8 @@ def sweep(
 
 def _run(specs, paths, todo, settings, executor, records, progress) -> None:
     """Run the cases ``todo`` on ``executor``, storing each as it finishes."""
+    from tqdm.auto import tqdm
+
     bar = tqdm(
         total=len(specs),
         initial=len(specs) - len(todo),
