@@ -1,12 +1,13 @@
 """Linear response of DFCN slabs: kernels, slow modes and peaks.
 
-Data flow, one stage per module: a fixed point (:mod:`fixedpoints`) -> its
+Data flow, one subpackage per stage: a fixed point (:mod:`fixedpoints`) -> its
 transport operator (:mod:`fixedpoints.linear`) -> the slab solved at every
-wavenumber (:mod:`response.bvp.wavenumbers`, on :mod:`response.bvp.slab`) -> the
-wavenumber grids (:mod:`response.kernels.grids`) -> the kernel in ``x``
-(:mod:`response.kernels.build`) -> its peaks (:mod:`response.peaks.analysis`) -> the report.
-:func:`sweep` (:mod:`response.sweeps.runner`) runs the slow modes and kernels of many
-fixed points on any executor.
+wavenumber (:mod:`response.bvp`) -> wavenumber grids and the kernel in ``x``
+(:mod:`response.kernels`) -> slow modes near ``k = 0`` (:mod:`response.modes`)
+-> peaks (:mod:`response.peaks`). Applications: the report
+(:mod:`response.report`), sweeps over many fixed points on any executor
+(:mod:`response.sweeps`), the command line (:mod:`response.cli`). The module
+map is in ``docs/numerics.rst`` ("Where the code is").
 """
 
 from response.bvp.loads import Load, make_load

@@ -1,0 +1,1 @@
+"""The command line ``dfcn-response``: parser and handlers, option checks, subcommands."""

@@ -1,0 +1,1 @@
+"""The default report: families, stages, the run engine, summary files, tables, figures."""

@@ -1,0 +1,1 @@
+"""Small shared tools of the applications: atomic writes, JSON-ready values, thread counts."""
