@@ -295,23 +295,13 @@ def plot(rows: list[Row], title: str, path: Path) -> None:
         style = {"central": "o", "right": "s", "left": "^", "mixed": "x"}[r.track]
         zf = np.geomspace(max(r.z_range[0], r.present[0]), min(r.z_range[1], r.present[1]), 20)
         name = r.family.replace(" (symmetric)", "").replace(" (antisymmetric)", " anti")
-        ax_w.loglog(r.z, r.widths, style, color=colour, mfc="none", ms=4)
-        ax_w.loglog(
-            zf,
-            r.width.prefactor * zf**r.width.exponent,
-            "-",
-            color=colour,
-            label=f"{name} {r.track}: b={r.width.exponent:.2f}",
-        )
+        series = [(ax_w, r.widths, r.width, "b")]
         if r.position is not None:
-            ax_x.loglog(r.z, np.abs(r.positions), style, color=colour, mfc="none", ms=4)
-            ax_x.loglog(
-                zf,
-                r.position.prefactor * zf**r.position.exponent,
-                "-",
-                color=colour,
-                label=f"{name} {r.track}: a={r.position.exponent:.2f}",
-            )
+            series.append((ax_x, np.abs(r.positions), r.position, "a"))
+        for ax, measured, fit, symbol in series:
+            ax.loglog(r.z, measured, style, color=colour, mfc="none", ms=4)
+            label = f"{name} {r.track}: {symbol}={fit.exponent:.2f}"
+            ax.loglog(zf, fit.prefactor * zf**fit.exponent, "-", color=colour, label=label)
     ax_w.set_ylabel(r"peak half width at half maximum  [$\lambda$]")
     ax_x.set_ylabel(r"peak position $|x|$  [$\lambda$]")
     for ax in (ax_w, ax_x):

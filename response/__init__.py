@@ -13,8 +13,19 @@ map is in ``docs/numerics.rst`` ("Where the code is").
 from response.bvp.loads import Load, make_load
 from response.bvp.slab import SlabSolution, SlabWarning, solve_slab
 from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
-from response.kernels.build import kernel
-from response.kernels.convergence import WindowCheck, window_check
+from response.kernels import (
+    GridWarning,
+    Kernel,
+    KernelErrors,
+    KernelSettings,
+    KernelWarning,
+    NoTransmissionError,
+    PerDepthGrid,
+    UniformGrid,
+    WindowCheck,
+    kernel,
+    window_check,
+)
 from response.kernels.elastic import (
     ElasticFourier,
     ElasticKernel,
@@ -24,14 +35,6 @@ from response.kernels.elastic import (
     elastic_kernel,
     flamant,
     half_plane_kernel,
-)
-from response.kernels.grids import GridWarning, PerDepthGrid, UniformGrid
-from response.kernels.result import (
-    Kernel,
-    KernelErrors,
-    KernelSettings,
-    KernelWarning,
-    NoTransmissionError,
 )
 from response.modes import SlowMode, SlowModes, SlowModeWarning, slow_modes, spectrum
 from response.peaks import (

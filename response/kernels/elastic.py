@@ -738,14 +738,14 @@ def half_plane_kernel(material: Material, x: np.ndarray, z: np.ndarray) -> Elast
     Parameters
     ----------
     material : IsotropicElastic or OrthotropicElastic
-    x : array_like, shape (nx,)
-    z : array_like, shape (nz,)
-        Depths ``> 0``.
+        The medium: its compliances set ``mu`` and so the peak positions.
+    x, z : array_like
+        Horizontal positions, shape ``(nx,)``, and depths ``> 0``, shape ``(nz,)``.
 
     Returns
     -------
     ElasticKernel
-        Stresses of shape (nz, nx), ``F = 1``.
+        The stresses for ``F = 1``, each of shape ``(nz, nx)``.
     """
     m = _compliance(material)
     x, z = _closed_form_grid(x, z)

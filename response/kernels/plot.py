@@ -37,6 +37,15 @@ def _axes(ax: Axes | None) -> Axes:
     return Figure(figsize=(6.4, 4.8)).add_subplot()
 
 
+def _labelled(ax: Axes, xlabel: str, ylabel: str, title: str | None) -> Axes:
+    """Axis labels (with units) and the optional title; returns ``ax``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
 def _unpack(x, z, sigma):
     if hasattr(x, "sigma_zz"):
         K = x
@@ -100,12 +109,8 @@ def heatmap(
         rasterized=True,
     )
     ax.set_ylim(float(z.max()), 0.0)
-    ax.set_xlabel(r"$x$  [$\lambda$]")
-    ax.set_ylabel(r"depth $z$  [$\lambda$]")
     ax.figure.colorbar(mesh, ax=ax, label=_SIGMA_UNIT)
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(ax, r"$x$  [$\lambda$]", r"depth $z$  [$\lambda$]", title)
 
 
 def profiles(
@@ -126,12 +131,8 @@ def profiles(
     if xlim is not None:
         ax.set_xlim(-xlim, xlim)
     ax.axhline(0.0, color="0.6", lw=0.5)
-    ax.set_xlabel(r"$x$  [$\lambda$]")
-    ax.set_ylabel(_SIGMA_UNIT)
     ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(ax, r"$x$  [$\lambda$]", _SIGMA_UNIT, title)
 
 
 def collapse(
@@ -176,12 +177,13 @@ def collapse(
         ax.plot([], [], color="0.4", ls="--", lw=0.8, label="slow-mode c")
     span = max([3.0] + [1.5 * abs(c) for c in directions]) if xlim is None else xlim
     ax.set_xlim(-span, span)
-    ax.set_xlabel(r"$x / z$  [dimensionless]")
-    ax.set_ylabel(r"$z\,\sigma_{zz}$  [per unit transmitted force, dimensionless]")
     ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(
+        ax,
+        r"$x / z$  [dimensionless]",
+        r"$z\,\sigma_{zz}$  [per unit transmitted force, dimensionless]",
+        title,
+    )
 
 
 def peaks_vs_depth(
@@ -249,8 +251,6 @@ def peaks_vs_depth(
         ax.text(
             0.5, 0.5, "no peak tracked at two or more depths", ha="center", transform=ax.transAxes
         )
-    ax.set_xlabel(r"depth $z$  [$\lambda$]")
-    ax.set_ylabel(r"peak position $|x|$, width  [$\lambda$]")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(
+        ax, r"depth $z$  [$\lambda$]", r"peak position $|x|$, width  [$\lambda$]", title
+    )
