@@ -5,13 +5,18 @@ arguments with these helpers, so that a bad value raises a ``TypeError``
 (wrong type: strings and ``bool`` are not numbers; numpy scalars and 0-d
 arrays are) or a ``ValueError`` (out of range, not finite, inconsistent with
 another parameter) whose message names the parameter, the allowed range and
-the value given.
+the value given. Requests too large to finish are refused before anything is
+computed by :func:`size_limit`, whose message names the estimated size and the
+limit; a store or output folder is checked by :func:`writable_folder`.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -26,7 +31,9 @@ __all__ = [
     "positive",
     "real",
     "real_array",
+    "size_limit",
     "tolerance",
+    "writable_folder",
 ]
 
 
@@ -154,6 +161,18 @@ def instance(value: object, name: str, types: type | tuple[type, ...]) -> object
     return value
 
 
+def _holds_bool(value: object) -> bool:
+    """Whether a (nested) sequence has a ``bool`` entry: ``[True, 5]`` and ``[True, 5.0]``
+    convert to numeric arrays, which would pass ``True`` as the number 1."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind == "b"
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, Sequence) and not isinstance(value, str | bytes):
+        return any(_holds_bool(v) for v in value)
+    return False
+
+
 def real_array(
     value: object,
     name: str,
@@ -169,7 +188,8 @@ def real_array(
     Parameters
     ----------
     value : array_like
-        Real numbers (a list, tuple or array; ``bool`` and string entries are refused).
+        Real numbers (a list, tuple or array; ``bool`` and string entries are refused, also
+        among numbers: ``[True, 5]``).
     name : str
         Parameter name for the messages.
     ndim : int, optional
@@ -196,9 +216,10 @@ def real_array(
         arr = np.asarray(value)
     except (TypeError, ValueError) as exc:  # ragged nested sequences
         raise ValueError(f"{name} must be a rectangular array of real numbers: {exc}") from None
-    if arr.dtype.kind not in "iuf":
+    if arr.dtype.kind not in "iuf" or _holds_bool(value):
         raise TypeError(
-            f"{name} must hold real numbers, got an array of dtype {arr.dtype} ({value!r})"
+            f"{name} must hold real numbers (not bool), got an array of dtype {arr.dtype} "
+            f"({value!r})"
         )
     arr = arr.astype(float)
     if ndim == 1 and arr.ndim == 0:
@@ -238,3 +259,76 @@ def depths(value: object, depth: float, name: str = "z", *, nonempty: bool = Tru
             f"{z.max():g}"
         )
     return z
+
+
+def size_limit(
+    size: float, limit: float, what: str, *, why: str, change: str, unit: str = ""
+) -> None:
+    """Refuse, before computing, a request whose estimated ``size`` exceeds ``limit``.
+
+    Parameters
+    ----------
+    size : float
+        The estimate (points, matrix order, ...), computed from the arguments alone.
+    limit : float
+        The largest size accepted, a measured bound (each caller documents its measurement).
+    what : str
+        What has that size, named in the message (``"the x grid of depth z = 1e-06"``).
+    why : str
+        What the limit stands for (``"measured: 34 s at 2^22 points"``).
+    change : str
+        Which arguments to change.
+    unit : str
+        Unit of ``size`` and ``limit`` in the message (``"points"``).
+
+    Raises
+    ------
+    ValueError
+        ``"<what> is <size> <unit>, above the limit of <limit> (<why>); <change>"``.
+    """
+    if size > limit:
+        u = f" {unit}" if unit else ""
+        raise ValueError(
+            f"{what} is {_count(size)}{u}, above the limit of {_count(limit)}{u} ({why}); {change}"
+        )
+
+
+def _count(value: float) -> str:
+    """A size for a message: an integer in full (``33554432``), anything else to 4 digits."""
+    return str(int(value)) if float(value).is_integer() else f"{value:.4g}"
+
+
+def writable_folder(value: object, name: str) -> Path:
+    """``value`` as a folder that exists (created if needed) and accepts files.
+
+    Checked by creating the folder and one probe file in it, so that a file in
+    its place, a read-only folder or a full disk is refused before anything is
+    computed into it.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a ``str`` or :class:`os.PathLike`.
+    ValueError
+        For an empty path (it would mean the current folder), a path that is a
+        file, or a folder that cannot be created or written to.
+    """
+    if not isinstance(value, str | os.PathLike):
+        raise TypeError(
+            f"{name} must be a folder path (str or Path), got {type(value).__name__} {value!r}"
+        )
+    if not os.fspath(value):
+        raise ValueError(f"{name} must be a folder path, got an empty one (the current folder)")
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{name} must be a folder, got the file {str(path)!r}")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ValueError(
+            f"{name} must be a folder that accepts files, cannot write to {str(path)!r}: "
+            f"{exc.strerror or exc}"
+        ) from None
+    return path
