@@ -21,12 +21,26 @@ from fixedpoints.linear import Transport
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import choice, instance, integer, nonnegative, real, real_array
 
-__all__ = ["FOOTPRINT_CUT", "LOAD_KINDS", "Load", "make_load", "vertical_magnitude"]
+__all__ = [
+    "FOOTPRINT_CUT",
+    "LOAD_KINDS",
+    "MAX_LOAD",
+    "Load",
+    "make_load",
+    "vertical_magnitude",
+]
 
 LOAD_KINDS = ("needle", "needle-f0", "tilted", "proportional")
 
 #: Footprint amplitudes below this are not solved (their stress is zero to rounding).
 FOOTPRINT_CUT = 1e-17
+
+#: Largest ``|g|`` of an array load. The slab solver squares amplitudes (residual
+#: norms), which overflow beyond ``sqrt(1.8e308) = 1.3e154``. Measured on
+#: ``kernel(sixfold(2.0), 10.0, z=[5, 10], load=s * [1, 1])``: up to ``s = 1e150`` the
+#: kernel equals that of ``[1, 1]`` to 4e-16 (also at ``s = 1e-300``); ``1e154``
+#: overflowed in a product, ``1e200`` gave NaN residuals and ``1e308`` infinite fields.
+MAX_LOAD = 1e150
 
 
 @dataclass(frozen=True, repr=False)
@@ -111,7 +125,7 @@ def make_load(
         (``f_m sum_n Pbar[n, m]`` largest): the load then perturbs the chains
         that carry the state's force, not ones it hardly has. ``"needle-f0"``:
         the same needle at the level ``m = 0`` (chains of the unit strength
-        ``f0``), whatever ``level`` says.
+        ``f0``); it takes no ``level``.
         ``"tilted"``: the same two chains with weights ``(1 +- t)/2``,
         ``t = tan(angle) / tan(theta_1)``, so that the injected force points
         ``angle`` away from the vertical (towards ``+x`` for ``angle > 0``);
@@ -122,10 +136,12 @@ def make_load(
     w0 : float
         Footprint width ``>= 0`` (units of ``lambda``; default 1).
     level : int, optional
-        Strength level ``m`` of a needle or tilted load; default the level of
-        the window carrying most stress.
+        Strength level ``m`` of a ``"needle"`` or ``"tilted"`` load; default the
+        level of the window carrying most stress. Refused with the other loads,
+        which do not use it.
     angle : float
-        Tilt (radians) of a tilted load.
+        Tilt (radians) of a ``"tilted"`` load. Any other load is vertical or
+        fixed by ``g``: a non-zero ``angle`` is refused with it.
 
     Raises
     ------
@@ -134,8 +150,9 @@ def make_load(
         number (``w0``, ``level``, ``angle``) or load entry of the wrong type.
     ValueError
         For an unknown kind, a level outside the window, an impossible tilt,
-        a negative or non-finite ``w0``, NaN in a load, or a load on upward or
-        horizontal chains.
+        a ``level`` or ``angle`` the chosen load does not use, a negative or
+        non-finite ``w0``, NaN in a load, an array load above
+        :data:`MAX_LOAD`, or a load on upward or horizontal chains.
     """
     instance(T, "T", Transport)
     fp, star = T.fixed_point, T.fixed_point.star
@@ -147,6 +164,8 @@ def make_load(
     down_flat = T.active[T.down]
     if isinstance(load, str):
         choice(load, "load", LOAD_KINDS)
+    _unused_options(load if isinstance(load, str) else None, level, angle)
+    if isinstance(load, str):
         if load == "proportional":
             g = fp.P.ravel()[down_flat].copy()
             return Load("proportional", g, w0, None, 0.0, _traction(T, g))
@@ -161,7 +180,6 @@ def make_load(
                 )
             li = int(level - fp.m[0])
         weights = np.array([0.5, 0.5])
-        angle = angle if load == "tilted" else 0.0
         load = "needle" if load == "needle-f0" else load
         if load == "tilted":
             theta1 = star.theta[0]
@@ -203,4 +221,31 @@ def make_load(
         )
     if not np.any(g):
         raise ValueError("load is identically zero")
+    if np.abs(g).max() > MAX_LOAD:
+        raise ValueError(
+            f"load entries must have |g| <= MAX_LOAD = {MAX_LOAD:g} (beyond it the slab "
+            f"solver's squared amplitudes overflow), got |g| up to {np.abs(g).max():g}; the "
+            "normalised kernel does not depend on the scale of g: divide it by its largest entry"
+        )
     return Load("custom", g, w0, None, 0.0, _traction(T, g))
+
+
+def _unused_options(kind: str | None, level: int | None, angle: float) -> None:
+    """Refuse a ``level`` or non-zero ``angle`` that the load ``kind`` (None: an array) does
+    not use.
+
+    Only ``"needle"`` and ``"tilted"`` take a level and only ``"tilted"`` an angle
+    (``"needle-f0"`` is the needle at ``m = 0``, ``"proportional"`` and array loads
+    are fixed by their ``g``): ignoring either would compute another load than the
+    one asked for. ``angle = 0`` is the vertical force every other load has.
+    """
+    given = "an array" if kind is None else repr(kind)
+    if level is not None and kind not in ("needle", "tilted"):
+        raise ValueError(
+            f"level applies to load='needle' or 'tilted' only, got level = {level} with "
+            f"load = {given}"
+        )
+    if angle != 0 and kind != "tilted":
+        raise ValueError(
+            f"angle applies to load='tilted' only, got angle = {angle:g} with load = {given}"
+        )
