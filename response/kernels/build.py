@@ -46,11 +46,13 @@ from response.util.workers import n_workers
 from .assembly import assemble
 from .convergence import window_check
 from .grids import Grid, PerDepthGrid, UniformGrid
+from .memory import check_operator
 from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
 __all__ = [
     "DEFAULT_TOL",
+    "MAX_KERNEL_ORDER",
     "MIN_INJECTED",
     "MIN_TRANSMITTED",
     "WINDOW_EXTEND",
@@ -73,6 +75,14 @@ WINDOW_SAMPLE = 8
 #: none in the closed form) gave a "kernel" of minimum -371 against a peak of 147.
 MIN_TRANSMITTED = 1e-6
 
+#: Largest order of a sub-network of ``M(k)`` (:func:`response.kernels.memory.subnetwork_order`)
+#: a kernel accepts: it decomposes it densely at every wavenumber, a time growing as the
+#: cube of the order. Measured: the 24-fold ``j = 1`` kernel (order 228, depth 100,
+#: 132 wavenumbers) took 93 s, so 384 (the 40-fold members on their ``tol = 1e-4``
+#: windows, 380) means about 7 minutes; ``kernel(isotropic(1000, 10.0), 5.0)``, order
+#: 36000, raised a MemoryError for its dense Jacobian (order 72000, 38.6 GiB).
+MAX_KERNEL_ORDER = 384
+
 #: A load injects no vertical force when ``|t_z|`` is below this fraction of
 #: ``sum_down f cos^2(theta) |g|`` (``load = [1, -1]`` gives 5.6e-16).
 MIN_INJECTED = 1e-9
@@ -84,6 +94,28 @@ def _validate_depths(depth: float, z: np.ndarray | None) -> tuple[float, np.ndar
         z = np.linspace(depth / 100, depth, 100)
     z = depths(z, depth)
     return depth, z
+
+
+def _check_point_load(ld: Load, z: np.ndarray, grid: Grid) -> None:
+    """Refuse the surface ``z = 0`` under a point load on per-depth grids of default
+    spacing: that spacing, ``min(w0, z, 1) / 4``, is 0 there (the profile is the load's
+    delta function), so no x grid exists."""
+    if ld.w0 == 0 and np.any(z == 0) and isinstance(grid, PerDepthGrid) and grid.dx is None:
+        raise ValueError(
+            "z must be > 0 under a point load (w0 = 0) on per-depth grids: the default "
+            "x-spacing min(w0, z, 1)/4 is 0 at z = 0, where the profile is a delta function; "
+            "pass depths z > 0, a footprint w0 > 0 or a grid dx"
+        )
+
+
+def _check_finite(fixed_point: FixedPoint, fields: np.ndarray) -> None:
+    """Refuse to return non-finite stresses (an overflow the checks at the door missed)."""
+    bad = ~np.isfinite(fields)
+    if np.any(bad):
+        raise FloatingPointError(
+            f"{fixed_point.label}: {int(bad.sum())} of the {fields.size} stress values are not "
+            "finite (an overflow in the slab solutions); no kernel is returned"
+        )
 
 
 def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
@@ -166,9 +198,11 @@ def kernel(
         unsplit chains give spikes at shallow depth that no grid resolves).
     level : int, optional
         Strength level of a needle/tilted load (default: the most
-        stress-carrying level of the window; 0 is the unit force ``f0``).
+        stress-carrying level of the window; 0 is the unit force ``f0``);
+        refused with the other loads, which do not use it.
     angle : float
-        Tilt of a tilted load (radians from the vertical).
+        Tilt of a tilted load (radians from the vertical); a non-zero angle is
+        refused with the other loads.
     g_bottom : array_like, optional
         Upward-chain values at the bottom (ordered as ``transport(fp).up``);
         default zero, a rigid bottom plate.
@@ -215,9 +249,21 @@ def kernel(
         ``bool``, ``grid`` not a grid description, ...).
     ValueError
         For an argument out of range or inconsistent with another (``depth
-        <= 0``, ``z`` outside ``[0, depth]``, ``tol`` outside ``(0, 1)``, a
-        ``level`` outside the window, ``g_bottom`` of the wrong shape, an
-        inadmissible fixed point).
+        <= 0``, ``z`` outside ``[0, depth]``, ``z = 0`` under a point load
+        ``w0 = 0`` on per-depth grids without ``dx``, ``tol`` outside
+        ``(0, 1)``, a ``level`` outside the window, a ``level`` or ``angle``
+        the load does not use, an array load above
+        :data:`response.bvp.loads.MAX_LOAD`, ``g_bottom`` of the wrong shape,
+        an inadmissible fixed point), and, before anything is solved, for a
+        request too large to finish, naming its size and the limit: a
+        sub-network of ``M(k)`` beyond :data:`MAX_KERNEL_ORDER`, one depth's x grid beyond
+        :data:`response.kernels.planning.MAX_X_POINTS` (the spacing is
+        ``min(w0, z, 1) / 4``: ``z >= 1e-5`` for ``w0 <= 1``) or the profiles
+        beyond :data:`response.kernels.planning.MAX_GRID_POINTS` (depths times
+        x points; ``check_memory`` also refuses arrays beyond half the
+        available memory).
+    FloatingPointError
+        If a stress value came out non-finite (an overflow; never returned).
     NoTransmissionError
         A ``ValueError``: with ``normalise``, for a load or slab that transmits
         no vertical force (above).
@@ -254,8 +300,18 @@ def kernel(
     normalise = boolean(normalise, "normalise")
     workers = n_workers(workers)
     fixed_point = _window(fixed_point, tol, window)
+    check_operator(
+        fixed_point.label,
+        fixed_point.star.n_dirs,
+        fixed_point.n_levels,
+        bool(fixed_point.star.level_shift),
+        limit=MAX_KERNEL_ORDER,
+        why="a kernel decomposes it at every wavenumber: 93 s at order 228, growing as the cube",
+        change="choose a smaller model (N) or a larger tol (a shorter window of levels)",
+    )
     T = transport(fixed_point)
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
+    _check_point_load(ld, z, grid)
     if g_bottom is not None:
         g_bottom = real_array(g_bottom, "g_bottom", shape=(T.up.size,))
     cache, grids = plan_grids(
@@ -265,6 +321,7 @@ def kernel(
     transmitted_z = spec[0, 0].real
     scale, fraction, force_scale = _normalisation(fixed_point, ld, T, transmitted_z, normalise)
     x, fields, L = assemble(cache, grids, scale)
+    _check_finite(fixed_point, fields)
     uniform = isinstance(grid, UniformGrid)
     if uniform:
         measure_uniform_images(grids, fields[0], grid.image_tol)

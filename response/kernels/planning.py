@@ -45,6 +45,7 @@ import numpy as np
 from scipy.special import erfc
 
 from fixedpoints.linear import Transport
+from fixedpoints.validate import size_limit
 from response.bvp.loads import Load
 
 from .assembly import band_profiles, centred_profiles, embed, images_estimate, x_points
@@ -53,12 +54,49 @@ from .memory import check_memory
 from .spectra import Band, DepthGrid, SpectrumCache
 
 __all__ = [
+    "MAX_GRID_POINTS",
+    "MAX_X_POINTS",
     "measure_uniform_images",
     "measure_uniform_k_tail",
     "plan_depth_grids",
     "plan_grids",
     "plan_uniform_grid",
 ]
+
+#: Most x points of one depth's grid when it is planned (its period grows from there).
+#: Measured, 6-fold ``a = 2`` at ``w0 = 1``: a single depth ``z = 1e-5`` (2^22 points,
+#: spacing ``z / 4``) took 34 s, ``z = 1e-4`` (2^18) 2.2 s; ``z = 1e-6`` (2^25) ran over
+#: 2 minutes. With the default spacing ``min(w0, z, 1) / 4`` this keeps ``z >= 1e-5``.
+MAX_X_POINTS = 2**22
+
+#: Most points of a kernel's profiles, depths times the x points of their common grid.
+#: Measured, 6-fold ``a = 2`` at depth 10000 (one worker): 100 depths on 2^18 points
+#: took 20 s, 256 depths (2^26 points) 107 s, at about 1.6 microseconds a point; the
+#: 1000 depths of ``dfcn-response kernel --a 2 --depth 10000 --nz 1000`` would take 7.
+MAX_GRID_POINTS = 2**26
+
+
+def _check_grid_size(n_one: int, one: str, n_z: int, n_common: int, common: str) -> None:
+    """Refuse, before anything is solved, x grids beyond :data:`MAX_X_POINTS` (one depth's,
+    ``n_one`` points, described by ``one``) or :data:`MAX_GRID_POINTS` (``n_z`` profiles on
+    ``n_common`` points, ``common``)."""
+    size_limit(
+        n_one,
+        MAX_X_POINTS,
+        f"the x grid of {one}",
+        unit="points",
+        why="one depth of 2^22 points took 34 s, and the time grows with the points",
+        change="pass deeper depths z (the spacing is min(w0, z, 1)/4: z >= 1e-5 for w0 <= 1) "
+        "or a larger grid dx",
+    )
+    size_limit(
+        n_z * n_common,
+        MAX_GRID_POINTS,
+        f"the kernel's grid of {n_z} depths times {n_common} x points ({common})",
+        unit="points",
+        why="256 depths of 2^18 points took 107 s, and the time grows with the points",
+        change="pass fewer depths z, a smaller depth or a larger grid dx",
+    )
 
 
 def _tail_estimate(mag: np.ndarray, window: float = 0.0) -> tuple[float, float, float]:
@@ -212,6 +250,14 @@ def plan_depth_grids(
         "pass fewer or shallower depths z, no tiny depth (dx = min(w0, z, 1)/4), or a larger "
         "grid dx",
     )
+    i = int(np.argmax([g.n_x for g in grids]))
+    _check_grid_size(
+        grids[i].n_x,
+        f"depth z = {z[i]:g} (period {grids[i].period:g}, spacing {dxs[i]:.3g})",
+        z.size,
+        x_points(L_max, min(dxs)),
+        f"period {L_max:g}, spacing {min(dxs):.3g}",
+    )
 
     def cover(L: float, k: float) -> int:
         return int(np.floor(k * L / (2 * np.pi))) + 1
@@ -231,6 +277,11 @@ def plan_depth_grids(
             g.n_x = profiles[-1].size
             total = sum(embed(p, g.n_x) for p in profiles)
             peak = float(np.abs(total).max())
+            if not peak > 0:
+                # Every sampled amplitude underflowed to zero (the 6-fold a = 1e-6 at
+                # z = 5): the zero profile is the rounded response, with nothing to refine.
+                g.k_tail, g.images, g.converged = 0.0, 0.0, True
+                continue
             cut_index = cover(b0.period, k_cut) if np.isfinite(k_cut) else 1 << 62
             err, n_next, k_ok = _k_check(
                 spectra[0], b0.period, peak, budget_k, cut_index, footprint
@@ -341,6 +392,8 @@ def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid
         "pass a larger dx, a smaller period or fewer depths z (or use PerDepthGrid)",
     )
     n_x = int(2 ** np.ceil(np.log2(L / dx)))
+    where = f"period {L:g}, spacing {dx:.3g}"
+    _check_grid_size(n_x, f"a uniform grid ({where})", z.size, n_x, where)
     for attempt in range(grid.doublings + 1):
         band = Band(L * 2.0**attempt, attempt, n_x // 2 + 1)
         cache.ensure(band.keys())

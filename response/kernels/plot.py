@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fixedpoints.validate import boolean, instance, interval, positive, real_array
+
 from .elastic import flamant
 
 if TYPE_CHECKING:
@@ -29,9 +31,11 @@ _SIGMA_UNIT = r"$\sigma_{zz}$  [per unit transmitted force, $1/\lambda$]"
 
 
 def _axes(ax: Axes | None) -> Axes:
-    """``ax``, or the Axes of a new figure (no pyplot)."""
+    """``ax`` (checked to be a matplotlib Axes), or the Axes of a new figure (no pyplot)."""
     if ax is not None:
-        return ax
+        from matplotlib.axes import Axes
+
+        return instance(ax, "ax", Axes)
     from matplotlib.figure import Figure
 
     return Figure(figsize=(6.4, 4.8)).add_subplot()
@@ -50,9 +54,16 @@ def _unpack(x, z, sigma):
 
 
 def _nearest(z: np.ndarray, depths: Sequence[float] | None) -> list[int]:
+    """Indices of the grid depths ``z`` nearest each of ``depths`` (finite, in
+    ``[0, max z]``), or of five spread over ``z``."""
     if depths is None:
         return sorted(set(np.linspace(0, z.size - 1, 5).round().astype(int).tolist()))
-    return sorted({int(np.argmin(np.abs(z - d))) for d in depths})
+    wanted = real_array(depths, "depths", lo=0.0, hi=float(z.max()))
+    return sorted({int(np.argmin(np.abs(z - d))) for d in wanted})
+
+
+def _xlim(xlim: float | None) -> float | None:
+    return None if xlim is None else positive(xlim, "xlim")
 
 
 def heatmap(
@@ -82,6 +93,8 @@ def heatmap(
     from matplotlib.colors import LogNorm
 
     x, z, sigma = _unpack(x, z, sigma)
+    xlim = _xlim(xlim)
+    floor = interval(floor, "floor", 0.0, 1.0, open_lo=True, open_hi=True)
     ax = _axes(ax)
     if xlim is not None:
         keep = np.abs(x) <= xlim
@@ -120,8 +133,9 @@ def profiles(
 ) -> Axes:
     """Profiles ``sigma_zz(x)`` at the grid depths nearest ``depths`` (default five)."""
     x, z, sigma = _unpack(x, z, sigma)
+    rows, xlim = _nearest(z, depths), _xlim(xlim)
     ax = _axes(ax)
-    for i in _nearest(z, depths):
+    for i in rows:
         ax.plot(x, sigma[i], label=f"z = {z[i]:g}")
     if xlim is not None:
         ax.set_xlim(-xlim, xlim)
@@ -156,8 +170,11 @@ def collapse(
     depth, so hyperbolic and elliptic behaviour can be told apart at a glance.
     """
     x, z, sigma = _unpack(x, z, sigma)
+    rows, xlim = _nearest(z, depths), _xlim(xlim)
+    directions = real_array(directions, "directions", nonempty=False).tolist()
+    elastic = boolean(elastic, "elastic")
     ax = _axes(ax)
-    for i in _nearest(z, depths):
+    for i in rows:
         if z[i] > 0:
             ax.plot(x / z[i], z[i] * sigma[i], label=f"z = {z[i]:g}")
     if elastic:

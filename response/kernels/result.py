@@ -15,7 +15,7 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.reprs import ShortRepr
-from fixedpoints.validate import integer
+from fixedpoints.validate import boolean, integer
 from response.bvp.loads import Load
 from response.bvp.wavenumbers import WavenumberSolution
 
@@ -289,8 +289,9 @@ class Kernel:
 
         Parameters
         ----------
-        depths : sequence of float, optional
-            Depths to draw (nearest grid depth); default a few spread over ``z``.
+        depths : float or sequence of float, optional
+            Depths to draw (nearest grid depth), finite and in ``[0, max z]``;
+            default a few spread over ``z``.
         ax : matplotlib Axes, optional
             Axes to draw into; a new figure is made if omitted.
         scaled : bool
@@ -300,6 +301,14 @@ class Kernel:
         Returns
         -------
         matplotlib Axes
+
+        Raises
+        ------
+        TypeError
+            For ``depths`` that are not numbers (a string, ``bool``), an ``ax``
+            that is not a matplotlib Axes, a ``scaled`` that is not a bool.
+        ValueError
+            For non-finite depths or depths outside ``[0, max z]``.
         """
-        draw = plot.collapse if scaled else plot.profiles
+        draw = plot.collapse if boolean(scaled, "scaled") else plot.profiles
         return draw(self, depths=depths, ax=ax, title=self.fixed_point.label)
