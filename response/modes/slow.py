@@ -80,6 +80,7 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import DEFAULT_RTOL
 from fixedpoints.validate import choice, instance, integer, positive, real_array, tolerance
+from response.kernels.memory import check_operator
 
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
@@ -87,7 +88,16 @@ from .ladder import K_MAX, K_MIN
 from .records import SlowModes, SlowModeWarning
 from .windows import MAX_SLOW_LEVELS, converged_window, given_windows
 
-__all__ = ["slow_modes", "spectrum"]
+__all__ = ["MAX_SLOW_ORDER", "check_slow_order", "slow_modes", "spectrum"]
+
+#: Largest order of a sub-network of ``M(k)`` (:func:`response.kernels.memory.subnetwork_order`)
+#: on the largest window :func:`slow_modes` would decompose. Measured on the shared
+#: 2-core machine: the 40-fold ``j = 1`` slow modes (order 1280 on 64 levels) took 40 s
+#: at load 1.5; on ``window="given"`` the 40- and 48-fold isotropic ones (orders 1200
+#: and 1440) took 152 s and 325 s at load 8-10, the dense decompositions growing as
+#: the cube. ``slow_modes(isotropic(200, 10.0))`` (order 25600) ran for minutes, with
+#: hours to go.
+MAX_SLOW_ORDER = 1536
 
 
 def spectrum(fixed_point: FixedPoint, k: float | Sequence[float] | np.ndarray) -> np.ndarray:
@@ -189,8 +199,12 @@ def slow_modes(
     Raises
     ------
     ValueError
-        For a non-admissible fixed point, a bad ladder, or slow eigenvalues
-        not separated from the fast ones at ``k_min``.
+        For a non-admissible fixed point, a bad ladder, slow eigenvalues
+        not separated from the fast ones at ``k_min``, and, before anything is
+        computed, for a sub-network of ``M(k)`` beyond :data:`MAX_SLOW_ORDER`
+        on the largest window the
+        call would decompose (``max_levels`` levels for ``window="converge"``,
+        the own levels plus the largest ``extend`` for ``"given"``).
 
     Examples
     --------
@@ -217,6 +231,7 @@ def slow_modes(
         extend = integer(extend, "extend", lo=1)
     else:
         extend = [integer(e, "extend", lo=1) for e in extend]
+    _check_size(fixed_point, window, extend, max_levels)
     ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
@@ -227,6 +242,49 @@ def slow_modes(
             S = converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver)
     _warn_unresolved(S)
     return S
+
+
+def check_slow_order(
+    label: str, n_dirs: int, n_levels: int, level_shift: bool, change: str
+) -> None:
+    """Refuse slow modes of the model ``label`` whose largest window (``n_levels``) has a
+    sub-network of ``M(k)`` beyond :data:`MAX_SLOW_ORDER`, before any operator is built
+    (:func:`response.kernels.memory.check_operator`; :func:`response.sweep` checks its
+    cases with it up front)."""
+    check_operator(
+        label,
+        n_dirs,
+        n_levels,
+        level_shift,
+        limit=MAX_SLOW_ORDER,
+        why="the 40-fold slow modes took 40 s at order 1280, growing as the cube",
+        change=change,
+    )
+
+
+def _check_size(
+    fixed_point: FixedPoint, window: str, extend: int | list[int], max_levels: int
+) -> None:
+    """:func:`check_slow_order` on the largest window :func:`slow_modes` would decompose.
+
+    It has ``max_levels`` levels (``window="converge"``, which grows the window up
+    to there) or the fixed point's own levels plus the largest ``extend``
+    (``"given"``); the 6-fold model is never extended.
+    """
+    if not fixed_point.star.level_shift:
+        levels = fixed_point.n_levels
+    elif window == "converge":
+        levels = max_levels
+    else:
+        levels = fixed_point.n_levels + max(np.atleast_1d(extend))
+    check_slow_order(
+        fixed_point.label,
+        fixed_point.star.n_dirs,
+        int(levels),
+        bool(fixed_point.star.level_shift),
+        "choose a smaller model (N), or window='given' on a shorter window (fewer levels) "
+        "or a smaller max_levels",
+    )
 
 
 def _warn_unresolved(S: SlowModes) -> None:
