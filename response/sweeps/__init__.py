@@ -13,12 +13,14 @@ from .dataset import KINDS, records_to_dataset
 from .plot import modes_against_n, phase_map, sweep_figure
 from .records import MODE_FIELDS, QUANTITIES, STATUSES, SweepRecord, SweepSettings
 from .runner import run_case, sweep, sweep_cases
+from .store import StoreWarning
 
 __all__ = [
     "KINDS",
     "MODE_FIELDS",
     "QUANTITIES",
     "STATUSES",
+    "StoreWarning",
     "SweepRecord",
     "SweepSettings",
     "modes_against_n",

@@ -62,9 +62,11 @@ from fixedpoints.validate import (
     interval,
     positive,
     tolerance,
+    writable_folder,
 )
 from response.kernels.build import kernel
 from response.modes import MAX_SLOW_LEVELS, ModeRecord, SlowModes, slow_modes
+from response.modes.slow import check_slow_order
 from response.peaks.analysis import analyse_peaks
 from response.report.catalogue import MATCHED_P, FamilySpec
 from response.util.values import error_line
@@ -322,9 +324,13 @@ def sweep(
         Each case records the warnings it raised; on threads (a thread pool,
         an in-process Dask cluster) Python's warning capture is shared, so a
         warning may land in a neighbouring case's record.
-    store : path, keyword-only
+    store : str or path, keyword-only
         Folder keeping one file per finished case (:mod:`response.sweeps.store`);
-        cases found there with the same settings are not recomputed.
+        cases found there with the same settings are not recomputed, and a
+        corrupted case file is computed again with a
+        :class:`response.sweeps.store.StoreWarning` naming it. It is created if
+        needed and must accept files (checked before anything is computed); an
+        empty path, which would be the current folder, is refused.
     progress : bool, keyword-only
         A tqdm progress bar over the cases (on stderr).
 
@@ -342,7 +348,12 @@ def sweep(
     ------
     ValueError, TypeError
         For invalid arguments (each names the parameter, its range and the
-        value given), and for ``p`` and ``K`` given together.
+        value given), for ``p`` and ``K`` given together, for a ``store`` that
+        is a file or cannot be written to, and, with ``window="converge"``,
+        for an ``N`` whose slow modes would exceed
+        :data:`response.modes.slow.MAX_SLOW_ORDER` on ``max_levels`` levels (the
+        check :func:`response.slow_modes` makes; with ``window="given"`` it
+        makes it on each case, whose refusal is then its ``"error"``).
 
     Examples
     --------
@@ -382,20 +393,28 @@ def sweep(
     )
     if executor is not None:
         instance(executor, "executor", Executor)
+    progress = boolean(progress, "progress")
+    if settings.window == "converge":
+        for n in Ns:  # the check slow_modes makes on each case, before any is computed
+            check_slow_order(
+                f"the {4 * n}-fold model (N = {n})",
+                4 * n,
+                settings.max_levels,
+                True,
+                "choose smaller N or a smaller max_levels (window='given' is checked per case)",
+            )
+    root = None if store is None else writable_folder(store, "store")
     specs = (
         sweep_cases(Ns, js, values, symmetric)
         if K is None
         else sweep_cases(Ns, js, symmetric=symmetric, K=values)
     )
-    root = None if store is None else Path(store)
-    if root is not None:
-        root.mkdir(parents=True, exist_ok=True)
     paths = [None if root is None else case_path(root, s.key, (s, settings)) for s in specs]
     records: dict[int, SweepRecord] = {}
-    for i, path in enumerate(paths):
-        fields = None if path is None else load_case(path)
-        if fields is not None:
-            records[i] = SweepRecord.from_dict(fields)
+    for i, (spec, path) in enumerate(zip(specs, paths, strict=True)):
+        rec = None if path is None else load_case(path, lambda f, k=spec.key: _stored(f, k))
+        if rec is not None:
+            records[i] = rec
     todo = [i for i in range(len(specs)) if i not in records]
     _run(specs, paths, todo, settings, executor, records, progress)
     ds = records_to_dataset(
@@ -406,6 +425,21 @@ def sweep(
         symmetric
     ]
     return ds
+
+
+def _stored(fields: dict[str, Any], key: str) -> SweepRecord:
+    """The record of the case ``key`` from its stored fields.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For fields :class:`SweepRecord` does not have (a corrupted file), or the
+        record of another case.
+    """
+    rec = SweepRecord.from_dict(fields)
+    if rec.key != key:
+        raise ValueError(f"it holds the case {rec.key!r}, not {key!r}")
+    return rec
 
 
 def _run(specs, paths, todo, settings, executor, records, progress) -> None:
@@ -454,6 +488,10 @@ def _values(value, name: str, check) -> tuple:
 
 def _quantities(value) -> tuple[str, ...]:
     """``value`` in the order of :data:`QUANTITIES`, if it is ``("modes",)`` or both."""
+    if not isinstance(value, str | Sequence):
+        raise TypeError(
+            f"quantities must be a sequence of {QUANTITIES}, got {type(value).__name__} {value!r}"
+        )
     vals = (value,) if isinstance(value, str) else tuple(value)
     if set(vals) <= set(QUANTITIES):
         vals = tuple(q for q in QUANTITIES if q in vals)
