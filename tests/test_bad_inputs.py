@@ -1,20 +1,28 @@
-"""Bad input to the public API, by class: type, finiteness, range, consistency, numerical trouble.
+"""Bad input to the public API, by class: type, finiteness, range, consistency, size,
+numerical trouble.
 
 Every case names the parameter in the message it expects (docs/tolerances.rst, "What is
 checked"). The classes are separate test functions so that ``pytest --collect-only -q``
 counts the cases per class. The calls are refused before any slab is solved, except in
-the numerical-trouble class, whose cases compute small kernels.
+the numerical-trouble class, whose cases compute small kernels; the size class checks
+that nothing is solved before its refusal.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import warnings
 
 import numpy as np
 import pytest
 
 import fixedpoints as fx
+import response.kernels.build as build_mod
+import response.kernels.spectra as spectra_mod
+import response.modes.windows as windows_mod
+import response.sweeps.runner as runner_mod
+from fixedpoints import validate
 from fixedpoints.linear import transport
 from response import (
     IsotropicElastic,
@@ -37,10 +45,17 @@ from response import (
     solve_slab,
     solve_wavenumbers,
     spectrum,
+    sweep,
     track_peaks,
     window_check,
 )
+from response.bvp.loads import MAX_LOAD
+from response.cli.commands import main
+from response.kernels.build import MAX_KERNEL_ORDER
+from response.kernels.memory import subnetwork_order
+from response.kernels.planning import MAX_GRID_POINTS, MAX_X_POINTS
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.modes.slow import MAX_SLOW_ORDER
 
 FP6 = fx.sixfold(2.0)
 FP8 = fx.anisotropic(2, 1, 10.0, tol=1e-4)
@@ -112,6 +127,9 @@ TYPE = {
     "kernel g_bottom str": lambda: kernel(FP6, 10.0, g_bottom="0"),
     "kernel load None": lambda: kernel(FP6, 10.0, load=None),
     "kernel load bool array": lambda: kernel(FP6, 10.0, load=[True, False]),
+    "kernel z bool among ints": lambda: kernel(FP6, 10.0, z=[True, 5]),
+    "kernel z bool among floats": lambda: kernel(FP6, 10.0, z=[5.0, np.True_]),
+    "kernel load bool among floats": lambda: kernel(FP6, 10.0, load=[1.0, True]),
     "make_load T": lambda: make_load("T"),
     "make_load w0 str": lambda: make_load(T6, w0="1"),
     "UniformGrid dx str": lambda: UniformGrid(dx="1"),
@@ -128,6 +146,13 @@ TYPE = {
     "window_check extended str": lambda k6: window_check(k6, "fp"),
     "window_check n_sample float": lambda k6: window_check(k6, None, n_sample=2.5),
     "Kernel.depth_spectrum i float": lambda k6: k6.depth_spectrum(0.0),
+    "Kernel.plot depths str": lambda k6: k6.plot(depths="5"),
+    "Kernel.plot depths bool": lambda k6: k6.plot(depths=[True]),
+    "Kernel.plot ax str": lambda k6: k6.plot(ax="axes"),
+    "Kernel.plot scaled int": lambda k6: k6.plot(scaled=1),
+    "sweep quantities None": lambda: sweep(2, quantities=None),
+    "sweep store int": lambda: sweep(2, store=123),
+    "sweep progress str": lambda: sweep(2, progress="no"),
     "find_peaks profile str": lambda: find_peaks_at_depth(X, "profile"),
     "find_peaks periodic int": lambda: find_peaks_at_depth(X, SIGMA[0], periodic=1),
     "track_peaks symmetric str": lambda: track_peaks(X, Z, SIGMA, symmetric="no"),
@@ -169,6 +194,8 @@ FINITE = {
     "slow_modes k_max inf": lambda: slow_modes(FP6, k_max=math.inf),
     "slow_modes rtol nan": lambda: slow_modes(FP6, rtol=math.nan),
     "spectrum k nan": lambda: spectrum(FP6, [math.nan]),
+    "Kernel.plot depths nan": lambda k6: k6.plot(depths=[math.nan]),
+    "Kernel.plot depths inf": lambda k6: k6.plot(depths=math.inf, scaled=True),
     "find_peaks profile nan": lambda: find_peaks_at_depth(X, np.where(X > 0, np.nan, 1.0)),
     "analyse_peaks sigma inf": lambda: analyse_peaks(X, Z, SIGMA * np.inf, symmetric=True),
     "fit_power_law y nan": lambda: fit_power_law(ZF, [1.0, math.nan, 2.0, 3.0]),
@@ -207,6 +234,9 @@ RANGE = {
     "kernel load kind": lambda: kernel(FP6, 10.0, load="sideways"),
     "kernel level outside window": lambda: kernel(FP8, 10.0, level=99),
     "kernel tilted angle": lambda: kernel(FP6, 10.0, load="tilted", angle=1.0),
+    "kernel load above MAX_LOAD": lambda: kernel(FP6, 10.0, load=[1e308, 1e308]),
+    "Kernel.plot depths beyond z": lambda k6: k6.plot(depths=[5.0, 20.0]),
+    "sweep store empty": lambda: sweep(2, store=""),
     "UniformGrid max_doublings -1": lambda: UniformGrid(max_doublings=-1),
     "UniformGrid dx 0": lambda: UniformGrid(dx=0.0),
     "UniformGrid image_tol 0": lambda: UniformGrid(image_tol=0.0),
@@ -246,6 +276,16 @@ CONSISTENCY = {
     "kernel load vector shape": lambda: kernel(FP6, 10.0, load=[1.0, 1.0, 1.0]),
     "kernel load on upward chains": lambda: kernel(FP6, 10.0, load=np.eye(6, 1, -2)),
     "kernel load zero": lambda: kernel(FP6, 10.0, load=[0.0, 0.0]),
+    "kernel angle with a needle": lambda: kernel(FP6, 10.0, load="needle", angle=0.1),
+    "kernel angle with proportional": lambda: kernel(FP6, 10.0, load="proportional", angle=0.1),
+    "kernel angle with an array load": lambda: kernel(FP6, 10.0, load=[1.0, 1.0], angle=0.1),
+    "kernel level with proportional": lambda: kernel(FP6, 10.0, load="proportional", level=0),
+    "kernel level with needle-f0": lambda: kernel(FP8, 10.0, load="needle-f0", level=-3),
+    "kernel level with an array load": lambda: kernel(FP6, 10.0, load=[1.0, 1.0], level=0),
+    "kernel z 0 under a point load": lambda: kernel(FP6, 10.0, z=[0.0, 5.0], w0=0.0),
+    "kernel z 0 under a point load, given tol": lambda: kernel(
+        FP6, 10.0, z=[0.0], w0=0.0, grid=PerDepthGrid(1e-3)
+    ),
     "kernel inadmissible": lambda: kernel(fx.anisotropic(2, 2, 10.0), 10.0),
     "kernel uniform dx >= period": lambda: kernel(
         FP6, 10.0, z=[10.0], grid=UniformGrid(period=4.0, dx=8.0)
@@ -314,6 +354,138 @@ def test_consistency(case, k6):
         _call(case, k6)
 
 
+#: Requests too large to finish, refused before anything is solved (``nothing_solved``).
+SIZE = {
+    "kernel one depth too fine (z = 1e-6)": lambda: kernel(FP6, 10.0, z=[1e-6]),
+    "kernel point load too shallow": lambda: kernel(FP6, 10.0, z=[1e-6, 5.0], w0=0.0),
+    "kernel uniform grid too fine": lambda: kernel(
+        FP6, 10.0, z=[5.0], grid=UniformGrid(dx=1e-5, max_doublings=0)
+    ),
+    "kernel depths times x points": lambda: kernel(FP6, 1e4, z=np.linspace(10.0, 1e4, 300)),
+    "kernel operator order (4000-fold)": lambda: kernel(fx.isotropic(1000, 10.0), 5.0),
+    "slow_modes operator order (800-fold)": lambda: slow_modes(fx.isotropic(200, 10.0)),
+    "slow_modes given window order (160-fold)": lambda: slow_modes(
+        fx.isotropic(40, 10.0), window="given"
+    ),
+    "sweep N = 200": lambda: sweep(200),
+    "sweep N = 17 on 64 levels": lambda: sweep([2, 17], j=[0, 1]),
+}
+
+
+@pytest.fixture
+def nothing_solved(monkeypatch):
+    """Fail on any wavenumber solve, slow-mode operator, sweep case, or transport operator
+    above order 1000 (the 6-fold's is built before its grids are sized)."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("computed before the size was checked")
+
+    real = build_mod.transport
+
+    def small_transport(fp, *args):
+        if fp.star.n_dirs * fp.n_levels > 1000:
+            refuse()
+        return real(fp, *args)
+
+    monkeypatch.setattr(spectra_mod, "solve_wavenumbers", refuse)
+    monkeypatch.setattr(windows_mod, "transport", refuse)
+    monkeypatch.setattr(runner_mod, "run_case", refuse)
+    monkeypatch.setattr(build_mod, "transport", small_transport)
+
+
+@pytest.mark.parametrize("case", _params(SIZE))
+def test_size(case, nothing_solved):
+    """Requests that would not finish are refused first, naming the size and the limit."""
+    with pytest.raises(ValueError, match=r"is \d+( points)?, above the limit of \d+"):
+        case()
+
+
+@pytest.mark.parametrize(
+    ("call", "size", "limit"),
+    [
+        pytest.param(lambda: kernel(FP6, 10.0, z=[1e-6]), 2**25, MAX_X_POINTS, id="one depth"),
+        pytest.param(
+            lambda: kernel(FP6, 1e4, z=np.linspace(10.0, 1e4, 300)),
+            300 * 2**18,
+            MAX_GRID_POINTS,
+            id="depths times x points",
+        ),
+        pytest.param(
+            lambda: kernel(fx.isotropic(1000, 10.0, tol=1e-4), 5.0),
+            subnetwork_order(4000, fx.isotropic(1000, 10.0, tol=1e-4).windowed(1e-4).n_levels),
+            MAX_KERNEL_ORDER,
+            id="kernel operator order",
+        ),
+        pytest.param(
+            lambda: slow_modes(fx.isotropic(200, 10.0)), 800 * 64 // 2, MAX_SLOW_ORDER, id="slow"
+        ),
+        pytest.param(lambda: sweep(200), 800 * 64 // 2, MAX_SLOW_ORDER, id="sweep"),
+    ],
+)
+def test_size_messages_give_the_estimate_and_the_limit(call, size, limit, nothing_solved):
+    """The estimates, recomputed here: the 6-fold's first period ``8`` at spacing ``z / 4``
+    is ``2^25`` points at ``z = 1e-6``; depth 10000 starts at period ``4 z`` rounded up,
+    65536, at spacing 1/4 (``2^18`` points) for each of 300 depths; the 4N-fold operator
+    splits into two parity sub-networks of ``4N levels / 2``."""
+    with pytest.raises(ValueError) as info:
+        call()
+    assert f"is {size}" in str(info.value) and f"limit of {limit}" in str(info.value)
+
+
+def test_sizes_inside_the_limits_are_computed():
+    """The documented uses stay open: the 40-fold slow modes on 64 levels (order 1280,
+    40 s in benchmarks/directions.py) and the 40-fold kernels on their ``tol = 1e-4``
+    windows (19 levels, order 380) pass the checks, and so does one depth at ``z = 1e-5``
+    (``2^22`` points, the limit; computed here at ``z = 1e-3``, ``2^15`` points)."""
+    assert subnetwork_order(40, 64) == 1280 <= MAX_SLOW_ORDER
+    assert subnetwork_order(40, 19) == 380 <= MAX_KERNEL_ORDER
+    assert 8 / (1e-5 / 4) <= MAX_X_POINTS
+    K = kernel(FP6, 10.0, z=[1e-3])
+    assert K.settings.n_x <= MAX_X_POINTS and np.all(np.isfinite(K.sigma_zz))
+
+
+def test_cli_kernel_inherits_the_size_refusal(tmp_path, capsys):
+    """``dfcn-response kernel --a 2 --depth 10000 --nz 1000`` is inside every option's range
+    but would take minutes: the kernel stage fails at once with the API's message (shown
+    at ``--nz 300``, 312 depths of ``2^18`` points, whose arrays fit a small machine)."""
+    main(
+        ["kernel", "--a", "2", "--depth", "10000", "--nz", "300", "--no-progress"]
+        + ["--npz", str(tmp_path / "k.npz")]
+    )
+    out = capsys.readouterr().out
+    assert "above the limit of 67108864 points" in out and not (tmp_path / "k.npz").exists()
+
+
+def test_store_that_is_a_file_or_unwritable_is_refused_before_computing(
+    tmp_path, monkeypatch, nothing_solved
+):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ValueError, match=r"store must be a folder, got the file"):
+        sweep(2, store=blocker)
+    with pytest.raises(ValueError, match=r"store must be a folder that accepts files"):
+        sweep(2, store=blocker / "sub")
+
+    def read_only(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(validate.tempfile, "TemporaryFile", read_only)
+    with pytest.raises(ValueError, match=r"cannot write to .*: Permission denied"):
+        sweep(2, store=tmp_path / "ro")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_read_only_store_folder_is_refused(tmp_path, nothing_solved):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    try:
+        with pytest.raises(ValueError, match=r"cannot write to"):
+            sweep(2, store=folder)
+    finally:
+        folder.chmod(0o700)
+
+
 def test_messages_name_the_parameter_the_range_and_the_value():
     with pytest.raises(TypeError, match=r"depth must be a real number, got NoneType None"):
         kernel(FP6, None)
@@ -328,6 +500,16 @@ def test_messages_name_the_parameter_the_range_and_the_value():
             call()
     with pytest.raises(ValueError, match=r"max_doublings must be an integer >= 0, got -1"):
         UniformGrid(max_doublings=-1)
+    with pytest.raises(ValueError, match=r"angle applies to load='tilted' only, .* 'needle'"):
+        kernel(FP6, 10.0, load="needle", angle=0.1)
+    with pytest.raises(ValueError, match=r"level applies .* got level = 0 with .*'proportional'"):
+        kernel(FP6, 10.0, load="proportional", level=0)
+    with pytest.raises(TypeError, match=r"z must hold real numbers \(not bool\)"):
+        kernel(FP6, 10.0, z=[True, 5])
+    with pytest.raises(TypeError, match=r"quantities must be a sequence of .*, got NoneType"):
+        sweep(2, quantities=None)
+    with pytest.raises(TypeError, match=r"ax must be an Axes, got str 'axes'"):
+        kernel(FP6, 10.0, z=[5.0, 10.0]).plot(ax="axes")
     with pytest.raises(ValueError, match=r"a must lie in \[1e-06, 1e\+06\] .* got a = 1e\+200"):
         fx.sixfold(1e200)
 
@@ -489,3 +671,55 @@ def test_numerical_trouble_unresolved_slow_modes_use_perturbation_theory():
         warnings.simplefilter("error", SlowModeWarning)
         resolved = slow_modes(fx.sixfold(2.0))
     assert all(m.resolved for m in resolved.modes)
+
+
+def test_numerical_trouble_underflowed_slab_is_refused_or_zero():
+    """6-fold ``a = 1e-6``: its top-controlled (fast) modes decay at ``|Re lambda| = 1.15e6``
+    (both slow ones are controlled from the bottom), so at ``z >= 0.05`` a top load leaves
+    ``exp(-5.8e4)``, zero in floating point. The planner used to divide by that zero peak
+    (ZeroDivisionError); now the kernel per unit transmitted force is refused, and the
+    raw response is the exact zero."""
+    fp = fx.sixfold(1e-6)
+    lam = spectrum(fp, 0.0)
+    fast = lam[np.abs(lam) > 1.0]
+    assert fast.size == 2 and np.all(fast.real < 0)
+    assert np.abs(fast.real).min() * 0.05 > -math.log(np.finfo(float).smallest_subnormal)
+    with pytest.raises(NoTransmissionError, match="transmits no vertical force"):
+        kernel(fp, 5.0)
+    K = kernel(fp, 5.0, z=[0.05, 5.0], normalise=False)
+    for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
+        assert np.all(getattr(K, name) == 0.0), name
+    assert K.transmitted == 0.0 and K.errors.largest() < 1e-9
+
+
+def test_numerical_trouble_load_scale_up_to_max_load_is_exact():
+    """The problem is linear: a load ``MAX_LOAD * [1, 1]`` gives the kernel of ``[1, 1]``
+    (measured 4e-16 apart) and ``MAX_LOAD`` times its raw response; beyond ``MAX_LOAD`` the
+    solver's squared amplitudes overflowed (``1e308`` gave infinite fields with errors 0.0),
+    so such a load is refused before solving."""
+    z = [5.0, 10.0]
+    unit = kernel(FP6, 10.0, z=z, load=[1.0, 1.0])
+    big = kernel(FP6, 10.0, z=z, load=[MAX_LOAD, MAX_LOAD])
+    peak = np.abs(unit.sigma_zz).max()
+    assert np.abs(big.sigma_zz - unit.sigma_zz).max() <= 1e-14 * peak
+    raw_unit = kernel(FP6, 10.0, z=z, load=[1.0, 1.0], normalise=False)
+    raw_big = kernel(FP6, 10.0, z=z, load=[MAX_LOAD, MAX_LOAD], normalise=False)
+    gap = np.abs(raw_big.sigma_zz / MAX_LOAD - raw_unit.sigma_zz).max()
+    assert gap <= 1e-14 * np.abs(raw_unit.sigma_zz).max()
+    with pytest.raises(ValueError, match=r"\|g\| <= MAX_LOAD = 1e\+150"):
+        kernel(FP6, 10.0, z=z, load=[2 * MAX_LOAD, 1.0])
+
+
+def test_numerical_trouble_non_finite_fields_are_never_returned(monkeypatch):
+    """The last check of ``kernel``: an overflow that the checks at the door missed (here
+    injected into the assembled fields) raises instead of returning with errors of 0."""
+    real = build_mod.assemble
+
+    def overflowing(*args):
+        x, fields, period = real(*args)
+        fields[0, 0, 0] = np.inf
+        return x, fields, period
+
+    monkeypatch.setattr(build_mod, "assemble", overflowing)
+    with pytest.raises(FloatingPointError, match="1 of the .* stress values are not finite"):
+        kernel(FP6, 10.0, z=[5.0, 10.0])

@@ -4,13 +4,16 @@ Random valid parameters give finite kernels that satisfy force balance (the
 vertical force ``integral sigma_zz dx`` is the same at every depth, and is 1
 after normalisation) and, for a mirror-symmetric fixed point under a needle,
 mirror symmetry (``sigma_zz`` even and ``sigma_xz`` odd in ``x``). Random
-invalid parameters give ``ValueError`` or ``TypeError``, never another error.
+invalid parameters give ``ValueError`` or ``TypeError``, never another error;
+random requests too large to finish (depths too shallow or too many, models
+too large) are refused at once, naming the size and the limit.
 Kept small (depths of a few ``lambda``, two depths, ``tol = 1e-3``) so that
 the whole file runs in well under a minute.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -20,7 +23,17 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fixedpoints as fx
-from response import GridWarning, KernelWarning, PerDepthGrid, UniformGrid, kernel, make_load
+from response import (
+    GridWarning,
+    KernelWarning,
+    PerDepthGrid,
+    UniformGrid,
+    kernel,
+    make_load,
+    slow_modes,
+    sweep,
+)
+from response.bvp.loads import MAX_LOAD
 
 FAST = settings(
     max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
@@ -164,3 +177,61 @@ def test_invalid_load_levels_raise_value_or_type_error(level):
         level = "none"  # None is the default level
     with pytest.raises((ValueError, TypeError), match="level"):
         make_load(T, "needle", level=level)
+
+
+@functools.cache
+def _k6():
+    return kernel(fx.sixfold(2.0), 10.0, z=[5.0, 10.0])
+
+
+_FP6 = fx.sixfold(2.0)
+_Z = st.floats(0.5, 10.0)
+#: ``(what the message names, the call)``: one invalid request of each kind.
+_INVALID = st.one_of(
+    # type: a bool among the depths or the load entries is no number
+    st.lists(st.one_of(_Z, st.booleans()), min_size=1, max_size=4)
+    .filter(lambda v: any(isinstance(x, bool) for x in v))
+    .map(lambda v: ("z", lambda: kernel(_FP6, 10.0, z=v))),
+    st.tuples(st.booleans(), _Z).map(lambda v: ("load", lambda: kernel(_FP6, 10.0, load=v))),
+    # range: a load whose squared amplitudes overflow
+    st.floats(2 * MAX_LOAD, 1e308).map(
+        lambda g: ("MAX_LOAD", lambda: kernel(_FP6, 10.0, load=[g, 1.0]))
+    ),
+    # consistency: an option the chosen load does not use
+    st.tuples(
+        st.sampled_from(["needle", "needle-f0", "proportional", (1.0, 1.0)]),
+        st.floats(1e-6, 0.5) | st.floats(-0.5, -1e-6),
+    ).map(lambda v: ("angle", lambda: kernel(_FP6, 10.0, load=v[0], angle=v[1]))),
+    st.tuples(st.sampled_from(["needle-f0", "proportional", (1.0, 1.0)]), st.integers(-5, 5)).map(
+        lambda v: ("level", lambda: kernel(_FP6, 10.0, load=v[0], level=v[1]))
+    ),
+    # size: one depth so shallow that its x grid (spacing z / 4 on period 8) passes
+    # 2^22 points, more than 256 depths of 2^18 points, a model beyond the orders
+    st.floats(1e-12, 7e-6).map(lambda z: ("limit", lambda: kernel(_FP6, 10.0, z=[z, 5.0]))),
+    st.integers(257, 2000).map(
+        lambda n: ("limit", lambda: kernel(_FP6, 1e4, z=np.linspace(10.0, 1e4, n)))
+    ),
+    st.integers(13, 2000).map(lambda n: ("limit", lambda: slow_modes(fx.isotropic(n, 10.0)))),
+    st.integers(13, 2000).map(lambda n: ("limit", lambda: sweep([2, n]))),
+    # plots and sweeps: depths that are no finite depths of the kernel, wrong objects
+    st.one_of(st.text(max_size=3), _NOT_FINITE, st.floats(10.5, 1e6), st.booleans()).map(
+        lambda d: ("depths", lambda: _k6().plot(depths=[d] if isinstance(d, bool) else d))
+    ),
+    st.one_of(st.text(max_size=3), st.integers(), st.none()).map(
+        lambda ax: ("ax", lambda: _k6().plot(ax=ax if ax is not None else "none"))
+    ),
+    st.one_of(st.integers(), st.floats(), st.just(""), st.booleans()).map(
+        lambda v: ("store", lambda: sweep(2, store=v))
+    ),
+    st.one_of(st.text(max_size=3), st.integers(0, 1), st.none()).map(
+        lambda v: ("progress", lambda: sweep(2, progress="none" if v is None else v))
+    ),
+)
+
+
+@FAST
+@given(case=_INVALID)
+def test_invalid_requests_raise_value_or_type_error_at_once(case):
+    match, call = case
+    with pytest.raises((ValueError, TypeError), match=match):
+        call()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
@@ -27,7 +28,7 @@ from fixedpoints.matching import RATIO_RTOL, stress_ratio, stress_ratio_member
 from response import analyse_peaks, kernel, slow_modes, sweep
 from response.cli.commands import main
 from response.report.catalogue import MATCHED_P, FamilySpec
-from response.sweeps.store import case_path
+from response.sweeps.store import StoreWarning, case_path
 
 #: The grid of the module's sweep: j = 2 = N is inadmissible (zeta_j = 0), j = 9 > 4N - 1 invalid.
 GRID = {"N": 2, "j": [1, 2, 9], "p": [3.0, 10.0]}
@@ -154,6 +155,42 @@ def test_resume_recomputes_only_missing_cases(swept, direct, monkeypatch, tmp_pa
     with ThreadPoolExecutor(1) as ex:
         sweep(**GRID, **CHEAP, rtol=2e-3, executor=ex, store=copy)
     assert sorted(calls[1:]) == sorted(direct)
+
+
+def _corrupt(path: Path, how: str) -> None:
+    """Overwrite the case file ``path`` with JSON that ``SweepRecord`` cannot read back."""
+    fields = json.loads(path.read_text())
+    content = {
+        "empty object": {},
+        "array": [],
+        "extra key": {**fields, "bogus": 1},
+        "missing key": {k: v for k, v in fields.items() if k != "status"},
+        "bad mode": {**fields, "modes": [{"c": 1.0, "bogus": 2}]},
+        "another case": {**fields, "key": "8f-j1-p10"},
+    }[how]
+    path.write_text(json.dumps(content))
+
+
+@pytest.mark.parametrize(
+    "how", ["empty object", "array", "extra key", "missing key", "bad mode", "another case"]
+)
+def test_corrupted_case_file_is_recomputed_with_a_warning(
+    swept, direct, monkeypatch, tmp_path, how
+):
+    """A case file the record cannot be made from (which raised a TypeError from the record
+    class) is computed again, with a StoreWarning naming the file, and rewritten."""
+    ds, store = swept
+    copy = tmp_path / "store"
+    shutil.copytree(store, copy)
+    path = next(copy.glob("8f-j1-p3.*.json"))
+    _corrupt(path, how)
+    calls = _counting(monkeypatch, direct)
+    with pytest.warns(StoreWarning, match=rf"case file .*{re.escape(path.name)}.* is corrupted"):
+        with ThreadPoolExecutor(1) as ex:
+            again = sweep(**GRID, **CHEAP, executor=ex, store=copy)
+    assert calls == [(2, 1, 3.0)] and again.attrs["n_from_store"] == 5
+    xr.testing.assert_equal(_values(again), _values(ds))
+    assert json.loads(path.read_text())["key"] == "8f-j1-p3"  # rewritten
 
 
 class _Killed(BaseException):
