@@ -350,23 +350,16 @@ def _fmt(v, flag: bool | None = None) -> str:
     return s if flag is None or flag else s + "?"
 
 
-def _header(*cells: str) -> str:
-    """A Markdown table's header row and separator."""
-    return "| " + " | ".join(cells) + " |\n" + "|---" * len(cells) + "|\n"
+def _header(cells: str) -> str:
+    """A Markdown table's header row and separator, from ``"a | b | c"``."""
+    return f"| {cells} |\n" + "|---" * (cells.count("|") + 1) + "|\n"
 
 
 def table(rows: list[dict]) -> str:
     """Markdown table: one line per case; ``?`` marks a value not converged in the window."""
     head = _header(
-        "family",
-        "N",
-        "K or p",
-        "window",
-        "kind",
-        "top slow modes: c, D (hyperbolic) or b (elliptic), power",
-        "peaks at z=100",
-        "directions x/z",
-        "width exp.",
+        "family | N | K or p | window | kind | top slow modes: c, D (hyperbolic) or b "
+        "(elliptic), power | peaks at z=100 | directions x/z | width exp."
     )
     lines = []
     for r in rows:
@@ -416,14 +409,8 @@ def _hyperbolic_pt(sub: dict) -> list[tuple[float, float]]:
 def scan_table(rows: list[dict]) -> str:
     """Markdown: per case and window, zero modes, gap and the non-degenerate ``(c, D)``."""
     head = _header(
-        "family",
-        "N",
-        "K or p",
-        "window",
-        "zero modes per sub-network (ker dims)",
-        "rank margin",
-        "gap",
-        "perturbative c: D (non-degenerate modes, one sub-network)",
+        "family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
+        "gap | perturbative c: D (non-degenerate modes, one sub-network)"
     )
     lines = []
     for r in rows:
