@@ -408,10 +408,6 @@ def _hyperbolic_pt(sub: dict) -> list[tuple[float, float]]:
 
 def scan_table(rows: list[dict]) -> str:
     """Markdown: per case and window, zero modes, gap and the non-degenerate ``(c, D)``."""
-    head = _header(
-        "family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
-        "gap | perturbative c: D (non-degenerate modes, one sub-network)"
-    )
     lines = []
     for r in rows:
         if r["status"] != "ok":
@@ -428,6 +424,10 @@ def scan_table(rows: list[dict]) -> str:
                 f"| {r['family']} | {r['N']} | {r['param']:g} | {w['window'][0]}..{w['window'][1]} "
                 f"| {zm} | {w['margin'][0]:.1e} / {w['margin'][1]:.1e} | {gap:.3g} | {cd} |"
             )
+    head = _header(
+        "family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
+        "gap | perturbative c: D (non-degenerate modes, one sub-network)"
+    )
     return head + "\n".join(lines) + "\n"
 
 
