@@ -40,6 +40,13 @@ def _separated_matrix(n_dec: int, n_grow: int, rng: np.random.Generator) -> np.n
     return S @ np.diag(lam) @ np.linalg.inv(S)
 
 
+def _separated_problem(seed: int, n_dec: int, n_grow: int, p: int):
+    """A :func:`_separated_matrix` and a random :func:`_problem` with p top rows for it."""
+    rng = np.random.default_rng(seed)
+    A = _separated_matrix(n_dec, n_grow, rng)
+    return (A, *_problem(A, p, rng))
+
+
 def _problem(A: np.ndarray, p: int, rng: np.random.Generator):
     """Random complex boundary matrices and data with p top rows."""
     n = A.shape[0]
@@ -209,9 +216,7 @@ def test_exponentials_never_exceed_one():
 @pytest.mark.parametrize("method", ["eig", "schur"])
 def test_deep_slab_finite_and_independent_of_depth(method):
     # Measured: 1e-15 (eig) and 1e-14 (schur) between d = 500 and d = 1000 at z <= 20.
-    rng = np.random.default_rng(5)
-    A = _separated_matrix(4, 3, rng)
-    B_top, g_top, B_bot, g_bot = _problem(A, 4, rng)
+    A, B_top, g_top, B_bot, g_bot = _separated_problem(5, 4, 3, 4)
     z = np.linspace(0, 20.0, 21)
     sols = {}
     with warnings.catch_warnings():
@@ -229,9 +234,7 @@ def test_deep_slab_finite_and_independent_of_depth(method):
 
 @pytest.mark.parametrize("method", ["eig", "schur"])
 def test_infinite_depth_equals_deep_finite_slab(method):
-    rng = np.random.default_rng(6)
-    A = _separated_matrix(3, 4, rng)
-    B_top, g_top, B_bot, g_bot = _problem(A, 3, rng)
+    A, B_top, g_top, B_bot, g_bot = _separated_problem(6, 3, 4, 3)
     z = np.linspace(0, 15.0, 31)
     inf = solve_slab(A, np.inf, z, top=B_top, g_top=g_top, method=method)
     fin = solve_slab(A, 300.0, z, top=B_top, g_top=g_top, bottom=B_bot, g_bottom=g_bot)
