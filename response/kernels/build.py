@@ -237,7 +237,7 @@ def kernel(
     >>> import fixedpoints as fx
     >>> from response import kernel
     >>> K = kernel(fx.sixfold(2.0), 20.0, z=[5.0, 20.0])  # 6-fold a = 2, tol 1e-4
-    >>> round(K.transmitted, 10)  # 1 - a^-2 of the injected vertical force
+    >>> round(K.transmitted, 10)  # 1 - a^-2 of the injected vertical force (thick slab)
     0.75
     >>> ds = K.to_xarray()  # x, z and sigma_zz, sigma_xz, sigma_xx; ds.to_netcdf(path) saves it
     >>> sorted(ds.data_vars)

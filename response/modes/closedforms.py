@@ -40,6 +40,10 @@ def sixfold_diffusion(a: float) -> float:
 
 
 def sixfold_transmitted(a: float) -> float:
-    """Transmitted fraction of the injected vertical force: ``1 - a^-2`` for ``a > 1``, else 0."""
+    """Thick-slab limit of the transmitted fraction: ``1 - a^-2`` for ``a > 1``, else 0.
+
+    A slab of depth ``d`` transmits more, by an excess decaying as ``exp(-g d)``,
+    ``g`` the spectral gap of ``M(0)`` (``a = 2``: 0.766 at ``d = 2``).
+    """
     a = float(a)
     return 1 - a**-2 if a > 1 else 0.0

@@ -367,7 +367,7 @@ class Benchmark:
             c=sixfold_speed(),
             D=sixfold_diffusion(a),
             transmitted=sixfold_transmitted(a),
-            note="c = 1/sqrt3, D(a) = 4 a^2 / (sqrt3 (a^4 - 1)), transmitted 1 - a^-2"
+            note="c = 1/sqrt3, D(a) = 4 a^2 / (sqrt3 (a^4 - 1)), transmitted 1 - a^-2 (thick slab)"
             + ("" if a > 1 else "; a < 1: slow pair controlled from the bottom, D < 0"),
         )
 
