@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ from response.peaks import (
     fit_power_law,
     track_peaks,
 )
+from response.peaks.fits import POWER_LAW_SPREAD, exponent_spread
 
 C, D, W0 = sixfold_speed(), 1.0, 0.5
 
@@ -277,6 +280,83 @@ def test_power_law_errors_calibrated_under_noise():
     assert quieter.exponent_error < np.median(err) / 3
 
 
+def s_shaped(z, height=2.0, steepness=0.2):
+    """Logistic in ``ln z``: ``ln y = height / (1 + exp(-(u - mean u) / steepness))``."""
+    u = np.log(z)
+    return np.exp(height / (1 + np.exp(-(u - u.mean()) / steepness)))
+
+
+def test_power_law_verdict_exact_and_s_shaped():
+    z = np.geomspace(10, 100, 30)
+    exact = fit_power_law(z, 2.0 * z**0.5)
+    assert exact.power_law and exact.exponent_spread < 1e-12  # measured 3e-15
+    assert exact.z_range == (10.0, 100.0)
+    # The local exponent of the S rises from ~0 to height / (4 steepness) = 2.5 and back.
+    s = fit_power_law(z, s_shaped(z))
+    assert not s.power_law and s.exponent_spread > 2.5  # measured 3.15 (the cubic overshoots)
+    assert s.residual > 0.1  # the line through it misses by 21 % rms (measured)
+    gentle = fit_power_law(z, s_shaped(z, height=0.3, steepness=0.3))  # max exponent 0.25
+    assert not gentle.power_law and gentle.exponent_spread > POWER_LAW_SPREAD  # measured 0.297
+
+
+def test_exponent_spread_of_a_cubic_and_of_the_sixfold_widths():
+    z = np.geomspace(10, 100, 30)
+    u = np.log(z)
+    c = (0.3, 0.5, -0.2, 0.05)  # ln y a cubic in ln z: its slope is found exactly
+    uu = np.linspace(u[0], u[-1], 100001)
+    slope = c[1] + 2 * c[2] * uu + 3 * c[3] * uu**2
+    v = c[0] + c[1] * u + c[2] * u**2 + c[3] * u**3
+    assert exponent_spread(z, np.exp(v)) == pytest.approx(np.ptp(slope), rel=1e-9)
+    # width = sqrt(2 D z + w0^2) (6-fold, footprint w0 = 1): d ln w / d ln z = D z / (2 D z + 1)
+    # rises towards 1/2; the cubic sees 90-93 % of the rise (measured for D = 0.26, 0.62, 1.28).
+    for D in (0.26, 0.6158, 1.28):
+        b = D * z / (2 * D * z + 1)
+        fit = fit_power_law(z, np.sqrt(2 * D * z + 1))
+        assert fit.exponent_spread == pytest.approx(b[-1] - b[0], rel=0.12) and fit.power_law
+
+
+def test_power_law_verdict_under_noise():
+    """1 % noise on 25 depths over two decades: the spread stays well below the threshold
+    (measured: median 0.017, largest of 100 draws 0.043)."""
+    z = np.geomspace(1, 100, 25)
+    rng = np.random.default_rng(7)
+    spreads = [
+        fit_power_law(z, z**0.5 * (1 + 0.01 * rng.standard_normal(z.size))).exponent_spread
+        for _ in range(100)
+    ]
+    assert max(spreads) < POWER_LAW_SPREAD / 2
+    assert 0.005 < np.median(spreads) < 0.05  # the noise shows in the spread
+
+
+RECORD = Path(__file__).resolve().parents[1] / "docs" / "peaks" / "power_law_fits.jsonl"
+
+
+def test_threshold_separates_the_reports_clean_power_laws_from_its_s_shaped_width():
+    """The fits of the default report (benchmarks/power_law_fits.py wrote the record): the
+    spreads are recomputed from the stored depths and values, and the numbers that
+    POWER_LAW_SPREAD and docs/numerics.rst quote are checked."""
+    fits = {}
+    for line in RECORD.read_text().splitlines():
+        r = json.loads(line)
+        z, y = np.array(r["z"]), np.array(r["y"])
+        fit = fit_power_law(z, y)
+        assert fit.exponent_spread == pytest.approx(r["exponent_spread"], rel=1e-9, abs=1e-12)
+        assert fit.exponent == pytest.approx(r["exponent"], rel=1e-9)
+        assert fit.z_range == pytest.approx(r["z_range"])
+        if r["main"]:
+            fits[r["family"], r["quantity"]] = fit
+    widths = {a: fits[f"6f-a{a}", "width"].exponent_spread for a in ("3", "2", "1.5")}
+    assert [round(widths[a], 3) for a in ("3", "2")] == [0.023, 0.057]
+    assert round(widths["1.5"], 2) == 0.20 and max(widths.values()) < POWER_LAW_SPREAD
+    iso = fits["8f-iso", "width"]
+    assert round(iso.exponent_spread, 1) == 3.9 and not iso.power_law
+    drift = fits["8f-j1", "width"]
+    assert round(drift.exponent_spread, 2) == 0.41 and not drift.power_law
+    assert round(fits["6f-a1", "width"].exponent_spread, 2) == 0.78
+    positions = [fits[f"6f-a{a}", "position"].exponent_spread for a in ("3", "2", "1.5")]
+    assert [round(v, 2) for v in positions] == [0.08, 0.22, 0.34]
+
+
 def test_linear_fit_exact_and_noisy():
     z = np.linspace(1, 50, 30)
     fit = fit_linear(z, C * z - 0.7)
@@ -330,6 +410,10 @@ def test_bad_input():
         fit_power_law(z, np.array([1.0, -1.0, 2.0]))
     with pytest.raises(ValueError, match="z"):
         fit_power_law(np.array([0.0, 1.0, 2.0]), z)
+    with pytest.raises(ValueError, match="y must be positive"):
+        exponent_spread(z, np.array([1.0, -1.0, 2.0]))
+    with pytest.raises(ValueError, match="at least 3"):
+        exponent_spread(z[:2], z[:2])
     with pytest.raises(ValueError, match="sigma_y"):
         fit_linear(z, z, sigma_y=np.zeros(3))
     with pytest.raises(ValueError, match="equal length"):
@@ -351,3 +435,24 @@ def test_analyse_peaks_headline_from_the_right_track():
     assert ex.drift_c == pytest.approx(C, rel=1e-6)
     assert ex.D_from_variance == pytest.approx(D, rel=1e-6)
     assert set(res.fits[ex.main_track]) == {"z_min", "position", "width"}
+    # sqrt(2 D z + w0^2) and C z - 0 over 10 <= z <= 100: power laws, and said so
+    main = ex.tracks[ex.main_track]
+    assert ex.width_power_law and ex.position_power_law
+    assert main.width.power_law and main.width.z_range[0] >= 10.0
+    assert main.width.z_range[1] == pytest.approx(100.0)
+    b = D * z / (2 * D * z + W0**2)  # the local width exponent
+    spread = b[-1] - b[np.searchsorted(z, main.width.z_range[0])]
+    assert main.width.exponent_spread == pytest.approx(spread, rel=0.15)
+    assert main.position.exponent_spread < 1e-6 and main.position.residual < 1e-6
+
+
+def test_analyse_peaks_flags_an_s_shaped_width():
+    """A single peak whose width is S-shaped in log-log: its exponent is no power law."""
+    x = 0.1 * (np.arange(8000) - 4000)
+    z = np.geomspace(1.0, 100.0, 30)
+    w = s_shaped(z, height=3.0, steepness=0.3)  # 1 .. 20: as the 8-fold isotropic halo's rise
+    res = analyse_peaks(x, z, gauss(x[None], 1.0, 0.0, w[:, None]), symmetric=True)
+    ex = res.exponents
+    assert ex.tracks[ex.main_track].label == "central" and ex.position_power_law is None
+    assert ex.width_power_law is False and not res.fits[ex.main_track]["width"].power_law
+    assert ex.tracks[ex.main_track].width.exponent_spread > 2.0

@@ -202,5 +202,7 @@ def analyse_peaks(
             and width.error < 0.05
             and width.n_points >= 3
         ),
+        width_power_law=None if width is None else width.power_law,
+        position_power_law=None if pos is None else pos.power_law,
     )
     return PeakAnalysis(tracks, fits, exponents, half)

@@ -3,16 +3,30 @@
 :func:`fit_power_law` fits ``y = A z^b`` (peak position, width) and
 :func:`fit_linear` fits ``y = slope z + intercept`` (``x = c z - x0``,
 ``width^2 = 2 D z + w0^2``), both on the same weighted line.
+:func:`exponent_spread` measures how far data are from a power law: how much
+their local exponent ``d ln y / d ln z`` varies over the fitted range; a fit
+whose spread exceeds :data:`POWER_LAW_SPREAD` is not a power law.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.polynomial import Polynomial
 
 from fixedpoints.validate import boolean, real_array
 from response.peaks.records import LinearFit, PowerLawFit
 
-__all__ = ["fit_linear", "fit_power_law"]
+__all__ = ["POWER_LAW_SPREAD", "exponent_spread", "fit_linear", "fit_power_law"]
+
+#: Largest spread of the local exponent over a fit's range (:func:`exponent_spread`) for
+#: which the fit is a power law: half the difference between the hyperbolic (1/2) and the
+#: elliptic (1) width exponents that the report's exponents tell apart, so that a local
+#: exponent varying by less stays nearer one of them than the other over the whole range.
+#: Measured on the default report's fits (``python benchmarks/power_law_fits.py``, record
+#: docs/peaks/power_law_fits.jsonl): the 6-fold widths ``sqrt(2 D z + w0^2)`` have 0.023
+#: (a = 3), 0.057 (a = 2) and 0.20 (a = 1.5, whose shallow end still feels the crossover),
+#: the S-shaped 8-fold isotropic width 3.9; 1 % noise on 25 depths gives about 0.02.
+POWER_LAW_SPREAD = 0.25
 
 
 def _check_xy(
@@ -52,6 +66,62 @@ def _weighted_line(
     return p, cov, r
 
 
+def exponent_spread(z: np.ndarray, y: np.ndarray, sigma_y: np.ndarray | None = None) -> float:
+    """How much the local exponent ``b(z) = d ln y / d ln z`` varies over the range of ``z``.
+
+    ``ln y`` is fitted by a polynomial ``q`` of degree ``min(3, n - 1)`` in
+    ``u = ln z`` (``n`` distinct depths; weighted by ``y / sigma_y`` as in
+    :func:`fit_power_law`), and the spread is ``max b - min b`` of
+    ``b = q'(u)`` on ``[ln z_min, ln z_max]`` (the ends and the extremum of the
+    quadratic ``q'``). It is 0 for a power law ``y = A z^b``; a cubic is the
+    lowest degree that also sees an S-shaped ``ln y`` (steep in the middle of
+    the range, flat at both ends), whose ends a quadratic would miss.
+
+    Parameters
+    ----------
+    z, y : ndarray, shape (n,)
+        Positive, finite, ``n >= 3``.
+    sigma_y : ndarray, shape (n,), optional
+        Positive standard errors of ``y``.
+
+    Returns
+    -------
+    float
+        The spread, in units of the exponent.
+
+    Raises
+    ------
+    ValueError
+        As :func:`fit_power_law`.
+    """
+    z, y, s = _positive_xy(z, y, sigma_y)
+    return _spread(np.log(z), np.log(y), None if s is None else y / s)
+
+
+def _positive_xy(
+    z: np.ndarray, y: np.ndarray, sigma_y: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`_check_xy`, and ``z``, ``y`` positive (for logarithms)."""
+    z, y, s = _check_xy(z, y, sigma_y)
+    if np.any(z <= 0):
+        raise ValueError("z must be positive for a power-law fit")
+    if np.any(y <= 0):
+        raise ValueError("y must be positive for a power-law fit")
+    return z, y, s
+
+
+def _spread(u: np.ndarray, v: np.ndarray, w: np.ndarray | None) -> float:
+    """``max - min`` of ``q'`` on ``[min u, max u]``, ``q`` the cubic (at most) fit of ``v(u)``."""
+    degree = min(3, np.unique(u).size - 1)
+    if degree < 2:
+        return 0.0
+    slope = Polynomial.fit(u, v, degree, w=w).deriv()
+    lo, hi = float(u.min()), float(u.max())
+    ends = [lo, hi] + [float(r.real) for r in slope.deriv().roots() if lo < r.real < hi]
+    b = slope(np.array(ends))
+    return float(b.max() - b.min())
+
+
 def fit_power_law(
     z: np.ndarray,
     y: np.ndarray,
@@ -65,7 +135,9 @@ def fit_power_law(
     ``sigma_log = sigma_y / y`` (first-order propagation). The covariance
     ``(X^T W X)^-1`` is scaled by the reduced chi-square ``sum (w r)^2 / (n - 2)``
     unless ``absolute_sigma`` (then ``sigma_y`` are taken as absolute errors).
-    ``prefactor_error = A se(log A)``.
+    ``prefactor_error = A se(log A)``. The fit is a power law
+    (``power_law``) when the local exponent varies by at most
+    :data:`POWER_LAW_SPREAD` over the range (:func:`exponent_spread`).
 
     Parameters
     ----------
@@ -85,15 +157,12 @@ def fit_power_law(
     ValueError
         Shapes, fewer than 3 points, NaN/inf, or non-positive ``z``, ``y``, ``sigma_y``.
     """
-    z, y, s = _check_xy(z, y, sigma_y)
+    z, y, s = _positive_xy(z, y, sigma_y)
     absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
-    if np.any(z <= 0):
-        raise ValueError("z must be positive for a power-law fit")
-    if np.any(y <= 0):
-        raise ValueError("y must be positive for a power-law fit")
-    ly = np.log(y)
-    p, cov, r = _weighted_line(np.log(z), ly, None if s is None else s / y, absolute_sigma)
+    u, v = np.log(z), np.log(y)
+    p, cov, r = _weighted_line(u, v, None if s is None else s / y, absolute_sigma)
     a = float(np.exp(p[0]))
+    spread = _spread(u, v, None if s is None else y / s)
     return PowerLawFit(
         exponent=float(p[1]),
         exponent_error=float(np.sqrt(cov[1, 1])),
@@ -101,6 +170,9 @@ def fit_power_law(
         prefactor_error=a * float(np.sqrt(cov[0, 0])),
         residual=float(np.sqrt(np.mean(r**2))),
         n_points=int(z.size),
+        z_range=(float(z.min()), float(z.max())),
+        exponent_spread=spread,
+        power_law=spread <= POWER_LAW_SPREAD,
     )
 
 

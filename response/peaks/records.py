@@ -80,6 +80,15 @@ class PowerLawFit:
         Root mean square of the residuals of ``log y`` (a relative misfit).
     n_points : int
         Number of points fitted.
+    z_range : tuple of float
+        The smallest and largest ``z`` fitted.
+    exponent_spread : float
+        How much the local exponent ``d ln y / d ln z`` varies over ``z_range``
+        (:func:`response.peaks.fits.exponent_spread`).
+    power_law : bool
+        ``exponent_spread <= POWER_LAW_SPREAD``
+        (:data:`response.peaks.fits.POWER_LAW_SPREAD`): the data are a power law
+        over ``z_range``; if not, ``exponent`` describes no scaling of them.
     """
 
     exponent: float
@@ -88,6 +97,9 @@ class PowerLawFit:
     prefactor_error: float
     residual: float
     n_points: int
+    z_range: tuple[float, float]
+    exponent_spread: float
+    power_law: bool
 
 
 @dataclass(frozen=True)
@@ -124,17 +136,32 @@ class FitSummary:
         ``A`` of ``A z^value``.
     n_points : int
         Depths used.
+    z_range, residual, exponent_spread, power_law
+        As in :class:`PowerLawFit`.
     """
 
     value: float
     error: float
     prefactor: float
     n_points: int
+    z_range: tuple[float, float]
+    residual: float
+    exponent_spread: float
+    power_law: bool
 
     @classmethod
     def of(cls, fit: PowerLawFit) -> FitSummary:
         """The summary of ``fit``."""
-        return cls(fit.exponent, fit.exponent_error, fit.prefactor, fit.n_points)
+        return cls(
+            fit.exponent,
+            fit.exponent_error,
+            fit.prefactor,
+            fit.n_points,
+            fit.z_range,
+            fit.residual,
+            fit.exponent_spread,
+            fit.power_law,
+        )
 
 
 @dataclass(frozen=True)
@@ -203,6 +230,10 @@ class PeakExponents:
     converged : bool
         The main track's width exponent has an error below 0.05 from three
         depths or more.
+    width_power_law, position_power_law : bool or None
+        The headline fits are power laws (:attr:`PowerLawFit.power_law`; None
+        where there is no such exponent). ``converged`` does not say this: an
+        exponent can be precise and still describe no scaling of the data.
     """
 
     main_track: int | None
@@ -219,3 +250,5 @@ class PeakExponents:
     n_peaks: tuple[int, ...]
     tracks: tuple[TrackSummary, ...]
     converged: bool
+    width_power_law: bool | None
+    position_power_law: bool | None
