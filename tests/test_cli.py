@@ -4,6 +4,7 @@ closed form in its rows, subcommands, and one-line errors with exit status 2 for
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import re
@@ -14,17 +15,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fixedpoints as fx
+from response import slow_modes
 from response.cli import commands as cli
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.peaks import analyse_peaks
+from response.peaks.fits import POWER_LAW_SPREAD
 from response.report import stages as report
-from response.report.catalogue import default_families
+from response.report.catalogue import FamilySpec, default_families
+from response.report.settings import quick_settings
 from response.report.summary import (
     FIGURES,
     REQUIRED_MODE_FIELDS,
     REQUIRED_ROW_FIELDS,
+    FamilyRow,
+    SlowModesSummary,
     validate_summary,
 )
-from response.report.tables import WIDTH
+from response.report.tables import WIDTH, summary_table
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
@@ -337,3 +345,79 @@ def test_grids_option_selects_the_kernel_grids(tmp_path):
     # rigid bottom's reflection at depth 8, 9.4e-6).
     t_u, t_p = (rows[g]["transmitted"]["value"] for g in ("uniform", "per-depth"))
     assert abs(t_u - t_p) < 1e-12 and abs(t_u - 0.75) < 1e-4
+
+
+def test_summary_says_whether_the_exponents_are_power_laws(quick_report):
+    out, _, summary = quick_report
+    with (out / "summary.csv").open() as fh:
+        csv_rows = {r["key"]: r for r in csv.DictReader(fh)}
+    for r in summary["families"]:
+        ex = r["exponents"]
+        if ex is None:
+            continue
+        main = ex["tracks"][ex["main_track"]] if ex["main_track"] is not None else None
+        for name in ("width", "position"):
+            flag = ex[f"{name}_power_law"]
+            if ex[f"{name}_exponent"] is None:
+                assert flag is None, r["key"]
+                continue
+            fit = main[name]
+            assert flag is fit["power_law"], r["key"]
+            assert fit["power_law"] == (fit["exponent_spread"] <= POWER_LAW_SPREAD)
+            lo, hi = fit["z_range"]
+            assert 0 < lo < hi <= r["kernel"]["depth"] and fit["residual"] >= 0
+            assert csv_rows[r["key"]][f"{name}_power_law"] == str(flag), r["key"]
+
+
+def _s_shaped_row() -> FamilyRow:
+    """A row whose width exponent comes from an S-shaped (no power-law) width."""
+    x = 0.1 * (np.arange(3000) - 1500)
+    z = np.geomspace(1.0, 100.0, 30)
+    w = np.exp(2.5 / (1 + np.exp((3.45 - np.log(z)) / 0.3)))
+    sigma = np.exp(-0.5 * (x[None] / w[:, None]) ** 2) / w[:, None]
+    row = FamilyRow.empty(FamilySpec(6, a=2.0))
+    row.exponents = analyse_peaks(x, z, sigma, symmetric=True, fit_from_depth=10.0).exponents
+    return row
+
+
+def test_wide_table_marks_an_exponent_that_is_no_power_law():
+    row = _s_shaped_row()
+    ex = row.exponents
+    assert ex.width_power_law is False
+    lines = summary_table([row], wide=True).splitlines()
+    head = re.split(r"\s{2,}", lines[0].strip())
+    cells = re.split(r"\s{2,}", lines[2].strip())
+    assert (
+        cells[head.index("width exp")] == f"{ex.width_exponent:.3f}+-{ex.width_exponent_error:.2g}?"
+    )
+    assert cells[head.index("pos exp")] == "-"  # a central track has no position exponent
+    assert "? = not a power law" in "\n".join(lines[3:])
+    clean = dataclasses.replace(row, exponents=dataclasses.replace(ex, width_power_law=True))
+    cells = re.split(r"\s{2,}", summary_table([clean], wide=True).splitlines()[2].strip())
+    assert not cells[head.index("width exp")].endswith("?")
+
+
+def test_direction_flags_follow_the_directions():
+    S = slow_modes(fx.sixfold(2.0))
+    sm = SlowModesSummary.of(S, 1e-3, "needle")
+    assert sm.direction_converged == (True, True) and len(sm.directions) == 2
+    modes = tuple(
+        dataclasses.replace(m, converged=m.c > 0) if m.side == "top" else m for m in sm.modes
+    )
+    flagged = dataclasses.replace(sm, modes=modes)
+    assert [c > 0 for c in flagged.directions] == list(flagged.direction_converged)
+
+
+def test_report_stage_passes_the_flags_to_the_figures(tmp_path, monkeypatch):
+    passed = {}
+    monkeypatch.setattr(report, "write_figures", lambda *a, **kw: passed.update(kw) or {})
+    res = report.run_family(FamilySpec(6, a=2.0), quick_settings(), out_dir=tmp_path)
+    row = res.row
+    assert passed["directions"] == row.slow_modes.directions
+    assert passed["converged"] == row.slow_modes.direction_converged == (True, True)
+    assert (
+        passed["kernel_error"]
+        == row.kernel_error
+        == max(v for k, v in row.errors.items() if k.startswith("kernel_") and "residual" not in k)
+    )
+    assert passed["tol"] == quick_settings().tol

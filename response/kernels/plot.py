@@ -18,12 +18,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fixedpoints.validate import boolean
+
 from .elastic import flamant
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["heatmap", "profiles", "collapse", "peaks_vs_depth"]
+__all__ = ["DIRECTION_STYLES", "heatmap", "profiles", "collapse", "peaks_vs_depth"]
 
 _SIGMA_UNIT = r"$\sigma_{zz}$  [per unit transmitted force, $1/\lambda$]"
 
@@ -134,6 +136,13 @@ def profiles(
     return ax
 
 
+#: Line styles of the slow-mode directions on :func:`collapse`: converged, not converged.
+DIRECTION_STYLES = {
+    True: {"color": "0.4", "ls": "--", "lw": 0.8, "label": "slow-mode c"},
+    False: {"color": "0.65", "ls": ":", "lw": 1.2, "label": "slow-mode c ? (not converged)"},
+}
+
+
 def collapse(
     x,
     z=None,
@@ -142,6 +151,7 @@ def collapse(
     ax: Axes | None = None,
     *,
     directions: Sequence[float] = (),
+    converged: Sequence[bool] | None = None,
     xlim: float | None = None,
     title: str | None = None,
     elastic: bool = True,
@@ -149,12 +159,45 @@ def collapse(
     """Scaled collapse ``z sigma_zz`` against ``x / z``.
 
     Hyperbolic kernels sharpen onto the slow-mode directions ``x/z = c``
-    (drawn as dashed lines from ``directions``); elliptic ones collapse onto a
+    (drawn as vertical lines from ``directions``); elliptic ones collapse onto a
     single curve of width of order 1. With ``elastic`` the isotropic elastic
     half-plane (Flamant, :func:`response.kernels.elastic.flamant`) is overlaid: its
     collapse ``z sigma_zz = 2 / (pi (1 + (x/z)^2)^2)`` is the same at every
     depth, so hyperbolic and elliptic behaviour can be told apart at a glance.
+
+    Parameters
+    ----------
+    x, z, sigma : arrays or Kernel
+        See the module notes.
+    depths : sequence of float, optional
+        Depths drawn (the nearest grid depths; default five).
+    ax : matplotlib Axes, optional
+    directions : sequence of float
+        Slow-mode directions ``c``.
+    converged : sequence of bool, optional
+        Whether each direction converged in the window (default: all). A
+        converged one is dashed, labelled ``slow-mode c``; one that did not is
+        dotted and lighter, labelled ``slow-mode c ? (not converged)``
+        (:data:`DIRECTION_STYLES`), so that the figure, like the report's
+        tables, shows which directions to doubt.
+    xlim : float, optional
+        Show ``|x/z| <= xlim`` (default ``max(3, 1.5 max |c|)``).
+    title : str, optional
+    elastic : bool
+        Overlay the Flamant collapse.
+
+    Raises
+    ------
+    ValueError
+        If ``converged`` does not have one flag per direction.
     """
+    flags = [True] * len(directions) if converged is None else list(converged)
+    if len(flags) != len(directions):
+        raise ValueError(
+            f"converged must have one flag per direction: {len(directions)} directions, "
+            f"{len(flags)} flags"
+        )
+    flags = [boolean(f, "converged") for f in flags]
     x, z, sigma = _unpack(x, z, sigma)
     ax = _axes(ax)
     for i in _nearest(z, depths):
@@ -170,18 +213,44 @@ def collapse(
             lw=1.5,
             label="isotropic elasticity (Flamant)",
         )
-    for c in directions:
-        ax.axvline(c, color="0.4", ls="--", lw=0.8)
-    if directions:
-        ax.plot([], [], color="0.4", ls="--", lw=0.8, label="slow-mode c")
+    for c, ok in zip(directions, flags, strict=True):
+        ax.axvline(c, **DIRECTION_STYLES[ok])
     span = max([3.0] + [1.5 * abs(c) for c in directions]) if xlim is None else xlim
     ax.set_xlim(-span, span)
     ax.set_xlabel(r"$x / z$  [dimensionless]")
     ax.set_ylabel(r"$z\,\sigma_{zz}$  [per unit transmitted force, dimensionless]")
-    ax.legend(fontsize="small")
+    handles = dict(zip(*reversed(ax.get_legend_handles_labels()), strict=True))
+    ax.legend(handles.values(), handles.keys(), fontsize="small")  # one entry per label
     if title:
         ax.set_title(title)
     return ax
+
+
+def _power_law(ax: Axes, fit, style: str, colour: str) -> None:
+    """Draw the fitted power law over its range; one that is not a power law gets no line.
+
+    The legend entry gives the exponent, its error, the range and the rms
+    residual of ``ln y``; where the fit fails :attr:`PowerLawFit.power_law`
+    (:class:`response.peaks.records.PowerLawFit`) it says so, with the spread of
+    the local exponent, and no line is drawn through the data.
+    """
+    lo, hi = fit.z_range
+    text = (
+        f"z^{fit.exponent:.3f} +- {fit.exponent_error:.2g} over z = {lo:.3g}..{hi:.3g}, "
+        f"rms {fit.residual:.1g}"
+    )
+    if fit.power_law:
+        zf = np.geomspace(lo, hi, 32)
+        ax.plot(
+            zf, fit.prefactor * zf**fit.exponent, style, color=colour, lw=1, label="  fit " + text
+        )
+    else:
+        ax.plot(
+            [],
+            [],
+            ls="none",
+            label=f"  no power law (exponent varies by {fit.exponent_spread:.2g}): {text}",
+        )
 
 
 def peaks_vs_depth(
@@ -193,8 +262,10 @@ def peaks_vs_depth(
     ----------
     tracks : response.peaks.analysis.PeakTracks
     fits : dict, optional
-        ``{track: {"position": PowerLawFit, "width": PowerLawFit, "z_min": float}}``;
-        each fit is drawn over ``z >= z_min`` with its exponent in the legend.
+        ``{track: {"position": PowerLawFit, "width": PowerLawFit}}``: each fit
+        is drawn over its ``z_range``, with its exponent, range and residual in
+        the legend; a fit that is not a power law (``power_law`` False) is
+        listed as such and drawn as no line.
     ax : matplotlib Axes, optional
     title : str, optional
     """
@@ -214,32 +285,15 @@ def peaks_vs_depth(
         pos = np.abs(tracks.positions(t)[present])
         wid = tracks.widths(t)[present]
         f = fits.get(t, {})
-        zf = zt[zt >= f.get("z_min", zt.min())]
         if label != "central":
             ok = pos > 0
             ax.plot(zt[ok], pos[ok], "o", color=col, ms=3, label=f"|x_peak| ({label})")
-            fit = f.get("position")
-            if fit is not None and zf.size:
-                ax.plot(
-                    zf,
-                    fit.prefactor * zf**fit.exponent,
-                    "-",
-                    color=col,
-                    lw=1,
-                    label=f"  fit z^{fit.exponent:.3f} +- {fit.exponent_error:.2g}",
-                )
+            if f.get("position") is not None:
+                _power_law(ax, f["position"], "-", col)
         ok = np.isfinite(wid) & (wid > 0)
         ax.plot(zt[ok], wid[ok], "s", color=col, ms=3, mfc="none", label=f"width ({label})")
-        fit = f.get("width")
-        if fit is not None and zf.size:
-            ax.plot(
-                zf,
-                fit.prefactor * zf**fit.exponent,
-                "--",
-                color=col,
-                lw=1,
-                label=f"  fit z^{fit.exponent:.3f} +- {fit.exponent_error:.2g}",
-            )
+        if f.get("width") is not None:
+            _power_law(ax, f["width"], "--", col)
         drawn += 1
     if drawn:
         ax.set_xscale("log")

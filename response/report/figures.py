@@ -1,4 +1,12 @@
-"""The four figures of a report family: heat map, profiles, scaling collapse, peaks vs depth."""
+"""The four figures of a report family: heat map, profiles, scaling collapse, peaks vs depth.
+
+They show what is not converged, as the tables do: a kernel whose largest
+error estimate exceeds the tolerance has it in every title
+(:func:`kernel_title`), the collapse draws the slow-mode directions that did
+not converge in the window dotted and labelled ``?``
+(:func:`response.kernels.plot.collapse`), and the peaks figure draws no line
+through a fit that is not a power law (:func:`response.kernels.plot.peaks_vs_depth`).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +23,18 @@ from response.peaks.analysis import PeakAnalysis
 from .catalogue import FEATURES
 from .summary import FIGURES
 
-__all__ = ["write_figures"]
+__all__ = ["kernel_title", "write_figures"]
+
+
+def kernel_title(label: str, error: float | None, tol: float | None) -> str:
+    """``label``, followed by ``? kernel error <error> > tol <tol>`` when ``error > tol``.
+
+    ``error`` is the kernel's largest error estimate (None, or ``tol`` None:
+    not known, no mark).
+    """
+    if error is None or tol is None or error <= tol:
+        return label
+    return f"{label}  ? kernel error {error:.1e} > tol {tol:g}"
 
 
 def write_figures(
@@ -25,6 +44,9 @@ def write_figures(
     peaks: PeakAnalysis,
     *,
     directions: Sequence[float] = (),
+    converged: Sequence[bool] | None = None,
+    kernel_error: float | None = None,
+    tol: float | None = None,
     depths: Sequence[float] = (),
     dpi: int = 110,
 ) -> dict[str, str]:
@@ -45,6 +67,14 @@ def write_figures(
         Its tracks, fits and x extent.
     directions : sequence of float
         Slow-mode directions ``c`` marked on the collapse.
+    converged : sequence of bool, optional
+        Whether each of ``directions`` converged in the window (default: all);
+        the others are drawn as not converged.
+    kernel_error : float, optional
+        The kernel's largest error estimate; above ``tol`` it is written in
+        every title (:func:`kernel_title`).
+    tol : float, optional
+        The report's tolerance (needed for the mark).
     depths : sequence of float
         Depths of the profiles and the collapse.
     dpi : int
@@ -57,7 +87,7 @@ def write_figures(
     """
     folder = out_dir / key
     folder.mkdir(parents=True, exist_ok=True)
-    label = K.fixed_point.label
+    label = kernel_title(K.fixed_point.label, kernel_error, tol)
     xlim = peaks.x_extent
     note = FEATURES.get(key, "")
     files = {}
@@ -69,7 +99,16 @@ def write_figures(
         elif name == "profiles":
             plot.profiles(K.x, K.z, K.sigma_zz, depths, ax=ax, xlim=xlim, title=label)
         elif name == "collapse":
-            plot.collapse(K.x, K.z, K.sigma_zz, depths, ax=ax, directions=directions, title=label)
+            plot.collapse(
+                K.x,
+                K.z,
+                K.sigma_zz,
+                depths,
+                ax=ax,
+                directions=directions,
+                converged=converged,
+                title=label,
+            )
         else:
             plot.peaks_vs_depth(peaks.tracks, peaks.fits, ax=ax, title=label)
         bottom = 0.11

@@ -49,7 +49,7 @@ from response.modes import ModeRecord, SlowModes
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.peaks.records import PeakExponents
 from response.util.atomic import write_atomically
-from response.util.values import clean, optional
+from response.util.values import clean, finite, optional
 
 from .catalogue import FamilySpec
 from .settings import Settings
@@ -246,6 +246,18 @@ class SlowModesSummary:
     load: str
     modes: tuple[ModeRecord, ...]
 
+    @property
+    def direction_converged(self) -> tuple[bool, ...]:
+        """Whether each of ``directions`` converged in the window (its mode's ``converged``).
+
+        ``directions`` are the top-controlled hyperbolic modes' ``c``, sorted;
+        these flags are in the same order (for the collapse figure).
+        """
+        top = sorted(
+            (m.c, m.converged) for m in self.modes if m.side == "top" and m.kind == "hyperbolic"
+        )
+        return tuple(ok for _, ok in top)
+
     @classmethod
     def of(cls, S: SlowModes, rtol: float, load: str) -> SlowModesSummary:
         """The summary of ``S`` (computed with ``rtol`` and ``load``)."""
@@ -420,6 +432,22 @@ class FamilyRow:
         return row
 
     @property
+    def kernel_error(self) -> float | None:
+        """The largest of the kernel's error estimates in ``errors`` (residuals apart; None: none).
+
+        The kernel's own (``kernel_*``: force balance, periodic images, k tail)
+        and the window check's (``kernel_window``); the ODE and boundary
+        residuals are left out (they measure the solver, not ``sigma_zz``). The
+        table's ``max err`` and the figures' titles show it.
+        """
+        errs = [
+            v
+            for k, v in self.errors.items()
+            if k.startswith("kernel_") and "residual" not in k and finite(v) is not None
+        ]
+        return max(errs) if errs else None
+
+    @property
     def finished(self) -> bool:
         """Whether the family's computation finished (its status is one of :data:`STATUSES`)."""
         return self.status in STATUSES
@@ -517,6 +545,8 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
         "crossover_depth",
         "n_peaks_deepest",
         "exponents_converged",
+        "width_power_law",
+        "position_power_law",
         "err_force_balance",
         "err_periodic_images",
         "err_window",
@@ -581,6 +611,8 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
                 "crossover_depth": ex.get("crossover_depth"),
                 "n_peaks_deepest": ex.get("n_peaks_deepest"),
                 "exponents_converged": ex.get("converged"),
+                "width_power_law": ex.get("width_power_law"),
+                "position_power_law": ex.get("position_power_law"),
                 "err_force_balance": e.get("kernel_force_balance"),
                 "err_periodic_images": e.get("kernel_periodic_images"),
                 "err_window": e.get("kernel_window"),

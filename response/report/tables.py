@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from textwrap import wrap
 from typing import Any
 
+from response.peaks.fits import POWER_LAW_SPREAD
+from response.peaks.records import PeakExponents
 from response.util.values import finite
 
 from .catalogue import FEATURES
@@ -85,14 +87,14 @@ def _flags(r: FamilyRow) -> str:
     return "".join("-" if v is None else ("Y" if v else "n") for v in flags)
 
 
-def _max_error(r: FamilyRow) -> float | None:
-    """The largest of the kernel's error estimates (residuals apart)."""
-    errs = [
-        v
-        for k, v in r.errors.items()
-        if k.startswith("kernel_") and "residual" not in k and finite(v) is not None
-    ]
-    return max(errs) if errs else None
+def _exponent(ex: PeakExponents | None, name: str) -> str:
+    """The ``name`` (width, position) exponent as ``value+-error``, ``?`` after it where the fit
+    is not a power law; ``-`` where there is none."""
+    value = getattr(ex, f"{name}_exponent", None)
+    if value is None:
+        return "-"
+    text = f"{value:.3f}+-{getattr(ex, f'{name}_exponent_error'):.2g}"
+    return text + ("?" if getattr(ex, f"{name}_power_law") is False else "")
 
 
 def _notes(rows: Sequence[FamilyRow], legend: str, width: int | None) -> list[str]:
@@ -160,7 +162,7 @@ def _main(rows: Sequence[FamilyRow]) -> list[str]:
                 str(len(top)) if sm else "-",
                 *first,
                 _fmt(r.transmitted.value if r.transmitted else None, ".4g"),
-                _fmt(_max_error(r), ".1e"),
+                _fmt(r.kernel_error, ".1e"),
                 _flags(r),
                 f"{r.elapsed_s:.1f}s",
             )
@@ -193,8 +195,6 @@ def _wide(rows: Sequence[FamilyRow]) -> list[str]:
     for r in rows:
         nm, ex = r.neutral, r.exponents
         win = r.truncation.window if r.truncation else None
-        w_exp = ex.width_exponent if ex else None
-        p_exp = ex.position_exponent if ex else None
         lines.append(
             (
                 r.key,
@@ -205,17 +205,18 @@ def _wide(rows: Sequence[FamilyRow]) -> list[str]:
                 f"{nm.null_dim}/{nm.zero_modes}" if nm else "-",
                 _mode_summary(r.slow_modes),
                 _fmt(r.transmitted.value if r.transmitted else None, ".4g"),
-                "-" if w_exp is None else f"{w_exp:.3f}+-{ex.width_exponent_error:.2g}",
-                "-" if p_exp is None else f"{p_exp:.3f}+-{ex.position_exponent_error:.2g}",
-                _fmt(_max_error(r), ".1e"),
+                _exponent(ex, "width"),
+                _exponent(ex, "position"),
+                _fmt(r.kernel_error, ".1e"),
                 _flags(r),
                 f"{r.elapsed_s:.1f}s",
             )
         )
     legend = (
         "ker/0 = dim ker J / zero modes of M(0); T = transmitted fraction; exponents: "
-        "|x_peak| ~ z^a, width ~ z^b (main track); conv = neutral, slow modes, T, kernel, "
-        "exponents (Y converged, n not, - not computed)"
+        "|x_peak| ~ z^a, width ~ z^b (main track; ? = not a power law: the local exponent "
+        f"varies by more than {POWER_LAW_SPREAD:g} over the fit's range); conv = neutral, slow "
+        "modes, T, kernel, exponents (Y converged, n not, - not computed)"
     )
     return _align(head, lines) + _notes(rows, legend, None)
 
