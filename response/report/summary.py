@@ -701,8 +701,16 @@ def validate_summary(obj: dict[str, Any]) -> list[str]:
 
 
 def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
-    """Write a kernel to ``.npz``: x, z, k, the three stresses, transmitted and metadata (JSON)."""
+    """Write a kernel to ``.npz``: x, z, k, the three stresses, transmitted and metadata (JSON).
+
+    ``.npz`` is appended to a ``path`` without it (as :func:`numpy.savez` does).
+    The file is replaced atomically (:func:`response.util.atomic.write_atomically`):
+    a write that fails (a full disk) leaves the previous file, or none, and
+    raises the :class:`OSError`.
+    """
     path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_name(path.name + ".npz")
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = {
         "label": K.fixed_point.label,
@@ -719,8 +727,7 @@ def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
         "errors": clean(K.errors.to_dict()),
         "units": "lengths in lambda; sigma per unit transmitted vertical force",
     }
-    np.savez_compressed(
-        path,
+    arrays = dict(
         x=K.x,
         z=K.z,
         k=K.k,
@@ -731,4 +738,4 @@ def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
         period=np.float64(K.period),
         metadata=np.array(json.dumps(meta)),
     )
-    return path
+    return write_atomically(path, lambda fh: np.savez_compressed(fh, **arrays), binary=True)
