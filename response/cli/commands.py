@@ -15,18 +15,24 @@ load, ...; :mod:`response.cli.resolve`), and that the output paths can be
 written. A bad one gives one line on stderr naming the option, the allowed
 range and the value given.
 
-The report folder (``--out``) must be new or empty, or an earlier report's
-(one holding its summary.json): that one is refused unless ``--overwrite`` is
-given, and then everything the earlier report wrote is removed before the run
-starts (:mod:`response.report.folder`); any other non-empty folder is refused.
+The report folder (``--out``) is locked for the run (a second run on it is
+refused) and must be new or empty, or an earlier report's (one holding its
+summary.json): that one is refused unless ``--overwrite`` is given, and then
+the files the earlier summary lists are removed before the run starts, a
+user's file beside them kept (:mod:`response.report.folder`,
+:mod:`response.util.folders`); any other non-empty folder is refused.
 The families run in :func:`response.report.runner.run_families`, which keeps
 summary.json and summary.csv current with the run's status and runs the
 families in ``--processes`` worker processes (default: one per usable CPU, at
 most one per family; ``--processes 1`` runs them one after the other in this
-process). The report, family and kernel subcommands print the main columns of
-the summary table, at most 100 characters wide, and ``--wide`` every column
+process), which die with the command even when it is killed with SIGKILL
+(:func:`response.util.workers.die_with_parent`). The report, family and
+kernel subcommands print the main columns of the summary table, at most 100
+characters wide, and ``--wide`` every column
 (:func:`response.report.tables.summary_table`); summary.csv has every field
-either way.
+either way. The command line only writes files: it runs matplotlib with the
+non-interactive Agg backend whatever ``MPLBACKEND`` says, and imports
+matplotlib only to draw (``--help`` never does).
 
 Exit status (:data:`EXIT_STATUS`):
 
@@ -36,8 +42,8 @@ Exit status (:data:`EXIT_STATUS`):
   line on stderr; summary.json says ``failed`` where it could still be
   written). A figure that cannot be written is a failure of its family's
   ``figures`` stage, recorded in its row like any other;
-- 2: invalid options, or an output path that cannot be used (nothing is
-  computed, nothing is written);
+- 2: invalid options, or an output path that cannot be used or that another
+  run holds (nothing is computed, nothing is written);
 - 130: interrupted by SIGINT (Ctrl-C), 143: terminated by SIGTERM (the
   summary says ``interrupted`` and holds every family that finished).
 """
@@ -124,7 +130,7 @@ EXIT_USAGE = 2
 EXIT_STATUS: dict[int, str] = {
     EXIT_OK: "the run finished (failed families are recorded in the summary)",
     EXIT_FAILED: "the run failed, or an output file could not be written",
-    EXIT_USAGE: "invalid options or an unusable output path (nothing computed)",
+    EXIT_USAGE: "invalid options, or an output path unusable or in use (nothing computed)",
     EXIT_SIGINT: "interrupted by SIGINT (Ctrl-C); a report's summary holds what finished",
     EXIT_SIGTERM: "terminated by SIGTERM; a report's summary holds what finished",
 }
@@ -311,15 +317,15 @@ def _add_output(p: argparse.ArgumentParser, *, out: str | None = None, table: bo
         g.add_argument(
             "--out",
             metavar="DIR",
-            help="report folder: new or empty, or an earlier report's with --overwrite "
-            f"[default {out}]",
+            help="report folder: new or empty, or an earlier report's with --overwrite; one "
+            f"run at a time (a folder in use is refused) [default {out}]",
         )
         g.add_argument(
             "--overwrite",
             action="store_true",
-            help="replace the earlier report in --out (everything its summary.json lists is "
-            "removed first); without it such a folder is refused, and a non-empty folder "
-            "that holds no report always is",
+            help="replace the earlier report in --out (the files its summary.json lists are "
+            "removed first, nothing else); without it such a folder is refused, and a "
+            "non-empty folder that holds no report always is",
         )
     if table:
         g.add_argument(
@@ -477,17 +483,17 @@ def _cmd_report(args, parser, argv) -> int:
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
             check_load(spec, settings, parser)
-    out = report_folder(args, parser, "dfcn-report")
     processes = args.processes if args.processes is not None else usable_cpus()
-    run = run_families(
-        specs,
-        settings,
-        out=out,
-        progress=not args.no_progress,
-        command=_command_line(argv),
-        processes=min(processes, len(specs)),
-    )
-    return _finish(run, wide=args.wide)
+    with report_folder(args, parser, "dfcn-report") as out:
+        run = run_families(
+            specs,
+            settings,
+            out=out,
+            progress=not args.no_progress,
+            command=_command_line(argv),
+            processes=min(processes, len(specs)),
+        )
+        return _finish(run, wide=args.wide)
 
 
 def _finish(run: Run, *, wide: bool) -> int:
@@ -522,18 +528,19 @@ def _cmd_family(args, parser, argv) -> int:
     if spec is None:
         parser.error("choose a family: --a A (6-fold) or --N N [--j J] (4N-fold)")
     npz = npz_path(args.npz, parser) if args.npz else None
-    out = report_folder(args, parser, f"dfcn-{spec.key}")
     progress = not args.no_progress
-    run = run_families([spec], settings, out=out, progress=progress, command=_command_line(argv))
-    if run.status == "complete" and npz is not None:
-        (res,) = run.results
-        if res.kernel is None:
-            print(f"no kernel to write: {res.row.reason}")
-        elif _write_npz(res, npz, run):
-            print(f"kernel written to {npz}")
-        else:
-            save_final(run)
-    return _finish(run, wide=args.wide)
+    with report_folder(args, parser, f"dfcn-{spec.key}") as out:
+        command = _command_line(argv)
+        run = run_families([spec], settings, out=out, progress=progress, command=command)
+        if run.status == "complete" and npz is not None:
+            (res,) = run.results
+            if res.kernel is None:
+                print(f"no kernel to write: {res.row.reason}")
+            elif _write_npz(res, npz, run):
+                print(f"kernel written to {npz}")
+            else:
+                save_final(run)
+        return _finish(run, wide=args.wide)
 
 
 def _write_npz(res: FamilyResult, path: Path, run: Run) -> bool:

@@ -8,8 +8,9 @@ The ``report``, ``family``, ``modes`` and ``kernel`` subcommands of
 (:mod:`response.cli.options`); here the options are checked against each other
 (``--depths`` within ``--depth``, ``--j`` within ``4N - 1``, ``--angle`` only
 with a tilted load, ...), the family is built and its load tried, and the
-output paths are tried for writing. A problem is a one-line usage error
-(``parser.error``: exit status 2) before anything is computed or written.
+output paths are tried for writing (the report folder is also locked for
+the run). A problem is a one-line usage error (``parser.error``: exit
+status 2) before anything is computed or written.
 """
 
 from __future__ import annotations
@@ -17,15 +18,17 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import ExitStack, contextmanager
 from dataclasses import replace
 from pathlib import Path
 
 from fixedpoints.linear import transport
 from response.bvp.loads import make_load
 from response.report.catalogue import FamilySpec
-from response.report.folder import ReportFolderError, prepare_report_folder
+from response.report.folder import claim_report_folder
 from response.report.settings import Settings, default_settings, quick_settings
+from response.util.folders import FolderError
 from response.util.values import error_line
 
 __all__ = [
@@ -175,17 +178,24 @@ def only_families(args, parser, specs: Sequence[FamilySpec]) -> list[FamilySpec]
     return [s for s in specs if s.key in keys]
 
 
-def report_folder(args, parser, stem: str) -> Path:
-    """The report folder, checked and cleared up front (see :mod:`response.report.folder`)."""
+@contextmanager
+def report_folder(args, parser, stem: str) -> Iterator[Path]:
+    """The report folder, checked, cleared and locked for the block (:mod:`response.report.folder`).
+
+    ``--out``, or ``<stem>-YYYYmmdd-HHMMSS``; a folder that cannot be used, or
+    that another run holds, is a usage error.
+    """
     out = (
         Path(args.out)
         if getattr(args, "out", None)
         else Path(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}")
     )
-    try:
-        return prepare_report_folder(out, overwrite=args.overwrite)
-    except ReportFolderError as exc:
-        parser.error(f"argument --out: {exc}")
+    with ExitStack() as stack:
+        try:
+            folder = stack.enter_context(claim_report_folder(out, overwrite=args.overwrite))
+        except FolderError as exc:
+            parser.error(f"argument --out: {exc}")
+        yield folder
 
 
 def npz_path(path: str, parser) -> Path:

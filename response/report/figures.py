@@ -6,8 +6,6 @@ import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
-from matplotlib.figure import Figure
-
 from response.kernels import plot
 from response.kernels.result import Kernel
 from response.peaks.analysis import PeakAnalysis
@@ -15,7 +13,15 @@ from response.peaks.analysis import PeakAnalysis
 from .catalogue import FEATURES
 from .summary import FIGURES
 
-__all__ = ["write_figures"]
+__all__ = ["figure_paths", "write_figures"]
+
+
+def figure_paths(key: str) -> dict[str, str]:
+    """The file of each figure of family ``key``, relative to the report folder.
+
+    What :func:`write_figures` writes and an ``ok`` row's ``files`` lists.
+    """
+    return {name: f"{key}/{name}.png" for name in FIGURES}
 
 
 def write_figures(
@@ -55,12 +61,13 @@ def write_figures(
     dict
         Figure name to its path relative to ``out_dir``.
     """
-    folder = out_dir / key
-    folder.mkdir(parents=True, exist_ok=True)
+    from matplotlib.figure import Figure  # not at import: the CLI's --help runs without it
+
+    (out_dir / key).mkdir(parents=True, exist_ok=True)
     label = K.fixed_point.label
     xlim = peaks.x_extent
     note = FEATURES.get(key, "")
-    files = {}
+    files = figure_paths(key)
     for name in FIGURES:
         fig = Figure(figsize=(6.4, 4.8))
         ax = fig.add_subplot()
@@ -79,7 +86,5 @@ def write_figures(
         fig.subplots_adjust(
             left=0.14, right=0.97 if name != "heatmap" else 0.99, bottom=bottom, top=0.93
         )
-        path = folder / f"{name}.png"
-        fig.savefig(path, dpi=dpi)
-        files[name] = str(path.relative_to(out_dir))
+        fig.savefig(out_dir / files[name], dpi=dpi)
     return files
