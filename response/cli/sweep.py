@@ -9,17 +9,27 @@ The subcommand of :mod:`response.cli.commands` (which registers it with
 :func:`response.sweep` with a tqdm progress bar, keeps every finished
 case under ``--store`` (default ``OUT/cases``: the same command with the
 same ``--out`` resumes a killed run), and writes ``OUT/sweep.nc`` and
-``OUT/sweep.png`` (:func:`response.sweeps.plot.sweep_figure`).
+``OUT/sweep.png`` (:func:`response.sweeps.plot.sweep_figure`), each replaced
+atomically (:mod:`response.util.atomic`: a full disk is one line on stderr,
+exit status 1, and no partial file).
+
+``--out`` is locked for the run (:func:`response.util.folders.folder_lock`: a
+second sweep into it is refused). The cases run in
+:func:`response.util.workers.pool_size` processes, ``min(--workers, cases,
+usable CPUs)``, which die with the command (:func:`response.util.workers.die_with_parent`:
+a sweep killed with SIGKILL leaves no worker computing).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +39,9 @@ from response.modes import MAX_SLOW_LEVELS
 from response.report.catalogue import MATCHED_P
 from response.sweeps.plot import sweep_figure
 from response.sweeps.runner import sweep
+from response.util.atomic import write_atomically, write_file_atomically
+from response.util.folders import FolderError, folder_lock
+from response.util.workers import die_with_parent, pool_size
 
 from .options import RANGES, Range, number, numbers
 
@@ -61,8 +74,10 @@ QUICK = {
 #: Exit statuses of ``dfcn-response sweep``.
 EXIT_STATUS: dict[int, str] = {
     0: "the sweep finished (a case it could not compute is flagged with its reason)",
-    1: "an error stopped the sweep (its traceback on stderr); finished cases are kept in --store",
-    2: "invalid options or an unusable --out or --store (nothing computed)",
+    1: "an error stopped the sweep (its traceback on stderr), or a file could not be written "
+    "(one line); finished cases are kept in --store",
+    2: "invalid options, an unusable --out or --store, or an --out in use by another sweep "
+    "(nothing computed)",
     130: "interrupted by SIGINT (Ctrl-C); finished cases are kept in --store: the same command "
     "resumes",
     143: "terminated by SIGTERM; the same",
@@ -207,8 +222,8 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--workers",
         type=_number("workers", integer=True),
         metavar="W",
-        help=f"processes running the cases [integer {_range('workers')}; default: one per "
-        "usable CPU]",
+        help=f"processes running the cases, at most one per case and one per usable CPU "
+        f"(min(W, cases, CPUs)) [integer {_range('workers')}; default: one per usable CPU]",
     )
     ex.add_argument(
         "--dask",
@@ -248,9 +263,39 @@ def _folder(path: Path, option: str, parser) -> Path:
     return path
 
 
-def _executor(args, parser, stack: ExitStack) -> Executor:
+@contextmanager
+def _process_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A pool of ``workers`` processes that die with this one, stopped at once if the block raises.
+
+    A sweep stopped by SIGINT or SIGTERM, or by an error, terminates the
+    workers instead of waiting for the cases they compute, whose results
+    would be dropped (SIGTERM on ``--quick --workers 2`` took 9.3 s to exit,
+    1.0 s now; minutes for large cases); the pool is then shut down and its
+    processes reaped.
+    """
+    pool = ProcessPoolExecutor(
+        max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),)
+    )
+    try:
+        yield pool
+    except BaseException:
+        terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        else:  # the processes, before shutdown() forgets them
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True)
+
+
+def _executor(args, parser, stack: ExitStack, cases: int) -> Executor:
+    """A process pool of :func:`pool_size` workers dying with this process, or a Dask executor."""
     if args.dask is None:
-        return stack.enter_context(ProcessPoolExecutor(max_workers=args.workers))
+        return stack.enter_context(_process_pool(pool_size(args.workers, cases)))
     try:
         from distributed import Client
     except ImportError:
@@ -263,11 +308,11 @@ def _executor(args, parser, stack: ExitStack) -> Executor:
     return client.get_executor()
 
 
-def _resume_hint(store: Path) -> None:
-    """Said when the sweep stops early (interrupted, or a worker died)."""
+def _resume_hint(store: Path, why: str = "stopped") -> None:
+    """Said when the sweep stops early (interrupted, a worker died, a file not written)."""
     done = len(list(store.glob("*.json")))
     print(
-        f"dfcn-response sweep: stopped; {done} finished cases are kept in {store}: the same "
+        f"dfcn-response sweep: {why}; {done} finished cases are kept in {store}: the same "
         "command resumes from them",
         file=sys.stderr,
     )
@@ -276,11 +321,28 @@ def _resume_hint(store: Path) -> None:
 def run(args, parser, argv: Sequence[str]) -> int:
     """Run ``dfcn-response sweep`` (parsed ``args``); returns the exit status."""
     out = _folder(Path(args.out or f"dfcn-sweep-{time.strftime('%Y%m%d-%H%M%S')}"), "--out", parser)
-    store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
-    t0 = time.perf_counter()
     with ExitStack() as stack:
-        executor = _executor(args, parser, stack)
-        parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
+        try:
+            stack.enter_context(folder_lock(out))
+        except FolderError as exc:
+            parser.error(f"argument --out: {exc}")
+        store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
+        try:
+            return _run(args, parser, argv, out, store)
+        except OSError as exc:  # a full disk: one line, no traceback
+            where = f": {exc.filename!r}" if exc.filename else ""
+            _resume_hint(store, f"failed: {exc.strerror or exc}{where}")
+            return 1
+
+
+def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
+    """The sweep into ``out`` (locked) and ``store``; the exit status."""
+    t0 = time.perf_counter()
+    parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
+    (values,) = parameter.values()
+    cases = math.prod(len(v) for v in (_option(args, "N"), _option(args, "j"), values))
+    with ExitStack() as stack:
+        executor = _executor(args, parser, stack, cases)
         try:
             ds = sweep(
                 _option(args, "N"),
@@ -297,14 +359,17 @@ def run(args, parser, argv: Sequence[str]) -> int:
                 store=store,
                 progress=not args.no_progress,
             )
+        except OSError:
+            raise  # said by run(), with the resume hint
         except BaseException:
             _resume_hint(store)
             raise
     elapsed = time.perf_counter() - t0
     ds.attrs["command"] = " ".join(["dfcn-response", *argv])
     nc, png = out / "sweep.nc", out / "sweep.png"
-    ds.to_netcdf(nc)
-    sweep_figure(ds, png)
+    write_file_atomically(nc, ds.to_netcdf)
+    fig = sweep_figure(ds)
+    write_atomically(png, lambda fh: fig.savefig(fh, format="png", dpi=110), binary=True)
     print(table(ds))
     n = ds.attrs["n_cases"]
     print(

@@ -7,8 +7,10 @@ before and after every family, with the run's status (``running``,
 ``complete``, ``interrupted``, ``failed``). It never raises for an interrupt
 or a failure: the :class:`Run` it returns says what finished, the run's
 status and the exit status it gives (:data:`EXIT_OK`, :data:`EXIT_FAILED`,
-:data:`EXIT_SIGINT`, :data:`EXIT_SIGTERM`). The folder of a family that was
-being computed when the run stopped is removed, and its row says why.
+:data:`EXIT_SIGINT`, :data:`EXIT_SIGTERM`). What a family that was being
+computed when the run stopped wrote is removed
+(:func:`response.report.folder.remove_family`: its figures, then its folder
+once empty), and its row says why.
 
 With ``processes > 1`` the families run in that many worker processes. Each
 worker computes one family, with one kernel thread unless the settings give
@@ -17,8 +19,9 @@ row; the families are started largest model first (most chain directions:
 12-fold, then 8-fold, then 6-fold; the spec order within a model), and the
 summary keeps the spec order. Workers ignore SIGINT (Ctrl-C reaches the whole
 process group: the parent stops the run) and die on SIGTERM, which is how
-they are stopped; a worker that dies fails the run like an error, its family
-recorded as ``failed``.
+they are stopped, and with their parent: a parent killed with SIGKILL leaves
+no worker computing (:func:`response.util.workers.die_with_parent`). A worker
+that dies fails the run like an error, its family recorded as ``failed``.
 
 SIGTERM stops a run like Ctrl-C inside :func:`sigterm_stops_the_run` (it
 raises :class:`Terminated` in the main thread), and the final summary is
@@ -30,7 +33,7 @@ command line (:mod:`response.cli.commands`) prints the tables and messages.
 from __future__ import annotations
 
 import multiprocessing
-import shutil
+import os
 import signal
 import sys
 import threading
@@ -46,8 +49,10 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from response.util.values import error_line
+from response.util.workers import die_with_parent
 
 from .catalogue import FamilySpec
+from .folder import remove_family
 from .settings import Settings
 from .stages import FamilyResult, run_family
 from .summary import FamilyRow, write_summary
@@ -259,13 +264,25 @@ def run_families(
             for i in in_flight:
                 run.set_row(i, FamilyRow.unfinished(specs[i], status, run.reason))
                 if out is not None:
-                    shutil.rmtree(out / specs[i].key, ignore_errors=True)
+                    _remove_family(out, specs[i].key)
         for i, row in enumerate(run.rows):
             if row.status == "not-run":
                 reason = f"not started: the run was {run.status}"
                 run.set_row(i, FamilyRow.unfinished(specs[i], "not-run", reason))
         save_final(run)
     return run
+
+
+def _remove_family(out: Path, key: str) -> None:
+    """Remove what a family stopped mid-way wrote (:func:`response.report.folder.remove_family`).
+
+    Best effort: the run is already stopping and its summary says why; a
+    file that cannot be removed is left (it is not listed as the family's).
+    """
+    try:
+        remove_family(out, key)
+    except OSError:
+        pass
 
 
 class _WorkerFailed(Exception):
@@ -290,17 +307,19 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
 
 
-def _family_process(conn, spec: FamilySpec, settings: Settings, kwargs: dict) -> None:
+def _family_process(conn, parent: int, spec: FamilySpec, settings: Settings, kwargs: dict) -> None:
     """A worker process: compute one family, send back ``("row", row)`` or ``("error", line)``.
 
     It starts with SIGINT and SIGTERM blocked (see :func:`_start_family`):
     SIGINT is ignored (the parent stops the run and then the worker) and
     SIGTERM gets its default action (the worker dies; the parent's handler
-    must not run here) before they are unblocked. The BLAS is held to one
-    thread: the processes share the CPUs.
+    must not run here) before they are unblocked; it dies with its parent
+    ``parent`` (:func:`response.util.workers.die_with_parent`: a killed
+    parent leaves no worker computing and writing into the folder). The BLAS
+    is held to one thread: the processes share the CPUs.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(parent)
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
@@ -331,7 +350,7 @@ def _start_family(ctx, spec: FamilySpec, settings: Settings, kwargs: dict):
     receive, send = ctx.Pipe(duplex=False)
     proc = ctx.Process(
         target=_family_process,
-        args=(send, spec, settings, kwargs),
+        args=(send, os.getpid(), spec, settings, kwargs),
         name=f"dfcn-{spec.key}",
         daemon=True,
     )

@@ -28,7 +28,8 @@ different state for each ``N``) through the public API, each in a call of
    directions ``x/z`` at the deepest depth, width and position exponents.
 
 The cases run on any :class:`concurrent.futures.Executor` (by default a
-process pool over the usable CPUs; a Dask cluster through
+process pool over the usable CPUs, its workers dying with their parent,
+:func:`response.util.workers.die_with_parent`; a Dask cluster through
 ``distributed.Client(...).get_executor()``). Each finished case is written to
 ``store`` (:mod:`response.sweeps.store`) as it arrives, so a sweep that was
 killed resumes where it stopped; a case that raised is reported with status
@@ -40,6 +41,7 @@ parameter (see :func:`sweep`).
 from __future__ import annotations
 
 import itertools
+import os
 import sys
 import time
 import warnings
@@ -68,7 +70,7 @@ from response.modes import MAX_SLOW_LEVELS, ModeRecord, SlowModes, slow_modes
 from response.peaks.analysis import analyse_peaks
 from response.report.catalogue import MATCHED_P, FamilySpec
 from response.util.values import error_line
-from response.util.workers import usable_cpus
+from response.util.workers import die_with_parent, pool_size
 
 from .dataset import records_to_dataset
 from .records import MODE_FIELDS, QUANTITIES, SweepRecord, SweepSettings
@@ -422,7 +424,15 @@ def _run(specs, paths, todo, settings, executor, records, progress) -> None:
         bar.close()
         return
     own = executor is None
-    pool = ProcessPoolExecutor(max_workers=min(usable_cpus(), len(todo))) if own else executor
+    pool = (
+        ProcessPoolExecutor(
+            max_workers=pool_size(None, len(todo)),
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        )
+        if own
+        else executor
+    )
     finished = False
     try:
         futures = {pool.submit(run_case, specs[i], settings): i for i in todo}
