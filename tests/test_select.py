@@ -112,7 +112,57 @@ def test_select_refuses_bad_plates_at_the_door(option, value, words, capsys, tmp
     assert not (tmp_path / "s").exists()
 
 
+# (options after "select", the option the message names, words it holds): each refused with
+# one line and exit status 2 before anything is computed (several were a traceback and exit
+# status 1 from inside the slab solver, "--depth 5,,10" silently ran two depths).
+DOOR_CASES = [
+    (["--top", "garbage"], "--top", "plate entries are n,m=value (6-fold n=value), got 'garbage'"),
+    (["--top", "0,5=x"], "--top", "plate entry '0,5=x': the value must be a number, got 'x'"),
+    (["--top", "a,5=1"], "--top", "plate entry 'a,5=1': n and m must be integers"),
+    (["--top", "0,5=1 0,5=2"], "--top", "plate entry '0,5=2': 0,5 is given twice"),
+    (["--top", "3,5=1"], "--top", "direction n = 3 (theta = 112.5 deg) is not ingoing at the top"),
+    (["--top", "0,5=-1"], "--top", "top[(0, 5)] must be a density >= 0, got -1.0"),
+    (["--top", "0,5=nan"], "--top", "top[(0, 5)] must be finite, got nan"),
+    (["--top", "0,5=0 1,5=0"], "--top", "must prescribe at least one positive ingoing density"),
+    (["--top", "0,5=1", "--levels=-3,3"], "--top", "level m = 5 lies outside the window -3 .. 3"),
+    (["--preset", "BC1", "--levels=-3,3"], "--levels", "top: level m = 5 lies outside"),
+    (["--preset", "BC1", "--levels=0,2"], "--levels", "spanning at least four levels"),
+    (["--a", "2", "--levels=-3,3"], "--levels", "the 6-fold model has the single level m = 0"),
+    (
+        ["--preset", "BC1", "--bottom", "sticky"],
+        "--bottom",
+        "must be mirror, reflecting, absorbing",
+    ),
+    (["--preset", "BC1", "--bottom", "0,5=1"], "--bottom", "is not ingoing at the bottom plate"),
+    (["--a", "2", "--bottom", "3=-1"], "--bottom", "bottom[3] must be a density >= 0, got -1.0"),
+    (["--a", "2", "--depth", "5,,10"], "--depth", "lambda, got '5,,10' (an empty entry)"),
+    (["--a", "2", "--depth", "5,"], "--depth", "lambda, got '5,' (an empty entry)"),
+]
+
+
+@pytest.mark.parametrize(("given", "option", "words"), DOOR_CASES)
+def test_select_refuses_bad_input_before_computing(
+    given, option, words, capsys, tmp_path, monkeypatch
+):
+    import response.cli.select as select_cli
+
+    def computed(*args, **kwargs):
+        raise AssertionError("a slab was solved although the options were refused")
+
+    monkeypatch.setattr(select_cli, "nonlinear_slab", computed)
+    with pytest.raises(SystemExit) as exc:
+        main(["select", "--out", str(tmp_path / "s"), *given])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert f"argument {option}:" in err and words in err, err
+    assert not (tmp_path / "s").exists()
+
+
 def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
+    # A rerun into the same folder needs --overwrite now (it was replaced silently, and with
+    # it a user's files): refused, the previous select.json stays whole; with --overwrite and
+    # a disk that refuses the new file, one line, exit status 1 and no temporary file.
     from response.util import atomic
 
     out = tmp_path / "sel"
@@ -120,15 +170,21 @@ def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
     assert main([*argv, "--no-check", "--no-relax"]) == 0
     first = (out / "select.json").read_text()
     assert json.loads(first)["results"][0]["depth"] == 8.0
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "--no-check"])
+    assert info.value.code == 2 and "--overwrite" in capsys.readouterr().err
+    assert (out / "select.json").read_text() == first  # the previous file, whole
 
     def full_disk(src, dst):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(atomic.os, "replace", full_disk)
-    with pytest.raises(OSError, match="No space left"):
-        main([*argv, "--no-check"])
-    assert (out / "select.json").read_text() == first  # the previous file, whole
+    assert main([*argv, "--no-check", "--overwrite"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left" in err[0] and "select.json" in err[0]
     assert not list(out.glob("*.tmp"))
+    assert list(out.iterdir()) == []  # the earlier output removed, the new one never in place
 
 
 def test_select_shows_its_progress_on_stderr(tmp_path, capsys):

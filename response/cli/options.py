@@ -13,6 +13,7 @@ says what is allowed and quotes the value given, in one format:
 - ``must be a finite number in (0, 10000] lambda, got inf``
 - ``each N must be an integer >= 2, got 1 (in '1,3')`` (a list)
 - ``must not repeat a value, got '3,3'`` (a list whose values must differ)
+- ``must be comma-separated numbers in (0, 10000] lambda, got '5,,10' (an empty entry)``
 """
 
 from __future__ import annotations
@@ -135,18 +136,20 @@ def numbers(
 ) -> Callable[[str], tuple[float, ...]]:
     """An argparse ``type=``: comma-separated numbers, each as :func:`number` checks it.
 
-    Spaces are ignored and empty entries skipped, but at least one value is
-    needed. ``merge=False``: the values in the order given, a repeated one
-    refused; ``merge=True``: sorted, repeats merged.
+    Spaces are ignored; an empty entry (``5,,10``, a trailing comma, no
+    value at all) is refused, not skipped: it is a value left out by mistake.
+    ``merge=False``: the values in the order given, a repeated one refused;
+    ``merge=True``: sorted, repeats merged.
     """
     one = number(name, rng, integer=integer, unit=unit)
     kind = "integers" if integer else "numbers"
 
     def conv(text: str) -> tuple[float, ...]:
-        parts = [t for t in text.replace(" ", "").split(",") if t]
-        if not parts:
+        parts = text.replace(" ", "").split(",")
+        if "" in parts:
             raise argparse.ArgumentTypeError(
-                f"must be comma-separated {kind} {rng}{f' {unit}' if unit else ''}, got {text!r}"
+                f"must be comma-separated {kind} {rng}{f' {unit}' if unit else ''}, got {text!r} "
+                "(an empty entry)"
             )
         try:
             vals = [one(t) for t in parts]

@@ -5,10 +5,26 @@ Presets: :data:`fixedpoints.nonlinear.plates.PRESETS`.
 Custom conditions: ``--top "0,5=1 1,5=1"`` (pairs ``n,m=value``; 6-fold
 ``n=value``) in the paper's indexing (:mod:`fixedpoints.nonlinear.plates`).
 The subcommand's ``--help`` says the same in plain text (:data:`DESCRIPTION`)
-and lists its exit statuses (:data:`EXIT_STATUS`). ``select.json`` is written
-as the report's summary is: its values made plain JSON
-(:func:`response.util.values.clean`: NaN and infinities as null) and the file
-replaced atomically (:func:`response.util.atomic.write_atomically`).
+and lists its exit statuses (:data:`EXIT_STATUS`).
+
+Every option is checked before anything is computed: the numbers by their
+converters (:mod:`response.cli.options`), the plate conditions entry by entry
+(:func:`parse_plate`) and then as :func:`fixedpoints.nonlinear.nonlinear_slab`
+takes them (:func:`fixedpoints.nonlinear.plates.plate_densities`: ingoing
+directions only, finite densities ``>= 0``, levels within ``--levels``, at
+least one positive density), and ``--levels`` as a window of at least four
+levels (4N-fold only). A bad one is one line on stderr and exit status 2.
+
+The ``--out`` folder follows the report's rules (:mod:`response.util.folders`):
+it is locked for the run, and it must be new or empty, or hold an earlier
+select output (its ``select.json``, :func:`select_entries`), which is
+replaced only with ``--overwrite`` and then by removing exactly the files that
+``select.json`` lists. ``select.json`` is written first (status ``running``,
+the files the run writes) and again at the end (``complete``, one row per
+depth); its values are made plain JSON (:func:`response.util.values.clean`:
+NaN and infinities as null), and it and the figures are replaced atomically
+(:func:`response.util.atomic.write_atomically`): a file that cannot be written
+(a full disk) is one line on stderr, exit status 1, and no partial file.
 """
 
 from __future__ import annotations
@@ -18,10 +34,10 @@ import json
 import sys
 import time
 import warnings
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
 import fixedpoints as fx
@@ -33,8 +49,11 @@ from fixedpoints.nonlinear import (
     nonlinear_slab,
     preset,
 )
+from fixedpoints.nonlinear.plates import plate_densities
+from fixedpoints.star import Star
 from response.kernels.selected import selected_response
-from response.util.atomic import write_atomically
+from response.util.atomic import temporary_files, write_atomically
+from response.util.folders import FolderError, claim_folder
 from response.util.values import clean
 
 from .options import RANGES, Range, number, numbers
@@ -42,10 +61,21 @@ from .options import RANGES, Range, number, numbers
 __all__ = [
     "DESCRIPTION",
     "EXIT_STATUS",
+    "FIGURES",
+    "SCHEMA",
     "add_parser",
     "parse_plate",
     "run",
+    "select_entries",
 ]
+
+#: ``schema`` of select.json (earlier versions wrote none).
+SCHEMA = "dfcn-response-select/1"
+
+#: The figures a run writes into ``--out`` (what select.json lists, with itself).
+FIGURES = ("densities_vs_z.png", "distance_vs_z.png", "selected_vs_depth.png")
+
+_RECORD = "select.json"
 
 #: The description ``dfcn-response select --help`` prints.
 DESCRIPTION = """\
@@ -60,31 +90,64 @@ n=value), n the paper's direction index (n = 0, 1: the two downward directions n
 the vertical), m the strength level.
 
 Prints one line per depth and writes densities_vs_z.png, distance_vs_z.png,
-selected_vs_depth.png and select.json into --out. A progress bar on stderr follows the
-slabs, and within a slab the depth the continuation has reached, its Newton iterations
-and residual, and the relaxation (--no-progress: none)."""
+selected_vs_depth.png and select.json into --out: a new or empty folder, or an earlier
+select output's with --overwrite (only the files its select.json lists are replaced); one
+run at a time per folder. A progress bar on stderr follows the slabs, and within a slab
+the depth the continuation has reached, its Newton iterations and residual, and the
+relaxation (--no-progress: none)."""
 
 #: Exit statuses of ``dfcn-response select``.
 EXIT_STATUS: dict[int, str] = {
     0: "every depth was solved (an answer that is not unique or not converged is a warning)",
-    1: "an error stopped the run (its traceback on stderr)",
-    2: "invalid options (nothing computed, nothing written)",
-    130: "interrupted by SIGINT (Ctrl-C) before select.json was written",
+    1: "an error stopped the run (its traceback on stderr), or an output file could not be "
+    "written (one line)",
+    2: "invalid options, or an --out that cannot be used or is in use by another run "
+    "(nothing computed, nothing written)",
+    130: "interrupted by SIGINT (Ctrl-C): select.json says running and holds no results",
     143: "terminated by SIGTERM; the same",
 }
 
 
 def parse_plate(text: str, sixfold: bool) -> dict:
-    """``"0,5=1 1,5=1"`` -> ``{(0, 5): 1.0, (1, 5): 1.0}`` (6-fold: ``"0=2 1=2"``)."""
+    """``"0,5=1 1,5=1"`` -> ``{(0, 5): 1.0, (1, 5): 1.0}`` (6-fold: ``"0=2 1=2"``).
+
+    Entries are separated by spaces or ``;``; each is ``n,m=value`` (6-fold
+    ``n=value``) with integers ``n``, ``m`` and a number ``value``. Whether
+    the directions are ingoing, the densities finite and ``>= 0`` and the
+    levels in the window is :func:`fixedpoints.nonlinear.plates.plate_densities`'s
+    to check.
+
+    Raises
+    ------
+    ValueError
+        For an entry of another form, indices that are not integers, a value
+        that is not a number, or an index given twice; the message quotes the
+        entry.
+    """
+    form = "n=value" if sixfold else "n,m=value"
     out: dict = {}
     for item in text.replace(";", " ").split():
-        if "=" not in item:
+        key, eq, value = item.partition("=")
+        parts = key.split(",")
+        if not eq:
             raise ValueError(f"plate entries are n,m=value (6-fold n=value), got {item!r}")
-        key, value = item.split("=", 1)
-        parts = [int(v) for v in key.split(",")]
-        if sixfold != (len(parts) == 1) or len(parts) > 2:
-            raise ValueError(f"plate entry {item!r}: give {'n' if sixfold else 'n,m'}=value")
-        out[parts[0] if sixfold else tuple(parts)] = float(value)
+        if len(parts) != (1 if sixfold else 2):
+            raise ValueError(f"plate entry {item!r}: give {form}")
+        try:
+            index = tuple(int(v) for v in parts)
+        except ValueError as exc:
+            which = "n must be an integer" if sixfold else "n and m must be integers"
+            raise ValueError(f"plate entry {item!r}: {which} ({exc})") from None
+        try:
+            density = float(value)
+        except ValueError:
+            raise ValueError(
+                f"plate entry {item!r}: the value must be a number, got {value!r}"
+            ) from None
+        where = index[0] if sixfold else index
+        if where in out:
+            raise ValueError(f"plate entry {item!r}: {key} is given twice")
+        out[where] = density
     return out
 
 
@@ -132,13 +195,16 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         help=f"4N-fold model [integer {_range('N')}; default 2]",
     )
     p.add_argument(
-        "--top", help='custom top condition, e.g. "0,5=1 1,5=1" (6-fold "0=2 1=2") [no default]'
+        "--top",
+        help='custom top condition on the downward chains, e.g. "0,5=1 1,5=1" (6-fold "0=2 '
+        '1=2"): densities >= 0, levels within --levels [no default]',
     )
     p.add_argument(
         "--bottom",
         default="mirror",
         help='"mirror" (the top reflected through the horizontal), "absorbing" (no ingoing '
-        'chains), "reflecting" (a specular plate) or a condition like --top [default mirror]',
+        'chains), "reflecting" (a specular plate) or a condition like --top, on the upward '
+        "chains [default mirror]",
     )
     p.add_argument(
         "--depth",
@@ -181,14 +247,26 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--out",
         default="select",
         metavar="DIR",
-        help="folder for the figures and select.json (created; files in it are replaced) "
-        "[default ./select]",
+        help="folder for the figures and select.json: new or empty, or an earlier select "
+        "output's with --overwrite [default ./select]",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the earlier select output in --out (the files its select.json lists are "
+        "removed first); without it such a folder is refused, and a non-empty folder that "
+        "holds no select output always is",
     )
     p.add_argument("--no-progress", action="store_true", help="do not show the progress bar")
     return p
 
 
-def _problem(args, parser):
+#: The --bottom conditions given by name (anything else is a plate condition like --top).
+_BOTTOMS = {"mirror": "mirror", "reflecting": "reflecting", "absorbing": None}
+
+
+def _problem(args, parser) -> tuple[Star, dict, dict | str | None, tuple[int, int] | None]:
+    """The model, plates and window the options ask for, checked as the slab will check them."""
     if sum(x is not None for x in (args.preset, args.a, args.top)) != 1:
         parser.error("give exactly one of --preset, --a (6-fold) or --top")
     if args.a is not None:
@@ -197,22 +275,98 @@ def _problem(args, parser):
     else:
         star = fx.sixfold_star() if args.top and "," not in args.top else fx.fourfold_star(args.N)
         top = preset(args.preset, args.N) if args.preset else _plate(args, "top", star, parser)
-    if args.bottom in ("mirror", "reflecting"):
-        bottom = args.bottom
-    elif args.bottom == "absorbing":
-        bottom = None
-    else:
-        bottom = _plate(args, "bottom", star, parser)
-    return star, top, bottom
+    levels = _levels(args, star, parser)
+    # A preset or --a can only fail against --levels.
+    _check_plate(star, top, levels, "top", "--top" if args.top else "--levels", parser)
+    if args.bottom in _BOTTOMS:
+        return star, top, _BOTTOMS[args.bottom], levels
+    if "=" not in args.bottom:
+        parser.error(
+            f"argument --bottom: must be {', '.join(_BOTTOMS)} or plate entries "
+            f"{'n=value' if star.n_dirs == 6 else 'n,m=value'}, got {args.bottom!r}"
+        )
+    bottom = _plate(args, "bottom", star, parser)
+    _check_plate(star, bottom, levels, "bottom", "--bottom", parser)
+    return star, top, bottom, levels
 
 
-def _plate(args, name: str, star, parser) -> dict:
+def _plate(args, name: str, star: Star, parser) -> dict:
     """``--top`` or ``--bottom`` parsed (:func:`parse_plate`); a bad one is a usage error."""
     text = getattr(args, name)
     try:
         return parse_plate(text, star.n_dirs == 6)
     except ValueError as exc:
-        parser.error(f"argument --{name}: {exc}, got {text!r}")
+        parser.error(f"argument --{name}: {exc}")
+
+
+def _levels(args, star: Star, parser) -> tuple[int, int] | None:
+    """``--levels``: a window ``m_lo .. m_hi`` of at least four levels, 4N-fold only."""
+    levels = args.levels
+    if levels is None:
+        return None
+    given = ",".join(map(str, levels))
+    if not (len(levels) == 2 and levels[0] + 3 <= levels[1]):
+        parser.error(
+            "argument --levels: must be two integers m_lo < m_hi spanning at least four "
+            f"levels (m_hi >= m_lo + 3), got {given}"
+        )
+    if not star.level_shift:
+        parser.error(f"argument --levels: the 6-fold model has the single level m = 0, got {given}")
+    return int(levels[0]), int(levels[1])
+
+
+def _check_plate(star: Star, plate: dict, levels, side: str, option: str, parser) -> None:
+    """The plate as :func:`fixedpoints.nonlinear.nonlinear_slab` checks it, before it runs.
+
+    :func:`fixedpoints.nonlinear.plates.plate_densities` on the window
+    ``--levels`` (without it, on the plate's own levels: the default window
+    holds the top's, and a bottom level outside it is the slab's to refuse);
+    the top must hold a positive density.
+    """
+    if levels is not None:
+        m = np.arange(levels[0], levels[1] + 1)
+    elif star.level_shift:
+        given = [k[1] for k in plate if isinstance(k, tuple)]
+        m = np.arange(min(given), max(given) + 1) if given else np.arange(1)
+    else:
+        m = np.arange(1)
+    try:
+        P = plate_densities(star, plate, m, side)
+    except (TypeError, ValueError) as exc:
+        parser.error(f"argument {option}: {exc}")
+    if side == "top" and not P.any():
+        parser.error(
+            f"argument {option}: must prescribe at least one positive ingoing density, got {plate}"
+        )
+
+
+def select_entries(folder: Path) -> list[Path] | None:
+    """What an earlier select run wrote into ``folder``, or None if it holds no select output.
+
+    A select output is a ``select.json`` holding a JSON object with this
+    :data:`SCHEMA` and a ``files`` list, or (earlier versions, no schema) a
+    ``model`` and a ``results`` list, then standing for :data:`FIGURES`.
+    Returns the files it lists (plain names in ``folder``), the temporary
+    files of a killed write of select.json, then select.json; those that exist.
+    """
+    try:
+        obj = json.loads((folder / _RECORD).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(obj, dict):
+        return None
+    if obj.get("schema") == SCHEMA:
+        names = obj.get("files")
+        if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+            return None
+    elif "schema" not in obj and "model" in obj and isinstance(obj.get("results"), list):
+        names = list(FIGURES)
+    else:
+        return None
+    plain = [n for n in names if n not in ("", ".", "..", _RECORD) and Path(n).name == n]
+    paths = [folder / n for n in plain]
+    paths += [*temporary_files(folder / _RECORD), folder / _RECORD]
+    return [p for p in paths if p.exists() or p.is_symlink()]
 
 
 def _row(r: NonlinearSlab) -> dict:
@@ -263,15 +417,16 @@ def _line(r: NonlinearSlab, row: dict) -> str:
     )
 
 
-def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
+def _figures(out: Path, results: list[NonlinearSlab]) -> None:
+    """Write :data:`FIGURES` (the deepest slab's profiles, the selection against depth)."""
+    from matplotlib.figure import Figure  # not at import: --help runs without matplotlib
+
     deepest = results[-1]
-    names = []
+    figs = []
     for what in ("densities", "distance"):
         fig = Figure(figsize=(7, 4.5))
         deepest.plot(ax=fig.add_subplot(), what=what)
-        path = out / f"{what}_vs_z.png"
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        names.append(path.name)
+        figs.append(fig)
     fig = Figure(figsize=(7, 4.5))
     ax = fig.add_subplot()
     key = "a" if deepest.star.n_dirs == 6 else "p"
@@ -280,26 +435,69 @@ def _figures(out: Path, results: list[NonlinearSlab]) -> list[str]:
     ax.set_xlabel("slab depth d / lambda")
     ax.set_ylabel(f"selected {key} (nearest fixed point in the bulk)")
     ax.set_title(deepest.label.split(" d=")[0], fontsize="small")
-    path = out / "selected_vs_depth.png"
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    names.append(path.name)
-    return names
+    figs.append(fig)
+    for name, fig in zip(FIGURES, figs, strict=True):
+        write_atomically(
+            out / name,
+            lambda fh, fig=fig: fig.savefig(fh, format="png", dpi=110, bbox_inches="tight"),
+            binary=True,
+        )
+
+
+def _save(out: Path, record: dict) -> None:
+    """Write select.json (atomically; NaN and infinities as null)."""
+    text = json.dumps(clean(record), indent=1, allow_nan=False) + "\n"
+    write_atomically(out / _RECORD, lambda fh: fh.write(text))
+
+
+def _cannot_write(exc: OSError) -> int:
+    """One line on stderr for an output file that could not be written; exit status 1."""
+    where = f" {exc.filename!r}" if exc.filename else ""
+    print(f"dfcn-response select: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+    return 1
 
 
 def run(args, parser, argv) -> int:
     """Handler of ``dfcn-response select``."""
-    star, top, bottom = _problem(args, parser)
-    depths, levels = list(args.depth), args.levels
-    if levels is not None and not (len(levels) == 2 and levels[0] < levels[1]):
-        parser.error(f"argument --levels: must be two integers m_lo < m_hi, got {args.levels}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    star, top, bottom, levels = _problem(args, parser)
+    with ExitStack() as stack:
+        try:
+            out = stack.enter_context(
+                claim_folder(
+                    Path(args.out),
+                    select_entries,
+                    overwrite=args.overwrite,
+                    what="select output",
+                    record=_RECORD,
+                )
+            )
+        except FolderError as exc:
+            parser.error(f"argument --out: {exc}")
+        return _run(args, out, star, top, bottom, levels)
+
+
+def _run(args, out: Path, star: Star, top: dict, bottom, levels) -> int:
+    """Solve every depth into ``out`` (claimed); the exit status."""
     stress = injected_stress(star, top)
+    record = {
+        "schema": SCHEMA,
+        "status": "running",
+        "files": list(FIGURES),
+        "model": star.n_dirs,
+        "top": {str(k): v for k, v in top.items()},
+        "bottom": args.bottom,
+        "injected_stress": stress,
+        "results": [],
+    }
+    try:
+        _save(out, record)
+    except OSError as exc:
+        return _cannot_write(exc)
     print(f"{star.n_dirs}-fold, top {top}, bottom {args.bottom}")
     print(f"vertical stress carried by the prescribed top chains: {stress:.6g}")
     results, rows = [], []
     progress = not args.no_progress
-    bar = tqdm(depths, desc="slabs", unit="slab", disable=not progress, file=sys.stderr)
+    bar = tqdm(list(args.depth), desc="slabs", unit="slab", disable=not progress, file=sys.stderr)
     with bar:
         for d in bar:
             t0 = time.perf_counter()
@@ -323,16 +521,19 @@ def run(args, parser, argv) -> int:
             bar.write(_line(r, row), file=sys.stdout)
             for w in caught:
                 bar.write(f"  warning: {w.message}", file=sys.stdout)
-    figures = _figures(out, results)
+    try:
+        _figures(out, results)
+    except OSError as exc:
+        return _cannot_write(exc)
     if args.kernel_depth is not None:
         try:
             K = selected_response(results[-1], args.kernel_depth)
             print(f"response of the selected state: {K}")
         except ValueError as err:
             print(f"no kernel: {err}")
-    summary = {"model": star.n_dirs, "top": {str(k): v for k, v in top.items()}}
-    summary |= {"bottom": args.bottom, "injected_stress": stress, "results": rows}
-    text = json.dumps(clean(summary), indent=1, allow_nan=False) + "\n"
-    write_atomically(out / "select.json", lambda fh: fh.write(text))
-    print(f"wrote {', '.join(figures)} and select.json to {out}/")
+    try:
+        _save(out, record | {"status": "complete", "results": rows})
+    except OSError as exc:
+        return _cannot_write(exc)
+    print(f"wrote {', '.join(FIGURES)} and {_RECORD} to {out}/")
     return 0
