@@ -58,8 +58,6 @@ from importlib.metadata import version
 from pathlib import Path
 from textwrap import fill
 
-import matplotlib
-
 from response.report.catalogue import default_families
 from response.report.runner import (
     EXIT_FAILED,
@@ -607,9 +605,22 @@ def _cmd_kernel(args, parser, argv) -> int:
     return run.code
 
 
+def _agg_backend() -> None:
+    """matplotlib's non-interactive Agg backend whatever ``MPLBACKEND`` says (the CLI writes files).
+
+    Set in the environment, so that it holds when matplotlib is first
+    imported (an invalid ``MPLBACKEND`` would make that import fail) and in
+    the worker processes; a matplotlib already imported (:func:`main` called
+    from Python) is switched to it.
+    """
+    os.environ["MPLBACKEND"] = "agg"
+    if "matplotlib" in sys.modules:
+        sys.modules["matplotlib"].use("agg")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``dfcn-response``; returns the exit status (:data:`EXIT_STATUS`)."""
-    matplotlib.use("Agg")
+    _agg_backend()
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help", "--version"):
         argv = ["report", *argv]
