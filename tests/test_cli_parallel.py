@@ -1,7 +1,8 @@
 """dfcn-response report --processes P: the families in worker processes give the same rows, in
 the same order, as one after the other; SIGINT, SIGTERM, an error in a worker and a killed
 worker stop the run as in the sequential path (families in flight marked and their folders
-removed, exit statuses 130, 143, 1) and leave no worker process behind."""
+removed, exit statuses 130, 143, 1) and leave no worker process behind; a command killed with
+SIGKILL leaves no worker computing either."""
 
 from __future__ import annotations
 
@@ -183,3 +184,23 @@ def test_a_killed_worker_fails_its_family_and_the_run(tmp_path):
     _assert_stopped(out, running, workers, proc, err, "failed", "died (killed by SIGKILL)")
     reason = json.loads((out / "summary.json").read_text())["reason"]
     assert any(f"computing {key} died" in reason for key in running), reason
+
+
+def test_a_killed_parent_leaves_no_worker_computing(tmp_path):
+    # After a SIGKILL of the command its workers computed on (over 12 minutes on the full
+    # report) and wrote their families into the folder: now they die with it.
+    out = tmp_path / "r"
+    proc, running, workers = _start_and_wait_for_two_in_flight(out)
+    t0 = time.monotonic()
+    proc.kill()
+    proc.communicate(timeout=60)
+    while any(_alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in workers), "a worker outlived its parent by 5 s"
+    written = sorted(p.relative_to(out).as_posix() for p in out.rglob("*"))
+    time.sleep(1)
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*")) == written
+    summary = json.loads((out / "summary.json").read_text())  # what a killed run leaves
+    assert validate_summary(summary) == [] and summary["status"] == "running"
+    in_flight = sorted(r["key"] for r in summary["families"] if r["status"] == "running")
+    assert in_flight == sorted(running)
