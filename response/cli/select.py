@@ -99,10 +99,8 @@ relaxation (--no-progress: none)."""
 #: Exit statuses of ``dfcn-response select``.
 EXIT_STATUS: dict[int, str] = {
     0: "every depth was solved (an answer that is not unique or not converged is a warning)",
-    1: "an error stopped the run (its traceback on stderr), or an output file could not be "
-    "written (one line)",
-    2: "invalid options, or an --out that cannot be used or is in use by another run "
-    "(nothing computed, nothing written)",
+    1: "an error stopped the run (traceback on stderr), or a file could not be written (one line)",
+    2: "invalid options, or an --out unusable or in use (nothing computed, nothing written)",
     130: "interrupted by SIGINT (Ctrl-C): select.json says running and holds no results",
     143: "terminated by SIGTERM; the same",
 }
@@ -215,7 +213,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     p.add_argument(
         "--levels",
         type=numbers("level", _range("levels"), integer=True),
-        help="window of strength levels m_lo,m_hi, m_lo < m_hi, each "
+        help="window of strength levels m_lo,m_hi, m_hi >= m_lo + 3 (four levels at least), each "
         f"{_range('levels')} (4N-fold) [default: from --window-tol]",
     )
     p.add_argument(

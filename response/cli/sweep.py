@@ -74,10 +74,9 @@ QUICK = {
 #: Exit statuses of ``dfcn-response sweep``.
 EXIT_STATUS: dict[int, str] = {
     0: "the sweep finished (a case it could not compute is flagged with its reason)",
-    1: "an error stopped the sweep (its traceback on stderr), or a file could not be written "
-    "(one line); finished cases are kept in --store",
-    2: "invalid options, an unusable --out or --store, or an --out in use by another sweep "
-    "(nothing computed)",
+    1: "an error (a traceback) or an unwritable file (one line); finished cases are kept in "
+    "--store",
+    2: "invalid options, an unusable --out or --store, or an --out in use (nothing computed)",
     130: "interrupted by SIGINT (Ctrl-C); finished cases are kept in --store: the same command "
     "resumes",
     143: "terminated by SIGTERM; the same",
