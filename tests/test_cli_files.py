@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import alive, children
 
 from response.cli import commands as cli
 from response.cli import select as select_cli
@@ -364,15 +365,15 @@ def test_a_stopped_sweep_leaves_no_worker_computing(sig, tmp_path):
         text=True,
         env=ENV,
     )
-    workers = _wait_for_children(proc, 2)
+    workers = _wait_forchildren(proc, 2)
     time.sleep(0.5)  # computing their first cases
     t0 = time.monotonic()
     proc.send_signal(getattr(signal, sig))
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == (143 if sig == "SIGTERM" else -signal.SIGKILL), err
-    while any(_alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
+    while any(alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
         time.sleep(0.05)
-    assert not any(_alive(pid) for pid in workers), f"a worker outlived its parent by 5 s ({sig})"
+    assert not any(alive(pid) for pid in workers), f"a worker outlived its parent by 5 s ({sig})"
     assert time.monotonic() - t0 < 5
 
 
@@ -392,41 +393,19 @@ def test_without_prctl_a_worker_watches_its_parent(tmp_path):
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     child = int(proc.stdout.readline())
-    assert _alive(child)
+    assert alive(child)
     proc.kill()
     proc.wait()
     t0 = time.monotonic()
-    while _alive(child) and time.monotonic() - t0 < 5:
+    while alive(child) and time.monotonic() - t0 < 5:
         time.sleep(0.02)
-    assert not _alive(child)
+    assert not alive(child)
 
 
-def _children(pid: int) -> set[int]:
-    """The processes whose parent is ``pid`` (from /proc: Linux)."""
-    kids = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            text = stat.read_text()
-        except OSError:
-            continue
-        if int(text.rsplit(")", 1)[1].split()[1]) == pid:
-            kids.add(int(stat.parent.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    """Whether ``pid`` is a process that has not exited (a zombie counts as exited)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
-def _wait_for_children(proc: subprocess.Popen, n: int, timeout: float = 120) -> set[int]:
+def _wait_forchildren(proc: subprocess.Popen, n: int, timeout: float = 120) -> set[int]:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        kids = _children(proc.pid)
+        kids = children(proc.pid)
         if len(kids) >= n:
             return kids
         time.sleep(0.05)

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import alive, children
 
 from response.cli import commands as cli
 from response.report import runner
@@ -43,28 +44,6 @@ def _comparable(obj):
     if isinstance(obj, list):
         return [_comparable(v) for v in obj]
     return obj
-
-
-def _children(pid: int) -> set[int]:
-    """The processes whose parent is ``pid`` (from /proc: Linux)."""
-    kids = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            text = stat.read_text()
-        except OSError:
-            continue
-        if int(text.rsplit(")", 1)[1].split()[1]) == pid:
-            kids.add(int(stat.parent.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    """Whether ``pid`` is a process that has not exited (a zombie counts as exited)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
 
 
 def test_submission_order_is_largest_model_first():
@@ -138,7 +117,7 @@ def _start_and_wait_for_two_in_flight(out: Path):
             running = [r["key"] for r in rows if r["status"] == "running"]
         except (OSError, ValueError, KeyError):
             running = []
-        workers = _children(proc.pid)
+        workers = children(proc.pid)
         if len(running) == 2 and len(workers) == 2:
             return proc, running, workers
         time.sleep(0.02)
@@ -157,7 +136,7 @@ def _assert_stopped(out: Path, running, workers, proc, err, status: str, why: st
         assert rows[key]["status"] == status, rows[key]
         assert not (out / key).exists()  # its half-written folder is removed
     assert rows["6f-a2"]["status"] == "not-run"  # submitted last
-    assert not any(_alive(pid) for pid in workers)  # reaped before the command exited
+    assert not any(alive(pid) for pid in workers)  # reaped before the command exited
 
 
 @pytest.mark.parametrize(
@@ -194,9 +173,9 @@ def test_a_killed_parent_leaves_no_worker_computing(tmp_path):
     t0 = time.monotonic()
     proc.kill()
     proc.communicate(timeout=60)
-    while any(_alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
+    while any(alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
         time.sleep(0.05)
-    assert not any(_alive(pid) for pid in workers), "a worker outlived its parent by 5 s"
+    assert not any(alive(pid) for pid in workers), "a worker outlived its parent by 5 s"
     written = sorted(p.relative_to(out).as_posix() for p in out.rglob("*"))
     time.sleep(1)
     assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*")) == written
