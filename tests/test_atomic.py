@@ -97,7 +97,7 @@ def test_store_write_that_fails_keeps_the_previous_case(tmp_path, monkeypatch):
     monkeypatch.setattr(sweep_store.json, "dump", lambda obj, fh: _full_disk(fh))
     with pytest.raises(OSError, match="No space left"):
         sweep_store.save_case(case, {"status": "error"})
-    assert sweep_store.load_case(case) == {"status": "ok"}
+    assert sweep_store.load_case(case, dict) == {"status": "ok"}
     assert [p.name for p in tmp_path.iterdir()] == [case.name]
 
 
