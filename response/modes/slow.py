@@ -276,7 +276,7 @@ def _check_size(
     elif window == "converge":
         levels = max_levels
     else:
-        levels = fixed_point.n_levels + max(np.atleast_1d(extend))
+        levels = fixed_point.n_levels + max(np.atleast_1d(extend), default=0)
     check_slow_order(
         fixed_point.label,
         fixed_point.star.n_dirs,
