@@ -40,6 +40,38 @@ _LOG_FLOAT_MAX = math.log(np.finfo(float).max)
 #: 1e16 by 50 %, and ``a = 1e200`` overflows (measured: docs/tolerances.rst).
 SIXFOLD_MAX_SPREAD = 1e12
 
+#: Largest angle accepted for ``theta0`` and ``phase`` (radians). Angles are reduced
+#: to ``(-pi, pi]`` exactly (``atan2(sin t, cos t)``: measured within 1e-16 of the
+#: exact reduction up to ``t = 1e300``); what limits them is the float itself, whose
+#: neighbours are ``ulp(t) = 2.2e-16 |t|`` apart, so an angle the caller computed
+#: (``theta + 2 pi k``, a conversion from degrees) stands for its direction only to
+#: that: 1e-10 rad at ``1e6``, 1e-4 at ``1e12``, 0.1 at ``1e15``. Unreduced, the
+#: densities carried exactly that error (residuals 7.6e-11, 9.4e-5 and 0.12 at
+#: ``theta0 = 1e6, 1e12, 1e15``; docs/tolerances.rst).
+MAX_ANGLE = 1e6
+
+
+def _angle(value: object, name: str) -> float:
+    """``value`` as an angle in ``(-pi, pi]``, reduced exactly; ``|value| <= MAX_ANGLE``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real number.
+    ValueError
+        If it is not finite or ``|value| > MAX_ANGLE``.
+    """
+    t = real(value, name)
+    if abs(t) > MAX_ANGLE:
+        raise ValueError(
+            f"{name} must lie in [-{MAX_ANGLE:g}, {MAX_ANGLE:g}] (radians; reduce it modulo "
+            f"2 pi first: a float this large resolves its direction only to "
+            f"{math.ulp(t) / 2:.2g} rad), got {name} = {t:g}"
+        )
+    if -math.pi < t <= math.pi:
+        return t
+    return math.atan2(math.sin(t), math.cos(t))
+
 
 def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     """A fixed point of the 6-fold model, ``P_n = exp(A cos(theta_n - theta0))``.
@@ -52,6 +84,7 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
         the upward ones ``P = 1/a``. ``a = 1`` is the isotropic point.
     theta0 : float
         Direction of the anisotropy from ``+z`` (radians); 0 is mirror-symmetric.
+        Reduced to ``(-pi, pi]``; ``|theta0| <= MAX_ANGLE = 1e6``.
 
     Returns
     -------
@@ -63,7 +96,7 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     TypeError
         If ``a`` or ``theta0`` is not a real number.
     ValueError
-        If ``a <= 0``, or the densities would spread over more than
+        If ``|theta0| > MAX_ANGLE``, ``a <= 0``, or the densities would spread over more than
         ``SIXFOLD_MAX_SPREAD = 1e12`` (``1e-6 <= a <= 1e6`` for ``theta0 = 0``):
         beyond it the smallest density is resolved to no better than
         ``eps * spread`` in the linear operator, so the slow modes and then
@@ -75,7 +108,7 @@ def sixfold(a: float, theta0: float = 0.0) -> FixedPoint:
     the splitting loss it pairs with, so ``F = 0`` term by term.
     """
     a = real(a, "a")
-    theta0 = real(theta0, "theta0")
+    theta0 = _angle(theta0, "theta0")
     if a <= 0:
         raise ValueError(f"a must be > 0 (P_down = a), got {a}")
     star = sixfold_star()
@@ -126,11 +159,12 @@ def eigenvector(star: Star, j: int, phase: float) -> np.ndarray:
     symmetric, ``pi/2``: antisymmetric); ``(-1)^n`` for ``j = 2N``;
     ``sqrt(2) sin(j theta_n)`` for ``2N < j < 4N`` (Socolar 2003, Eqs. 3.14-15).
     Components that vanish up to rounding (``|e_n| < 1e-12``) are exact zeros.
+    ``phase`` is reduced to ``(-pi, pi]``; ``|phase| <= MAX_ANGLE = 1e6``.
     """
     instance(star, "star", Star)
     nd = star.n_dirs
     j = integer(j, "j", lo=0, hi=nd - 1)
-    phase = real(phase, "phase")
+    phase = _angle(phase, "phase")
     n = np.arange(1, nd + 1)
     if j == nd // 2:
         return (-1.0) ** n
@@ -297,7 +331,8 @@ def anisotropic(
         the paper's ``4N - j``). ``True`` is refused for ``j >= 2N``.
     phase : float, keyword-only
         For ``j < 2N``: any mix of the degenerate pair,
-        ``e_n = sqrt2 cos(j theta_n - phase)`` (overrides ``symmetric``).
+        ``e_n = sqrt2 cos(j theta_n - phase)`` (overrides ``symmetric``),
+        reduced to ``(-pi, pi]``; ``|phase| <= MAX_ANGLE = 1e6``.
     q0, x0 : float, keyword-only
         ``q0 > 0``, ``x0`` real. ``q0 = x0 = 1`` is the normal form.
     s : int, keyword-only
@@ -338,7 +373,7 @@ def anisotropic(
             raise ValueError(f"phase mixes a pair only for 1 <= j < 2N = {nd // 2}, got j = {j}")
         phase_used = math.pi / 2
     elif phase is not None:
-        phase_used = real(phase, "phase")
+        phase_used = _angle(phase, "phase")
     else:
         phase_used = 0.0 if symmetric in (None, True) else math.pi / 2
     e = eigenvector(star, j, phase_used)

@@ -180,6 +180,8 @@ RANGE = {
     "sixfold a negative": lambda: fx.sixfold(-1.0),
     "sixfold a 1e7 (spread)": lambda: fx.sixfold(1e7),
     "sixfold a 1e-7 (spread)": lambda: fx.sixfold(1e-7),
+    "sixfold theta0 1e12 (unresolved angle)": lambda: fx.sixfold(2.0, 1e12),
+    "anisotropic phase 1e300 (unresolved angle)": lambda: fx.anisotropic(2, 1, 10.0, phase=1e300),
     "isotropic N 1": lambda: fx.isotropic(1, 10.0),
     "isotropic p 1": lambda: fx.isotropic(2, 1.0),
     "isotropic s >= N": lambda: fx.isotropic(2, 10.0, s=2),

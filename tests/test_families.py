@@ -78,6 +78,50 @@ def test_sixfold_rotated_members_have_zero_residual(a, theta0):
     assert np.max(np.abs(fp.P[:, 0] - fp.P[::-1, 0])) > 1e-3
 
 
+# Large angles: exact reduction below MAX_ANGLE = 1e6, refusal above. Measured before the
+# reduction: residuals 7.6e-11, 9.4e-5, 0.12 and 0.37 at theta0 = 1e6, 1e12, 1e15, 1e300.
+LARGE_ANGLES = [2 * math.pi + 0.3, -7.0, 1e3 + 0.25, -123456.7, 1e6]
+
+
+@pytest.mark.parametrize("theta0", LARGE_ANGLES)
+def test_sixfold_large_angles_are_reduced_exactly(theta0):
+    fp = fx.sixfold(2.0, theta0)
+    assert -math.pi < fp.params["theta0"] <= math.pi
+    assert fp.residual() < 1e-14  # rounding level, as for |theta0| < pi
+    # the same member as at the angle reduced by hand (cos and sin reduce exactly)
+    reduced = math.atan2(math.sin(theta0), math.cos(theta0))
+    np.testing.assert_allclose(fp.P, fx.sixfold(2.0, reduced).P, rtol=1e-14)
+
+
+@pytest.mark.parametrize("phase", LARGE_ANGLES)
+def test_anisotropic_large_phases_are_reduced_exactly(phase):
+    fp = fx.anisotropic(2, 1, 10.0, phase=phase)
+    reduced = math.atan2(math.sin(phase), math.cos(phase))
+    assert fp.admissible and fp.params["phase"] == pytest.approx(reduced, abs=1e-15)
+    assert np.max(np.abs(fp.residual())) < 1e-12
+    np.testing.assert_allclose(fp.P, fx.anisotropic(2, 1, 10.0, phase=reduced).P, rtol=1e-13)
+    star = fx.fourfold_star(2)
+    np.testing.assert_allclose(
+        fx.eigenvector(star, 1, phase), fx.eigenvector(star, 1, reduced), atol=1e-15
+    )
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: fx.sixfold(2.0, theta0=1e300),
+        lambda: fx.sixfold(2.0, theta0=1e12),
+        lambda: fx.sixfold(2.0, theta0=-1e15),
+        lambda: fx.sixfold(2.0, theta0=1.000001e6),
+        lambda: fx.anisotropic(2, 1, 10.0, phase=1e300),
+        lambda: fx.eigenvector(fx.fourfold_star(2), 1, -1e12),
+    ],
+)
+def test_angles_too_large_to_resolve_are_refused(call):
+    with pytest.raises(ValueError, match=r"(theta0|phase) must lie in \[-1e\+06, 1e\+06\]"):
+        call()
+
+
 # --- 4N-fold: residuals on the window ---------------------------------------------------
 
 
