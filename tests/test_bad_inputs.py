@@ -338,6 +338,161 @@ def test_numpy_scalars_and_zero_d_arrays_are_numbers():
     assert fx.anisotropic(np.int64(2), np.int32(1), np.float32(10.0)).admissible
 
 
+# ------------------------------------------------------------ the nonlinear slab
+
+SIX = fx.sixfold_star()
+EIGHT = fx.fourfold_star(2)
+BC2 = fx.nonlinear.preset("BC2")
+
+#: Refused before anything is solved: (call, error, words of the message).
+SLAB = {
+    "check str": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, check="no"),
+        TypeError,
+        "check must be True or False, got str 'no'",
+    ),
+    "relax_check None": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, relax_check=None),
+        TypeError,
+        "relax_check must be True or False, got NoneType",
+    ),
+    "check int": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, check=1),
+        TypeError,
+        "check must be True or False",
+    ),
+    "levels int": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, BC2, levels=5),
+        TypeError,
+        "levels must be a pair (m_lo, m_hi) of integers, got int 5",
+    ),
+    "levels int 6-fold": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, levels=5),
+        TypeError,
+        "levels must be a pair",
+    ),
+    "levels str": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, BC2, levels="-20,8"),
+        TypeError,
+        "levels must be a pair",
+    ),
+    "levels float": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, BC2, levels=(-20, 8.0)),
+        TypeError,
+        "levels[1] (m_hi) must be an integer",
+    ),
+    "levels three": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, BC2, levels=(-20, 0, 8)),
+        ValueError,
+        "levels must be a pair",
+    ),
+    "top str": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, "abc"),
+        TypeError,
+        "top must be a mapping {(n, m): density} ({n: density}, 6-fold), an array or "
+        "None, got str 'abc'",
+    ),
+    "top number": (lambda: fx.nonlinear_slab(SIX, 10.0, 2.0), TypeError, "top must be a mapping"),
+    "bottom bytes": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, b"mirror"),
+        TypeError,
+        "bottom must be a mapping {(n, m): density} ({n: density}, 6-fold), an "
+        "array, 'mirror', 'reflecting' or None, got bytes b'mirror'",
+    ),
+    "bottom str": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, "sticky"),
+        ValueError,
+        "bottom must be a mapping, an array, 'mirror', 'reflecting' or None",
+    ),
+    "density 1e300": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 1e300, 1: 1e300}),
+        ValueError,
+        "top[0] must lie in [0, 1e+06] (a density, at most MAX_DENSITY), got 1e+300",
+    ),
+    "density 2e6 bottom": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, {3: 2e6}),
+        ValueError,
+        "bottom[3] must lie in [0, 1e+06]",
+    ),
+    "density negative": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: -1.0, 1: 2.0}),
+        ValueError,
+        "top[0] must lie in [0, 1e+06]",
+    ),
+    "density nan": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: math.nan}),
+        ValueError,
+        "top[0] must be finite",
+    ),
+    "density inf 8-fold": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, {(0, 1): math.inf}),
+        ValueError,
+        "top[(0, 1)] must be finite",
+    ),
+    "density str": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: "2"}),
+        TypeError,
+        "top[0] must be a real number",
+    ),
+    "array density 1e300": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, np.where(SIX.cos[:, None] > 0, 1e300, 0.0)),
+        ValueError,
+        "top densities must lie in [0, 1e+06]",
+    ),
+    "array density nan": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, np.where(SIX.cos[:, None] > 0, math.nan, 0.0)),
+        ValueError,
+        "top densities must be finite",
+    ),
+    "h_min 1e-9 (mesh size)": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, h_min=1e-9),
+        ValueError,
+        "more than MAX_NODES = 100000",
+    ),
+    "depth 1e7 (mesh size)": (
+        lambda: fx.nonlinear_slab(SIX, 1e7, {0: 2.0}),
+        ValueError,
+        "about 2e+07 nodes (depth = 1e+07, h_min = 0.05, h_max = 0.5)",
+    ),
+    "h_max 0": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, h_max=0.0),
+        ValueError,
+        "h_max must be > 0",
+    ),
+    "h_min > h_max": (
+        lambda: fx.nonlinear_slab(SIX, 10.0, {0: 2.0}, h_min=1.0),
+        ValueError,
+        "h_min must be <= h_max",
+    ),
+    "32-fold (Newton step size)": (
+        lambda: fx.nonlinear_slab(fx.fourfold_star(8), 50.0, fx.nonlinear.preset("BC1", 8)),
+        ValueError,
+        "the 32-fold slab, levels -9..8: 161 mesh nodes x 288 unknowns per node make a "
+        "Newton step of nodes x unknowns^3 = 3.85e+09 operations, more than MAX_WORK = 2e+09",
+    ),
+    "8-fold d = 1000 (Newton step size)": (
+        lambda: fx.nonlinear_slab(EIGHT, 1000.0, BC2),
+        ValueError,
+        "more than MAX_WORK",
+    ),
+    "window_tol 1": (
+        lambda: fx.nonlinear_slab(EIGHT, 10.0, BC2, window_tol=1.0),
+        ValueError,
+        "window_tol must lie in (0, 1)",
+    ),
+}
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "words"), [pytest.param(*v, id=k) for k, v in SLAB.items()]
+)
+def test_nonlinear_slab_refuses_bad_input_before_solving(call, error, words):
+    """Each case names the parameter (and the size and its limit), in well under a second."""
+    with pytest.raises(error) as info:
+        call()
+    assert words in str(info.value)
+
+
 # ------------------------------------------------------------ numerical trouble
 
 

@@ -11,14 +11,13 @@ import pytest
 import fixedpoints as fx
 from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.linear import transport
+from fixedpoints.nonlinear.closed import closed_fixed_point
+from fixedpoints.nonlinear.mesh import mesh_nodes, slab_mesh
 from fixedpoints.nonlinear.nearest import fit_fixed_points
 from fixedpoints.nonlinear.plates import chain_index, mirror_plate, plate_densities
-from fixedpoints.nonlinear.slab import (
-    SelectionWarning,
-    closed_fixed_point,
-    nonlinear_slab,
-    slab_mesh,
-)
+from fixedpoints.nonlinear.selection import NEAR_TOL
+from fixedpoints.nonlinear.slab import SelectionWarning, nonlinear_slab
+from fixedpoints.nonlinear.window import level_share
 from response.bvp.loads import make_load
 from response.bvp.wavenumbers import solve_wavenumbers
 from response.modes.closedforms import sixfold_transmitted
@@ -122,9 +121,15 @@ def test_sixfold_mirror_conditions_are_not_unique():
 
 
 def test_eightfold_methods_agree_and_mesh_converges():
+    """A cheap slab (d = 4, window m = -4..4): Newton and relaxation agree and the mesh
+    converges at second order, but the window does not. Measured: two more weak levels
+    change sigma_zz by 3.3e-2 (m = -16..4 by 9 %; the old check, two weak levels fewer,
+    reported 3e-3 and the status "unique"), and the slab is all boundary layer, its bulk
+    0.25 from every member."""
     top = {(0, 2): 1.0, (1, 2): 1.0}
-    r = nonlinear_slab(EIGHT, 4.0, top, levels=(-4, 4))
-    assert r.status == "unique"
+    with pytest.warns(SelectionWarning, match="window not converged"):
+        r = nonlinear_slab(EIGHT, 4.0, top, levels=(-4, 4))
+    assert r.status == "window not converged" and not r.unique
     assert r.drift["zz"] < 1e-10 and r.drift["xz"] < 1e-10
     assert r.convergence["methods_difference"] < 1e-8  # Newton vs relaxation
     # mesh refinement: twice (in r.convergence) and half the spacing; second order
@@ -135,8 +140,15 @@ def test_eightfold_methods_agree_and_mesh_converges():
     e_coarse = r.convergence["mesh_error_sigma_zz"]
     e_fine = abs(r.sigma_zz[0] - fine.sigma_zz[0]) / abs(fine.sigma_zz[0])
     assert 3 < e_coarse / e_fine < 5 and e_fine < 1e-4
-    # window: two weak levels fewer (measured change 3e-3 at m_lo = -4)
-    assert r.convergence["window_error_sigma_zz"] < 1e-2
+    # window: the weak-end error is the change to the window two levels deeper, solved
+    # here from scratch; the strong end carries nothing (top level share 2e-6)
+    with pytest.warns(SelectionWarning, match="drifting"):
+        deeper = nonlinear_slab(EIGHT, 4.0, top, levels=(-6, 4), check=False, relax_check=False)
+    change = abs(deeper.sigma_zz[0] - r.sigma_zz[0]) / abs(r.sigma_zz[0])
+    assert r.convergence["window_error_weak_sigma_zz"] == pytest.approx(change, rel=1e-8)
+    assert change > 1e-2 and r.convergence["window_error_strong_sigma_zz"] < 1e-4
+    assert not r.convergence["window_converged"]
+    assert any("no homogeneous fixed point is approached" in m for m in r.messages)
 
 
 def _needle(fp):
@@ -226,3 +238,81 @@ def test_sixfold_absorbing_bottom_asymmetric_top():
     assert r.bulk["theta0"] == pytest.approx(theta0, abs=1e-9)
     assert r.bulk["a"] == pytest.approx(math.exp(A * math.cos(math.pi / 6)), rel=1e-9)
     assert r.sigma_zz[0] == pytest.approx(fx.sixfold(r.bulk["a"], theta0).stress().zz, rel=1e-9)
+
+
+# --- the window of levels, transitions, drift ------------------------------------------
+
+
+def test_default_window_grows_the_strong_end_to_the_deep_answer():
+    """BC2 (loaded at m = 1) at d = 3 with window_tol = 0.05: the window starts at m_hi = 4,
+    whose level carries 8 % of the level stress, and grows to m_hi = 5 (measured share
+    1.3e-3); the answer is the deep window's (m_hi = 8) to 1e-6 (measured 1.7e-6), where
+    m_hi = 4 was 2.3e-3 off at d = 4. No member is approached (distance 0.34)."""
+    kw = {"window_tol": 0.05, "check": False, "relax_check": False}
+    with pytest.warns(SelectionWarning, match="drifting"):
+        r = nonlinear_slab(EIGHT, 3.0, fx.nonlinear.preset("BC2"), "mirror", **kw)
+    assert (r.m[0], r.m[-1]) == (-8, 5) and r.convergence["window"] == (-8, 5)
+    assert r.convergence["window_solves"] == 1 and r.convergence["strong_end_share"] < 0.05
+    with pytest.warns(SelectionWarning, match="drifting"):
+        deep = nonlinear_slab(
+            EIGHT, 3.0, fx.nonlinear.preset("BC2"), "mirror", levels=(-8, 8), **kw
+        )
+    assert r.sigma_zz[0] == pytest.approx(deep.sigma_zz[0], rel=1e-5)
+    assert level_share(EIGHT, deep.m, deep.P)[deep.m == 4][0] > 0.05  # the old m_hi = m* + 3
+    # drifting: the bulk is 0.34 from the nearest member and still changes
+    assert r.status == "drifting" and r.bulk["distance"] > NEAR_TOL
+    with pytest.raises(ValueError, match=r"'drifting'.* beyond NEAR_TOL = 0.05"):
+        r.bulk_fixed_point()
+
+
+def test_window_check_flags_an_unconverged_strong_end():
+    """A given window m = -8..3 for BC2 (loaded at m = 1): one more strong level changes
+    sigma_zz by 4.1e-2 (measured), above window_tol = 1e-2; the weak end moves it 5.4e-3."""
+    with pytest.warns(SelectionWarning, match="window not converged"):
+        r = nonlinear_slab(
+            EIGHT,
+            4.0,
+            fx.nonlinear.preset("BC2"),
+            "mirror",
+            levels=(-8, 3),
+            window_tol=1e-2,
+            relax_check=False,
+        )
+    c = r.convergence
+    assert r.status == "window not converged" and not c["window_converged"]
+    assert c["window_error_strong_sigma_zz"] > 1e-2 > c["window_error_weak_sigma_zz"] > 1e-3
+    assert c["window_error_sigma_zz"] == c["window_error_strong_sigma_zz"]
+    assert set(c["window_error_strong_bulk"]) == {"p", "x0"}
+    assert "1 more strong level changes sigma_zz by 0.041" in r.messages[0]
+
+
+@pytest.mark.parametrize("depth", [20.0, 50.0])
+def test_algebraic_approach_is_unique_at_every_depth(depth):
+    """Top {0: 1, 1: 3} over an absorbing bottom approaches a = 3, theta0 = pi/3 like 1/d:
+    its halves differ by 0.0285 (d = 20) and 0.0107 (d = 50), which the old threshold 1e-2
+    called a transition at d = 20 and 50 but not at 100 and 200. Their gap^2 / distance is
+    1.08 and 1.06 at every depth (measured), below DRIFT_GAP^2 = 4."""
+    r = nonlinear_slab(SIX, depth, {0: 1.0, 1: 3.0}, check=False, relax_check=False)
+    assert r.status == "unique", r.messages
+    assert r.bulk["a"] == pytest.approx(3.0, abs=2e-3)
+    assert r.bulk["theta0"] == pytest.approx(math.pi / 3, abs=2e-3)
+    half = r.z <= depth / 2
+    far = np.argmin(np.where(half, np.inf, r.nearest["distance"]))
+    gap = np.sum(np.abs(r.P[0] - r.P[far])) / np.sum(r.P[0])
+    assert gap > 1e-2 if depth == 20.0 else gap > 5e-3  # the halves do differ
+
+
+def test_mirror_plates_with_overlapping_layers_are_a_transition():
+    """b = 1.5, d = 10: the pinned layer between a and its mirror image (gap^2 / distance
+    30, measured) is still a transition."""
+    with pytest.warns(SelectionWarning, match="transition"):
+        r = nonlinear_slab(SIX, 10.0, {0: 1.5, 1: 1.5}, "mirror", check=False, relax_check=False)
+    assert r.status == "transition" and "no single fixed point" in r.messages[-1]
+
+
+def test_mesh_size_is_known_before_the_mesh_is_built():
+    for args in [(100.0,), (400.0, 0.05, 1.0), (4.0,), (7.3, 0.05, 0.5, 3.0), (0.01,)]:
+        assert mesh_nodes(*args) == slab_mesh(*args).size
+    assert abs(mesh_nodes(50.0, 0.2, 0.2) - slab_mesh(50.0, 0.2, 0.2).size) <= 2
+    with pytest.raises(ValueError, match=r"about 3\.58e\+09 nodes .* MAX_NODES = 100000"):
+        slab_mesh(10.0, h_min=1e-9)

@@ -1,12 +1,15 @@
 """The x-independent nonlinear slab between two plates: which fixed point plate conditions select.
 
-Stages: plate conditions (:mod:`.plates`) -> the box scheme on a depth mesh
-(:mod:`.boxscheme`) -> continuation in depth and the selected state
-(:mod:`.slab`) -> the nearest homogeneous member (:mod:`.nearest`).
+Stages: plate conditions (:mod:`.plates`) -> the depth mesh (:mod:`.mesh`) and the
+window of levels (:mod:`.window`) -> the box scheme on them (:mod:`.boxscheme`) ->
+continuation in depth (:mod:`.slab`) -> the nearest homogeneous member
+(:mod:`.nearest`), what the slab selects (:mod:`.selection`) and the record returned
+(:mod:`.record`). A member moved onto a closed window's fixed point: :mod:`.closed`.
 """
 
+from .closed import closed_fixed_point
 from .plates import PRESETS, injected_stress, preset
-from .slab import NonlinearSlab, SelectionWarning, closed_fixed_point, nonlinear_slab
+from .slab import NonlinearSlab, SelectionWarning, nonlinear_slab
 
 __all__ = [
     "PRESETS",

@@ -31,16 +31,29 @@ from collections.abc import Mapping
 import numpy as np
 
 from fixedpoints.star import Star, fourfold_star
-from fixedpoints.validate import integer, real
+from fixedpoints.validate import integer, interval, real_array
 
 __all__ = [
+    "BOTTOM_KINDS",
+    "MAX_DENSITY",
     "PRESETS",
     "chain_index",
     "injected_stress",
     "mirror_plate",
     "plate_densities",
+    "plate_kind",
     "preset",
 ]
+
+#: Largest prescribed density. The 6-fold slab over an absorbing bottom selects the
+#: member ``a = P_down``, admissible up to ``a = 1e6`` (``SIXFOLD_MAX_SPREAD``):
+#: measured unique at ``b = 1e3`` and ``1e6``, a near-singular Newton matrix
+#: (densities spread over 1e16) at ``1e8`` and ``1e12``, and a stream of overflow
+#: warnings ending "not converged" at ``1e300``.
+MAX_DENSITY = 1e6
+
+#: The named bottom plates of :func:`fixedpoints.nonlinear_slab`.
+BOTTOM_KINDS = ("mirror", "reflecting")
 
 #: Preset names and their top conditions as functions of xi (8-fold model, mirror bottom).
 PRESETS = {
@@ -53,6 +66,37 @@ PRESETS = {
 def chain_index(star: Star, n: int) -> int:
     """Array index ``(n - 1) mod n_dirs`` of the paper's direction ``n`` (modulo ``n_dirs``)."""
     return (integer(n, "n") - 1) % star.n_dirs
+
+
+def plate_kind(spec: object, side: str, names: tuple[str, ...] = ()) -> None:
+    """Refuse a plate condition of the wrong kind before its values are read.
+
+    A plate is a mapping, an array (or a list or tuple of rows), ``None``, or
+    one of the strings ``names``.
+
+    Raises
+    ------
+    TypeError
+        For anything else (bytes, other strings when ``names`` is empty, numbers, objects).
+    ValueError
+        For a string that is not one of ``names``.
+    """
+    if isinstance(spec, str) and names:
+        if spec not in names:
+            raise ValueError(
+                f"{side} must be a mapping, an array, "
+                + ", ".join(repr(n) for n in names)
+                + f" or None, got {spec!r}"
+            )
+        return
+    if spec is None or (
+        isinstance(spec, Mapping | np.ndarray | list | tuple) and not isinstance(spec, str)
+    ):
+        return
+    kinds = "a mapping {(n, m): density} ({n: density}, 6-fold), an array" + "".join(
+        f", {n!r}" for n in names
+    )
+    raise TypeError(f"{side} must be {kinds} or None, got {type(spec).__name__} {spec!r}")
 
 
 def plate_densities(
@@ -80,11 +124,13 @@ def plate_densities(
     Raises
     ------
     ValueError
-        For a negative or non-finite density, a level outside the window, an
-        outgoing chain, or an array of the wrong shape.
+        For a negative or non-finite density or one above :data:`MAX_DENSITY`, a
+        level outside the window, an outgoing chain, or an array of the wrong shape.
     TypeError
-        For keys that are not integers (or pairs of integers).
+        For a ``spec`` of another kind (:func:`plate_kind`), keys that are not
+        integers (or pairs of integers), or array entries that are not numbers.
     """
+    plate_kind(spec, side)
     ingoing = star.down if side == "top" else star.up
     name = f"{side}"
     P = np.zeros((star.n_dirs, len(m)))
@@ -115,16 +161,16 @@ def plate_densities(
                 raise ValueError(
                     f"{name}: level m = {level} lies outside the window {m[0]} .. {m[-1]}"
                 )
-            v = real(value, f"{name}[{key!r}]")
-            if v < 0:
-                raise ValueError(f"{name}[{key!r}] must be a density >= 0, got {v}")
+            v = interval(
+                value,
+                f"{name}[{key!r}]",
+                0.0,
+                MAX_DENSITY,
+                why="a density, at most MAX_DENSITY",
+            )
             P[i, level - m[0]] = v
         return P
-    A = np.asarray(spec, dtype=float)
-    if A.shape != P.shape:
-        raise ValueError(f"{name} must have shape {P.shape} (n_dirs, levels), got {A.shape}")
-    if not np.all(np.isfinite(A)) or np.any(A < 0):
-        raise ValueError(f"{name} densities must be finite and >= 0")
+    A = real_array(spec, f"{name} densities", ndim=None, shape=P.shape, lo=0.0, hi=MAX_DENSITY)
     outgoing = np.setdiff1d(np.arange(star.n_dirs), ingoing)
     if np.any(A[outgoing] != 0):
         raise ValueError(

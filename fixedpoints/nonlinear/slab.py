@@ -9,33 +9,45 @@ and pseudo-transient relaxation of the full slab from rest. It reports the
 stresses against depth (``sigma_zz`` and ``sigma_xz`` are constant to the
 residual of the solve), the nearest homogeneous fixed point at each depth
 (:mod:`fixedpoints.nonlinear.nearest`), the fixed point the bulk approaches, the
-boundary-layer thicknesses, and whether the answer is unique.
+boundary-layer thicknesses (:mod:`fixedpoints.nonlinear.selection`), and whether the
+answer is unique, on a window of levels chosen and checked at both ends
+(:mod:`fixedpoints.nonlinear.window`) and a mesh whose size is checked before it is
+built (:mod:`fixedpoints.nonlinear.mesh`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
-from fixedpoints.boltzmann import jacobian, rhs
-from fixedpoints.families import anisotropic, isotropic, sixfold
+from fixedpoints.boltzmann import jacobian
+from fixedpoints.families import isotropic, sixfold
 from fixedpoints.fixedpoint import FixedPoint
-from fixedpoints.reprs import ShortRepr
 from fixedpoints.star import Star
-from fixedpoints.validate import integer, positive, tolerance
+from fixedpoints.validate import boolean, positive, tolerance
 
 from .boxscheme import BoxProblem, SolveInfo, newton, relax, smallest_singular_value
+from .mesh import size_problem, slab_mesh
 from .nearest import fit_fixed_points
-from .plates import mirror_plate, plate_densities
+from .plates import BOTTOM_KINDS, mirror_plate, plate_densities, plate_kind
+from .record import NonlinearSlab
+from .selection import bulk_and_layers, drifting, transition
+from .window import (
+    BULK_KEYS,
+    STRONG_EXTENSION,
+    WEAK_EXTENSION,
+    check_ends,
+    grow_strong_end,
+    initial_window,
+    level_share,
+)
 
-__all__ = ["NonlinearSlab", "SelectionWarning", "closed_fixed_point", "nonlinear_slab", "slab_mesh"]
+__all__ = ["NonlinearSlab", "SelectionWarning", "nonlinear_slab"]
 
 #: The two methods must agree to this, relative to the largest density.
 AGREE_TOL = 1e-8
@@ -49,38 +61,10 @@ SINGULAR_TOL = 1e-9
 #: 2.6e-7 .. 1.6e-5 for the unique 8-fold BC1 slabs of d = 400 .. 50.
 TRANSITION_SINGULAR_TOL = 1e-7
 
-#: A depth is in the bulk when its distance to the nearest fixed point is below this,
-#: or below 10 times the smallest distance anywhere in the slab (the weak-end closure
-#: keeps the 4N-fold bulk a few 1e-3 from every family member).
-LAYER_TOL = 1e-3
-
 
 class SelectionWarning(UserWarning):
-    """The slab's answer is not unique, not converged, or the methods disagree."""
-
-
-def slab_mesh(
-    depth: float, h_min: float = 0.05, h_max: float = 0.5, growth: float = 1.0
-) -> np.ndarray:
-    """Nodes ``0 .. depth``, spaced ``h_min`` at both plates, growing to ``h_max`` inside.
-
-    The spacing at distance ``s`` from the nearer plate is
-    ``min(h_max, h_min (1 + growth s))``: boundary layers (a few ``lambda``)
-    are resolved, the bulk is not over-resolved, and halving ``h_min`` and
-    ``h_max`` together halves every spacing (a clean refinement for
-    Richardson-type checks).
-    """
-    depth = positive(depth, "depth")
-    h_min, h_max = positive(h_min, "h_min"), positive(h_max, "h_max")
-    growth = positive(growth, "growth")
-    if h_min > h_max:
-        raise ValueError(f"h_min must be <= h_max = {h_max}, got {h_min}")
-    half = [0.0]
-    while half[-1] < depth / 2:
-        half.append(half[-1] + min(h_max, h_min * (1 + growth * half[-1])))
-    n = max(len(half) - 1, 1)
-    half = np.array(half[: n + 1]) * (depth / 2) / half[n]
-    return np.concatenate([half, depth - half[-2::-1]])
+    """The slab's answer is not unique, not converged, the methods disagree, the window has
+    not converged, or no fixed point is approached."""
 
 
 def _components(star: Star, M: int) -> list[np.ndarray]:
@@ -187,213 +171,132 @@ def _continue(
     return P, z, SolveInfo(True, steps, info.residual, "converged")
 
 
-@dataclass(frozen=True, repr=False)
-class NonlinearSlab(ShortRepr):
-    """The solution of the ``x``-independent nonlinear slab and what it selects.
+def _plates(
+    star: Star, top, bottom, m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Ingoing densities at both plates on the window ``m``, and a specular plate's map."""
+    P_top = plate_densities(star, top, m, "top")
+    if not P_top.any():
+        raise ValueError("top must prescribe at least one positive ingoing density")
+    if isinstance(bottom, str):
+        P_bot = mirror_plate(star, P_top) if bottom == "mirror" else np.zeros_like(P_top)
+        if bottom == "reflecting":
+            return P_top, P_bot, mirror_plate(star, np.arange(star.n_dirs))
+        return P_top, P_bot, None
+    return P_top, plate_densities(star, bottom, m, "bottom"), None
 
-    Attributes
-    ----------
-    label : str
-        Model, depth and plate conditions in a line.
-    star : Star
-        The model.
-    depth : float
-        Slab thickness ``d``.
-    m : ndarray of int
-        The window of levels.
-    z : ndarray
-        Nodes of the mesh, ``0 .. d``.
-    P : ndarray, shape (len(z), n_dirs, len(m))
-        Densities, depth first (Newton's solution).
-    sigma_zz, sigma_xz, sigma_xx : ndarray
-        Stresses ``sum f_m n_a n_b P[n, m]`` at each node.
-    drift : dict
-        ``max_z |sigma - sigma(0)| / max|sigma_zz|`` for ``"zz"`` and ``"xz"``
-        (zero up to the residual of the solve: a conservation check).
-    nearest : dict of ndarray
-        The nearest homogeneous fixed point at each depth
-        (:func:`fixedpoints.nonlinear.nearest.fit_fixed_points`): ``family``,
-        ``distance`` and the fitted parameters.
-    bulk : dict
-        The fixed point the bulk approaches: the fit at the depth ``z`` of
-        smallest distance (``family``, parameters, ``distance``, ``z``).
-    layers : tuple of float
-        Thicknesses of the top and bottom boundary layers: the depth range
-        next to each plate where the distance to the nearest fixed point
-        exceeds ``max(LAYER_TOL, 10 * bulk["distance"])``.
-    status : str
-        ``"unique"``; ``"non-unique"`` (different solutions found, a
-        mirror-symmetric problem with an asymmetric solution, or a transition
-        layer between two fixed points that is free to move); ``"transition"``
-        (the two halves of the slab approach different fixed points, but the
-        Newton matrix is not near-singular: the layer is pinned, and the
-        bulk is not one fixed point); ``"singular"``
-        (near-singular Newton matrix: a family of solutions, or one about to
-        branch); ``"not converged"``; ``"methods disagree"``.
-    messages : tuple of str
-        What the checks found.
-    convergence : dict
-        Iterations and residuals of both methods, their difference,
-        ``sigma_min`` of the Newton matrix, and the mesh and window errors of
-        ``sigma_zz`` and of the bulk parameters when ``check=True``.
-    alternatives : tuple of ndarray
-        Other solutions found (densities shaped like ``P``) when the answer
-        is not unique.
+
+def _widen_plates(
+    plates: tuple[np.ndarray, np.ndarray, np.ndarray | None], m: np.ndarray, m_new: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The plate densities on a window ``m_new`` containing ``m``: zero on the new levels."""
+    k = int(m[0] - m_new[0])
+    out = []
+    for P in plates[:2]:
+        wide = np.zeros((P.shape[0], m_new.size))
+        wide[:, k : k + m.size] = P
+        out.append(wide)
+    return out[0], out[1], plates[2]
+
+
+def _newton(
+    star: Star,
+    m: np.ndarray,
+    plates: tuple[np.ndarray, np.ndarray, np.ndarray | None],
+    depth: float,
+    mesh: dict[str, float],
+    tol: float,
+    guess: np.ndarray | None = None,
+) -> tuple[np.ndarray, list[tuple[np.ndarray, SolveInfo]]]:
+    """Newton on each loaded closed sub-network, on the window ``m`` and the mesh ``mesh``.
+
+    From ``guess`` (densities on that mesh and window) when given, falling back
+    to the continuation of :func:`_continue` where Newton from it fails.
+    Returns the densities on the mesh (continued to it where the continuation
+    stalled) and, per loaded sub-network, its chains and what happened.
     """
+    P_top, P_bot, reflect = plates
+    M = m.size
+    z = slab_mesh(depth, **mesh)
+    # A specular plate links each upward chain to a downward one of the other
+    # sub-network (4N-fold): solve them together.
+    components = [np.arange(star.n_dirs * M)] if reflect is not None else _components(star, M)
+    P = np.zeros((z.size, star.n_dirs, M))
+    parts = []
+    for chains in components:
 
-    label: str
-    star: Star = field(repr=False)
-    depth: float
-    m: np.ndarray
-    z: np.ndarray
-    P: np.ndarray
-    sigma_zz: np.ndarray
-    sigma_xz: np.ndarray
-    sigma_xx: np.ndarray
-    drift: dict[str, float]
-    nearest: dict[str, np.ndarray] = field(repr=False)
-    bulk: dict[str, Any]
-    layers: tuple[float, float]
-    status: str
-    messages: tuple[str, ...]
-    convergence: dict[str, Any] = field(repr=False)
-    alternatives: tuple[np.ndarray, ...] = field(default=(), repr=False)
+        def problem_at(zz, t, b, chains=chains):
+            return BoxProblem(star, zz, M, chains, t, b, reflect)
 
-    @property
-    def unique(self) -> bool:
-        """True when the checks found one, well-conditioned answer."""
-        return self.status == "unique"
+        if not (P_top.ravel()[chains].any() or P_bot.ravel()[chains].any()):
+            continue  # an unloaded sub-network stays empty
+        pr = problem_at(z, P_top, P_bot)
+        info = SolveInfo(False, 0, math.inf, "no guess")
+        if guess is not None:
+            x, info = newton(pr, pr.pack(guess), tol=tol)
+        if not info.converged:
+            Pn, zn, info = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol)
+            x = pr.pack(Pn if info.converged else _remap(zn, Pn, z))
+        P.reshape(z.size, -1)[:, chains] = x.reshape(z.size, -1)
+        parts.append((chains, info))
+    return P, parts
 
-    def bulk_fixed_point(self) -> FixedPoint:
-        """The homogeneous fixed point the bulk approaches, from its fitted parameters.
 
-        Raises
-        ------
-        ValueError
-            When the answer is not unique (the bulk is then not one fixed point).
-        """
-        if not self.unique:
-            raise ValueError(
-                f"the slab's answer is {self.status!r}: no single fixed point is selected"
-            )
-        b = self.bulk
-        if not self.star.level_shift:
-            return sixfold(b["a"], b["theta0"])
-        N = self.star.n_dirs // 4
-        if b["j"] == 0:
-            return isotropic(N, b["p"], s=self.star.s)
-        j = int(b["j"])
-        if j < 2 * N:
-            return anisotropic(N, j, b["p"], phase=b["phase"], x0=b["x0"], s=self.star.s)
-        return anisotropic(N, j, b["p"], x0=b["x0"], s=self.star.s)
+def _too_big(star: Star, nodes: int, specular: bool) -> Callable[[np.ndarray], str]:
+    """``too_big(m)``: why the slab on the window ``m`` is too big to solve, or ``""``."""
 
-    def to_xarray(self):
-        """The densities, stresses and nearest fixed points as an ``xarray.Dataset`` on ``z``."""
-        import xarray as xr
-
-        n = np.arange(1, self.star.n_dirs + 1)
-        data = {
-            "P": (
-                ("z", "n", "m"),
-                self.P,
-                {"long_name": "chain density P[n, m]", "units": "1/lambda"},
-            ),
-            "sigma_zz": ("z", self.sigma_zz),
-            "sigma_xz": ("z", self.sigma_xz),
-            "sigma_xx": ("z", self.sigma_xx),
-        }
-        for key, value in self.nearest.items():
-            data[f"nearest_{key}"] = (
-                "z",
-                np.asarray(value, dtype=str if key == "family" else float),
-            )
-        attrs = {"label": self.label, "status": self.status, "depth": self.depth}
-        attrs.update(
-            {f"bulk_{k}": (v if isinstance(v, str) else float(v)) for k, v in self.bulk.items()}
-        )
-        attrs["layer_top"], attrs["layer_bottom"] = map(float, self.layers)
-        return xr.Dataset(data, coords={"z": self.z, "n": n, "m": self.m}, attrs=attrs)
-
-    def plot(self, ax=None, *, what: str = "densities"):
-        """Densities (``what="densities"``) or the distance to the nearest fixed point
-        (``what="distance"``) against ``z``.
-
-        Returns the axes.
-        """
-        import matplotlib.pyplot as plt
-
-        if what not in ("densities", "distance"):
-            raise ValueError(f"what must be 'densities' or 'distance', got {what!r}")
-        if ax is None:
-            _, ax = plt.subplots()
-        if what == "distance":
-            ax.semilogy(self.z, self.nearest["distance"])
-            ax.set_ylabel("distance to the nearest fixed point")
+    def too_big(m: np.ndarray) -> str:
+        if specular:
+            unknowns = star.n_dirs * m.size
         else:
-            f = self.star.levels(self.m)
-            share = (self.P * f).max(axis=0)
-            biggest = np.argsort(share.ravel())[::-1][:8]
-            floor = 1e-8 * float(self.P.max())  # densities below are drawn at the floor
-            for flat in biggest:
-                n, k = np.unravel_index(flat, share.shape)
-                name = f"n={(n + 1) % self.star.n_dirs}" + (
-                    f", m={self.m[k]}" if self.star.level_shift else ""
-                )
-                ax.semilogy(self.z, np.maximum(self.P[:, n, k], floor), label=name)
-            ax.set_ylim(floor, None)
-            ax.set_ylabel("density P[n, m] (paper's n)")
-            ax.legend(fontsize="small")
-        ax.set_xlabel("depth z / lambda")
-        ax.set_title(self.label, fontsize="small")
-        return ax
+            unknowns = max(c.size for c in _components(star, m.size))
+        window = f", levels {m[0]}..{m[-1]}" if star.level_shift else ""
+        return size_problem(nodes, unknowns, f"the {star.n_dirs}-fold slab{window}")
+
+    return too_big
 
 
-#: Fixed points nearer than this (stress-weighted distance) count as approached.
-NEAR_TOL = 0.05
+def _mesh_errors(
+    star: Star,
+    m: np.ndarray,
+    plates: tuple,
+    depth: float,
+    mesh: dict[str, float],
+    tol: float,
+    z: np.ndarray,
+    P: np.ndarray,
+    bulk: dict[str, Any],
+) -> dict[str, Any]:
+    """Changes of ``sigma_zz`` and the bulk on the mesh with twice the spacing."""
+    coarse = {k: 2 * v for k, v in mesh.items()}
+    z_coarse = slab_mesh(depth, **coarse)
+    other, parts = _newton(star, m, plates, depth, coarse, tol, _remap_same(z, P, z_coarse))
+    if not all(info.converged for _, info in parts):
+        return {"mesh_error_sigma_zz": math.inf}
+    s_zz = float(star.stress(m, P[:1])[0][0])
+    other_zz = float(star.stress(m, other[:1])[0][0])
+    other_bulk, _ = bulk_and_layers(fit_fixed_points(star, m, other), z_coarse)
+    keys = [k for k in BULK_KEYS if k in bulk]
+    return {
+        "mesh_error_sigma_zz": abs(other_zz - s_zz) / abs(s_zz),
+        "mesh_error_bulk": {k: float(abs(other_bulk.get(k, np.nan) - bulk[k])) for k in keys},
+    }
 
 
-def _transition(star: Star, m: np.ndarray, P: np.ndarray, nearest: dict, z: np.ndarray) -> str:
-    """A transition layer between two different fixed points, one in each half of the slab.
+def _window_message(m: np.ndarray, convergence: dict[str, Any], window_tol: float) -> str:
+    """What the window check found, for a window that has not converged."""
 
-    Both conservation laws hold across such a layer, so nothing but the
-    (exponentially weak) pull of the plates fixes where it sits. The states
-    nearest to a fixed point in the two halves are compared: if they differ
-    (stress-weighted) by more than ``max(1e-2, 10 x`` their distances to
-    their fixed points), they lie near two different fixed points. Returns a
-    message, or ``""`` when the two halves approach the same fixed point.
-    """
-    dist = np.where(np.isfinite(nearest["distance"]), nearest["distance"], np.inf)
-    half = z <= z[-1] / 2
-    i1 = int(np.argmin(np.where(half, dist, np.inf)))
-    i2 = int(np.argmin(np.where(~half, dist, np.inf)))
-    if not (dist[i1] < NEAR_TOL and dist[i2] < NEAR_TOL):
-        return ""
-    f = star.levels(m)
-    gap = float(np.sum(f * np.abs(P[i1] - P[i2])) / np.sum(f * P[i1]))
-    if gap <= max(1e-2, 10 * max(dist[i1], dist[i2])):
-        return ""
-    keys = ("a", "theta0") if not star.level_shift else ("j", "p", "x0", "phase")
-    what = [", ".join(f"{k}={nearest[k][i]:.4g}" for k in keys) for i in (i1, i2)]
+    def changes(end: str) -> str:
+        bulk = convergence[f"window_error_{end}_bulk"]
+        return f"sigma_zz by {convergence[f'window_error_{end}_sigma_zz']:.2g}" + "".join(
+            f", {k} by {v:.2g}" for k, v in bulk.items()
+        )
+
     return (
-        f"the slab passes from one fixed point ({what[0]} at z={z[i1]:.3g}) to another "
-        f"({what[1]} at z={z[i2]:.3g}; the states differ by {gap:.3g}) with the same "
-        "stresses"
+        f"the window m = {m[0]}..{m[-1]} has not converged (window_tol = {window_tol:g}): "
+        f"{WEAK_EXTENSION} more weak levels change {changes('weak')}; "
+        f"{STRONG_EXTENSION} more strong level changes {changes('strong')}"
     )
-
-
-def _bulk(
-    nearest: dict[str, np.ndarray], z: np.ndarray
-) -> tuple[dict[str, Any], tuple[float, float]]:
-    dist = nearest["distance"]
-    if not np.any(np.isfinite(dist)):
-        return {"family": "none", "distance": np.nan, "z": np.nan}, (np.nan, np.nan)
-    i = int(np.nanargmin(dist))
-    bulk = {k: (v[i] if k == "family" else float(v[i])) for k, v in nearest.items()}
-    bulk["z"] = float(z[i])
-    near = np.flatnonzero(dist < max(LAYER_TOL, 10 * bulk["distance"]))
-    if near.size == 0:
-        return bulk, (np.nan, np.nan)
-    return bulk, (float(z[near[0]]), float(z[-1] - z[near[-1]]))
 
 
 def nonlinear_slab(
@@ -424,7 +327,8 @@ def nonlinear_slab(
         1/2) pi/(2N)`` with ``n`` modulo ``4N``, so ``n = 0, 1`` are the two
         downward directions next to the vertical (array index
         ``(n - 1) mod n_dirs``; :mod:`fixedpoints.nonlinear.plates`), or an array of
-        shape ``(n_dirs, len(levels))``. Densities not given are zero.
+        shape ``(n_dirs, len(levels))``. Densities not given are zero; each
+        at most ``MAX_DENSITY = 1e6``.
     bottom : mapping, ndarray, "mirror", "reflecting" or None
         Ingoing (upward) densities at ``z = d`` as for ``top``; ``None``: an
         absorbing bottom (all zero); ``"mirror"``: the reflection of ``top``
@@ -432,32 +336,55 @@ def nonlinear_slab(
         a specular plate, each upward chain leaves with the density of the
         downward chain with the same angle that arrives there.
     levels : (int, int), optional
-        The window ``(m_lo, m_hi)`` (4N-fold only). Default: from the
-        strongest loaded level ``m*``, ``m_hi = m* + 3`` and ``m_lo`` the level
-        where ``xi^(m_lo - m*) < window_tol``.
+        The window ``(m_lo, m_hi)`` (4N-fold only), solved on as given.
+        Default (:mod:`fixedpoints.nonlinear.window`): from the strongest
+        loaded level ``m*``, ``m_lo`` the level where
+        ``xi^(m_lo - m*) < window_tol``; ``m_hi`` from ``m* + 3`` up, until the
+        converged slab's top level carries less than ``window_tol`` of the
+        largest level stress ``f_m sum_n P[n, m]``.
     window_tol : float
-        Stress tolerance of the default window's weak end.
+        Stress tolerance of the window at both ends: where the default window
+        ends, and how much the window check may change ``sigma_zz`` (relative)
+        and the bulk parameters (relative to ``max(1, |value|)``).
     h_min, h_max : float
-        Mesh spacing at the plates and in the bulk (:func:`slab_mesh`).
+        Mesh spacing at the plates and in the bulk
+        (:func:`fixedpoints.nonlinear.mesh.slab_mesh`).
     tol : float
         Residual tolerance of both solvers, relative to the largest prescribed density.
     relax_check : bool
         Also solve by pseudo-transient relaxation and compare (default). With
         ``False`` only Newton runs, and the methods are not compared.
     check : bool
-        Also solve on the mesh with twice the spacing and (4N-fold) on a
-        window two levels shorter at the weak end, and report the changes of
-        ``sigma_zz`` and of the bulk parameters in ``convergence``.
+        Also solve (Newton, from the solution) on the mesh with twice the
+        spacing and (4N-fold) on the window extended by two weak levels and
+        by one strong level, and report the changes of ``sigma_zz`` and of the
+        bulk parameters in ``convergence`` (``mesh_error_*``,
+        ``window_error_weak_*``, ``window_error_strong_*``,
+        ``window_converged``).
 
     Returns
     -------
     NonlinearSlab
 
+    Raises
+    ------
+    TypeError
+        For a ``model`` that is not a :class:`~fixedpoints.Star`, ``check`` or
+        ``relax_check`` not a bool, ``levels`` not a pair of integers, ``top``
+        or ``bottom`` of another kind than documented.
+    ValueError
+        For a value out of range: ``depth``, the tolerances, the spacings,
+        a density (negative, non-finite, above ``MAX_DENSITY``), or a slab
+        too big to solve (more than ``MAX_NODES`` mesh nodes, or a Newton step
+        of more than ``MAX_WORK`` operations; :mod:`fixedpoints.nonlinear.mesh`),
+        refused before anything is solved.
+
     Warns
     -----
     SelectionWarning
         When the answer is not unique, the Newton matrix is near-singular, a
-        method did not converge, or the methods disagree.
+        method did not converge, the methods disagree, the window has not
+        converged at an end, or no fixed point is approached.
 
     Notes
     -----
@@ -479,51 +406,51 @@ def nonlinear_slab(
     depth = positive(depth, "depth")
     tol = tolerance(tol, "tol")
     window_tol = tolerance(window_tol, "window_tol")
-    if isinstance(bottom, str) and bottom not in ("mirror", "reflecting"):
-        raise ValueError(
-            f"bottom must be a mapping, an array, 'mirror', 'reflecting' or None, got {bottom!r}"
-        )
-    m = _window(star, top, levels, window_tol)
-    P_top = plate_densities(star, top, m, "top")
-    if not P_top.any():
-        raise ValueError("top must prescribe at least one positive ingoing density")
-    reflect = None
-    if isinstance(bottom, str):
-        P_bot = mirror_plate(star, P_top) if bottom == "mirror" else np.zeros_like(P_top)
-        if bottom == "reflecting":
-            reflect = mirror_plate(star, np.arange(star.n_dirs))
-    else:
-        P_bot = plate_densities(star, bottom, m, "bottom")
+    check = boolean(check, "check")
+    relax_check = boolean(relax_check, "relax_check")
+    plate_kind(top, "top")
+    plate_kind(bottom, "bottom", BOTTOM_KINDS)
     mesh = {"h_min": h_min, "h_max": h_max}
-    z_final = slab_mesh(depth, **mesh)
-    M = m.size
-    # A specular plate links each upward chain to a downward one of the other
-    # sub-network (4N-fold): solve them together.
-    components = [np.arange(star.n_dirs * M)] if reflect is not None else _components(star, M)
+    z_final = slab_mesh(depth, **mesh)  # refuses more than MAX_NODES nodes before building
+    m0 = m = initial_window(star, top, levels, window_tol)
+    plates0 = plates = _plates(star, top, bottom, m)
+    too_big = _too_big(star, z_final.size, plates[2] is not None)
+    if why := too_big(m):
+        raise ValueError(why)
     label = _label(star, depth, top, bottom)
+    newton_iterations = [0]
 
-    P_newton = np.zeros((z_final.size, star.n_dirs, M))
+    def solve(m_new: np.ndarray, guess: np.ndarray | None) -> tuple[np.ndarray, bool]:
+        P, parts = _newton(star, m_new, _widen_plates(plates0, m0, m_new), depth, mesh, tol, guess)
+        newton_iterations[0] += sum(info.iterations for _, info in parts)
+        return P, all(info.converged for _, info in parts)
+
+    messages: list[str] = []
+    P_newton, parts = _newton(star, m, plates, depth, mesh, tol)
+    newton_iterations[0] = sum(info.iterations for _, info in parts)
+    window_solves, strong_end = 0, ""
+    if levels is None and star.level_shift and all(info.converged for _, info in parts):
+        strong = grow_strong_end(star, m, P_newton, solve, window_tol, too_big)
+        window_solves, strong_end = strong.solves, strong.message
+        if strong_end:
+            messages.append(strong_end)
+        if strong.m.size != m.size:
+            m, plates = strong.m, _widen_plates(plates0, m0, strong.m)
+            # converged on this window already: Newton stops at once, giving the parts
+            P_newton, parts = _newton(star, m, plates, depth, mesh, tol, strong.P)
+    M = m.size
     P_relax = np.zeros_like(P_newton)
     infos: dict[str, list] = {"newton": [], "relax": []}
-    messages: list[str] = []
     sigma_min = np.inf
-    for chains in components:
-
-        def problem_at(z, t, b, chains=chains):
-            return BoxProblem(star, z, M, chains, t, b, reflect)
-
-        if not (P_top.ravel()[chains].any() or P_bot.ravel()[chains].any()):
-            continue  # an unloaded sub-network stays empty
-        Pn, zn, info_n = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol)
-        pr = problem_at(z_final, P_top, P_bot)
+    for chains, info_n in parts:
+        pr = BoxProblem(star, z_final, M, chains, plates[0], plates[1], plates[2])
         if relax_check or not info_n.converged:
-            fp = _start(star, m, P_top)
+            fp = _start(star, m, plates[0])
             xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
         else:
-            xr, info_r = pr.pack(Pn), SolveInfo(True, 0, info_n.residual, "not run")
-        if info_n.converged:
-            xn = pr.pack(Pn)
-        elif info_r.converged:
+            xr, info_r = pr.pack(P_newton), SolveInfo(True, 0, info_n.residual, "not run")
+        xn = pr.pack(P_newton)
+        if not info_n.converged and info_r.converged:
             # Continuation failed: Newton from the relaxed state, so that the
             # Newton matrix at a solution can still be examined.
             messages.append(
@@ -531,8 +458,6 @@ def nonlinear_slab(
                 "Newton restarted from the relaxed solution"
             )
             xn, info_n = newton(pr, xr, tol=tol)
-        else:
-            xn = pr.pack(_remap(zn, Pn, z_final))
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
         P_newton.reshape(z_final.size, -1)[:, chains] = xn.reshape(z_final.size, -1)
@@ -576,14 +501,14 @@ def nonlinear_slab(
                 f"z -> d - z (difference {asym:.3g}): its reflection is a second solution"
             )
     nearest = fit_fixed_points(star, m, P_newton)
-    transition = _transition(star, m, P_newton, nearest, z_final)
-    if converged_n and transition and status == "unique":
+    passes = transition(star, m, P_newton, nearest, z_final)
+    if converged_n and passes and status == "unique":
         # Free to move (near-singular Newton matrix): a family. Otherwise the
         # layer is pinned (by symmetry, say) but the bulk is still not one point.
         free = sigma_min < TRANSITION_SINGULAR_TOL
         status = "non-unique" if free else "transition"
         messages.append(
-            transition
+            passes
             + (
                 ": the transition layer between them can sit anywhere but for an "
                 "exponentially weak pull of the plates"
@@ -607,9 +532,9 @@ def nonlinear_slab(
         "zz": float(np.max(np.abs(sigma_zz - sigma_zz[0])) / s_ref),
         "xz": float(np.max(np.abs(sigma_xz - sigma_xz[0])) / s_ref),
     }
-    bulk, layers = _bulk(nearest, z_final)
+    bulk, layers = bulk_and_layers(nearest, z_final)
     convergence: dict[str, Any] = {
-        "newton_iterations": sum(i.iterations for i in infos["newton"]),
+        "newton_iterations": newton_iterations[0],
         "newton_residual": max((i.residual for i in infos["newton"]), default=0.0),
         "relax_steps": sum(i.iterations for i in infos["relax"]),
         "relax_residual": max((i.residual for i in infos["relax"]), default=0.0),
@@ -617,23 +542,25 @@ def nonlinear_slab(
         "sigma_min": float(sigma_min),
         "nodes": int(z_final.size),
     }
-    if check and status == "unique":
-        convergence.update(
-            _refinement(
-                star,
-                depth,
-                top,
-                bottom,
-                m,
-                levels,
-                window_tol,
-                h_min,
-                h_max,
-                tol,
-                sigma_zz[0],
-                bulk,
-            )
-        )
+    if star.level_shift:
+        convergence |= {"window": (int(m[0]), int(m[-1])), "window_solves": window_solves}
+        convergence["strong_end_share"] = float(level_share(star, m, P_newton)[-1])
+    window_ok = not strong_end
+    if check and converged_n and np.isfinite(bulk["distance"]):
+        node = int(np.argmin(np.abs(z_final - bulk["z"])))
+        if star.level_shift:
+            convergence |= check_ends(star, m, P_newton, solve, node, bulk, window_tol)
+            if not convergence["window_converged"]:
+                window_ok = False
+                messages.append(_window_message(m, convergence, window_tol))
+        convergence |= _mesh_errors(star, m, plates, depth, mesh, tol, z_final, P_newton, bulk)
+    if not window_ok and status == "unique":
+        status = "window not converged"
+    far = drifting(star, m, P_newton, z_final, bulk) if converged_n else ""
+    if far:
+        messages.append(far)
+        if status == "unique":
+            status = "drifting"
     if status != "unique":
         warnings.warn(f"{label}: {status}: " + " ".join(messages), SelectionWarning, stacklevel=2)
     return NonlinearSlab(
@@ -663,34 +590,6 @@ def _remap_same(z_old: np.ndarray, P: np.ndarray, z_new: np.ndarray) -> np.ndarr
     return out.reshape((z_new.size,) + P.shape[1:])
 
 
-def _window(star: Star, top, levels, window_tol: float) -> np.ndarray:
-    if not star.level_shift:
-        if levels is not None and tuple(levels) != (0, 0):
-            raise ValueError(
-                f"the 6-fold model has the single level m = 0, got levels = {levels!r}"
-            )
-        return np.array([0])
-    if levels is not None:
-        if len(levels) != 2:
-            raise ValueError(f"levels must be a pair (m_lo, m_hi), got {levels!r}")
-        m_lo, m_hi = integer(levels[0], "levels[0] (m_lo)"), integer(levels[1], "levels[1] (m_hi)")
-        if m_hi < m_lo + 3:
-            raise ValueError(
-                f"levels must span at least 4 levels (m_hi >= m_lo + 3), got {levels!r}"
-            )
-        return np.arange(m_lo, m_hi + 1)
-    if not isinstance(top, Mapping):
-        raise ValueError(
-            "an array top needs levels=(m_lo, m_hi) to say which levels its columns are"
-        )
-    loaded = [integer(k[1], "top level m") for k in top if isinstance(k, tuple) and len(k) == 2]
-    if not loaded:
-        raise TypeError("top keys must be (n, m) pairs for the 4N-fold model")
-    m_star = max(loaded)
-    m_lo = min(min(loaded), m_star - math.ceil(math.log(1 / window_tol) / math.log(star.xi)))
-    return np.arange(m_lo, m_star + 4)
-
-
 def _label(star: Star, depth: float, top, bottom) -> str:
     def text(spec) -> str:
         if spec is None:
@@ -702,92 +601,3 @@ def _label(star: Star, depth: float, top, bottom) -> str:
         return "array"
 
     return f"{star.n_dirs}-fold slab d={depth:g}, top {text(top)}, bottom {text(bottom)}"
-
-
-def _refinement(
-    star, depth, top, bottom, m, levels, window_tol, h_min, h_max, tol, s_zz, bulk
-) -> dict:
-    """Changes of ``sigma_zz`` and the bulk on twice the spacing and two weak levels fewer."""
-    out = {}
-    keys = [k for k in ("a", "theta0", "p", "x0") if k in bulk]
-    variants = {
-        "mesh": {
-            "levels": (int(m[0]), int(m[-1])) if star.level_shift else None,
-            "h_min": 2 * h_min,
-            "h_max": 2 * h_max,
-        }
-    }
-    if star.level_shift:
-        variants["window"] = {"levels": (int(m[0]) + 2, int(m[-1])), "h_min": h_min, "h_max": h_max}
-    for name, kw in variants.items():
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SelectionWarning)
-            other = nonlinear_slab(
-                star,
-                depth,
-                top,
-                bottom,
-                window_tol=window_tol,
-                tol=tol,
-                check=False,
-                relax_check=False,
-                **kw,
-            )
-        out[f"{name}_error_sigma_zz"] = float(abs(other.sigma_zz[0] - s_zz) / abs(s_zz))
-        out[f"{name}_error_bulk"] = {
-            k: float(abs(other.bulk.get(k, np.nan) - bulk[k])) for k in keys
-        }
-    return out
-
-
-def closed_fixed_point(
-    fixed_point: FixedPoint, *, tol: float = 1e-13, max_iter: int = 50
-) -> FixedPoint:
-    """The homogeneous fixed point of the closed window nearest to ``fixed_point``.
-
-    A family member is an exact fixed point of the infinite ladder, not of
-    the window closed conservatively (:func:`fixedpoints.boltzmann.rhs`),
-    whose last levels differ. Gauss-Newton with least-squares steps (the
-    Jacobian is singular along the family) moves it onto
-    ``F_closed(P) = 0``; a slab whose plates carry its ingoing densities then
-    sits exactly on it, and its linear response (with the conservative
-    closure of :func:`fixedpoints.boltzmann.jacobian`) is the exact
-    linearisation of the nonlinear slab. 6-fold points are returned unchanged.
-    The step is halved until ``|F|`` falls (measured: the full step from the
-    8-fold ``j = 1``, ``p = 10`` member overshoots by seven orders).
-
-    Raises
-    ------
-    ValueError
-        If the iteration does not reach ``max |F| <= tol * max P``.
-    """
-    if not fixed_point.star.level_shift:
-        return fixed_point
-    star, P = fixed_point.star, np.array(fixed_point.P, dtype=float)
-    scale = float(P.max())
-    F = rhs(star, P, closure="conservative")
-    for _ in range(max_iter):
-        if np.max(np.abs(F)) <= tol * scale:
-            break
-        J = jacobian(star, P, "conservative").toarray()
-        step = np.linalg.lstsq(J, -F.ravel(), rcond=1e-13)[0].reshape(P.shape)
-        t, norm = 1.0, np.linalg.norm(F)
-        while t > 1e-8:  # halve the step until |F| falls
-            P_new = np.maximum(P + t * step, 0.0)
-            F_new = rhs(star, P_new, closure="conservative")
-            if np.linalg.norm(F_new) < (1 - 1e-4 * t) * norm:
-                break
-            t /= 2
-        P, F = P_new, F_new
-    else:
-        raise ValueError(f"{fixed_point.label}: no fixed point of the closed window found near it")
-    change = float(
-        np.max(np.abs(P - fixed_point.P) * fixed_point.f) / np.max(fixed_point.P * fixed_point.f)
-    )
-    return dataclasses.replace(
-        fixed_point,
-        label=fixed_point.label + " (closed window)",
-        P=P,
-        remarks=fixed_point.remarks
-        + (f"moved onto the closed window's fixed point (stress-weighted change {change:.2g})",),
-    )
