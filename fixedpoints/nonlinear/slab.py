@@ -41,6 +41,7 @@ from .window import (
     BULK_KEYS,
     STRONG_EXTENSION,
     WEAK_EXTENSION,
+    Solve,
     check_ends,
     grow_strong_end,
     initial_window,
@@ -60,6 +61,11 @@ SINGULAR_TOL = 1e-9
 #: move: measured 9e-9 (6-fold mirror plates, d = 10) and 1e-17 (d = 20), against
 #: 2.6e-7 .. 1.6e-5 for the unique 8-fold BC1 slabs of d = 400 .. 50.
 TRANSITION_SINGULAR_TOL = 1e-7
+
+#: Newton from a starting guess (another window, another mesh) gives up after this many
+#: iterations and continues from a homogeneous state instead (measured: 0 to 8 from a
+#: converged neighbour; a failing start took 27 for the BC2 slab at d = 100).
+GUESS_ITERATIONS = 20
 
 
 class SelectionWarning(UserWarning):
@@ -233,7 +239,7 @@ def _newton(
         pr = problem_at(z, P_top, P_bot)
         info = SolveInfo(False, 0, math.inf, "no guess")
         if guess is not None:
-            x, info = newton(pr, pr.pack(guess), tol=tol)
+            x, info = newton(pr, pr.pack(guess), tol=tol, max_iter=GUESS_ITERATIONS)
         if not info.converged:
             Pn, zn, info = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol)
             x = pr.pack(Pn if info.converged else _remap(zn, Pn, z))
@@ -341,7 +347,8 @@ def nonlinear_slab(
         loaded level ``m*``, ``m_lo`` the level where
         ``xi^(m_lo - m*) < window_tol``; ``m_hi`` from ``m* + 3`` up, until the
         converged slab's top level carries less than ``window_tol`` of the
-        largest level stress ``f_m sum_n P[n, m]``.
+        largest level stress ``f_m sum_n P[n, m]`` (searched on the mesh with
+        twice the spacing, then checked on the slab's own).
     window_tol : float
         Stress tolerance of the window at both ends: where the default window
         ends, and how much the window check may change ``sigma_zz`` (relative)
@@ -420,18 +427,35 @@ def nonlinear_slab(
     label = _label(star, depth, top, bottom)
     newton_iterations = [0]
 
-    def solve(m_new: np.ndarray, guess: np.ndarray | None) -> tuple[np.ndarray, bool]:
-        P, parts = _newton(star, m_new, _widen_plates(plates0, m0, m_new), depth, mesh, tol, guess)
-        newton_iterations[0] += sum(info.iterations for _, info in parts)
-        return P, all(info.converged for _, info in parts)
+    def solver(on: dict[str, float]) -> Solve:
+        def solve(m_new: np.ndarray, guess: np.ndarray | None) -> tuple[np.ndarray, bool]:
+            plates_new = _widen_plates(plates0, m0, m_new)
+            P, parts = _newton(star, m_new, plates_new, depth, on, tol, guess)
+            newton_iterations[0] += sum(info.iterations for _, info in parts)
+            return P, all(info.converged for _, info in parts)
 
+        return solve
+
+    solve = solver(mesh)
     messages: list[str] = []
-    P_newton, parts = _newton(star, m, plates, depth, mesh, tol)
-    newton_iterations[0] = sum(info.iterations for _, info in parts)
-    window_solves, strong_end = 0, ""
-    if levels is None and star.level_shift and all(info.converged for _, info in parts):
+    grow = levels is None and star.level_shift
+    guess, window_solves = None, 0
+    if grow:
+        # The strong end is first found on the mesh with twice the spacing (half the
+        # nodes, half the cost of a solve), then the slab solved from there.
+        coarse = {k: 2 * v for k, v in mesh.items()}
+        P_coarse, ok = solver(coarse)(m, None)
+        if ok:
+            strong = grow_strong_end(star, m, P_coarse, solver(coarse), window_tol, too_big)
+            m, window_solves = strong.m, strong.solves
+            plates = _widen_plates(plates0, m0, m)
+            guess = _remap_same(slab_mesh(depth, **coarse), strong.P, z_final)
+    P_newton, parts = _newton(star, m, plates, depth, mesh, tol, guess)
+    newton_iterations[0] += sum(info.iterations for _, info in parts)
+    strong_end = ""
+    if grow and all(info.converged for _, info in parts):
         strong = grow_strong_end(star, m, P_newton, solve, window_tol, too_big)
-        window_solves, strong_end = strong.solves, strong.message
+        window_solves, strong_end = window_solves + strong.solves, strong.message
         if strong_end:
             messages.append(strong_end)
         if strong.m.size != m.size:
