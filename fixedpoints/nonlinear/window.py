@@ -59,13 +59,14 @@ BULK_KEYS = ("a", "theta0", "p", "x0")
 
 
 class Solve(Protocol):
-    """Newton's solution of the slab on the window ``m`` from the starting guess ``guess``.
+    """Newton's solution of the slab on the window ``m`` from the starting guess ``guess``
+    (from a homogeneous state, by continuation, when ``guess`` is None or Newton fails).
 
     Returns the densities on the slab's mesh, shape ``(n_z, n_dirs, len(m))``, and
     whether the solve converged.
     """
 
-    def __call__(self, m: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray, bool]: ...
+    def __call__(self, m: np.ndarray, guess: np.ndarray | None) -> tuple[np.ndarray, bool]: ...
 
 
 def _pair(levels: object) -> tuple[object, object]:
@@ -183,8 +184,8 @@ def grow_strong_end(
     """Add strong levels until the top one carries less than ``window_tol`` of the stress.
 
     Two levels at a time while the top level's share exceeds
-    ``sqrt(window_tol)``, then one; each solve starts from the previous
-    solution (:func:`widen`).
+    ``sqrt(window_tol)``, solving afresh, then one at a time, starting from
+    the previous solution (:func:`widen`).
 
     Parameters
     ----------
@@ -213,7 +214,10 @@ def grow_strong_end(
             why = f"the strong end would pass m = {m_first_hi + MAX_GROWTH} (MAX_GROWTH)"
         why = why or too_big(m_new)
         if not why:
-            P_new, ok = solve(m_new, widen(P, m, m_new))
+            # A top level carrying more than sqrt(window_tol) leaves the state far from
+            # the wider window's (BC2 at d = 100: sigma_zz 24.74 on m_hi = 4, 26.62 on 7),
+            # and Newton from it fails: solve afresh then.
+            P_new, ok = solve(m_new, widen(P, m, m_new) if add == 1 else None)
             solves += 1
             if ok:
                 m, P = m_new, P_new
