@@ -63,8 +63,9 @@ SINGULAR_TOL = 1e-9
 TRANSITION_SINGULAR_TOL = 1e-7
 
 #: Newton from a starting guess (another window, another mesh) gives up after this many
-#: iterations and continues from a homogeneous state instead (measured: 0 to 8 from a
-#: converged neighbour; a failing start took 27 for the BC2 slab at d = 100).
+#: iterations and continues from a homogeneous state instead (measured: 0 to 5 from a
+#: converged neighbour; from the BC2 slab's state on m_hi = 4 at d = 100, on m_hi = 6,
+#: 57 iterations before it stopped without descent).
 GUESS_ITERATIONS = 20
 
 

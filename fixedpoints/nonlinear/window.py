@@ -216,7 +216,7 @@ def grow_strong_end(
         if not why:
             # A top level carrying more than sqrt(window_tol) leaves the state far from
             # the wider window's (BC2 at d = 100: sigma_zz 24.74 on m_hi = 4, 26.62 on 7),
-            # and Newton from it fails: solve afresh then.
+            # and Newton from it fails (57 iterations, then no descent): solve afresh.
             P_new, ok = solve(m_new, widen(P, m, m_new) if add == 1 else None)
             solves += 1
             if ok:
