@@ -68,11 +68,11 @@ def chain_index(star: Star, n: int) -> int:
     return (integer(n, "n") - 1) % star.n_dirs
 
 
-def plate_kind(spec: object, side: str, names: tuple[str, ...] = ()) -> None:
+def plate_kind(spec: object, side: str, names: tuple[str, ...] = (), *, none: bool = True) -> None:
     """Refuse a plate condition of the wrong kind before its values are read.
 
-    A plate is a mapping, an array (or a list or tuple of rows), ``None``, or
-    one of the strings ``names``.
+    A plate is a mapping, an array (or a list or tuple of rows), ``None``
+    (unless ``none`` is False), or one of the strings ``names``.
 
     Raises
     ------
@@ -89,14 +89,13 @@ def plate_kind(spec: object, side: str, names: tuple[str, ...] = ()) -> None:
                 + f" or None, got {spec!r}"
             )
         return
-    if spec is None or (
-        isinstance(spec, Mapping | np.ndarray | list | tuple) and not isinstance(spec, str)
-    ):
+    if (spec is None and none) or isinstance(spec, Mapping | np.ndarray | list | tuple):
         return
-    kinds = "a mapping {(n, m): density} ({n: density}, 6-fold), an array" + "".join(
-        f", {n!r}" for n in names
+    kinds = ["a mapping {(n, m): density} ({n: density}, 6-fold)", "an array"]
+    kinds += [repr(n) for n in names] + (["None"] if none else [])
+    raise TypeError(
+        f"{side} must be {', '.join(kinds[:-1])} or {kinds[-1]}, got {type(spec).__name__} {spec!r}"
     )
-    raise TypeError(f"{side} must be {kinds} or None, got {type(spec).__name__} {spec!r}")
 
 
 def plate_densities(

@@ -416,7 +416,7 @@ def nonlinear_slab(
     window_tol = tolerance(window_tol, "window_tol")
     check = boolean(check, "check")
     relax_check = boolean(relax_check, "relax_check")
-    plate_kind(top, "top")
+    plate_kind(top, "top", none=False)
     plate_kind(bottom, "bottom", BOTTOM_KINDS)
     mesh = {"h_min": h_min, "h_max": h_max}
     z_final = slab_mesh(depth, **mesh)  # refuses more than MAX_NODES nodes before building
