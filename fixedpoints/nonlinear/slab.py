@@ -579,8 +579,10 @@ def nonlinear_slab(
                 window_ok = False
                 messages.append(_window_message(m, convergence, window_tol))
         convergence |= _mesh_errors(star, m, plates, depth, mesh, tol, z_final, P_newton, bulk)
-    if not window_ok and status == "unique":
-        status = "window not converged"
+    if not window_ok:
+        convergence["window_converged"] = False
+        if status == "unique":
+            status = "window not converged"
     far = drifting(star, m, P_newton, z_final, bulk) if converged_n else ""
     if far:
         messages.append(far)
