@@ -389,8 +389,7 @@ SLAB = {
     "top str": (
         lambda: fx.nonlinear_slab(SIX, 10.0, "abc"),
         TypeError,
-        "top must be a mapping {(n, m): density} ({n: density}, 6-fold) or an array, "
-        "got str 'abc'",
+        "top must be a mapping {(n, m): density} ({n: density}, 6-fold) or an array, got str 'abc'",
     ),
     "top None": (
         lambda: fx.nonlinear_slab(EIGHT, 10.0, None),
