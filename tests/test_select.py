@@ -121,7 +121,11 @@ DOOR_CASES = [
     (["--top", "a,5=1"], "--top", "plate entry 'a,5=1': n and m must be integers"),
     (["--top", "0,5=1 0,5=2"], "--top", "plate entry '0,5=2': 0,5 is given twice"),
     (["--top", "3,5=1"], "--top", "direction n = 3 (theta = 112.5 deg) is not ingoing at the top"),
-    (["--top", "0,5=-1"], "--top", "top[(0, 5)] must be a density >= 0, got -1.0"),
+    (
+        ["--top", "0,5=-1"],
+        "--top",
+        "top[(0, 5)] must lie in [0, 1e+06] (a density, at most MAX_DENSITY), got -1.0",
+    ),
     (["--top", "0,5=nan"], "--top", "top[(0, 5)] must be finite, got nan"),
     (["--top", "0,5=0 1,5=0"], "--top", "must prescribe at least one positive ingoing density"),
     (["--top", "0,5=1", "--levels=-3,3"], "--top", "level m = 5 lies outside the window -3 .. 3"),
@@ -134,7 +138,11 @@ DOOR_CASES = [
         "must be mirror, reflecting, absorbing",
     ),
     (["--preset", "BC1", "--bottom", "0,5=1"], "--bottom", "is not ingoing at the bottom plate"),
-    (["--a", "2", "--bottom", "3=-1"], "--bottom", "bottom[3] must be a density >= 0, got -1.0"),
+    (
+        ["--a", "2", "--bottom", "3=-1"],
+        "--bottom",
+        "bottom[3] must lie in [0, 1e+06] (a density, at most MAX_DENSITY), got -1.0",
+    ),
     (["--a", "2", "--depth", "5,,10"], "--depth", "lambda, got '5,,10' (an empty entry)"),
     (["--a", "2", "--depth", "5,"], "--depth", "lambda, got '5,' (an empty entry)"),
 ]
