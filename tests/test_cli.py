@@ -421,3 +421,19 @@ def test_report_stage_passes_the_flags_to_the_figures(tmp_path, monkeypatch):
         == max(v for k, v in row.errors.items() if k.startswith("kernel_") and "residual" not in k)
     )
     assert passed["tol"] == quick_settings().tol
+
+
+def test_a_kernel_the_size_check_refuses_fails_the_kernel_command(tmp_path, capsys):
+    """``kernel --depth 10000 --nz 1000`` is inside the options' ranges, but its grid (1012
+    depths of 2^18 points) is refused by the kernel's size check: no npz, exit status 1 and
+    one line on stderr naming the limit (it exited 0 with the reason on stdout)."""
+    npz = tmp_path / "k.npz"
+    opts = ["--a", "2", "--depth", "10000", "--nz", "1000", "--no-progress"]
+    assert cli.main(["kernel", *opts, "--npz", str(npz)]) == cli.EXIT_FAILED
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no kernel to write to --npz" in err[0], err
+    assert "above the limit of 67108864 points" in err[0] and not npz.exists()
+    out = tmp_path / "family"
+    rc = cli.main(["family", *opts, "--out", str(out), "--npz", str(npz)])
+    assert rc == cli.EXIT_FAILED and not npz.exists()
+    assert json.loads((out / "summary.json").read_text())["status"] == "failed"

@@ -532,8 +532,11 @@ def _cmd_family(args, parser, argv) -> int:
         run = run_families([spec], settings, out=out, progress=progress, command=command)
         if run.status == "complete" and npz is not None:
             (res,) = run.results
-            if res.kernel is None:
+            if res.kernel is None and res.row.status == "no-transmission":
                 print(f"no kernel to write: {res.row.reason}")
+            elif res.kernel is None:
+                run.stop("failed", f"no kernel to write to --npz: {res.row.reason}", EXIT_FAILED)
+                save_final(run)
             elif _write_npz(res, npz, run):
                 print(f"kernel written to {npz}")
             else:
@@ -590,8 +593,13 @@ def _cmd_kernel(args, parser, argv) -> int:
         return run.code
     (res,) = run.results
     print(summary_table([res.row], wide=args.wide))
-    if res.kernel is None:
-        print(f"no kernel to write: {res.row.reason}")
+    if res.kernel is None and res.row.status == "no-transmission":
+        print(f"no kernel to write: {res.row.reason}")  # a result: nothing reaches the bottom
+    elif res.kernel is None:
+        # The kernel stage failed (a size refusal, a solver error): the one output is missing.
+        run.stop("failed", f"no kernel to write to --npz: {res.row.reason}", EXIT_FAILED)
+        _report_stop(run)
+        return run.code
     elif _write_npz(res, npz, run):
         K = res.kernel
         print(
