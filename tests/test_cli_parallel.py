@@ -183,3 +183,22 @@ def test_a_killed_parent_leaves_no_worker_computing(tmp_path):
     assert validate_summary(summary) == [] and summary["status"] == "running"
     in_flight = sorted(r["key"] for r in summary["families"] if r["status"] == "running")
     assert in_flight == sorted(running)
+
+
+@pytest.mark.parametrize("asked", ["64", None])
+def test_report_processes_are_capped_at_the_families_and_the_cpus(tmp_path, monkeypatch, asked):
+    """``--processes 64`` (its largest value) would start one process per family, 24 on the
+    default report, on a machine with 2 CPUs; the report takes at most the usable CPUs."""
+    seen = []
+
+    def record(specs, settings, **kwargs):
+        seen.append((len(specs), kwargs["processes"]))
+        raise SystemExit(0)  # stop before computing
+
+    monkeypatch.setattr(cli, "run_families", record)
+    monkeypatch.setattr("response.util.workers.usable_cpus", lambda: 2)
+    argv = [*QUICK, "--out", str(tmp_path / "r")] + (["--processes", asked] if asked else [])
+    with pytest.raises(SystemExit):
+        cli.main(argv)
+    ((families, processes),) = seen
+    assert families > 2 and processes == 2

@@ -73,7 +73,7 @@ from response.report.runner import (
 from response.report.stages import FamilyResult
 from response.report.summary import save_kernel_npz
 from response.report.tables import WIDTH, modes_table, summary_table
-from response.util.workers import usable_cpus
+from response.util.workers import pool_size
 
 from . import select
 from . import sweep as sweep_cli
@@ -216,7 +216,7 @@ def _add_run_options(
             help="worker processes running the families, one family at a time each, with one "
             "kernel thread each unless --workers N is given (then P x N threads in all); 1 = "
             f"one after the other in this process [integer {RANGES['processes']}; default: "
-            "one per usable CPU, at most one per family]",
+            "one per usable CPU; never more than the families or the usable CPUs]",
         )
     g.add_argument(
         "--grids",
@@ -481,7 +481,8 @@ def _cmd_report(args, parser, argv) -> int:
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
             check_load(spec, settings, parser)
-    processes = args.processes if args.processes is not None else usable_cpus()
+    # Capped at the families and the usable CPUs, as a sweep's workers are.
+    processes = pool_size(args.processes, len(specs))
     with report_folder(args, parser, "dfcn-report") as out:
         run = run_families(
             specs,
@@ -489,7 +490,7 @@ def _cmd_report(args, parser, argv) -> int:
             out=out,
             progress=not args.no_progress,
             command=_command_line(argv),
-            processes=min(processes, len(specs)),
+            processes=processes,
         )
         return _finish(run, wide=args.wide)
 
