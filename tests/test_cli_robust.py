@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from response.cli import commands as cli
-from response.cli.options import RANGES, Range
+from response.cli.options import RANGES, Range, add_options, numeric, option, switch
 from response.report import runner
 from response.report.catalogue import FamilySpec
 from response.report.folder import ReportFolderError, prepare_report_folder, report_entries
@@ -193,6 +193,30 @@ def test_range_text():
     assert str(Range(1, None)) == ">= 1" and str(Range(None, 2, hi_open=True)) == "< 2"
     r = Range(1.0, 2.0, lo_open=True, hi_open=True)
     assert 1.5 in r and 1.0 not in r and 2.0 not in r
+
+
+def test_an_option_table_is_added_as_declared(capsys):
+    # The mechanism of every subcommand's options: the groups in the table's order (None: the
+    # parser's own), a tuple a mutually exclusive group, and a numeric option checked against
+    # the range its key names, its values named after its flag in the errors of a list.
+    parser = cli._Parser(prog="t")
+    table = {
+        "cases": (numeric("--N", key="sweep-N", integer=True, many=True), switch("--x", "x")),
+        None: ((option("--u"), option("--v")),),
+    }
+    add_options(parser, table)
+    assert [g.title for g in parser._action_groups][-1] == "cases"
+    assert [a.dest for a in parser._action_groups[-1]._group_actions] == ["N", "x"]
+    args = parser.parse_args(["--N", "3,2", "--x", "--u", "a"])
+    assert (args.N, args.x, args.u, args.v) == ((3, 2), True, "a", None)
+    for argv, line in [
+        (["--N", "1"], f"argument --N: each N must be an integer {RANGES['sweep-N']}, got 1"),
+        (["--u", "a", "--v", "b"], "argument --v: not allowed with argument --u"),
+    ]:
+        with pytest.raises(SystemExit) as exc:
+            parser.parse_args(argv)
+        assert exc.value.code == 2
+        assert line in capsys.readouterr().err
 
 
 def _a_file(tmp_path: Path) -> Path:

@@ -53,7 +53,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from importlib.metadata import version
 from pathlib import Path
 from textwrap import fill
@@ -77,7 +77,7 @@ from response.util.workers import usable_cpus
 
 from . import select
 from . import sweep as sweep_cli
-from .options import RANGES, number, numbers
+from .options import RANGES, Entry, add_options, numeric, option, switch
 from .resolve import (
     DEFAULTS,
     QUICK,
@@ -134,206 +134,220 @@ EXIT_STATUS: dict[int, str] = {
 }
 
 
-def _number(name: str, *, integer: bool = False, unit: str = "") -> Callable[[str], float]:
-    """An argparse ``type=``: the text as a number in ``RANGES[name]`` (:func:`options.number`)."""
-    return number(name, RANGES[name], integer=integer, unit=unit)
-
-
-#: ``--depths``: comma-separated depths, each in ``RANGES["depth"]``; sorted, repeats merged.
-_depths = numbers("depth", RANGES["depth"], unit="lambda", merge=True)
-
-
-def _help_range(name: str) -> str:
-    return str(RANGES[name])
-
-
-def _add_run_options(
-    p: argparse.ArgumentParser, *, kernel: bool = True, processes: bool = False
-) -> None:
+def _numerics(*, kernel: bool, processes: bool) -> list[Entry]:
+    """The numerics options of report, family and kernel (``kernel=False``: of modes)."""
     D, Q = DEFAULTS, QUICK
-    g = p.add_argument_group("numerics")
-    g.add_argument(
-        "--tol",
-        type=_number("tol"),
-        metavar="TOL",
-        help=f"relative tolerance on sigma_zz: picks the window of strength levels (tol= of "
-        f"the fixed-point constructors), bounds aliasing (sets dx) and periodic images, and "
-        f"sets the convergence flags [dimensionless, {_help_range('tol')}; default {D.tol:g}, "
-        f"--quick {Q.tol:g}]",
-    )
-    g.add_argument(
-        "--quick",
-        action="store_true",
-        help=f"reduced sizes for tests: depth {Q.depth:g}, depths "
-        f"{','.join(f'{d:g}' for d in Q.depths)}, tol {Q.tol:g}, {Q.extend} extra levels in "
-        "the window checks, coarse grids (seconds per family)",
-    )
+    options: list[Entry] = [
+        numeric(
+            "--tol",
+            metavar="TOL",
+            help=f"relative tolerance on sigma_zz: picks the window of strength levels (tol= of "
+            f"the fixed-point constructors), bounds aliasing (sets dx) and periodic images, and "
+            f"sets the convergence flags [dimensionless, {RANGES['tol']}; default {D.tol:g}, "
+            f"--quick {Q.tol:g}]",
+        ),
+        switch(
+            "--quick",
+            f"reduced sizes for tests: depth {Q.depth:g}, depths "
+            f"{','.join(f'{d:g}' for d in Q.depths)}, tol {Q.tol:g}, {Q.extend} extra levels in "
+            "the window checks, coarse grids (seconds per family)",
+        ),
+    ]
     if not kernel:
-        return
-    g.add_argument(
-        "--depth",
-        type=_number("depth", unit="lambda"),
-        metavar="D",
-        help=f"slab thickness d [lambda, {_help_range('depth')}; default {D.depth:g}, "
-        f"--quick {Q.depth:g}]",
-    )
-    g.add_argument(
-        "--depths",
-        type=_depths,
-        metavar="Z1,Z2,..",
-        help=f"depths of the profile and collapse plots [lambda, each {_help_range('depth')} "
-        f"and <= depth; default {','.join(f'{d:g}' for d in D.depths)}]",
-    )
-    g.add_argument(
-        "--nz",
-        type=_number("nz", integer=True),
-        metavar="N",
-        help=f"number of uniformly spaced depths d/N..d of the heat map (geometrically spaced "
-        f"depths from {D.z_min:g} are added for the fits) [integer {RANGES['nz']}; "
-        f"default {D.n_z}]",
-    )
-    g.add_argument(
-        "--max-doublings",
-        type=_number("max-doublings", integer=True),
-        metavar="N",
-        help=f"--grids uniform only: period doublings allowed while the periodic-images "
-        f"estimate exceeds tol (not for elliptic kernels) [integer {RANGES['max-doublings']}; "
-        f"default {D.max_doublings}, --quick {Q.max_doublings}]",
-    )
-    g.add_argument(
-        "--workers",
-        type=_number("workers", integer=True),
-        metavar="N",
-        help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
-        f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8"
-        + ("; 1 with several --processes]" if processes else "]"),
-    )
+        return options
+    options += [
+        numeric(
+            "--depth",
+            unit="lambda",
+            metavar="D",
+            help=f"slab thickness d [lambda, {RANGES['depth']}; default {D.depth:g}, "
+            f"--quick {Q.depth:g}]",
+        ),
+        numeric(
+            "--depths",
+            name="depth",
+            unit="lambda",
+            many=True,
+            merge=True,
+            metavar="Z1,Z2,..",
+            help=f"depths of the profile and collapse plots [lambda, each {RANGES['depth']} "
+            f"and <= depth; default {','.join(f'{d:g}' for d in D.depths)}]",
+        ),
+        numeric(
+            "--nz",
+            integer=True,
+            metavar="N",
+            help=f"number of uniformly spaced depths d/N..d of the heat map (geometrically spaced "
+            f"depths from {D.z_min:g} are added for the fits) [integer {RANGES['nz']}; "
+            f"default {D.n_z}]",
+        ),
+        numeric(
+            "--max-doublings",
+            integer=True,
+            metavar="N",
+            help=f"--grids uniform only: period doublings allowed while the periodic-images "
+            f"estimate exceeds tol (not for elliptic kernels) [integer {RANGES['max-doublings']}; "
+            f"default {D.max_doublings}, --quick {Q.max_doublings}]",
+        ),
+        numeric(
+            "--workers",
+            integer=True,
+            metavar="N",
+            help="threads solving wavenumbers and FFTs (the BLAS is held to one thread each) "
+            f"[integer {RANGES['workers']}; default: one per usable CPU, at most 8"
+            + ("; 1 with several --processes]" if processes else "]"),
+        ),
+    ]
     if processes:
-        g.add_argument(
-            "--processes",
-            type=_number("processes", integer=True),
-            metavar="P",
-            help="worker processes running the families, one family at a time each, with one "
-            "kernel thread each unless --workers N is given (then P x N threads in all); 1 = "
-            f"one after the other in this process [integer {RANGES['processes']}; default: "
-            "one per usable CPU, at most one per family]",
+        options.append(
+            numeric(
+                "--processes",
+                integer=True,
+                metavar="P",
+                help="worker processes running the families, one family at a time each, with one "
+                "kernel thread each unless --workers N is given (then P x N threads in all); 1 = "
+                f"one after the other in this process [integer {RANGES['processes']}; default: "
+                "one per usable CPU, at most one per family]",
+            )
         )
-    g.add_argument(
-        "--grids",
-        choices=("per-depth", "uniform"),
-        help="wavenumber grids: one refined per depth until its truncation and "
-        "periodic-images errors are below tol, or one uniform grid for all depths "
-        f"(period 4 max(1,|c|) d) [default {D.grids}]",
+    options.append(
+        option(
+            "--grids",
+            choices=("per-depth", "uniform"),
+            help="wavenumber grids: one refined per depth until its truncation and "
+            "periodic-images errors are below tol, or one uniform grid for all depths "
+            f"(period 4 max(1,|c|) d) [default {D.grids}]",
+        )
     )
-    ld = p.add_argument_group("load")
-    ld.add_argument(
+    return options
+
+
+#: The load options of report, family and kernel.
+_LOAD: tuple[Entry, ...] = (
+    option(
         "--load",
         choices=("needle", "tilted", "proportional"),
         help="top load: 'needle' = vertical force into the two chains nearest the vertical, "
         "'tilted' = the same two chains weighted to tilt the force by --angle, "
         "'proportional' = proportional to the background downward densities "
-        f"[default {D.load}]",
-    )
-    ld.add_argument(
+        f"[default {DEFAULTS.load}]",
+    ),
+    numeric(
         "--w0",
         "--footprint",
         dest="w0",
-        type=_number("w0", unit="lambda"),
+        unit="lambda",
         metavar="W",
         help=f"Gaussian footprint width (standard deviation) of the load; 0 = point load "
-        f"[lambda, {_help_range('w0')}; default {D.w0:g}]",
-    )
-    ld.add_argument(
+        f"[lambda, {RANGES['w0']}; default {DEFAULTS.w0:g}]",
+    ),
+    numeric(
         "--angle",
-        type=_number("angle", unit="degrees"),
+        unit="degrees",
         metavar="DEG",
         help="--load tilted only: tilt of the load from the vertical, towards +x; |angle| <= "
         "theta_1, the needle chains' angle (30 deg 6-fold, 45/N deg 4N-fold) [degrees, "
-        f"{_help_range('angle')}; default 0]",
-    )
-    ld.add_argument(
+        f"{RANGES['angle']}; default 0]",
+    ),
+    numeric(
         "--level",
-        type=_number("level", integer=True),
+        integer=True,
         metavar="M",
         help="needle or tilted load only: strength level m of the load, within the fixed "
-        f"point's window of levels [integer {_help_range('level')}; default: the level "
+        f"point's window of levels [integer {RANGES['level']}; default: the level "
         "carrying most stress]",
-    )
+    ),
+)
 
 
-def _add_family_options(p: argparse.ArgumentParser, *, required: bool) -> None:
-    D = DEFAULTS
-    g = p.add_argument_group("family" + ("" if required else " (omit for every default family)"))
-    g.add_argument(
+def _run_options(*, kernel: bool = True, processes: bool = False) -> dict[str, Sequence[Entry]]:
+    """The numerics and (with a kernel) load groups (``processes``: report's --processes)."""
+    groups: dict[str, Sequence[Entry]] = {"numerics": _numerics(kernel=kernel, processes=processes)}
+    if kernel:
+        groups["load"] = _LOAD
+    return groups
+
+
+#: The options choosing one family (family, modes, kernel).
+_FAMILY: tuple[Entry, ...] = (
+    numeric(
         "--a",
-        type=_number("a"),
         metavar="A",
         help="6-fold model with P_down = a (a = 1 isotropic; a < 1 transmits no force) "
-        f"[dimensionless, {_help_range('a')}; no default]",
-    )
-    g.add_argument(
+        f"[dimensionless, {RANGES['a']}; no default]",
+    ),
+    numeric(
         "--N",
-        type=_number("N", integer=True),
+        integer=True,
         metavar="N",
         help=f"4N-fold model (N = 2: 8-fold, N = 3: 12-fold) [integer {RANGES['N']}; no default]",
-    )
-    g.add_argument(
+    ),
+    numeric(
         "--j",
-        type=_number("j", integer=True),
+        integer=True,
         metavar="J",
         help="anisotropic family j of the 4N-fold model, 1 <= j <= 4N-1 (j < 2N symmetric, "
         "j >= 2N antisymmetric, as in Socolar 2003); 0 = the isotropic point [default 0]",
-    )
-    g.add_argument(
+    ),
+    numeric(
         "--p",
-        type=_number("p"),
         metavar="P",
-        help=f"4N-fold parameter p (P = p^(-2^m) ...) [dimensionless, {_help_range('p')}; "
-        f"default {D.p:g}]",
-    )
-    sym = g.add_mutually_exclusive_group()
-    sym.add_argument(
-        "--symmetric",
-        dest="symmetric",
-        action="store_const",
-        const=True,
-        help="for j < 2N: the mirror-symmetric vector sqrt2 cos(j theta_n) [the default]",
-    )
-    sym.add_argument(
-        "--antisymmetric",
-        dest="symmetric",
-        action="store_const",
-        const=False,
-        help="for j < 2N: its antisymmetric partner sqrt2 sin(j theta_n) (the paper's 4N - j)",
-    )
+        help=f"4N-fold parameter p (P = p^(-2^m) ...) [dimensionless, {RANGES['p']}; "
+        f"default {DEFAULTS.p:g}]",
+    ),
+    (
+        option(
+            "--symmetric",
+            dest="symmetric",
+            action="store_const",
+            const=True,
+            help="for j < 2N: the mirror-symmetric vector sqrt2 cos(j theta_n) [the default]",
+        ),
+        option(
+            "--antisymmetric",
+            dest="symmetric",
+            action="store_const",
+            const=False,
+            help="for j < 2N: its antisymmetric partner sqrt2 sin(j theta_n) (the paper's 4N - j)",
+        ),
+    ),
+)
 
 
-def _add_output(p: argparse.ArgumentParser, *, out: str | None = None, table: bool = True) -> None:
-    """The output options; ``out``: the default of ``--out``, if it has one."""
-    g = p.add_argument_group("output")
+def _family_options(*, required: bool) -> dict[str, Sequence[Entry]]:
+    """The family group; ``required=False`` (modes): omitting it runs every default family."""
+    return {"family" + ("" if required else " (omit for every default family)"): _FAMILY}
+
+
+def _output(*, out: str | None = None, table: bool = True) -> dict[str, Sequence[Entry]]:
+    """The output group; ``out``: the default of ``--out``, if it has one."""
+    options: list[Entry] = []
     if out is not None:
-        g.add_argument(
-            "--out",
-            metavar="DIR",
-            help="report folder: new or empty, or an earlier report's with --overwrite; one "
-            f"run at a time (a folder in use is refused) [default {out}]",
-        )
-        g.add_argument(
-            "--overwrite",
-            action="store_true",
-            help="replace the earlier report in --out (the files its summary.json lists are "
-            "removed first, nothing else); without it such a folder is refused, and a "
-            "non-empty folder that holds no report always is",
-        )
+        options += [
+            option(
+                "--out",
+                metavar="DIR",
+                help="report folder: new or empty, or an earlier report's with --overwrite; one "
+                f"run at a time (a folder in use is refused) [default {out}]",
+            ),
+            switch(
+                "--overwrite",
+                "replace the earlier report in --out (the files its summary.json lists are "
+                "removed first, nothing else); without it such a folder is refused, and a "
+                "non-empty folder that holds no report always is",
+            ),
+        ]
     if table:
-        g.add_argument(
-            "--wide",
-            action="store_true",
-            help="print every column of the summary table (window, neutral counts, all "
-            "top-controlled slow modes, both peak exponents; over 200 characters wide) "
-            f"[default: the main columns, at most {WIDTH} characters wide]",
+        options.append(
+            switch(
+                "--wide",
+                "print every column of the summary table (window, neutral counts, all "
+                "top-controlled slow modes, both peak exponents; over 200 characters wide) "
+                f"[default: the main columns, at most {WIDTH} characters wide]",
+            )
         )
-    g.add_argument("--no-progress", action="store_true", help="do not show progress bars")
+    options.append(switch("--no-progress", "do not show progress bars"))
+    return {"output": options}
 
 
 _EXIT_LINES = "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items())
@@ -382,21 +396,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="the default report (all families)",
         description="Run every default family and write the report folder.",
     )
-    g = rep.add_argument_group("families")
-    g.add_argument(
-        "--p",
-        type=_number("p"),
-        metavar="P",
-        help=f"p of every 4N-fold family [dimensionless, {_help_range('p')}; default {D.p:g}]",
+    add_options(
+        rep,
+        {
+            "families": (
+                numeric(
+                    "--p",
+                    metavar="P",
+                    help=f"p of every 4N-fold family [dimensionless, {RANGES['p']}; default "
+                    f"{D.p:g}]",
+                ),
+                option(
+                    "--only",
+                    metavar="KEY,..",
+                    help="run only these families (keys as in the summary: 6f-a1, 6f-a1.5, 6f-a2, "
+                    "6f-a3, 8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
+                ),
+            ),
+            **_run_options(processes=True),
+            **_output(out="./dfcn-report-YYYYmmdd-HHMMSS"),
+        },
     )
-    g.add_argument(
-        "--only",
-        metavar="KEY,..",
-        help="run only these families (keys as in the summary: 6f-a1, 6f-a1.5, 6f-a2, 6f-a3, "
-        "8f-iso, 8f-j1 .. 8f-j7, 12f-j1 .. 12f-j11) [default: all]",
-    )
-    _add_run_options(rep, processes=True)
-    _add_output(rep, out="./dfcn-report-YYYYmmdd-HHMMSS")
 
     fam = sub.add_parser(
         "family",
@@ -406,14 +426,20 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one family (figures, summary.json, summary.csv; optionally the kernel "
         "as .npz). Give --a for the 6-fold model or --N [--j] for a 4N-fold one.",
     )
-    _add_family_options(fam, required=True)
-    _add_run_options(fam)
-    _add_output(fam, out="./dfcn-KEY-YYYYmmdd-HHMMSS, KEY the family's key, e.g. 8f-j1-p10")
-    fam.add_argument(
+    npz = option(
         "--npz",
         metavar="FILE",
         help="also write the kernel to this .npz file (as for 'kernel --npz'; checked before "
         "the computation)",
+    )
+    add_options(
+        fam,
+        {
+            **_family_options(required=True),
+            **_run_options(),
+            **_output(out="./dfcn-KEY-YYYYmmdd-HHMMSS, KEY the family's key, e.g. 8f-j1-p10"),
+            None: (npz,),
+        },
     )
 
     mod = sub.add_parser(
@@ -424,9 +450,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Print every slow mode (c, D or b, kind, controlling side, convergence) of "
         "one family or of every default family; no kernel is computed.",
     )
-    _add_family_options(mod, required=False)
-    _add_run_options(mod, kernel=False)
-    _add_output(mod, table=False)
+    add_options(
+        mod,
+        {**_family_options(required=False), **_run_options(kernel=False), **_output(table=False)},
+    )
 
     ker = sub.add_parser(
         "kernel",
@@ -436,15 +463,15 @@ def build_parser() -> argparse.ArgumentParser:
         description="Compute one family's kernel and write x, z, k, sigma_zz, sigma_xz, "
         "sigma_xx (shape (nz, nx)), transmitted and metadata (JSON) to .npz.",
     )
-    _add_family_options(ker, required=True)
-    _add_run_options(ker)
-    _add_output(ker)
-    ker.add_argument(
+    npz = option(
         "--npz",
         metavar="FILE",
         default="kernel.npz",
         help="output file, overwritten if it exists ('.npz' is appended if missing; its folder "
         "must exist) [default kernel.npz]",
+    )
+    add_options(
+        ker, {**_family_options(required=True), **_run_options(), **_output(), None: (npz,)}
     )
     sweep_cli.add_parser(sub, _Formatter)
     select.add_parser(sub, _Formatter)

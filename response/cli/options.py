@@ -1,9 +1,14 @@
-"""Command-line option ranges and converters: text to a checked number, or to a list of them.
+"""Command-line options: their tables, ranges and converters (text to a checked number or list).
+
+Every ``dfcn-response`` subcommand declares its options as a table, one
+:class:`Option` (made by :func:`option`, :func:`switch` or :func:`numeric`) per
+option, grouped under the titles its ``--help`` shows, and adds them with
+:func:`add_options` (:mod:`response.cli.commands`, :mod:`response.cli.sweep`,
+:mod:`response.cli.select`).
 
 :data:`RANGES` holds the allowed values of every numeric option of every
-``dfcn-response`` subcommand, and :func:`number` and :func:`numbers` are the
-argparse ``type=`` functions that check them (:mod:`response.cli.commands`,
-:mod:`response.cli.sweep`, :mod:`response.cli.select`). Each checks the type (a
+subcommand, and :func:`number` and :func:`numbers` are the argparse ``type=``
+functions that check them (:func:`numeric` picks one). Each checks the type (a
 number is a number: :func:`fixedpoints.validate.real`,
 :func:`fixedpoints.validate.integer`), finiteness and the option's
 :class:`Range`; its error (which argparse prefixes with ``argument --name:``)
@@ -19,12 +24,24 @@ says what is allowed and quotes the value given, in one format:
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from fixedpoints import validate
 
-__all__ = ["RANGES", "Range", "number", "numbers"]
+__all__ = [
+    "RANGES",
+    "Entry",
+    "Option",
+    "Range",
+    "add_options",
+    "number",
+    "numbers",
+    "numeric",
+    "option",
+    "switch",
+]
 
 
 @dataclass(frozen=True)
@@ -162,3 +179,83 @@ def numbers(
         return tuple(vals)
 
     return conv
+
+
+@dataclass(frozen=True)
+class Option:
+    """One command-line option: the arguments of one ``add_argument`` call.
+
+    Attributes
+    ----------
+    flags : tuple of str
+        The option strings (``("--w0", "--footprint")``).
+    settings : mapping
+        The keywords of ``add_argument``: ``help``, and ``type``, ``metavar``,
+        ``default``, ``action``, ``choices``, ``dest``, ``const`` where given.
+    """
+
+    flags: tuple[str, ...]
+    settings: Mapping[str, Any]
+
+
+#: An entry of an option table: an option, or a tuple of options of which at
+#: most one may be given (a mutually exclusive group).
+Entry = Option | tuple[Option, ...]
+
+
+def option(*flags: str, **settings: Any) -> Option:
+    """The option ``add_argument(*flags, **settings)`` adds."""
+    return Option(flags, settings)
+
+
+def switch(flag: str, help: str) -> Option:
+    """An on/off option: ``flag`` given stores True (``action="store_true"``)."""
+    return option(flag, action="store_true", help=help)
+
+
+def numeric(
+    *flags: str,
+    key: str | None = None,
+    name: str | None = None,
+    integer: bool = False,
+    unit: str = "",
+    many: bool = False,
+    merge: bool = False,
+    **settings: Any,
+) -> Option:
+    """A numeric option: its ``type=`` checks the value against ``RANGES[key]``.
+
+    The converter is :func:`number` (``many``: :func:`numbers`, comma-separated
+    values, sorted and merged if ``merge``) with ``integer`` and ``unit``.
+    ``name`` names the value in the errors of a list (``each N must be ...``)
+    and defaults to the first flag without its dashes; ``key`` defaults to
+    ``name``. The other ``settings`` are as for :func:`option`.
+    """
+    name = name or flags[0].lstrip("-")
+    rng = RANGES[key or name]
+    if many:
+        conv = numbers(name, rng, integer=integer, unit=unit, merge=merge)
+    else:
+        conv = number(name, rng, integer=integer, unit=unit)
+    return option(*flags, type=conv, **settings)
+
+
+def add_options(
+    parser: argparse.ArgumentParser, groups: Mapping[str | None, Iterable[Entry]]
+) -> None:
+    """Add an option table to ``parser``, in its order.
+
+    ``groups`` maps each title to its entries: an argument group of that
+    title (``None``: the parser's own options), and in it each
+    :class:`Option` as ``add_argument(*flags, **settings)`` and each tuple of
+    them as a mutually exclusive group.
+    """
+    for title, entries in groups.items():
+        group = parser if title is None else parser.add_argument_group(title)
+        for entry in entries:
+            if isinstance(entry, Option):
+                group.add_argument(*entry.flags, **entry.settings)
+            else:
+                exclusive = group.add_mutually_exclusive_group()
+                for opt in entry:
+                    exclusive.add_argument(*opt.flags, **opt.settings)
