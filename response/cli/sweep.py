@@ -43,7 +43,7 @@ from response.util.atomic import write_atomically, write_file_atomically
 from response.util.folders import FolderError, folder_lock
 from response.util.workers import die_with_parent, pool_size
 
-from .options import RANGES, Range, number, numbers
+from .options import RANGES, Entry, add_options, numeric, option, switch
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -86,36 +86,13 @@ EXIT_STATUS: dict[int, str] = {
 }
 
 
-#: The key in :data:`response.cli.options.RANGES` of each numeric option (the
-#: sweep's own bounds where the report's differ: see there).
-_RANGE_KEYS = {
-    "N": "sweep-N",
-    "j": "j",
-    "p": "sweep-p",
-    "K": "K",
-    "tol": "sweep-tol",
-    "extend": "extend",
-    "max-levels": "max-levels",
-    "depth": "sweep-depth",
-    "nz": "sweep-nz",
-    "workers": "sweep-workers",
-}
+def _options() -> dict[str, Sequence[Entry]]:
+    """The option table of ``sweep``, by group.
 
-
-def _range(name: str) -> Range:
-    return RANGES[_RANGE_KEYS[name]]
-
-
-def _number(name: str, *, integer: bool = False):
-    return number(name, _range(name), integer=integer)
-
-
-def _numbers(name: str, *, integer: bool = False):
-    return numbers(name, _range(name), integer=integer)
-
-
-def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
-    """Register ``sweep`` on the subparsers ``sub`` of ``dfcn-response``."""
+    A numeric option's ``key`` names its range in
+    :data:`response.cli.options.RANGES` where the sweep's own bounds differ
+    from the report's (see there).
+    """
     D, Q = DEFAULTS, QUICK
 
     def both(name: str, fmt=str) -> str:
@@ -123,6 +100,126 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         show = (lambda v: ",".join(f"{x:g}" for x in v)) if isinstance(d, tuple) else fmt
         return f"default {show(d)}, --quick {show(q)}"
 
+    cases: tuple[Entry, ...] = (
+        numeric(
+            "--N",
+            key="sweep-N",
+            integer=True,
+            many=True,
+            metavar="N,..",
+            help=f"4N-fold models [integers {RANGES['sweep-N']}; {both('N')}]",
+        ),
+        numeric(
+            "--j",
+            integer=True,
+            many=True,
+            metavar="J,..",
+            help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
+            f"invalid for that N) [integers {RANGES['j']}; {both('j')}]",
+        ),
+        (
+            numeric(
+                "--p",
+                key="sweep-p",
+                many=True,
+                metavar="P,..",
+                help="family parameter p: normal-form members q0 = x0 = 1 "
+                f"[numbers {RANGES['sweep-p']}; {both('p')}]",
+            ),
+            numeric(
+                "--K",
+                many=True,
+                metavar="K,..",
+                help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each "
+                f"family with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the "
+                f"family cannot reach is flagged inadmissible) [numbers {RANGES['K']}; no "
+                "default]",
+            ),
+        ),
+    )
+    numerics: tuple[Entry, ...] = (
+        switch(
+            "--kernel",
+            "also compute each case's kernel and its peaks (peak count in the phase maps)",
+        ),
+        numeric(
+            "--tol",
+            key="sweep-tol",
+            metavar="TOL",
+            help="window tolerance of the fixed points and the kernels' tol "
+            f"[{RANGES['sweep-tol']}; {both('tol', '{:g}'.format)}]",
+        ),
+        option(
+            "--window",
+            choices=("converge", "given"),
+            help="slow modes: extend the window until they agree (converge), or keep the one "
+            f"tol picks and compare with --extend more weak levels (given) [{both('window')}]",
+        ),
+        numeric(
+            "--extend",
+            integer=True,
+            metavar="E",
+            help=f"weak levels added per window comparison [levels {RANGES['extend']}; "
+            f"{both('extend')}]",
+        ),
+        numeric(
+            "--max-levels",
+            integer=True,
+            default=MAX_SLOW_LEVELS,
+            metavar="L",
+            help="most levels of a window (--window converge) "
+            f"[integer {RANGES['max-levels']}; default {MAX_SLOW_LEVELS}]",
+        ),
+        numeric(
+            "--depth",
+            key="sweep-depth",
+            metavar="D",
+            help=f"kernel depth [lambda, {RANGES['sweep-depth']}; {both('depth', '{:g}'.format)}]",
+        ),
+        numeric(
+            "--nz",
+            key="sweep-nz",
+            integer=True,
+            metavar="NZ",
+            help=f"kernel depths, geometric 1..depth [integer {RANGES['sweep-nz']}; {both('nz')}]",
+        ),
+        switch("--quick", "small sweep on small windows (seconds): the --quick values above"),
+    )
+    execution: tuple[Entry, ...] = (
+        (
+            numeric(
+                "--workers",
+                key="sweep-workers",
+                integer=True,
+                metavar="W",
+                help="processes running the cases, at most one per case and one per usable CPU "
+                f"(min(W, cases, CPUs)) [integer {RANGES['sweep-workers']}; default: one per "
+                "usable CPU]",
+            ),
+            option(
+                "--dask",
+                metavar="ADDRESS",
+                help="run the cases on a Dask cluster: a scheduler address, or 'local' for a "
+                'local cluster (needs the dask extra: pip install -e ".[dask]")',
+            ),
+        ),
+        option(
+            "--out",
+            metavar="DIR",
+            help="output folder (created) [default ./dfcn-sweep-YYYYmmdd-HHMMSS]",
+        ),
+        option(
+            "--store",
+            metavar="DIR",
+            help="folder of the finished cases (resume) [default OUT/cases]",
+        ),
+        switch("--no-progress", "do not show the progress bar"),
+    )
+    return {"cases": cases, "numerics": numerics, "execution and output": execution}
+
+
+def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
+    """Register ``sweep`` on the subparsers ``sub`` of ``dfcn-response``."""
     par = sub.add_parser(
         "sweep",
         formatter_class=formatter_class,
@@ -137,113 +234,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         epilog="exit status:\n"
         + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
-    g = par.add_argument_group("cases")
-    g.add_argument(
-        "--N",
-        type=_numbers("N", integer=True),
-        metavar="N,..",
-        help=f"4N-fold models [integers {_range('N')}; {both('N')}]",
-    )
-    g.add_argument(
-        "--j",
-        type=_numbers("j", integer=True),
-        metavar="J,..",
-        help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
-        f"invalid for that N) [integers {_range('j')}; {both('j')}]",
-    )
-    p_or_k = g.add_mutually_exclusive_group()
-    p_or_k.add_argument(
-        "--p",
-        type=_numbers("p"),
-        metavar="P,..",
-        help="family parameter p: normal-form members q0 = x0 = 1 "
-        f"[numbers {_range('p')}; {both('p')}]",
-    )
-    p_or_k.add_argument(
-        "--K",
-        type=_numbers("K"),
-        metavar="K,..",
-        help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
-        f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
-        f"cannot reach is flagged inadmissible) [numbers {_range('K')}; no default]",
-    )
-    g = par.add_argument_group("numerics")
-    g.add_argument(
-        "--kernel",
-        action="store_true",
-        help="also compute each case's kernel and its peaks (peak count in the phase maps)",
-    )
-    g.add_argument(
-        "--tol",
-        type=_number("tol"),
-        metavar="TOL",
-        help="window tolerance of the fixed points and the kernels' tol "
-        f"[{_range('tol')}; {both('tol', '{:g}'.format)}]",
-    )
-    g.add_argument(
-        "--window",
-        choices=("converge", "given"),
-        help="slow modes: extend the window until they agree (converge), or keep the one tol "
-        f"picks and compare with --extend more weak levels (given) [{both('window')}]",
-    )
-    g.add_argument(
-        "--extend",
-        type=_number("extend", integer=True),
-        metavar="E",
-        help=f"weak levels added per window comparison [levels {_range('extend')}; "
-        f"{both('extend')}]",
-    )
-    g.add_argument(
-        "--max-levels",
-        type=_number("max-levels", integer=True),
-        default=MAX_SLOW_LEVELS,
-        metavar="L",
-        help="most levels of a window (--window converge) "
-        f"[integer {_range('max-levels')}; default {MAX_SLOW_LEVELS}]",
-    )
-    g.add_argument(
-        "--depth",
-        type=_number("depth"),
-        metavar="D",
-        help=f"kernel depth [lambda, {_range('depth')}; {both('depth', '{:g}'.format)}]",
-    )
-    g.add_argument(
-        "--nz",
-        type=_number("nz", integer=True),
-        metavar="NZ",
-        help=f"kernel depths, geometric 1..depth [integer {_range('nz')}; {both('nz')}]",
-    )
-    g.add_argument(
-        "--quick",
-        action="store_true",
-        help="small sweep on small windows (seconds): the --quick values above",
-    )
-    g = par.add_argument_group("execution and output")
-    ex = g.add_mutually_exclusive_group()
-    ex.add_argument(
-        "--workers",
-        type=_number("workers", integer=True),
-        metavar="W",
-        help=f"processes running the cases, at most one per case and one per usable CPU "
-        f"(min(W, cases, CPUs)) [integer {_range('workers')}; default: one per usable CPU]",
-    )
-    ex.add_argument(
-        "--dask",
-        metavar="ADDRESS",
-        help="run the cases on a Dask cluster: a scheduler address, or 'local' for a local "
-        'cluster (needs the dask extra: pip install -e ".[dask]")',
-    )
-    g.add_argument(
-        "--out",
-        metavar="DIR",
-        help="output folder (created) [default ./dfcn-sweep-YYYYmmdd-HHMMSS]",
-    )
-    g.add_argument(
-        "--store",
-        metavar="DIR",
-        help="folder of the finished cases (resume) [default OUT/cases]",
-    )
-    g.add_argument("--no-progress", action="store_true", help="do not show the progress bar")
+    add_options(par, _options())
     return par
 
 
