@@ -56,7 +56,7 @@ from response.util.atomic import temporary_files, write_atomically
 from response.util.folders import FolderError, claim_folder
 from response.util.values import clean
 
-from .options import RANGES, Range, number, numbers
+from .options import RANGES, Entry, add_options, numeric, option, switch
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -152,21 +152,85 @@ def parse_plate(text: str, sixfold: bool) -> dict:
     return out
 
 
-#: The key in :data:`response.cli.options.RANGES` of each numeric option (the API
-#: checks the same values again; these give one-line usage errors, exit status 2,
-#: before anything is computed).
-_RANGE_KEYS = {
-    "a": "select-a",
-    "N": "N",
-    "depth": "depth",
-    "levels": "level",
-    "window-tol": "window-tol",
-    "h-max": "h-max",
-}
-
-
-def _range(name: str) -> Range:
-    return RANGES[_RANGE_KEYS[name]]
+#: The options of ``select``. A numeric option's converter checks its range in
+#: :data:`response.cli.options.RANGES` (``key``: the select's own bounds); the API
+#: checks the same values again, these give one-line usage errors, exit status 2,
+#: before anything is computed.
+_OPTIONS: tuple[Entry, ...] = (
+    option("--preset", choices=sorted(PRESETS), help="8-fold top condition of Socolar 2003"),
+    numeric(
+        "--a",
+        key="select-a",
+        help=f"6-fold model: top density of chains n = 0, 1 [{RANGES['select-a']}; no default]",
+    ),
+    numeric(
+        "--N",
+        integer=True,
+        default=2,
+        help=f"4N-fold model [integer {RANGES['N']}; default 2]",
+    ),
+    option(
+        "--top",
+        help='custom top condition on the downward chains, e.g. "0,5=1 1,5=1" (6-fold "0=2 '
+        '1=2"): densities >= 0, levels within --levels [no default]',
+    ),
+    option(
+        "--bottom",
+        default="mirror",
+        help='"mirror" (the top reflected through the horizontal), "absorbing" (no ingoing '
+        'chains), "reflecting" (a specular plate) or a condition like --top, on the upward '
+        "chains [default mirror]",
+    ),
+    numeric(
+        "--depth",
+        unit="lambda",
+        many=True,
+        default=(50.0,),
+        help=f"slab depths, comma-separated [lambda, each {RANGES['depth']}; default 50]",
+    ),
+    numeric(
+        "--levels",
+        name="level",
+        integer=True,
+        many=True,
+        help="window of strength levels m_lo,m_hi, m_hi >= m_lo + 3 (four levels at least), each "
+        f"{RANGES['level']} (4N-fold) [default: from --window-tol]",
+    ),
+    numeric(
+        "--window-tol",
+        default=1e-4,
+        help="stress tolerance of the default window's weak end "
+        f"[{RANGES['window-tol']}; default 1e-4]",
+    ),
+    numeric(
+        "--h-max",
+        default=0.5,
+        help=f"bulk mesh spacing [lambda, {RANGES['h-max']}; default 0.5]",
+    ),
+    switch("--no-check", "skip the mesh and window re-solves"),
+    switch("--no-relax", "Newton only: skip the pseudo-transient relaxation and the comparison"),
+    numeric(
+        "--kernel-depth",
+        key="depth",
+        unit="lambda",
+        help="also compute the needle kernel of the selected fixed point (deepest slab) "
+        f"at this depth and print it [lambda, {RANGES['depth']}; default: none]",
+    ),
+    option(
+        "--out",
+        default="select",
+        metavar="DIR",
+        help="folder for the figures and select.json: new or empty, or an earlier select "
+        "output's with --overwrite [default ./select]",
+    ),
+    switch(
+        "--overwrite",
+        "replace the earlier select output in --out (the files its select.json lists are "
+        "removed first); without it such a folder is refused, and a non-empty folder that "
+        "holds no select output always is",
+    ),
+    switch("--no-progress", "do not show the progress bar"),
+)
 
 
 def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
@@ -179,86 +243,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         epilog="exit status:\n"
         + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
-    p.add_argument(
-        "--preset",
-        choices=sorted(PRESETS),
-        help="8-fold top condition of Socolar 2003",
-    )
-    p.add_argument(
-        "--a",
-        type=number("a", _range("a")),
-        help=f"6-fold model: top density of chains n = 0, 1 [{_range('a')}; no default]",
-    )
-    p.add_argument(
-        "--N",
-        type=number("N", _range("N"), integer=True),
-        default=2,
-        help=f"4N-fold model [integer {_range('N')}; default 2]",
-    )
-    p.add_argument(
-        "--top",
-        help='custom top condition on the downward chains, e.g. "0,5=1 1,5=1" (6-fold "0=2 '
-        '1=2"): densities >= 0, levels within --levels [no default]',
-    )
-    p.add_argument(
-        "--bottom",
-        default="mirror",
-        help='"mirror" (the top reflected through the horizontal), "absorbing" (no ingoing '
-        'chains), "reflecting" (a specular plate) or a condition like --top, on the upward '
-        "chains [default mirror]",
-    )
-    p.add_argument(
-        "--depth",
-        type=numbers("depth", _range("depth"), unit="lambda"),
-        default=(50.0,),
-        help=f"slab depths, comma-separated [lambda, each {_range('depth')}; default 50]",
-    )
-    p.add_argument(
-        "--levels",
-        type=numbers("level", _range("levels"), integer=True),
-        help="window of strength levels m_lo,m_hi, m_hi >= m_lo + 3 (four levels at least), each "
-        f"{_range('levels')} (4N-fold) [default: from --window-tol]",
-    )
-    p.add_argument(
-        "--window-tol",
-        type=number("window-tol", _range("window-tol")),
-        default=1e-4,
-        help="stress tolerance of the default window's weak end "
-        f"[{_range('window-tol')}; default 1e-4]",
-    )
-    p.add_argument(
-        "--h-max",
-        type=number("h-max", _range("h-max")),
-        default=0.5,
-        help=f"bulk mesh spacing [lambda, {_range('h-max')}; default 0.5]",
-    )
-    p.add_argument("--no-check", action="store_true", help="skip the mesh and window re-solves")
-    p.add_argument(
-        "--no-relax",
-        action="store_true",
-        help="Newton only: skip the pseudo-transient relaxation and the comparison",
-    )
-    p.add_argument(
-        "--kernel-depth",
-        type=number("kernel-depth", _range("depth"), unit="lambda"),
-        help="also compute the needle kernel of the selected fixed point (deepest slab) "
-        f"at this depth and print it [lambda, {_range('depth')}; default: none]",
-    )
-    p.add_argument(
-        "--out",
-        default="select",
-        metavar="DIR",
-        help="folder for the figures and select.json: new or empty, or an earlier select "
-        "output's with --overwrite [default ./select]",
-    )
-    p.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="replace the earlier select output in --out (the files its select.json lists are "
-        "removed first); without it such a folder is refused, and a non-empty folder that "
-        "holds no select output always is",
-    )
-    p.add_argument("--no-progress", action="store_true", help="do not show the progress bar")
+    add_options(p, {None: _OPTIONS})
     return p
 
 
