@@ -14,11 +14,12 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from importlib.metadata import version
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, get_type_hints
 
 import numpy as np
 
 from fixedpoints.validate import choice
+from response.modes import ModeRecord
 
 from .records import SweepRecord, SweepSettings
 
@@ -32,71 +33,77 @@ KINDS = ("hyperbolic", "elliptic", "ill-posed", "mixed", "bottom-controlled")
 
 _NAN = float("nan")
 
-_CASE_VARS: dict[str, tuple[str, str, str]] = {
-    # name: (record field, kind of value, description)
-    "status": (
-        "status",
-        "str",
-        "ok, inadmissible (member has issues), invalid "
-        "(parameters refused) or error (a computation raised)",
-    ),
-    "reason": ("reason", "str", "why the status is not ok"),
-    "label": ("label", "str", "the fixed point"),
-    "stress_ratio": ("stress_ratio", "float", "sigma_xx / sigma_zz of the fixed point"),
-    "x0": ("x0", "float", "x0 of the member at q0 = 1 (NaN: isotropic)"),
-    "normal_p": (
-        "normal_p",
-        "float",
-        "p of the member's normal form q0 = x0 = 1 (NaN: rescaling undefined)",
-    ),
-    "kind": ("classification", "str", "response type: " + ", ".join(KINDS)),
-    "n_modes": ("n_modes", "count", "slow modes (eigenvalues of M(k) that vanish at k = 0)"),
-    "n_top": ("n_top", "count", "slow modes controlled from the top"),
-    "converged": ("converged", "bool", "every slow mode agrees between windows"),
-    "transmitted_modes": (
-        "transmitted_modes",
-        "float",
-        "vertical force carried by the slow modes / injected",
-    ),
-    "warnings": ("warnings", "str", "every distinct warning of the case, ' | '-separated"),
-    "seconds": ("seconds", "float", "wall time of the case"),
+#: The variables of a case (dims ``N, j, p``), by name: their long names. Each holds
+#: the :class:`SweepRecord` field of its name (but those in :data:`_FIELDS`), its
+#: numpy type by the field's type (:data:`_TYPES`).
+_CASE_VARS: dict[str, str] = {
+    "status": "ok, inadmissible (member has issues), invalid "
+    "(parameters refused) or error (a computation raised)",
+    "reason": "why the status is not ok",
+    "label": "the fixed point",
+    "stress_ratio": "sigma_xx / sigma_zz of the fixed point",
+    "x0": "x0 of the member at q0 = 1 (NaN: isotropic)",
+    "normal_p": "p of the member's normal form q0 = x0 = 1 (NaN: rescaling undefined)",
+    "kind": "response type: " + ", ".join(KINDS),
+    "n_modes": "slow modes (eigenvalues of M(k) that vanish at k = 0)",
+    "n_top": "slow modes controlled from the top",
+    "converged": "every slow mode agrees between windows",
+    "transmitted_modes": "vertical force carried by the slow modes / injected",
+    "warnings": "every distinct warning of the case, ' | '-separated",
+    "seconds": "wall time of the case",
 }
 
-_KERNEL_VARS: dict[str, tuple[str, str, str]] = {
-    "transmitted": ("kernel_transmitted", "float", "kernel's transmitted vertical force fraction"),
-    "kernel_error": ("kernel_error", "float", "largest error estimate of the kernel (relative)"),
-    "kernel_converged": ("kernel_converged", "bool", "kernel_error <= tol"),
-    "n_peaks": ("n_peaks", "count", "maxima of sigma_zz at the deepest depth"),
-    "width_exponent": ("width_exponent", "float", "main peak track: width ~ z^b"),
-    "width_exponent_error": ("width_exponent_error", "float", "standard error of width_exponent"),
-    "position_exponent": ("position_exponent", "float", "main peak track: |x| ~ z^a"),
-    "position_exponent_error": (
-        "position_exponent_error",
-        "float",
-        "standard error of position_exponent",
-    ),
-    "peaks_converged": ("peaks_converged", "bool", "width exponent error < 0.05 from >= 3 depths"),
+#: The variables of a case with the kernel, as :data:`_CASE_VARS`.
+_KERNEL_VARS: dict[str, str] = {
+    "transmitted": "kernel's transmitted vertical force fraction",
+    "kernel_error": "largest error estimate of the kernel (relative)",
+    "kernel_converged": "kernel_error <= tol",
+    "n_peaks": "maxima of sigma_zz at the deepest depth",
+    "width_exponent": "main peak track: width ~ z^b",
+    "width_exponent_error": "standard error of width_exponent",
+    "position_exponent": "main peak track: |x| ~ z^a",
+    "position_exponent_error": "standard error of position_exponent",
+    "peaks_converged": "width exponent error < 0.05 from >= 3 depths",
 }
 
-_MODE_VARS: dict[str, tuple[str, str, str]] = {
-    "c": ("c", "float", "peak direction x/z: Im lambda = -c k + ..."),
-    "D": ("D", "float", "Re lambda = -D k^2 + ... (hyperbolic)"),
-    "b": ("b", "float", "Re lambda = -b |k| + ... (elliptic)"),
-    "mode_kind": ("kind", "str", "hyperbolic, elliptic or ill-posed"),
-    "mode_side": ("side", "str", "boundary that controls the mode: top or bottom"),
-    "mode_power": ("power", "float", "fitted p of |Re lambda| ~ k^p"),
-    "mode_converged": ("converged", "bool", "c and D or b agree between windows"),
-    "mode_subnetwork": ("subnetwork", "count", "sub-network of the mode"),
+#: The variables of a slow mode (dims ``N, j, p, mode``), as :data:`_CASE_VARS`: each
+#: holds the :class:`response.modes.ModeRecord` field of its name without ``mode_``.
+_MODE_VARS: dict[str, str] = {
+    "c": "peak direction x/z: Im lambda = -c k + ...",
+    "D": "Re lambda = -D k^2 + ... (hyperbolic)",
+    "b": "Re lambda = -b |k| + ... (elliptic)",
+    "mode_kind": "hyperbolic, elliptic or ill-posed",
+    "mode_side": "boundary that controls the mode: top or bottom",
+    "mode_power": "fitted p of |Re lambda| ~ k^p",
+    "mode_converged": "c and D or b agree between windows",
+    "mode_subnetwork": "sub-network of the mode",
 }
+
+#: The record field of a variable named otherwise.
+_FIELDS = {"kind": "classification", "transmitted": "kernel_transmitted"}
+
+#: A record field's numpy type and missing value, by the field's type: floats (NaN),
+#: counts (-1), flags (False) and strings (empty; a tuple of them is joined by ' | ').
+_TYPES: dict[Any, tuple[type, Any]] = {
+    float: (np.float64, _NAN),
+    int: (np.int32, -1),
+    bool: (np.bool_, False),
+    str: (object, ""),
+    tuple[str, ...]: (object, ""),
+}
+
+
+def _column(record: type, name: str) -> tuple[str, type, Any]:
+    """The field of ``record`` that variable ``name`` holds, its numpy type and missing value."""
+    field = _FIELDS.get(name, name.removeprefix("mode_"))
+    return (field, *_TYPES[get_type_hints(record)[field]])
+
 
 #: The third dimension of a sweep: its name and long name.
 _PARAMETERS = {
     "p": "family parameter p",
     "K": "stress ratio K = sigma_xx/sigma_zz (requested)",
 }
-
-_MISSING = {"float": _NAN, "count": -1, "bool": False, "str": ""}
-_DTYPES = {"float": np.float64, "count": np.int32, "bool": np.bool_, "str": object}
 
 
 def records_to_dataset(
@@ -141,9 +148,10 @@ def records_to_dataset(
     dims = ("N", "j", parameter)
     data: dict[str, Any] = {}
 
-    def fill(spec: dict) -> None:
-        for name, (field, kind, text) in spec.items():
-            arr = np.empty(shape, dtype=_DTYPES[kind])
+    def fill(spec: dict[str, str]) -> None:
+        for name, text in spec.items():
+            field, dtype, _ = _column(SweepRecord, name)
+            arr = np.empty(shape, dtype=dtype)
             for idx, rec in np.ndenumerate(grid):
                 v = getattr(rec, field)
                 arr[idx] = " | ".join(v) if isinstance(v, tuple) else v
@@ -151,7 +159,7 @@ def records_to_dataset(
 
     fill(_CASE_VARS)
     if parameter == "K":
-        fill({"p": ("p", "float", "p of the member, matched at this p (NaN: none built)")})
+        fill({"p": "p of the member, matched at this p (NaN: none built)"})
     for end, pos in (("lo", 0), ("hi", 1)):
         arr = np.array(
             [r.window[pos] if r.n_modes >= 0 else -1 for r in grid.ravel()], dtype=np.int32
@@ -159,8 +167,9 @@ def records_to_dataset(
         data[f"window_m_{end}"] = (dims, arr, {"long_name": f"m_{end} of the slow modes' window"})
 
     n_mode = max([1] + [len(r.modes) for r in records])
-    for name, (field, kind, text) in _MODE_VARS.items():
-        arr = np.full((*shape, n_mode), _MISSING[kind], dtype=_DTYPES[kind])
+    for name, text in _MODE_VARS.items():
+        field, dtype, missing = _column(ModeRecord, name)
+        arr = np.full((*shape, n_mode), missing, dtype=dtype)
         for idx, rec in np.ndenumerate(grid):
             for m, mode in enumerate(rec.modes):
                 arr[(*idx, m)] = getattr(mode, field)
