@@ -75,7 +75,6 @@ into ``DIR`` (default: the current directory).
 
 from __future__ import annotations
 
-import argparse
 import time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -86,6 +85,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from _common import figure_options  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from fixedpoints import FixedPoint  # noqa: E402
@@ -317,11 +317,7 @@ def plot(rows: list[Row], title: str, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> list[Row]:
     """Run every family, print the table, save the figures; return the rows."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="reduced sizes (seconds)")
-    parser.add_argument("--out", type=Path, default=Path("."), help="directory for the PNGs")
-    args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = figure_options(__doc__, argv, out_help="directory for the PNGs")
     start = time.perf_counter()
     rows: list[Row] = []
     notes: list[str] = []

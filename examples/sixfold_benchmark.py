@@ -22,7 +22,6 @@ current directory). ``--quick`` uses a fifth of the depths and a coarser grid.
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +31,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from _common import figure_options  # noqa: E402
 
 import fixedpoints as fx  # noqa: E402
 from response import Kernel, kernel  # noqa: E402
@@ -168,11 +168,7 @@ def plot(results: list[Benchmark], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> list[Benchmark]:
     """Run every ``a``, print the table, save the figure; return the results."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="reduced sizes (seconds)")
-    parser.add_argument("--out", type=Path, default=Path("."), help="directory for the PNG")
-    args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = figure_options(__doc__, argv, out_help="directory for the PNG")
     start = time.perf_counter()
     results = [run(a, args.quick) for a in A_VALUES]
     print(format_table(results))
