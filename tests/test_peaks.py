@@ -237,6 +237,26 @@ def test_linking_without_symmetry_and_max_jump():
     assert np.isnan(tr.crossover_depth)
 
 
+def test_track_peaks_detects_every_depth_with_the_options_given():
+    # track_peaks forwards its detection options to find_peaks_at_depth, which checks them:
+    # periodic=True finds the peak split by the ends of the period 40 (x = -20 = 20).
+    x = 0.1 * (np.arange(400) - 200)
+    z = np.array([1.0, 2.0])
+    ends = [gauss(x, 1.0, -20.0, s) + gauss(x, 1.0, 20.0, s) for s in (1.0, 2.0)]
+    sigma = np.stack([f + gauss(x, 0.5, 0.0, 2.0) for f in ends])
+    options = {"width_method": "hwhm", "rel_prominence": 1e-2, "periodic": True}
+    tr = track_peaks(x, z, sigma, **options)
+    assert tr.peaks == tuple(find_peaks_at_depth(x, row, **options) for row in sigma)
+    assert {p.method for row in tr.peaks for p in row} == {"hwhm"}
+    positions = [[p.position for p in row] for row in tr.peaks]
+    np.testing.assert_allclose(positions, [[-20.0, 0.0]] * 2, atol=1e-12)  # measured 4e-15
+    assert list(track_peaks(x, z, sigma).n_peaks) == [1, 1]  # not periodic: x = 0 only
+    with pytest.raises(ValueError, match="width_method"):
+        track_peaks(x, z, sigma, width_method="fwhm")
+    with pytest.raises(TypeError, match="spacing"):
+        track_peaks(x, z, sigma, spacing=1.0)
+
+
 def test_cauchy_single_peak_width_exponent_one():
     x = 0.05 * (np.arange(8000) - 4000)
     z = np.geomspace(1.0, 50.0, 30)

@@ -15,12 +15,13 @@ resolved on the grid). Scaling laws along a track are fitted by
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import boolean, nonnegative, positive, real_array
-from response.peaks.detect import WidthMethod, find_peaks_at_depth
+from response.peaks.detect import find_peaks_at_depth
 from response.peaks.estimates import check_grid
 from response.peaks.fits import fit_linear, fit_power_law
 from response.peaks.records import LinearFit, Peak, PowerLawFit
@@ -236,18 +237,14 @@ def track_peaks(
     z: np.ndarray,
     sigma: np.ndarray,
     *,
-    width_method: WidthMethod = "gaussian",
-    rel_prominence: float = 1e-3,
-    overlap: float = 1e-4,
-    periodic: bool = False,
-    shoulders: bool = False,
     symmetric: bool = False,
     centre_tol: float | None = None,
     max_jump: float | None = None,
+    **detect: Any,
 ) -> PeakTracks:
     """Peaks of ``sigma[i]`` at every depth ``z[i]``, linked into tracks.
 
-    Each row is analysed by :func:`find_peaks_at_depth` (same options). Peaks at
+    Each row is analysed by :func:`find_peaks_at_depth` (options ``detect``). Peaks at
     successive depths are linked by an optimal assignment minimising ``sum |dx|``
     (:func:`scipy.optimize.linear_sum_assignment`); a pair further apart than
     ``max_jump`` is not linked, an unlinked peak starts a new track, and a track
@@ -265,8 +262,6 @@ def track_peaks(
         Strictly increasing depths.
     sigma : ndarray, shape (nz, n)
         Profiles, ``sigma[i] = f(x, z[i])``.
-    width_method, rel_prominence, overlap, periodic, shoulders
-        As in :func:`find_peaks_at_depth`.
     symmetric : bool
         Link within the right / central / left classes only.
     centre_tol : float, optional
@@ -274,6 +269,10 @@ def track_peaks(
         default a quarter of the grid spacing.
     max_jump : float, optional
         Largest position change linked between successive depths (default no limit).
+    **detect
+        The options of :func:`find_peaks_at_depth` (``width_method``,
+        ``rel_prominence``, ``overlap``, ``periodic``, ``shoulders``), with its
+        defaults; it checks them.
 
     Returns
     -------
@@ -287,7 +286,6 @@ def track_peaks(
     x = real_array(x, "x")
     z = real_array(z, "z")
     sigma = real_array(sigma, "sigma", ndim=2)
-    periodic = boolean(periodic, "periodic")
     symmetric = boolean(symmetric, "symmetric")
     h = check_grid(x)
     if z.ndim != 1 or z.size < 1:
@@ -303,18 +301,7 @@ def track_peaks(
     tol = 0.25 * h if centre_tol is None else nonnegative(centre_tol, "centre_tol")
     jump = np.inf if max_jump is None else positive(max_jump, "max_jump")
 
-    peaks = tuple(
-        find_peaks_at_depth(
-            x,
-            row,
-            width_method=width_method,
-            rel_prominence=rel_prominence,
-            overlap=overlap,
-            periodic=periodic,
-            shoulders=shoulders,
-        )
-        for row in sigma
-    )
+    peaks = tuple(find_peaks_at_depth(x, row, **detect) for row in sigma)
     n_peaks = np.array([sum(p.kind == "maximum" for p in row) for row in peaks], dtype=int)
     pos = [np.array([p.position for p in row]) for row in peaks]
 
