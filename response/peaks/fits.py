@@ -51,10 +51,14 @@ def _check_xy(
     return z, y, s
 
 
-def _weighted_line(
-    u: np.ndarray, v: np.ndarray, s: np.ndarray | None, absolute_sigma: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``v = p0 + p1 u`` by weighted least squares; parameters, covariance, residuals."""
+def _line(u: np.ndarray, v: np.ndarray, s: np.ndarray | None, absolute_sigma: bool) -> LinearFit:
+    """``v = intercept + slope u`` by least squares weighted by ``1 / s``, with standard errors.
+
+    The covariance ``(X^T W X)^-1`` (``X = [1, u]``, ``W = diag(1 / s^2)``) is
+    scaled by the reduced chi-square ``sum (w r)^2 / (n - 2)`` unless
+    ``absolute_sigma`` with ``s`` given; ``residual`` is the RMS of ``r = v - X p``.
+    """
+    absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
     w = np.ones_like(u) if s is None else 1.0 / s
     X = np.stack([np.ones_like(u), u], axis=1)
     Xw, vw = X * w[:, None], v * w
@@ -63,7 +67,14 @@ def _weighted_line(
     cov = np.linalg.inv(Xw.T @ Xw)
     if s is None or not absolute_sigma:
         cov = cov * (np.sum((r * w) ** 2) / (u.size - 2))
-    return p, cov, r
+    return LinearFit(
+        slope=float(p[1]),
+        slope_error=float(np.sqrt(cov[1, 1])),
+        intercept=float(p[0]),
+        intercept_error=float(np.sqrt(cov[0, 0])),
+        residual=float(np.sqrt(np.mean(r**2))),
+        n_points=int(u.size),
+    )
 
 
 def exponent_spread(z: np.ndarray, y: np.ndarray, sigma_y: np.ndarray | None = None) -> float:
@@ -158,18 +169,17 @@ def fit_power_law(
         Shapes, fewer than 3 points, NaN/inf, or non-positive ``z``, ``y``, ``sigma_y``.
     """
     z, y, s = _positive_xy(z, y, sigma_y)
-    absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
     u, v = np.log(z), np.log(y)
-    p, cov, r = _weighted_line(u, v, None if s is None else s / y, absolute_sigma)
-    a = float(np.exp(p[0]))
+    line = _line(u, v, None if s is None else s / y, absolute_sigma)
+    a = float(np.exp(line.intercept))
     spread = _spread(u, v, None if s is None else y / s)
     return PowerLawFit(
-        exponent=float(p[1]),
-        exponent_error=float(np.sqrt(cov[1, 1])),
+        exponent=line.slope,
+        exponent_error=line.slope_error,
         prefactor=a,
-        prefactor_error=a * float(np.sqrt(cov[0, 0])),
-        residual=float(np.sqrt(np.mean(r**2))),
-        n_points=int(z.size),
+        prefactor_error=a * line.intercept_error,
+        residual=line.residual,
+        n_points=line.n_points,
         z_range=(float(z.min()), float(z.max())),
         exponent_spread=spread,
         power_law=spread <= POWER_LAW_SPREAD,
@@ -207,13 +217,4 @@ def fit_linear(
         Shapes, fewer than 3 points, NaN/inf, non-positive ``sigma_y``.
     """
     z, y, s = _check_xy(z, y, sigma_y)
-    absolute_sigma = boolean(absolute_sigma, "absolute_sigma")
-    p, cov, r = _weighted_line(z, y, s, absolute_sigma)
-    return LinearFit(
-        slope=float(p[1]),
-        slope_error=float(np.sqrt(cov[1, 1])),
-        intercept=float(p[0]),
-        intercept_error=float(np.sqrt(cov[0, 0])),
-        residual=float(np.sqrt(np.mean(r**2))),
-        n_points=int(z.size),
-    )
+    return _line(z, y, s, absolute_sigma)
