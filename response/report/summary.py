@@ -86,14 +86,13 @@ SCHEMA = "dfcn-response-summary/2"
 #: The prefix every version of the schema shares (how a report folder is recognised).
 SCHEMA_PREFIX = "dfcn-response-summary/"
 
+#: The fields of a family row that name it and its outcome; summary.csv copies them as
+#: its first columns.
+_ROW_NAMES = ("key", "label", "model", "family", "status", "reason")
+
 #: Fields every family row of summary.json carries (values may be null where not computed).
 REQUIRED_ROW_FIELDS = (
-    "key",
-    "label",
-    "model",
-    "family",
-    "status",
-    "reason",
+    *_ROW_NAMES,
     "params",
     "issues",
     "remarks",
@@ -507,12 +506,7 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
     """Header and rows of summary.csv from the JSON rows (one line per family, flattened)."""
     n_modes = max((len((r["slow_modes"] or {}).get("modes") or []) for r in rows), default=0)
     head = [
-        "key",
-        "label",
-        "model",
-        "family",
-        "status",
-        "reason",
+        *_ROW_NAMES,
         "a",
         "N",
         "j",
@@ -571,12 +565,7 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
         e, b = r["errors"], r["benchmark"] or {}
         win = (r["truncation"] or {}).get("window") or [None, None]
         d = {
-            "key": r["key"],
-            "label": r["label"],
-            "model": r["model"],
-            "family": r["family"],
-            "status": r["status"],
-            "reason": r["reason"],
+            **{name: r[name] for name in _ROW_NAMES},
             "a": prm.get("a"),
             "N": prm.get("N"),
             "j": prm.get("j"),
@@ -634,25 +623,19 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
 
 
 def write_summary(
-    out_dir: str | Path,
-    rows: Sequence[FamilyRow | dict[str, Any]],
-    settings: Settings,
-    elapsed: float,
-    command: str = "",
-    *,
-    status: str = "complete",
-    reason: str | None = None,
-    indent: int | None = 1,
+    out_dir: str | Path, *summary: Any, indent: int | None = 1, **run: Any
 ) -> dict[str, Path]:
     """Write ``summary.json`` and ``summary.csv`` into ``out_dir``; return their paths.
 
-    Each file is written to a temporary file in ``out_dir`` first, flushed
-    to disk and moved into place (:func:`response.util.atomic.write_atomically`),
-    so a reader (or a run killed while writing) sees either the previous
-    version or the new one, never half of one. ``rows``, ``status`` and
-    ``reason``: as for :func:`summary_dict`.
-    ``indent=None`` writes the JSON on one line, about ten times faster (the
-    intermediate summaries of a run; the final one is indented).
+    The JSON is ``summary_dict(*summary, **run)`` (:func:`summary_dict`: the
+    rows, settings, elapsed time and command, and the run's ``status`` and
+    ``reason``), the CSV its rows (:func:`csv_rows`). Each file is written to
+    a temporary file in ``out_dir`` first, flushed to disk and moved into
+    place (:func:`response.util.atomic.write_atomically`), so a reader (or a
+    run killed while writing) sees either the previous version or the new
+    one, never half of one. ``indent=None`` writes the JSON on one line,
+    about ten times faster (the intermediate summaries of a run; the final
+    one is indented).
 
     Raises
     ------
@@ -661,7 +644,7 @@ def write_summary(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    obj = summary_dict(rows, settings, elapsed, command, status=status, reason=reason)
+    obj = summary_dict(*summary, **run)
     js = out / "summary.json"
     text = json.dumps(obj, indent=indent, allow_nan=False) + "\n"
     write_atomically(js, lambda fh: fh.write(text))
