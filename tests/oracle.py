@@ -24,11 +24,13 @@ def reference_wavenumbers(
     k: np.ndarray,
     z: np.ndarray,
     depth: float,
-    *,
     g_bottom: np.ndarray | None = None,
-    rtol: float = 1e-8,
 ) -> WavenumberSolution:
-    """``sigma_hat_ab(k, z)`` by one :func:`solve_slab` call per ``k`` and sub-network."""
+    """``sigma_hat_ab(k, z)`` by one :func:`solve_slab` call per ``k`` and sub-network.
+
+    Each call keeps :func:`solve_slab`'s default ``rtol``, which the tests' calls
+    of :func:`response.bvp.wavenumbers.solve_wavenumbers` keep too.
+    """
     k = np.asarray(k, dtype=float)
     z = np.asarray(z, dtype=float)
     nz, nk = z.size, k.size
@@ -54,7 +56,6 @@ def reference_wavenumbers(
                 g_top=phi[ik] * load.g[block.g_index],
                 bottom=block.bottom,
                 g_bottom=gb,
-                rtol=rtol,
             )
             u[:, b] = sol.u
             res_bc[ik] = max(res_bc[ik], sol.residual_bc)
