@@ -53,7 +53,7 @@ from fixedpoints.nonlinear.plates import plate_densities
 from fixedpoints.star import Star
 from response.kernels.selected import selected_response
 from response.util.atomic import temporary_files, write_atomically
-from response.util.folders import FolderError, claim_folder
+from response.util.folders import FolderError, Output, claim_folder
 from response.util.values import clean
 
 from .options import RANGES, Entry, add_options, numeric, option, switch
@@ -355,6 +355,10 @@ def select_entries(folder: Path) -> list[Path] | None:
     return [p for p in paths if p.exists() or p.is_symlink()]
 
 
+#: A select output, as :mod:`response.util.folders` handles its folder.
+_OUTPUT = Output(select_entries, what="select output", record=_RECORD)
+
+
 def _row(r: NonlinearSlab) -> dict:
     b = r.bulk
     params = {k: b[k] for k in ("a", "theta0", "j", "p", "x0", "phase") if k in b}
@@ -449,13 +453,7 @@ def run(args, parser, argv) -> int:
     with ExitStack() as stack:
         try:
             out = stack.enter_context(
-                claim_folder(
-                    Path(args.out),
-                    select_entries,
-                    overwrite=args.overwrite,
-                    what="select output",
-                    record=_RECORD,
-                )
+                claim_folder(Path(args.out), _OUTPUT, overwrite=args.overwrite)
             )
         except FolderError as exc:
             parser.error(f"argument --out: {exc}")

@@ -33,7 +33,13 @@ from contextlib import contextmanager
 from pathlib import Path, PurePath
 
 from response.util.atomic import TMP_SUFFIX, temporary_files
-from response.util.folders import FolderError, claim_folder, prepare_folder, remove_entries
+from response.util.folders import (
+    FolderError,
+    Output,
+    claim_folder,
+    prepare_folder,
+    remove_entries,
+)
 
 from .figures import figure_paths
 from .summary import SCHEMA_PREFIX
@@ -52,10 +58,6 @@ _SUMMARY_FILES = ("summary.json", "summary.csv")
 
 class ReportFolderError(FolderError):
     """A report folder that cannot be used (the message names the folder and why)."""
-
-
-#: How :mod:`response.util.folders` handles a report folder.
-_RULES = {"what": "report", "record": "summary.json", "error": ReportFolderError}
 
 
 def _summary(folder: Path) -> dict | None:
@@ -149,6 +151,10 @@ def remove_family(folder: str | Path, key: str) -> None:
     remove_entries(family_entries(folder, key))
 
 
+#: A report, as :mod:`response.util.folders` handles its folder.
+_REPORT = Output(report_entries, what="report", record="summary.json", error=ReportFolderError)
+
+
 def prepare_report_folder(folder: str | Path, *, overwrite: bool = False) -> Path:
     """Check that the report can write ``folder`` and make it ready for a new run.
 
@@ -174,7 +180,7 @@ def prepare_report_folder(folder: str | Path, *, overwrite: bool = False) -> Pat
         folder, an earlier report's folder without ``overwrite``, or not
         writable (checked by creating and removing a file in it).
     """
-    return prepare_folder(folder, report_entries, overwrite=overwrite, **_RULES)
+    return prepare_folder(folder, _REPORT, overwrite=overwrite)
 
 
 @contextmanager
@@ -187,5 +193,5 @@ def claim_report_folder(folder: str | Path, *, overwrite: bool = False) -> Itera
         :class:`ReportFolderError` as :func:`prepare_report_folder`;
         :class:`response.util.folders.FolderInUse` if another run holds the folder.
     """
-    with claim_folder(folder, report_entries, overwrite=overwrite, **_RULES) as out:
+    with claim_folder(folder, _REPORT, overwrite=overwrite) as out:
         yield out

@@ -30,6 +30,7 @@ import os
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 try:
@@ -41,6 +42,7 @@ __all__ = [
     "LOCK_NAME",
     "FolderError",
     "FolderInUse",
+    "Output",
     "claim_folder",
     "folder_lock",
     "prepare_folder",
@@ -61,6 +63,29 @@ class FolderError(ValueError):
 
 class FolderInUse(FolderError):
     """The output folder is locked by another run."""
+
+
+@dataclass(frozen=True)
+class Output:
+    """The output one command writes into its folder, as :func:`prepare_folder` handles it.
+
+    Attributes
+    ----------
+    entries : callable
+        ``entries(folder)``: the paths an earlier run wrote (files before
+        their folders), or None when ``folder`` holds no output of this
+        command.
+    what, record : str
+        What the output is called in the messages ("report") and the name of
+        its record file ("summary.json").
+    error : type
+        The :class:`FolderError` subclass raised.
+    """
+
+    entries: Entries
+    what: str
+    record: str
+    error: type[FolderError] = FolderError
 
 
 @contextmanager
@@ -159,15 +184,7 @@ def remove_entries(entries: Sequence[Path]) -> None:
             path.rmdir()
 
 
-def prepare_folder(
-    folder: str | Path,
-    entries: Entries,
-    *,
-    overwrite: bool,
-    what: str,
-    record: str,
-    error: type[FolderError] = FolderError,
-) -> Path:
+def prepare_folder(folder: str | Path, output: Output, *, overwrite: bool) -> Path:
     """Check that a run can write ``folder`` and clear an earlier run's output from it.
 
     Call it holding the folder's lock (:func:`claim_folder` does).
@@ -176,17 +193,11 @@ def prepare_folder(
     ----------
     folder : path
         The output folder; created with its parents if missing.
-    entries : callable
-        ``entries(folder)``: the paths an earlier run wrote (files before
-        their folders), or None when ``folder`` holds no output of this
-        command.
+    output : Output
+        What the command writes there: how to find an earlier run's entries,
+        and the names and error class of the messages.
     overwrite : bool
-        Replace an earlier run's output (remove what ``entries`` lists).
-    what, record : str
-        What the output is called in the messages ("report") and the name of
-        its record file ("summary.json").
-    error : type
-        The :class:`FolderError` subclass raised.
+        Replace an earlier run's output (remove what ``output.entries`` lists).
 
     Returns
     -------
@@ -196,18 +207,17 @@ def prepare_folder(
     Raises
     ------
     FolderError
-        (``error``) If ``folder`` is a file, a non-empty folder without an
-        earlier output, an earlier output's folder without ``overwrite``, or
+        (``output.error``) If ``folder`` is a file, a non-empty folder without
+        an earlier output, an earlier output's folder without ``overwrite``, or
         not writable (checked by creating and removing a file in it).
     """
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise error(f"{str(folder)!r} exists and is not a folder")
+    folder = _not_a_file(folder, output.error)
+    error, what = output.error, output.what
     if folder.is_dir() and _has_content(folder, error):
-        earlier = entries(folder)
+        earlier = output.entries(folder)
         if earlier is None:
             raise error(
-                f"{str(folder)!r} is not empty and holds no {what} (no {record} written by "
+                f"{str(folder)!r} is not empty and holds no {what} (no {output.record} written by "
                 "dfcn-response): choose a new or empty folder"
             )
         if not overwrite:
@@ -230,15 +240,7 @@ def prepare_folder(
 
 
 @contextmanager
-def claim_folder(
-    folder: str | Path,
-    entries: Entries,
-    *,
-    overwrite: bool,
-    what: str,
-    record: str,
-    error: type[FolderError] = FolderError,
-) -> Iterator[Path]:
+def claim_folder(folder: str | Path, output: Output, *, overwrite: bool) -> Iterator[Path]:
     """Create, lock and prepare ``folder`` for one run (see the module notes).
 
     The arguments are those of :func:`prepare_folder`; the lock
@@ -247,20 +249,24 @@ def claim_folder(
     Raises
     ------
     FolderError
-        (``error``) As :func:`prepare_folder`; :class:`FolderInUse` if another
-        run holds the folder, a :class:`FolderError` if it cannot be locked.
+        (``output.error``) As :func:`prepare_folder`; :class:`FolderInUse` if
+        another run holds the folder, a :class:`FolderError` if it cannot be locked.
     """
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise error(f"{str(folder)!r} exists and is not a folder")
+    folder = _not_a_file(folder, output.error)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise error(_cannot("create", folder, exc)) from None
+        raise output.error(_cannot("create", folder, exc)) from None
     with folder_lock(folder):
-        yield prepare_folder(
-            folder, entries, overwrite=overwrite, what=what, record=record, error=error
-        )
+        yield prepare_folder(folder, output, overwrite=overwrite)
+
+
+def _not_a_file(folder: str | Path, error: type[FolderError]) -> Path:
+    """``folder`` as a Path; an ``error`` if it names something that is not a folder."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise error(f"{str(folder)!r} exists and is not a folder")
+    return folder
 
 
 def _has_content(folder: Path, error: type[FolderError]) -> bool:
