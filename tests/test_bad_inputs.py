@@ -19,6 +19,7 @@ import pytest
 
 import fixedpoints as fx
 import response.kernels.build as build_mod
+import response.kernels.memory as memory_mod
 import response.kernels.spectra as spectra_mod
 import response.modes.windows as windows_mod
 import response.sweeps.runner as runner_mod
@@ -393,6 +394,9 @@ def nothing_solved(monkeypatch):
     monkeypatch.setattr(windows_mod, "transport", refuse)
     monkeypatch.setattr(runner_mod, "run_case", refuse)
     monkeypatch.setattr(build_mod, "transport", small_transport)
+    # The fixed limits, not this machine's memory, refuse these requests: with 11.7 GiB
+    # available the memory check fired first on the shallow point load (check order).
+    monkeypatch.setattr(memory_mod, "available_memory", lambda: 2**30)
 
 
 @pytest.mark.parametrize("case", _params(SIZE))

@@ -242,13 +242,7 @@ def plan_depth_grids(
     # spacing, for every depth and all three stresses.
     L_max = max(g.period for g in grids)
     n_common = L_max / min(dxs)
-    check_memory(
-        32.0 * z.size * n_common,
-        f"{z.size} profiles on one x grid of at least {n_common:.3g} points (x-spacing "
-        f"{min(dxs):.3g} at z = {z[int(np.argmin(dxs))]:g}, period {L_max:g})",
-        "pass fewer or shallower depths z, no tiny depth (dx = min(w0, z, 1)/4), or a larger "
-        "grid dx",
-    )
+    # The fixed size limits first, then this machine's memory (the same refusal anywhere).
     i = int(np.argmax([g.n_x for g in grids]))
     _check_grid_size(
         grids[i].n_x,
@@ -256,6 +250,13 @@ def plan_depth_grids(
         z.size,
         x_points(L_max, min(dxs)),
         f"period {L_max:g}, spacing {min(dxs):.3g}",
+    )
+    check_memory(
+        32.0 * z.size * n_common,
+        f"{z.size} profiles on one x grid of at least {n_common:.3g} points (x-spacing "
+        f"{min(dxs):.3g} at z = {z[int(np.argmin(dxs))]:g}, period {L_max:g})",
+        "pass fewer or shallower depths z, no tiny depth (dx = min(w0, z, 1)/4), or a larger "
+        "grid dx",
     )
 
     def cover(L: float, k: float) -> int:
@@ -387,14 +388,14 @@ def plan_uniform_grid(cache: SpectrumCache, grid: UniformGrid) -> list[DepthGrid
         dx = min(w0 if w0 > 0 else shallow, shallow, 1.0) / 4.0
     if not dx < L:
         raise ValueError(f"dx must lie in (0, period) = (0, {L:g}), got {dx}")
+    n_x = int(2 ** np.ceil(np.log2(L / dx)))
+    where = f"period {L:g}, spacing {dx:.3g}"
+    _check_grid_size(n_x, f"a uniform grid ({where})", z.size, n_x, where)
     check_memory(
         8.0 * (L / dx) * 2**grid.doublings * (z.size + 2),
         f"a uniform grid of period {L:g} and x-spacing {dx:.3g} for {z.size} depths",
         "pass a larger dx, a smaller period or fewer depths z (or use PerDepthGrid)",
     )
-    n_x = int(2 ** np.ceil(np.log2(L / dx)))
-    where = f"period {L:g}, spacing {dx:.3g}"
-    _check_grid_size(n_x, f"a uniform grid ({where})", z.size, n_x, where)
     for attempt in range(grid.doublings + 1):
         band = Band(L * 2.0**attempt, attempt, n_x // 2 + 1)
         cache.ensure(band.keys())
