@@ -4,18 +4,34 @@ The strong end is where densities become negligible (they fall like
 ``p^(-q0 2^m)``); the weak end is where the stress carried by a level,
 ``f_m max_n P[n, m]``, falls below the tolerance (``f_m = xi^m -> 0`` as
 ``m -> -inf``). Everything is done in logarithms, so no density underflows or
-overflows while the window is searched.
+overflows while the window is searched (:func:`choose_window`).
+
+What a computation on the window needs is another matter: a closed-form
+cut at a relative density or stress says nothing of how much the slow
+modes or a kernel move when a level is added. :func:`search_window` is the
+one rule the analyses use for that (docs/tolerances.rst, "Window policy"):
+extend each end while extending it changes the result, and stop with a
+reason when that is not converging.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
-from .validate import positive, tolerance
+from .validate import integer, positive, tolerance
 
-__all__ = ["choose_window", "MAX_LEVELS", "LOG_DIVERGED", "STRONG_TOL"]
+__all__ = [
+    "choose_window",
+    "search_window",
+    "WindowSearch",
+    "MAX_LEVELS",
+    "LOG_DIVERGED",
+    "STRONG_TOL",
+]
 
 #: Hard cap on the number of levels searched on either side of the peak.
 MAX_LEVELS = 400
@@ -99,3 +115,133 @@ def choose_window(
     while lo - 1 >= 0 and finite[lo - 1] and logS[lo - 1] >= logS_max + log_tol:
         lo -= 1
     return int(ms[lo]), int(ms[hi])
+
+
+@dataclass(frozen=True)
+class WindowSearch:
+    """Where :func:`search_window` stopped, and the changes measured there.
+
+    Attributes
+    ----------
+    m_lo, m_hi : int
+        The last reference window.
+    weak, strong : float
+        How much the result moves when that window is extended at the weak
+        (strong) end; NaN where that could not be told.
+    note : str
+        Why the search stopped short of ``tol`` (empty when both changes are
+        within it, or could not be told).
+    """
+
+    m_lo: int
+    m_hi: int
+    weak: float
+    strong: float
+    note: str = ""
+
+    @property
+    def converged(self) -> bool:
+        """Both changes are at most the tolerance the search was run with."""
+        return not self.note and math.isfinite(self.weak) and math.isfinite(self.strong)
+
+
+def search_window(
+    change: Callable[[str, int, int], float],
+    m_lo: int,
+    m_hi: int,
+    *,
+    tol: float,
+    weak_step: int,
+    strong_step: int = 1,
+    max_levels: int,
+) -> WindowSearch:
+    """Extend the ends of ``m_lo .. m_hi`` while extending them changes a result.
+
+    ``change(end, lo, hi)`` says how much the result computed on ``lo..hi``
+    moves when the window is extended at ``end`` (``"weak"``: to
+    ``lo - weak_step``, ``"strong"``: to ``hi + strong_step``), in the
+    caller's measure; inf when the extension changes it qualitatively, NaN
+    when it cannot be told (that end is then left as it is). The rule:
+
+    1. while the strong change exceeds ``tol``, move the strong end (strong
+       levels are few and cheap: densities fall like ``p^(-2^m)``);
+    2. then, if the weak change exceeds ``tol``, move the weak end and go
+       back to 1;
+    3. stop when neither exceeds ``tol``; or when the next reference would
+       hold more than ``max_levels`` levels; or when the weak changes stop
+       shrinking fast enough: with the last two, ``d1`` then ``d2``, shrinking
+       by ``r = d2 / d1`` per step, ``tol`` is reached after
+       ``log(tol / d2) / log r`` more steps, and ``r >= 1`` or more steps
+       than ``max_levels`` allows means that the weak end does not converge
+       in reach (the 12-fold ``j = 1`` slow modes: ``D`` grows by about the
+       same amount per level on every window).
+
+    Parameters
+    ----------
+    change : callable
+        ``change(end, lo, hi) -> float`` (see above); it is called once per
+        window and end, so it need not cache.
+    m_lo, m_hi : int
+        Starting window, ``m_lo <= m_hi``.
+    tol : float
+        Largest acceptable change, in ``(0, 1)``.
+    weak_step, strong_step : int
+        Levels added at each end per step (``>= 1``).
+    max_levels : int
+        Most levels of a reference window (``>= m_hi - m_lo + 1``).
+
+    Returns
+    -------
+    WindowSearch
+        The last reference window and its two changes (measured there).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a ``change`` that is not callable, or bad ``tol``, steps or
+        ``max_levels``.
+    """
+    if not callable(change):
+        raise TypeError(f"change must be callable, got {type(change).__name__}")
+    lo, hi = integer(m_lo, "m_lo"), integer(m_hi, "m_hi")
+    tol = tolerance(tol)
+    weak_step = integer(weak_step, "weak_step", lo=1)
+    strong_step = integer(strong_step, "strong_step", lo=1)
+    max_levels = integer(max_levels, "max_levels", lo=hi - lo + 1)
+    weak_changes: list[float] = []
+    while True:
+        strong = change("strong", lo, hi)
+        if strong > tol:
+            if hi + strong_step - lo + 1 > max_levels:
+                return WindowSearch(lo, hi, change("weak", lo, hi), strong, _cap(max_levels))
+            hi += strong_step
+            continue
+        weak = change("weak", lo, hi)
+        if not weak > tol:
+            return WindowSearch(lo, hi, weak, strong)
+        weak_changes.append(weak)
+        if hi - lo + 1 + weak_step > max_levels:
+            return WindowSearch(lo, hi, weak, strong, _cap(max_levels))
+        note = _stalled(weak_changes, hi - lo + 1, weak_step, tol, max_levels)
+        if note:
+            return WindowSearch(lo, hi, weak, strong, note)
+        lo -= weak_step
+
+
+def _stalled(changes: list[float], n_levels: int, step: int, tol: float, max_levels: int) -> str:
+    """Why moving the weak end further is futile (see :func:`search_window`), or ``""``."""
+    if len(changes) < 2 or not all(math.isfinite(c) and c > 0 for c in changes[-2:]):
+        return ""
+    d1, d2 = changes[-2:]
+    r = d2 / d1
+    if r < 1 and n_levels + math.ceil(math.log(tol / d2) / math.log(r)) * step <= max_levels:
+        return ""
+    return (
+        f"the weak-end change does not shrink fast enough: {d1:.3g} then {d2:.3g} for "
+        f"{step} more levels, so no window within max_levels = {max_levels} would agree to "
+        f"{tol:g}"
+    )
+
+
+def _cap(max_levels: int) -> str:
+    return f"a larger window would exceed max_levels = {max_levels}"

@@ -124,7 +124,9 @@ def test_convergence_flag_is_honest(j1, j1_modes):
     # Measured: from m_lo = -15 to -20, D changes by ~5e-5 relative (conservative closure),
     # confirmed by perturbation theory on each window separately.
     S = j1_modes
-    assert S.windows == ((-15, 3), (-20, 3))
+    # The own window, its weak extension, and (since both ends are checked) its strong one.
+    assert S.windows == ((-15, 3), (-20, 3), (-15, 4))
+    assert S.window_ends == ("reference", "weak", "strong")
     longer = slow_modes(j1.with_window(-20, 3), window="given", extend=())
     for m in S:
         twin = min(longer, key=lambda x: abs(x.c - m.c))  # sub-network labels follow parity

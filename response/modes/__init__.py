@@ -8,7 +8,9 @@ one step each: ``records`` (results and the serialisable
 :class:`ModeRecord`), ``branches`` (eigen-solves and tracking on the ``k``
 ladder), ``fits`` (power, ``c``, ``D`` or ``b``, kind, :func:`validity_range`),
 ``perturbation`` (:func:`perturbative_modes` on ``ker M(0)``), ``windows``
-(one window, the comparison of windows, load amplitudes), ``ladder`` (the
+(one window, the comparison of windows, load amplitudes), ``policy`` (which
+windows are compared: both ends of each, docs/tolerances.rst "Window
+policy"), ``ladder`` (the
 ``k`` ladder and the :func:`spectral_gap` that scales it), ``slow``
 (:func:`slow_modes`, :func:`spectrum`) and ``closedforms`` (the 6-fold
 benchmark).
@@ -18,9 +20,9 @@ from .branches import SPARSE_MIN_SIZE
 from .fits import K_VALID_RTOL, validity_range
 from .ladder import K_MAX, K_MIN, LADDER_GAP, k_ladder, spectral_gap, spectral_gaps
 from .perturbation import perturbative_modes
-from .records import ModeRecord, SlowMode, SlowModes, SlowModeWarning
+from .policy import MAX_SLOW_LEVELS
+from .records import ModeRecord, SlowMode, SlowModes, SlowModeWarning, mode_differences
 from .slow import slow_modes, spectrum
-from .windows import MAX_SLOW_LEVELS
 
 __all__ = [
     "K_MAX",
@@ -34,6 +36,7 @@ __all__ = [
     "SlowModeWarning",
     "SlowModes",
     "k_ladder",
+    "mode_differences",
     "perturbative_modes",
     "slow_modes",
     "spectral_gap",

@@ -20,6 +20,7 @@ from fixedpoints.linear import Transport
 __all__ = [
     "SPARSE_MIN_SIZE",
     "Branches",
+    "SeparationError",
     "choose_solver",
     "eig_nearest_zero",
     "subnetwork_matrix",
@@ -53,6 +54,19 @@ _SPARSE_EXTRA_RESIDUAL = 1e-4
 #: At the smallest ``k`` the largest slow modulus must be below this fraction of the
 #: smallest fast one.
 _SEPARATION = 0.5
+
+
+class SeparationError(ValueError):
+    """At the smallest ``k`` the slow eigenvalues are not separated from the fast ones.
+
+    Raised by :func:`track_branches`. A window cut too short at either end
+    can turn a zero mode of ``M(0)`` into a fast mode of tiny modulus (the
+    8-fold ``j = 3`` member at ``p = 1.5``: on ``m = -25..5`` two zero modes
+    per sub-network and a fast eigenvalue of modulus ``3.6e-7``, on
+    ``m = -25..6`` three zero modes and a gap of ``4.3e-3``), and
+    ``window="converge"`` then extends the window
+    (:mod:`response.modes.policy`).
+    """
 
 
 def subnetwork_matrix(T: Transport, k: float, sub: np.ndarray) -> np.ndarray:
@@ -164,9 +178,9 @@ def track_branches(
 
     Raises
     ------
-    ValueError
-        If at the smallest ``k`` the slow eigenvalues are not separated from
-        the fast ones (``max |slow| >= 0.5 min |fast|``).
+    SeparationError
+        A ``ValueError``: if at the smallest ``k`` the slow eigenvalues are not
+        separated from the fast ones (``max |slow| >= 0.5 min |fast|``).
     """
     nk, n = ks.size, sub.size
     lam = np.empty((nk, n0), dtype=complex)
@@ -188,7 +202,7 @@ def track_branches(
             if fast.size and np.max(np.abs(w[slow]), initial=0) >= _SEPARATION * np.min(
                 np.abs(w[fast])
             ):
-                raise ValueError(
+                raise SeparationError(
                     f"at k = {ks[i]:.3g} the {n0} slow eigenvalues are not separated from the "
                     "fast ones; lower k_min"
                 )

@@ -15,16 +15,20 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.reprs import ShortRepr
+from fixedpoints.validate import positive, tolerance
 
-__all__ = ["ModeRecord", "SlowMode", "SlowModeWarning", "SlowModes"]
+__all__ = ["ModeRecord", "SlowMode", "SlowModeWarning", "SlowModes", "mode_differences"]
 
 _NAN = math.nan
 
 
 class SlowModeWarning(RuntimeWarning):
-    """The slow modes did not converge in the window of strength levels."""
+    """A slow mode is not resolved on the ladder, or not converged in the window of levels."""
 
 
 @dataclass(frozen=True, repr=False)
@@ -73,14 +77,17 @@ class SlowMode(ShortRepr):
         rounding floor ``10 e0`` of ``M(0)`` wherever the branch is asymptotic
         (``D ~ 2.3 / a^2``, ``e0 ~ eps a``), so no ladder resolves it.
     windows : tuple of (int, int)
-        ``(m_lo, m_hi)`` of every window used, the fixed point's own first.
+        ``(m_lo, m_hi)`` of every window used, the fixed point's own first,
+        then those extended at the weak end, then at the strong end
+        (:attr:`SlowModes.window_ends` names the end of each).
     c_windows, D_windows, b_windows : tuple of float
         The fitted values on every window (NaN where the mode was not found).
     kind_windows : tuple of str
         The kind on every window (``""`` where not found).
     converged : bool
-        All windows agree on the kind, on ``c`` (absolute ``rtol``) and on
-        ``D`` or ``b`` (relative ``rtol``), and every fit is resolved.
+        The fit is resolved and ``unconverged`` is empty: at both ends every
+        window agrees on the kind, on ``c`` (absolute ``rtol``) and on ``D``
+        or ``b`` (relative ``rtol``), with every fit resolved.
     k_valid : float
         Range of validity of the expansion: the largest ``k`` up to which the
         tracked branch matches ``-i c k - D k^2`` (``-i c k - b |k|`` when
@@ -88,6 +95,24 @@ class SlowMode(ShortRepr):
         (:func:`response.modes.fits.validity_range`);
         ``k[0]`` (the ladder's largest ``k``) when it holds on the whole ladder,
         0 when it fails already at the smallest ``k``.
+    unconverged : tuple of str
+        The ends (``"weak"``, ``"strong"``) at which the mode is not shown
+        converged: the windows extended there differ from the reference (or
+        lost the mode, or changed the number of zero modes), or no window
+        was compared there (``window="given"`` with ``extend=()`` or
+        ``strong=()``). Empty for a converged mode and for the 6-fold model
+        (a single level, nothing to truncate).
+    changes : tuple of float
+        ``(weak, strong)``: the largest spread of ``c`` (absolute), ``D`` and
+        ``b`` (relative) between the reference and the windows of that end;
+        inf where the mode was lost or changed kind, 0 where no window was
+        compared.
+    D_drift, b_drift : float
+        Change of ``D`` (``b``) per added level between the reference and its
+        first weak extension, ``(D_ext - D) / levels``; NaN where there is no
+        weak extension or the value is undefined. A mode that does not
+        converge as the weak end deepens (the 12-fold ``j = 1`` modes) keeps
+        a drift of the same size on every window.
     """
 
     subnetwork: int
@@ -112,6 +137,10 @@ class SlowMode(ShortRepr):
     kind_windows: tuple[str, ...]
     converged: bool
     k_valid: float
+    unconverged: tuple[str, ...]
+    changes: tuple[float, float]
+    D_drift: float
+    b_drift: float
 
 
 @dataclass(frozen=True, repr=False)
@@ -134,6 +163,9 @@ class SlowModes(ShortRepr):
         floating point.
     windows : tuple of (int, int)
         Windows used for the convergence check, own first.
+    window_ends : tuple of str
+        What each of ``windows`` is: ``"reference"`` (the first), ``"weak"``
+        or ``"strong"`` (the end at which it extends the reference).
     injected_force : float
         ``t_z = sum_down f cos^2 theta g`` of the load.
     solvers : tuple of str
@@ -149,6 +181,7 @@ class SlowModes(ShortRepr):
     windows: tuple[tuple[int, int], ...]
     injected_force: float
     solvers: tuple[str, ...]
+    window_ends: tuple[str, ...]
 
     def __len__(self) -> int:
         return len(self.modes)
@@ -210,6 +243,10 @@ class ModeRecord(ShortRepr):
     k_valid : float or None
         :attr:`SlowMode.k_valid`: up to which ``k`` the expansion holds (None:
         not kept).
+    unconverged : tuple of str
+        As in :class:`SlowMode` (``()`` also when not kept).
+    D_drift, b_drift : float
+        As in :class:`SlowMode`.
     """
 
     c: float
@@ -228,6 +265,9 @@ class ModeRecord(ShortRepr):
     D_windows: tuple[float, ...] = ()
     b_windows: tuple[float, ...] = ()
     k_valid: float | None = None
+    unconverged: tuple[str, ...] = ()
+    D_drift: float = _NAN
+    b_drift: float = _NAN
 
     @classmethod
     def of(cls, mode: SlowMode, keep: Sequence[str] | None = None) -> ModeRecord:
@@ -249,6 +289,9 @@ class ModeRecord(ShortRepr):
             "D_windows": tuple(float(v) for v in mode.D_windows),
             "b_windows": tuple(float(v) for v in mode.b_windows),
             "k_valid": float(mode.k_valid),
+            "unconverged": tuple(str(e) for e in mode.unconverged),
+            "D_drift": float(mode.D_drift),
+            "b_drift": float(mode.b_drift),
         }
         return cls(**(values if keep is None else {name: values[name] for name in keep}))
 
@@ -269,3 +312,72 @@ class ModeRecord(ShortRepr):
             without a default.
         """
         return cls(**{name: tuple(v) if isinstance(v, list) else v for name, v in values.items()})
+
+
+def mode_differences(
+    modes: Sequence[ModeRecord],
+    reference: Sequence[ModeRecord],
+    *,
+    c_rtol: float = 1e-3,
+    c_scale: float = 1e-2,
+    rate_rtol: float = 1e-2,
+) -> list[str]:
+    """How the slow modes ``modes`` differ from a ``reference`` set (empty: they agree).
+
+    The two sets agree when they have as many modes controlled from each
+    side, and the modes paired side by side by their ``c`` (the assignment
+    minimising the total ``|c - c_ref|``) have the same kind,
+    ``|c - c_ref| <= c_rtol max(|c_ref|, c_scale)``
+    (``c_scale`` keeps the relative test meaningful for ``c ~ 0``, whose
+    fits are rounding-level), and:
+
+    * where the reference mode is converged: ``D`` (or ``b``) within
+      ``rate_rtol`` of the reference's, relative, and the mode converged too;
+    * where it is not (its window or its fit did not converge): the mode is
+      not converged either, so that no value is claimed that the reference
+      could not confirm.
+
+    Parameters
+    ----------
+    modes, reference : sequence of ModeRecord
+        :meth:`ModeRecord.of` of each :class:`SlowMode`, or records read back
+        with :meth:`ModeRecord.from_dict`.
+    c_rtol, c_scale, rate_rtol : float, keyword-only
+        The tolerances above (``c_rtol``, ``rate_rtol`` in ``(0, 1)``, ``c_scale > 0``).
+
+    Returns
+    -------
+    list of str
+        One line per difference.
+    """
+    c_rtol, rate_rtol = tolerance(c_rtol, "c_rtol"), tolerance(rate_rtol, "rate_rtol")
+    c_scale = positive(c_scale, "c_scale")
+    pairs = []
+    for side in sorted({m.side for m in (*modes, *reference)}):
+        mine = [m for m in modes if m.side == side]
+        theirs = [r for r in reference if r.side == side]
+        if len(mine) != len(theirs):
+            return [f"{len(mine)} {side}-controlled modes against {len(theirs)} in the reference"]
+        if mine:
+            c = np.array([m.c for m in mine], dtype=float)
+            c_ref = np.array([r.c for r in theirs], dtype=float)
+            rows, cols = linear_sum_assignment(np.abs(c_ref[:, None] - c[None, :]))
+            pairs += [
+                (theirs[i], mine[j]) for i, j in zip(rows.tolist(), cols.tolist(), strict=True)
+            ]
+    out = []
+    for r, m in pairs:
+        name = f"mode c = {r.c:.6g} ({r.kind}, {r.side})"
+        if m.kind != r.kind:
+            out.append(f"{name}: {m.kind}")
+        if not abs(m.c - r.c) <= c_rtol * max(abs(r.c), c_scale):
+            out.append(f"{name}: c = {m.c:.6g}")
+        if r.converged:
+            rate, rate_ref = (m.D, r.D) if math.isfinite(r.D) else (m.b, r.b)
+            if not abs(rate - rate_ref) <= rate_rtol * abs(rate_ref):
+                out.append(f"{name}: D or b = {rate:.6g} against {rate_ref:.6g}")
+            if not m.converged:
+                out.append(f"{name}: not converged (unconverged at {', '.join(m.unconverged)})")
+        elif m.converged:
+            out.append(f"{name}: converged, where the reference is not")
+    return out

@@ -54,17 +54,23 @@ on ``ker M(0)``, with no ladder and no fit
 (:func:`response.modes.perturbation.perturbative_modes`, where the formulas
 are); every mode reports them as ``c_pt``, ``D_pt``.
 
-**Convergence in the window.** Each mode is recomputed on windows extended at
-the weak end; ``c``, ``D``/``b`` and the kind must agree between windows to a
-relative ``rtol`` (absolute ``rtol`` for ``c``), otherwise the mode is reported
-as not converged (:mod:`response.modes.windows`).
+**Convergence in the window.** Both ends of the window of levels are
+truncations, and each is checked: the modes are recomputed on the window
+extended by ``extend`` weak levels and by ``strong`` strong levels, and
+``c``, ``D``/``b``, the kind and the number of zero modes must agree with
+the reference to ``rtol`` (absolute for ``c``) at each end, otherwise the
+mode is not converged and ``SlowMode.unconverged`` names the end. The
+default ``window="converge"`` extends whichever end changes the modes until
+neither does (:mod:`response.modes.policy`; the rule is in
+docs/tolerances.rst, "Window policy").
 
 **Where each step lives.** :mod:`response.modes.records` (the results),
 :mod:`response.modes.branches` (eigen-solves and tracking on the ladder),
 :mod:`response.modes.fits` (fits, kind, range of validity),
 :mod:`response.modes.perturbation`, :mod:`response.modes.windows` (one window,
-the comparison of windows, load amplitudes) and :mod:`response.modes.ladder`
-(the default ladder and its scaling by the spectral gap of ``M(0)``).
+the comparison of windows, load amplitudes), :mod:`response.modes.policy`
+(which windows are compared) and :mod:`response.modes.ladder` (the default
+ladder and its scaling by the spectral gap of ``M(0)``).
 """
 
 from __future__ import annotations
@@ -84,8 +90,8 @@ from fixedpoints.validate import choice, instance, integer, positive, real_array
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
 from .ladder import K_MAX, K_MIN
+from .policy import MAX_SLOW_LEVELS, Search, converged_window, given_windows
 from .records import SlowModes, SlowModeWarning
-from .windows import MAX_SLOW_LEVELS, converged_window, given_windows
 
 __all__ = ["slow_modes", "spectrum"]
 
@@ -123,6 +129,7 @@ def slow_modes(
     window: Literal["converge", "given"] = "converge",
     load: str | np.ndarray = "needle",
     extend: int | Sequence[int] = 10,
+    strong: int | Sequence[int] = 1,
     k_max: float = K_MAX,
     k_min: float = K_MIN,
     n_k: int = 14,
@@ -139,23 +146,35 @@ def slow_modes(
         An admissible fixed point.
     window : {"converge", "given"}, keyword-only
         ``"converge"`` (default): the window is chosen by the convergence of
-        the slow modes themselves. It starts from the window that
-        ``tol = 1e-4`` picks from the closed form
-        (:meth:`fixedpoints.FixedPoint.windowed`) and is compared with the same
-        window extended by ``extend`` weak levels; while some mode differs
-        (kind, ``c``, ``D`` or ``b`` beyond ``rtol``) the extended window becomes
-        the reference and is extended again, up to ``max_levels`` levels, with a
-        :class:`SlowModeWarning` if the modes still do not agree. ``"given"``:
-        the fixed point's own window is the reference, compared with
-        ``fp.with_window(m_lo - e, m_hi)`` for each ``e`` of ``extend``.
-        The 6-fold model (single level) is trivially converged either way.
+        the slow modes themselves at both ends (docs/tolerances.rst, "Window
+        policy"). It starts from the window that ``tol = 1e-4`` picks from
+        the closed form (:meth:`fixedpoints.FixedPoint.windowed`); while the
+        window with ``strong`` more strong levels changes some mode (its
+        kind, ``c``, ``D`` or ``b`` beyond ``rtol``, or the number of zero
+        modes), that window becomes the reference; then, while the window
+        with ``extend`` more weak levels does, that one; until neither
+        changes the modes. The search stops at ``max_levels`` levels, or
+        when the changes at the weak end do not shrink fast enough to reach
+        ``rtol`` within ``max_levels``; the modes that still differ are then
+        flagged (``converged=False``, ``unconverged``, ``D_drift``) with a
+        :class:`SlowModeWarning`. ``"given"``: the fixed point's own window
+        is the reference, compared with ``fp.with_window(m_lo - e, m_hi)``
+        for each ``e`` of ``extend`` and ``fp.with_window(m_lo, m_hi + s)``
+        for each ``s`` of ``strong``; an end compared with no window is not
+        converged. The 6-fold model (single level) is trivially converged
+        either way.
     load : str or ndarray, keyword-only
         Top load ``u_down(0) = g`` passed to :func:`response.bvp.loads.make_load`
         (point footprint): ``"needle"`` (default; equal injection, 1/2 each,
         into the directions ``1`` and ``n_dirs`` at the level carrying most
         stress ``f_m sum_n P[n, m]``) or a vector over ``Transport.down``.
     extend : int or sequence of int, keyword-only
-        Weak levels added for the comparison (an int for ``window="converge"``).
+        Weak levels added for the comparison (an int ``>= 1`` for
+        ``window="converge"``, its step).
+    strong : int or sequence of int, keyword-only
+        Strong levels added for the comparison (default 1; an int ``>= 1``
+        for ``window="converge"``, its step). Strong densities fall like
+        ``p^(-2^m)``, so one level is what the strong end needs checked.
     k_max, k_min, n_k : keyword-only
         Geometric ladder of ``n_k`` wavenumbers from ``k_max`` down to ``k_min``
         (:mod:`response.modes.ladder`: where the spectral gap of ``M(0)`` is
@@ -167,7 +186,8 @@ def slow_modes(
         Rank tolerance of :func:`fixedpoints.neutral.neutral_manifold`, which
         counts the zero modes from the growth of ``dim ker M(0)^r``.
     max_levels : int, keyword-only
-        Most levels of a reference window when ``window="converge"``.
+        Most levels of a reference window when ``window="converge"``; at
+        least the size of the starting window.
     solver : {"auto", "dense", "sparse"}, keyword-only
         How the eigenvalues on the ``k`` ladder are computed: ``"dense"``, a
         full decomposition of ``M(k)`` per sub-network and ``k``;
@@ -184,13 +204,22 @@ def slow_modes(
     -------
     SlowModes
         On the reference window (``SlowModes.fixed_point``), with every window
-        compared in ``windows``.
+        compared in ``windows`` (what each is: ``window_ends``).
 
     Raises
     ------
     ValueError
-        For a non-admissible fixed point, a bad ladder, or slow eigenvalues
-        not separated from the fast ones at ``k_min``.
+        For a non-admissible fixed point, a bad ladder, a ``max_levels``
+        below the starting window, or slow eigenvalues not separated from the
+        fast ones at ``k_min`` (on the given window; ``window="converge"``:
+        on every window up to ``max_levels``).
+
+    Warns
+    -----
+    SlowModeWarning
+        For modes not resolved on the ladder, and for modes not converged
+        at an end of the window (which end, how much they change, ``D``'s
+        drift per weak level, and why the search stopped).
 
     Examples
     --------
@@ -213,20 +242,64 @@ def slow_modes(
     n_k = integer(n_k, "n_k", lo=MIN_POINTS)
     rtol, rank_rtol = tolerance(rtol, "rtol"), tolerance(rank_rtol, "rank_rtol")
     max_levels = integer(max_levels, "max_levels", lo=2)
-    if np.ndim(extend) == 0:
-        extend = integer(extend, "extend", lo=1)
-    else:
-        extend = [integer(e, "extend", lo=1) for e in extend]
+    extend, strong = _steps(extend, "extend", window), _steps(strong, "strong", window)
     ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
-            S = given_windows(fixed_point, ks, load, extend, rtol, rank_rtol, solver)
+            steps = (np.atleast_1d(extend), np.atleast_1d(strong))
+            found = given_windows(fixed_point, ks, load, *steps, rtol, rank_rtol, solver)
         else:
-            S = converged_window(fixed_point, ks, load, extend, rtol, rank_rtol, max_levels, solver)
-    _warn_unresolved(S)
-    return S
+            found = converged_window(
+                fixed_point, ks, load, extend, strong, rtol, rank_rtol, max_levels, solver
+            )
+    _warn_unresolved(found.modes)
+    _warn_unconverged(found)
+    return found.modes
+
+
+def _steps(value: int | Sequence[int], name: str, window: str) -> int | list[int]:
+    """``extend`` or ``strong``: an int ``>= 1``, or (``window="given"``) a sequence of them."""
+    if np.ndim(value) == 0:
+        return integer(value, name, lo=1)
+    if window == "converge":
+        raise ValueError(
+            f"window='converge' needs one extension step {name} >= 1 (an int), got {value}"
+        )
+    return [integer(e, name, lo=1) for e in value]
+
+
+def _warn_unconverged(found: Search) -> None:
+    """A :class:`SlowModeWarning` naming, per end, the modes not converged in the window."""
+    S = found.modes
+    lo, hi = S.windows[0]
+    parts = []
+    for i, end in enumerate(("weak", "strong")):
+        bad = [m for m in S.modes if end in m.unconverged]
+        if not bad:
+            continue
+        others = [w for w, e in zip(S.windows, S.window_ends, strict=True) if e == end]
+        part = f"at the {end} end (c = {', '.join(f'{m.c:.4g}' for m in bad)}; " + (
+            f"change up to {max(m.changes[i] for m in bad):.3g} against m = "
+            + ", ".join(f"{a}..{b}" for a, b in others)
+            if others
+            else "not compared with any extension"
+        )
+        drift = [abs(m.D_drift) for m in bad if np.isfinite(m.D_drift)]
+        drift += [abs(m.b_drift) for m in bad if np.isfinite(m.b_drift)]
+        if end == "weak" and drift:
+            part += f"; D or b drifts by up to {max(drift):.3g} per weak level"
+        parts.append(part + ")")
+    if not parts:
+        return
+    warnings.warn(
+        f"{S.fixed_point.label}: slow modes not converged in the window m = {lo}..{hi} "
+        + "; ".join(parts)
+        + (f"; {found.note}" if found.note else ""),
+        SlowModeWarning,
+        stacklevel=3,
+    )
 
 
 def _warn_unresolved(S: SlowModes) -> None:

@@ -1,18 +1,19 @@
-"""Slow modes of a window of strength levels, and their convergence as the window grows.
+"""Slow modes of one window of strength levels, and their comparison with extended windows.
 
-One window is analysed per sub-network (:func:`fixedpoints.neutral.zero_modes`
-for the zero modes, :func:`response.modes.branches.track_branches`,
+One window is analysed per sub-network (:func:`analyse`:
+:func:`fixedpoints.neutral.zero_modes` for the zero modes,
+:func:`response.modes.branches.track_branches`,
 :func:`response.modes.fits.fit_branch`, the controlling side by counting);
-its modes are compared with those of windows extended at the weak end
-(:func:`given_windows`, :func:`converged_window`), and the load amplitudes
-of the reference window are solved from the half-space problem. The result
-is a :class:`response.modes.records.SlowModes` (see the notes of
-:mod:`response.modes.slow`).
+its modes are compared with those of windows extended at the weak and the
+strong end (:func:`compare_windows`), and the load amplitudes of the
+reference window are solved from the half-space problem. The result is a
+:class:`response.modes.records.SlowModes` (see the notes of
+:mod:`response.modes.slow`); which windows are compared is the policy of
+:mod:`response.modes.policy`.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -27,17 +28,14 @@ from response.bvp.loads import make_load
 from .branches import Branches, choose_solver, subnetwork_matrix, track_branches
 from .fits import MIN_POINTS, BranchFit, branch_kind, fit_branch, validity_range
 from .perturbation import perturbative_modes
-from .records import SlowMode, SlowModes, SlowModeWarning
+from .records import SlowMode, SlowModes
 
-__all__ = ["MAX_SLOW_LEVELS", "converged_window", "given_windows"]
+__all__ = ["END_NAMES", "Window", "analyse", "compare_windows", "spread"]
 
 _EPS = np.finfo(float).eps
 
-#: Starting window of ``slow_modes(window="converge")``: the one this stress tolerance picks.
-_START_TOL = 1e-4
-
-#: Most levels of a reference window of ``slow_modes(window="converge")``.
-MAX_SLOW_LEVELS = 64
+#: The ends of a window at which it is extended for a comparison.
+END_NAMES = ("weak", "strong")
 
 #: Slow eigenvalues must be this many zero-eigenvalue floors apart where the amplitudes
 #: are evaluated.
@@ -45,7 +43,7 @@ _AMPLITUDE_SEPARATION = 1e3
 
 
 @dataclass(frozen=True)
-class _Window:
+class Window:
     """Every slow branch of one window, per sub-network."""
 
     T: Transport
@@ -56,8 +54,15 @@ class _Window:
     sides: tuple[tuple[str, ...], ...]
 
 
-def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _Window:
-    """Zero modes, tracked branches, fits and controlling sides of every sub-network of ``fp``."""
+def analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> Window:
+    """Zero modes, tracked branches, fits and controlling sides of every sub-network of ``fp``.
+
+    Raises
+    ------
+    response.modes.branches.SeparationError
+        Where the slow eigenvalues of a sub-network are not separated from
+        the fast ones at the smallest ``k``.
+    """
     T = transport(fp)
     zm = zero_modes(T, rtol=rank_rtol)
     counts, floors, branches, fits, sides = [], [], [], [], []
@@ -79,7 +84,7 @@ def _analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> _
         branches.append(br)
         fits.append(fs)
         sides.append(tuple(side))
-    return _Window(T, tuple(counts), tuple(floors), tuple(branches), tuple(fits), tuple(sides))
+    return Window(T, tuple(counts), tuple(floors), tuple(branches), tuple(fits), tuple(sides))
 
 
 def _matching_sub(own: Transport, other: Transport, sub: np.ndarray) -> int:
@@ -102,18 +107,29 @@ def _match_branches(a: np.ndarray, b: np.ndarray) -> dict[int, int]:
     return dict(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
-def _agree(values: list[float], rtol: float, absolute: bool) -> bool:
-    """All NaN, or all finite and within ``rtol`` (absolute, or relative to the largest)."""
+def spread(values: Sequence[float], absolute: bool) -> float:
+    """Spread ``max - min`` of ``values`` (relative to the largest ``|value|`` unless
+    ``absolute``): 0 when all are NaN, inf when only some are."""
     v = np.asarray(values, dtype=float)
     if np.all(np.isnan(v)):
-        return True
+        return 0.0
     if np.any(np.isnan(v)):
-        return False
-    spread = np.max(v) - np.min(v)
-    return bool(spread <= rtol * (1.0 if absolute else np.max(np.abs(v))))
+        return np.inf
+    scale = 1.0 if absolute else float(np.max(np.abs(v)))
+    width = float(np.max(v) - np.min(v))
+    return width / scale if scale > 0 else (0.0 if width == 0 else np.inf)
 
 
-def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float, np.ndarray]]:
+def _fit_change(fits: Sequence[BranchFit]) -> float:
+    """Largest spread of ``c`` (absolute), ``D`` and ``b`` (relative) over ``fits``."""
+    return max(
+        spread([f.c for f in fits], absolute=True),
+        spread([f.D for f in fits], absolute=False),
+        spread([f.b for f in fits], absolute=False),
+    )
+
+
+def _amplitudes(win: Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float, np.ndarray]]:
     """``sigma_zz`` contribution of every slow branch at small ``k`` (half-space problem).
 
     On each sub-network ``u(z) = sum_j a_j v_j e^{lambda_j z}`` over the
@@ -161,74 +177,32 @@ def _amplitudes(win: _Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float
     return out
 
 
-def given_windows(
-    fixed_point: FixedPoint,
-    ks: np.ndarray,
-    load: str | np.ndarray,
-    extend: int | Sequence[int],
-    rtol: float,
-    rank_rtol: float,
-    solver: str,
-) -> SlowModes:
-    """``slow_modes(window="given")``: the own window against each extension."""
-    fps = [fixed_point]
-    if fixed_point.star.level_shift:
-        lo, hi = int(fixed_point.m[0]), int(fixed_point.m[-1])
-        for e in np.atleast_1d(extend):  # each >= 1: checked by slow_modes
-            fps.append(fixed_point.with_window(lo - int(e), hi))
-    return _modes([_analyse(fp, ks, rank_rtol, solver) for fp in fps], ks, load, rtol)
-
-
-def converged_window(
-    fixed_point: FixedPoint,
-    ks: np.ndarray,
-    load: str | np.ndarray,
-    extend: int | Sequence[int],
-    rtol: float,
-    rank_rtol: float,
-    max_levels: int,
-    solver: str,
-) -> SlowModes:
-    """``slow_modes(window="converge")``: extend the weak end until the modes agree."""
-    step = int(extend) if np.ndim(extend) == 0 else -1
-    if step < 1:
-        raise ValueError(f"window='converge' needs one extension step extend >= 1, got {extend}")
-    base = fixed_point.windowed(_START_TOL)
-    wins = [
-        _analyse(base, ks, rank_rtol, solver),
-        _analyse(_extended(base, step), ks, rank_rtol, solver),
-    ]
-    while True:
-        S = _modes(wins, ks, load, rtol, amplitudes=False)
-        if S.converged:
-            return _modes(wins, ks, load, rtol)
-        nxt = _extended(wins[1].T.fixed_point, step)
-        if nxt.n_levels > max_levels:
-            S = _modes(wins, ks, load, rtol)
-            warnings.warn(
-                f"{fixed_point.label}: slow modes still differ between the windows "
-                f"m_lo = {wins[0].T.fixed_point.m[0]} and {wins[1].T.fixed_point.m[0]} "
-                f"(rtol {rtol:g}); a larger window would exceed max_levels = {max_levels}",
-                SlowModeWarning,
-                stacklevel=3,
-            )
-            return S
-        wins = [wins[1], _analyse(nxt, ks, rank_rtol, solver)]
-
-
-def _extended(fp: FixedPoint, step: int) -> FixedPoint:
-    """``fp`` on its window with ``step`` more weak levels."""
-    return fp.with_window(int(fp.m[0]) - step, int(fp.m[-1]))
-
-
-def _modes(
-    wins: list[_Window],
+def compare_windows(
+    wins: Sequence[Window],
+    ends: Sequence[str],
     ks: np.ndarray,
     load: str | np.ndarray,
     rtol: float,
+    *,
     amplitudes: bool = True,
+    unchecked: Sequence[str] = (),
 ) -> SlowModes:
-    """The slow modes of the reference window ``wins[0]``, compared with ``wins[1:]``.
+    """The slow modes of the reference window ``wins[0]``, each compared with ``wins[1:]``.
+
+    ``ends[i]`` (``"weak"`` or ``"strong"``) says at which end ``wins[i + 1]``
+    extends the reference. At each end, a mode *agrees* when on every window
+    of that end a branch is matched to it (its sub-network having the same
+    number of zero modes), every fit is resolved, the kinds are equal and
+    the spreads of ``c`` (absolute), ``D`` and ``b`` (relative) are at most
+    ``rtol``; ``SlowMode.changes`` holds the largest such spread at each end
+    (inf for a missing match or another kind; an unresolved fit counts by its
+    values, so that a window search is not sent deeper by a mode that no
+    window resolves on the ladder). A mode is converged when it is
+    resolved and agrees at both ends; an end named in ``unchecked``, or
+    compared on no window although the model has more than one level, is
+    listed in ``SlowMode.unconverged`` whatever the others say.
+    ``SlowMode.D_drift`` (``b_drift``) is the change of ``D`` (``b``) per
+    added level between the reference and its first weak extension.
 
     ``amplitudes=False`` leaves every ``sigma_zz`` 0 (a comparison that is not
     returned to the user does not need the half-space problem, which costs a
@@ -245,6 +219,11 @@ def _modes(
         sigma = [(float(ks[-1]), np.zeros(alg, dtype=complex)) for _, alg in own.counts]
     M0, M1, M2 = T.expansion()
     windows = tuple((int(fp.m[0]), int(fp.m[-1])) for fp in fps)
+    lo = windows[0][0]
+    weak = [i for i, e in enumerate(ends, start=1) if e == "weak"]
+    step = lo - windows[weak[0]][0] if weak else 0
+    truncated = bool(fixed_point.star.level_shift)
+    missing = BranchFit(np.nan, np.nan, np.nan, np.nan, 0)
 
     modes = []
     for s, sub in enumerate(T.subnetworks):
@@ -260,7 +239,8 @@ def _modes(
         per_window = []
         for win in wins[1:]:
             t = _matching_sub(T, win.T, sub)
-            pairs = _match_branches(own.branches[s].lam, win.branches[t].lam)
+            same = win.counts[t][1] == alg
+            pairs = _match_branches(own.branches[s].lam, win.branches[t].lam) if same else {}
             per_window.append((t, pairs))
         for j, fit in enumerate(own.fits[s]):
             if fit.n_fit < MIN_POINTS and np.isfinite(D_pt[j]):
@@ -273,15 +253,26 @@ def _modes(
                     fits.append(f)
                     kinds.append(branch_kind(win.sides[t][pairs[j]], f))
                 else:
-                    fits.append(BranchFit(np.nan, np.nan, np.nan, np.nan, 0))
+                    fits.append(missing)
                     kinds.append("")
-            converged = (
-                len(set(kinds)) == 1
-                and all(f.n_fit >= MIN_POINTS for f in fits)
-                and _agree([f.c for f in fits], rtol, absolute=True)
-                and _agree([f.D for f in fits], rtol, absolute=False)
-                and _agree([f.b for f in fits], rtol, absolute=False)
-            )
+            change, unconverged = [], []
+            for end in END_NAMES:
+                at = [i for i, e in enumerate(ends, start=1) if e == end]
+                group = [fits[i] for i in [0, *at]]
+                same_kind = len({kinds[i] for i in [0, *at]}) == 1
+                change.append(_fit_change(group) if same_kind else np.inf)
+                if (
+                    end in unchecked
+                    or (truncated and not at)
+                    or not change[-1] <= rtol
+                    or any(f.n_fit < MIN_POINTS for f in group[1:])
+                ):
+                    unconverged.append(end)
+            drift = [np.nan, np.nan]
+            if weak:
+                f_w = fits[weak[0]]
+                drift = [(f_w.D - fit.D) / step, (f_w.b - fit.b) / step]
+            resolved = fit.n_fit >= MIN_POINTS
             modes.append(
                 SlowMode(
                     subnetwork=s,
@@ -298,13 +289,13 @@ def _modes(
                     k=tuple(ks.tolist()),
                     eigenvalues=tuple(own.branches[s].lam[:, j].tolist()),
                     n_fit=fit.n_fit,
-                    resolved=fit.n_fit >= MIN_POINTS,
+                    resolved=resolved,
                     windows=windows,
                     c_windows=tuple(f.c for f in fits),
                     D_windows=tuple(f.D for f in fits),
                     b_windows=tuple(f.b for f in fits),
                     kind_windows=tuple(kinds),
-                    converged=bool(converged),
+                    converged=resolved and not unconverged,
                     k_valid=validity_range(
                         ks,
                         own.branches[s].lam[:, j],
@@ -313,6 +304,10 @@ def _modes(
                         fit.power,
                         floor=own.floors[s],
                     ),
+                    unconverged=tuple(unconverged),
+                    changes=(float(change[0]), float(change[1])),
+                    D_drift=float(drift[0]),
+                    b_drift=float(drift[1]),
                 )
             )
     modes.sort(key=lambda m: (m.subnetwork, m.side != "top", m.c))
@@ -325,4 +320,5 @@ def _modes(
         windows=windows,
         injected_force=float(ld.injected_force[1]),
         solvers=tuple(b.solver for b in own.branches),
+        window_ends=("reference", *ends),
     )
