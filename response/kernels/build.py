@@ -24,6 +24,7 @@ errors, settings and warnings) are in :mod:`response.kernels.result`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from typing import Literal
 
@@ -44,7 +45,7 @@ from response.bvp.loads import Load, make_load, vertical_magnitude
 from response.util.workers import n_workers
 
 from .assembly import assemble
-from .convergence import window_check
+from .convergence import WindowChanges, window_changes
 from .grids import Grid, PerDepthGrid, UniformGrid
 from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
@@ -54,7 +55,9 @@ __all__ = [
     "MIN_INJECTED",
     "MIN_TRANSMITTED",
     "WINDOW_EXTEND",
+    "WINDOW_MAX_LEVELS",
     "WINDOW_SAMPLE",
+    "WINDOW_STRONG",
     "kernel",
 ]
 
@@ -63,6 +66,15 @@ DEFAULT_TOL = 1e-4
 
 #: Weak levels added to the window for the window-convergence check (as the report does).
 WINDOW_EXTEND = 10
+
+#: Strong levels added for the check of the strong end. Strong densities fall like
+#: ``p^(-2^m)``, so the first level cut is what the strong truncation misses: the 8-fold
+#: ``j = 1`` member at ``p = 30`` cut at ``m_hi = 2`` moved its kernel at depth 100 by
+#: 3.8e-4 of the peak, which adding ``m = 3`` shows.
+WINDOW_STRONG = 1
+
+#: Most levels of a window that ``window="tol"`` adopts when its check moves an end.
+WINDOW_MAX_LEVELS = 64
 
 #: Solved wavenumbers (besides ``k = 0``) the window check recomputes.
 WINDOW_SAMPLE = 8
@@ -149,7 +161,13 @@ def kernel(
         default residual tolerance of the slab solves (``rtol = tol``).
     window : {"tol", "given"}
         ``"tol"`` (default): the fixed point is re-windowed from its closed form
-        at ``tol`` (:meth:`fixedpoints.FixedPoint.windowed`); ``"given"``: its
+        at ``tol`` (:meth:`fixedpoints.FixedPoint.windowed`), and, with
+        ``check_window``, an end whose check exceeds ``tol`` is moved until
+        it does not (the window policy of docs/tolerances.rst, searched on the
+        check's sample of wavenumbers, :func:`response.kernels.convergence.window_changes`)
+        and the kernel solved again on that window; a weak end that does not
+        converge within ``WINDOW_MAX_LEVELS = 64`` levels (or whose change does
+        not shrink) stays where ``tol`` put it, with a warning. ``"given"``: its
         window is used as it is, with a :class:`KernelWarning` if it is shorter
         than the one ``tol`` picks.
     grid : UniformGrid or PerDepthGrid, optional
@@ -180,16 +198,18 @@ def kernel(
     workers : int, optional
         Threads for the wavenumber solves (default: one per usable CPU, at most 8).
     check_window : bool
-        Check the convergence in the window of strength levels the way the
-        report does (:func:`response.kernels.convergence.window_check`): the
-        normalised ``sigma_hat_zz`` is recomputed on ``WINDOW_SAMPLE + 1``
-        of the solved wavenumbers with ``WINDOW_EXTEND = 10`` weak levels
-        added, its largest change is ``errors.window``, and a
-        :class:`KernelWarning` says when it exceeds ``tol``. Default on: it
-        costs a few eigen-decompositions of the larger operator (measured in
-        docs/tolerances.rst), nothing for the 6-fold model. ``False`` (or a
-        ``g_bottom``, which the check does not carry over) leaves
-        ``errors.window = None``, flagged "window not checked" in the repr.
+        Check the convergence in the window of strength levels at both ends
+        (:func:`response.kernels.convergence.window_changes`): the normalised
+        ``sigma_hat_zz`` is recomputed on ``WINDOW_SAMPLE + 1`` of the solved
+        wavenumbers with ``WINDOW_EXTEND = 10`` weak levels added, and with
+        ``WINDOW_STRONG = 1`` strong level added; the largest changes are
+        ``errors.window`` and ``errors.window_strong``, and a
+        :class:`KernelWarning` says when either exceeds ``tol`` (with
+        ``window="tol"``, after the failing end was moved where it could be).
+        Default on: it costs two solves of the sample on the larger
+        operators (measured in docs/tolerances.rst), nothing for the 6-fold
+        model. ``False`` (or a ``g_bottom``, which the check does not carry
+        over) leaves both None, flagged "window not checked" in the repr.
     normalise : bool
         Default True: the stresses are per unit transmitted vertical force,
         ``integral sigma_zz dx = 1``. A :class:`NoTransmissionError` (a
@@ -228,7 +248,7 @@ def kernel(
         When force balance is broken (spread over depth above 1e-8), a uniform
         grid's x-spacing leaves more than ``tol`` of the spectrum beyond its
         Nyquist wavenumber (``errors.k_tail``), or the window is not converged
-        to ``tol`` (``errors.window``).
+        to ``tol`` at either end (``errors.window``, ``errors.window_strong``).
     GridWarning
         When a grid stops short of its tolerances.
 
@@ -254,10 +274,65 @@ def kernel(
     normalise = boolean(normalise, "normalise")
     workers = n_workers(workers)
     fixed_point = _window(fixed_point, tol, window)
+    if g_bottom is not None:
+        g_bottom = real_array(g_bottom, "g_bottom", shape=(transport(fixed_point).up.size,))
+    solve = functools.partial(
+        _solve,
+        depth=depth,
+        z=z,
+        load=load,
+        tol=tol,
+        grid=grid,
+        w0=w0,
+        level=level,
+        angle=angle,
+        g_bottom=g_bottom,
+        rtol=rtol,
+        progress=progress,
+        workers=workers,
+        normalise=normalise,
+    )
+    K = solve(fixed_point)
+    if check_window and g_bottom is None:
+        changes = window_changes(
+            K,
+            tol,
+            weak_levels=WINDOW_EXTEND,
+            strong_levels=WINDOW_STRONG,
+            search=window == "tol",
+            max_levels=WINDOW_MAX_LEVELS,
+            n_sample=WINDOW_SAMPLE,
+            rtol=rtol,
+            workers=workers,
+        )
+        if changes.window != K.settings.window:
+            K = solve(fixed_point.with_window(*changes.window))
+        _warn_window(K, changes, tol)
+        errors = dataclasses.replace(K.errors, window=changes.weak, window_strong=changes.strong)
+        K = dataclasses.replace(K, errors=errors)
+    return K
+
+
+def _solve(
+    fixed_point: FixedPoint,
+    *,
+    depth: float,
+    z: np.ndarray,
+    load: str | np.ndarray,
+    tol: float,
+    grid: Grid,
+    w0: float,
+    level: int | None,
+    angle: float,
+    g_bottom: np.ndarray | None,
+    rtol: float,
+    progress: bool,
+    workers: int,
+    normalise: bool,
+) -> Kernel:
+    """The kernel of ``fixed_point`` on its window, arguments checked (see :func:`kernel`)."""
     T = transport(fixed_point)
     ld = make_load(T, load, w0=w0, level=level, angle=angle)
-    if g_bottom is not None:
-        g_bottom = real_array(g_bottom, "g_bottom", shape=(T.up.size,))
     cache, grids = plan_grids(
         grid, T, ld, z, depth, g_bottom=g_bottom, rtol=rtol, workers=workers, progress=progress
     )
@@ -291,7 +366,7 @@ def kernel(
         subnetworks=tuple(len(b) for b in T.subnetworks),
         rtol=rtol,
     )
-    K = Kernel(
+    return Kernel(
         fixed_point=fixed_point,
         load=ld,
         depth=depth,
@@ -309,9 +384,6 @@ def kernel(
         grids=grids,
         normalised=normalise,
     )
-    if check_window and g_bottom is None:
-        K = _check_window(K, tol, rtol, workers)
-    return K
 
 
 def _normalisation(
@@ -355,7 +427,7 @@ def _normalisation(
             f"{fixed_point.label}: the load injects no vertical force (t_z = {t_z:.3g}); "
             "transmitted is NaN, the stresses are the response to the load as given",
             KernelWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
     return 1.0, fraction, max(abs(raw), size)
 
@@ -369,7 +441,7 @@ def _warn_errors(
             f"{fixed_point.label}: integral sigma_zz dx varies by {errors.force_balance:.2e} "
             "(relative) over depth; force balance is broken",
             KernelWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
     if isinstance(grid, UniformGrid) and not errors.k_tail <= tol:
         dx = grids[0].dx
@@ -379,27 +451,29 @@ def _warn_errors(
             f"{errors.k_tail:.2e} of the peak (> tol = {tol:g}); pass a smaller dx"
             + (" (a point load, w0 = 0, is resolved by no dx)" if ld.w0 == 0 else ""),
             KernelWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
 
 
-def _check_window(K: Kernel, tol: float, rtol: float, workers: int) -> Kernel:
-    """``K`` with ``errors.window`` set from :func:`response.kernels.convergence.window_check`
-    (``WINDOW_EXTEND`` weak levels added), warning when it exceeds ``tol``."""
+def _warn_window(K: Kernel, changes: WindowChanges, tol: float) -> None:
+    """A :class:`KernelWarning` for each end of the window whose change exceeds ``tol``."""
+    ends = [
+        f"adding {n} {end} level{'s' if n > 1 else ''} moves sigma_hat_zz by {e:.2e} of its peak"
+        for end, n, e in (
+            ("weak", changes.weak_levels, changes.weak),
+            ("strong", changes.strong_levels, changes.strong),
+        )
+        if not e <= tol
+    ]
+    if not ends:
+        return
     fp = K.fixed_point
-    ext = None
-    if fp.star.level_shift:
-        ext = fp.with_window(int(fp.m[0]) - WINDOW_EXTEND, int(fp.m[-1]))
-    check = window_check(K, ext, n_sample=WINDOW_SAMPLE, rtol=rtol, workers=workers)
-    if check.window_error > tol:
-        warnings.warn(
-            f"{fp.label}: the window m = {fp.m[0]}..{fp.m[-1]} is not converged: adding "
-            f"{WINDOW_EXTEND} weak levels moves sigma_hat_zz by {check.window_error:.2e} of its "
-            f"peak (> tol = {tol:g}); pass the fixed point on a wider window (window='given') "
-            "or a smaller tol",
-            KernelWarning,
-            stacklevel=3,
-        )
-    return dataclasses.replace(
-        K, errors=dataclasses.replace(K.errors, window=float(check.window_error))
+    warnings.warn(
+        f"{fp.label}: the window m = {fp.m[0]}..{fp.m[-1]} is not converged: "
+        + " and ".join(ends)
+        + f" (> tol = {tol:g})"
+        + (f"; {changes.note}" if changes.note else "")
+        + "; pass the fixed point on a wider window (window='given') or a smaller tol",
+        KernelWarning,
+        stacklevel=3,
     )

@@ -1,9 +1,13 @@
-"""Convergence of a kernel in the window of strength levels.
+"""Convergence of a kernel in the window of strength levels, at both ends.
 
 :func:`window_check` recomputes ``sigma_hat_zz(k, z)`` of a kernel on a sample
 of its solved wavenumbers with the fixed point on an extended window (weak
-levels added, docs/numerics.rst "Known numerical facts") and reports how far the
-normalised amplitudes and the transmitted fraction move.
+levels added, docs/numerics.rst "Known numerical facts"; or strong ones) and
+reports how far the normalised amplitudes and the transmitted fraction move.
+:func:`window_changes` measures that change at each end of the kernel's
+window, and (``search=True``) moves the ends by the window policy of
+:func:`fixedpoints.window.search_window` until both are within ``tol``
+(docs/tolerances.rst, "Window policy"), all on the same sample.
 """
 
 from __future__ import annotations
@@ -15,14 +19,15 @@ import numpy as np
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
 from fixedpoints.validate import instance, integer, tolerance
+from fixedpoints.window import search_window
 from response.bvp.loads import Load, make_load
-from response.bvp.wavenumbers import solve_wavenumbers
+from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
 from response.util.values import optional
 from response.util.workers import n_workers
 
 from .result import Kernel
 
-__all__ = ["WindowCheck", "window_check"]
+__all__ = ["WindowChanges", "WindowCheck", "window_changes", "window_check"]
 
 
 @dataclass(frozen=True)
@@ -111,28 +116,174 @@ def window_check(
             f"extended_fixed_point must be {own.label} on a window containing m = "
             f"{own.m[0]}..{own.m[-1]}, got {ext.label} on m = {ext.m[0]}..{ext.m[-1]}"
         )
-    T = transport(ext)
-    ld = _same_load(K.load, transport(own), T)
-    solved = np.flatnonzero(K.spectrum.methods != "skipped")
-    picks = np.unique(np.geomspace(1, max(solved.size - 1, 1), n_sample).astype(int))
-    idx = np.unique(np.concatenate([[0], solved[picks]]))
-    spec = solve_wavenumbers(T, ld, K.k[idx], K.z, K.depth, rtol=rtol, workers=workers)
-    own_scale = K.spectrum.sigma_zz[0].real.mean() if K.normalised else 1.0
-    ext_scale = spec.sigma_zz[0].real.mean() if K.normalised else 1.0
-    s_own = K.spectrum.sigma_zz[idx] / own_scale
-    s_new = spec.sigma_zz / ext_scale
+    idx = _sample(K, n_sample)
+    s_own = _normalised(K, K.spectrum.sigma_zz[idx])
+    spec, ld = _solve(K, ext, idx, rtol, workers)
     t_ext = (
         float(spec.sigma_zz[0].real.mean() / ld.injected_force[1])
         if np.isfinite(K.transmitted)
         else np.nan
     )
     return WindowCheck(
-        window_error=float(np.max(np.abs(s_own - s_new)) / np.max(np.abs(s_own))),
+        window_error=_change(s_own, _normalised(K, spec.sigma_zz)),
         transmitted_error=abs(t_ext - K.transmitted),
         transmitted_extended=t_ext,
         extended_window=(int(ext.m[0]), int(ext.m[-1])),
         k_sample=tuple(K.k[idx].tolist()),
     )
+
+
+@dataclass(frozen=True)
+class WindowChanges:
+    """How much a kernel moves at each end of its window (see :func:`window_changes`).
+
+    Attributes
+    ----------
+    window : (int, int)
+        ``(m_lo, m_hi)`` the changes are measured for: the kernel's own, or
+        the one the search chose.
+    weak, strong : float
+        ``max |s - s_ext| / max |s|`` over the sample (``s`` the normalised
+        ``sigma_hat_zz``) when ``weak_levels`` weak (``strong_levels``
+        strong) levels are added to ``window``; 0 for the 6-fold model.
+    weak_levels, strong_levels : int
+        Levels added at each end for the comparison.
+    k_sample : tuple of float
+        The wavenumbers compared (``k = 0`` and up to ``n_sample`` solved ones).
+    note : str
+        Why the search stopped short of ``tol`` (empty otherwise).
+    """
+
+    window: tuple[int, int]
+    weak: float
+    strong: float
+    weak_levels: int = 0
+    strong_levels: int = 0
+    k_sample: tuple[float, ...] = ()
+    note: str = ""
+
+
+def window_changes(
+    kernel: Kernel,
+    tol: float,
+    *,
+    weak_levels: int,
+    strong_levels: int = 1,
+    search: bool = False,
+    max_levels: int = 64,
+    n_sample: int = 8,
+    rtol: float = 1e-8,
+    workers: int | None = None,
+) -> WindowChanges:
+    """The change of ``kernel`` at both ends of its window, or the window that meets ``tol``.
+
+    The kernel's normalised ``sigma_hat_zz`` on a sample of its solved
+    wavenumbers (as :func:`window_check`) is compared with the same slab on
+    the window extended by ``weak_levels`` weak levels and by
+    ``strong_levels`` strong ones. With ``search``, the ends are moved by
+    :func:`fixedpoints.window.search_window` (the strong end first, one
+    step at a time, then the weak end, until neither change exceeds
+    ``tol``), every window solved on the same sample only; where the weak
+    end does not converge in reach (``max_levels``, or changes that do not
+    shrink), it stays where the kernel had it (a deeper window would cost a
+    full solve and still miss ``tol``) and ``note`` says why.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        The kernel, on the window the search starts from.
+    tol : float
+        Largest acceptable change, in ``(0, 1)``.
+    weak_levels, strong_levels : int, keyword-only
+        Levels added at each end per comparison (``>= 1``).
+    search : bool, keyword-only
+        Move the ends until both changes are within ``tol`` (default: only
+        measure them).
+    max_levels : int, keyword-only
+        Most levels of a window the search adopts.
+    n_sample, rtol, workers : keyword-only
+        As in :func:`window_check`.
+
+    Returns
+    -------
+    WindowChanges
+    """
+    if not all(hasattr(kernel, a) for a in ("spectrum", "fixed_point", "load", "normalised")):
+        raise TypeError(f"kernel must be a response.Kernel, got {type(kernel).__name__}")
+    K, fp = kernel, kernel.fixed_point
+    tol = tolerance(tol)
+    weak_levels = integer(weak_levels, "weak_levels", lo=1)
+    strong_levels = integer(strong_levels, "strong_levels", lo=1)
+    n_sample = integer(n_sample, "n_sample", lo=1)
+    rtol = tolerance(rtol, "rtol")
+    workers = n_workers(workers)
+    if not fp.star.level_shift:
+        return WindowChanges((0, 0), 0.0, 0.0)
+    lo0, hi0 = int(fp.m[0]), int(fp.m[-1])
+    idx = _sample(K, n_sample)
+    cache = {(lo0, hi0): _normalised(K, K.spectrum.sigma_zz[idx])}
+
+    def sampled(lo: int, hi: int) -> np.ndarray:
+        if (lo, hi) not in cache:
+            spec, _ = _solve(K, fp.with_window(lo, hi), idx, rtol, workers)
+            cache[lo, hi] = _normalised(K, spec.sigma_zz)
+        return cache[lo, hi]
+
+    def change(end: str, lo: int, hi: int) -> float:
+        ext = (lo - weak_levels, hi) if end == "weak" else (lo, hi + strong_levels)
+        return _change(sampled(lo, hi), sampled(*ext))
+
+    lo, hi, note = lo0, hi0, ""
+    if search:
+        found = search_window(
+            change,
+            lo0,
+            hi0,
+            tol=tol,
+            weak_step=weak_levels,
+            strong_step=strong_levels,
+            max_levels=max(max_levels, hi0 - lo0 + 1),
+        )
+        lo, hi, note = found.m_lo, found.m_hi, found.note
+        if not found.weak <= tol:
+            lo = lo0
+            note += f"; the kernel keeps the weak end m_lo = {lo0} that its tol picks"
+    return WindowChanges(
+        window=(lo, hi),
+        weak=change("weak", lo, hi),
+        strong=change("strong", lo, hi),
+        weak_levels=weak_levels,
+        strong_levels=strong_levels,
+        k_sample=tuple(K.k[idx].tolist()),
+        note=note,
+    )
+
+
+def _sample(K: Kernel, n_sample: int) -> np.ndarray:
+    """``k = 0`` and up to ``n_sample`` geometrically spaced solved wavenumbers of ``K``."""
+    solved = np.flatnonzero(K.spectrum.methods != "skipped")
+    picks = np.unique(np.geomspace(1, max(solved.size - 1, 1), n_sample).astype(int))
+    return np.unique(np.concatenate([[0], solved[picks]]))
+
+
+def _solve(
+    K: Kernel, fp: FixedPoint, idx: np.ndarray, rtol: float, workers: int
+) -> tuple[WavenumberSolution, Load]:
+    """The slab of ``K`` on ``fp``'s window, solved at the wavenumbers ``K.k[idx]``, and its
+    load (``K``'s on the wider operator)."""
+    T = transport(fp)
+    ld = _same_load(K.load, transport(K.fixed_point), T)
+    return solve_wavenumbers(T, ld, K.k[idx], K.z, K.depth, rtol=rtol, workers=workers), ld
+
+
+def _normalised(K: Kernel, sigma_zz: np.ndarray) -> np.ndarray:
+    """``sigma_hat_zz`` divided by its ``k = 0`` mean over depth (when ``K`` is normalised)."""
+    return sigma_zz / (sigma_zz[0].real.mean() if K.normalised else 1.0)
+
+
+def _change(ref: np.ndarray, other: np.ndarray) -> float:
+    """``max |ref - other| / max |ref|``."""
+    return float(np.max(np.abs(ref - other)) / np.max(np.abs(ref)))
 
 
 def _same_load(load: Load, own: Transport, T: Transport) -> Load:

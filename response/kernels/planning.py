@@ -371,7 +371,7 @@ def measure_uniform_images(grids: list[DepthGrid], sigma_zz: np.ndarray, image_t
             f"periodic images at {np.max(images):.2e} of the peak exceed image_tol = "
             f"{image_tol:.1e} (period {grids[0].period:g}); pass a larger period",
             GridWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
 
 

@@ -63,9 +63,12 @@ class KernelErrors:
     window : float or None
         How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
         on a sample of the solved wavenumbers) when ``WINDOW_EXTEND`` weak
-        levels are added to the window (:func:`response.kernels.convergence.window_check`);
+        levels are added to the window (:func:`response.kernels.convergence.window_changes`);
         0 for the 6-fold model (a single level, no truncation); **None when it
         was not checked** (``kernel(..., check_window=False)``).
+    window_strong : float or None
+        The same when ``WINDOW_STRONG`` strong levels are added (None when not
+        checked).
     """
 
     force_balance: float
@@ -74,6 +77,7 @@ class KernelErrors:
     residual_ode: float
     k_tail: float | None = None
     window: float | None = None
+    window_strong: float | None = None
 
     @property
     def window_checked(self) -> bool:
@@ -81,12 +85,14 @@ class KernelErrors:
         return self.window is not None
 
     def to_dict(self) -> dict[str, float]:
-        """The estimates by name (``k_tail`` and ``window`` only where they were estimated)."""
+        """The estimates by name (``k_tail`` and the window's only where they were estimated)."""
         out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
         if self.k_tail is not None:
             out["k_tail"] = self.k_tail
         if self.window is not None:
             out["window"] = self.window
+        if self.window_strong is not None:
+            out["window_strong"] = self.window_strong
         out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
         return out
 
