@@ -1,4 +1,4 @@
-"""The window-convergence check of a kernel (response.kernels.convergence.window_check)."""
+"""The window-convergence check of a kernel (response.kernels.convergence), at both ends."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fixedpoints as fx
-from response import kernel
+from response import KernelWarning, kernel
 from response.kernels.convergence import WindowCheck, window_check
 from response.util.values import clean
 
@@ -45,3 +45,49 @@ def test_single_level_needs_no_check():
         "k_sample",
         "note",
     ]
+
+
+def _true_error(K, deep) -> float:
+    """``max |sigma_zz - sigma_zz_deep| / max |sigma_zz_deep|`` over the depths, on deep's x."""
+    out = []
+    for i in range(deep.z.size):
+        ours = np.interp(deep.x, K.x, K.sigma_zz[i], period=K.period)
+        out.append(np.abs(ours - deep.sigma_zz[i]).max() / np.abs(deep.sigma_zz[i]).max())
+    return max(out)
+
+
+def _deep(fp, K, depth, z):
+    """``fp`` on ``K``'s window with 6 weak levels and one strong level more. Measured for the
+    cases below: against 10 weak and 2 strong levels more, 6e-14 of the peak (p = 30, depth
+    20); the kernel error falls like ``f_{m_lo}^2``, a factor 2 per weak level."""
+    lo, hi = K.settings.window
+    return kernel(fp.with_window(lo - 6, hi + 1), depth, z=z, window="given", check_window=False)
+
+
+def test_kernel_errors_bound_the_truth_where_the_strong_end_matters():
+    """8-fold ``j = 1``, ``p = 30``, depth 100: ``tol = 1e-4`` cuts the strong end at
+    ``m_hi = 2``, which moves the kernel by 3.8e-4 of its peak (measured against the deep
+    window); the strong-end check bounds it (measured 4.8e-4), and the default moves the end
+    to ``m_hi = 3`` (true error measured 3.9e-8), so that
+    ``true error <= max(tol, errors.largest())``."""
+    fp, z = fx.anisotropic(2, 1, 30.0), [100.0]
+    with pytest.warns(KernelWarning, match="adding 1 strong level moves"):
+        cut = kernel(fp.windowed(1e-4), 100.0, z=z, window="given")
+    K = kernel(fp, 100.0, z=z)
+    deep = _deep(fp, K, 100.0, z)
+    assert cut.settings.window == (-23, 2) and K.settings.window == (-23, 3)
+    true_cut = _true_error(cut, deep)
+    assert true_cut > 1e-4 and true_cut <= cut.errors.window_strong < 2 * true_cut
+    assert cut.errors.largest() == cut.errors.window_strong
+    assert _true_error(K, deep) <= max(1e-4, K.errors.largest())
+    assert K.errors.window_strong < 1e-4 and K.errors.window < 1e-4
+
+
+def test_kernel_errors_bound_the_truth_at_p100():
+    """8-fold ``j = 1``, ``p = 100``, depth 50: the ``tol = 1e-4`` window ``-21..2`` holds at
+    both ends (measured: weak 1.6e-7, strong 1.9e-7, true 2.6e-7); the bound holds with the
+    grid's own estimates the largest (2.3e-5)."""
+    fp, z = fx.anisotropic(2, 1, 100.0), [50.0]
+    K = kernel(fp, 50.0, z=z)
+    assert K.settings.window == (-21, 2)
+    assert _true_error(K, _deep(fp, K, 50.0, z)) <= max(1e-4, K.errors.largest())

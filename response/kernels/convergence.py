@@ -142,10 +142,18 @@ class WindowChanges:
     window : (int, int)
         ``(m_lo, m_hi)`` the changes are measured for: the kernel's own, or
         the one the search chose.
-    weak, strong : float
+    weak : float
         ``max |s - s_ext| / max |s|`` over the sample (``s`` the normalised
-        ``sigma_hat_zz``) when ``weak_levels`` weak (``strong_levels``
-        strong) levels are added to ``window``; 0 for the 6-fold model.
+        ``sigma_hat_zz``) when ``weak_levels`` weak levels are added to
+        ``window`` (the measure of :func:`window_check`); 0 for the 6-fold
+        model.
+    strong : float
+        The bound ``max_z (1/pi) integral_0^inf |s - s_ext| dk / max_x |sigma_zz|``
+        on the change of the profiles (triangle inequality on
+        ``sigma(x) = (1/pi) integral_0^inf Re(s(k) e^{ikx}) dk``; trapezoid rule
+        on the sample, ``max_x |sigma_zz|`` the kernel's own peak at each
+        depth) when ``strong_levels`` strong levels are added; 0 for the
+        6-fold model.
     weak_levels, strong_levels : int
         Levels added at each end for the comparison.
     k_sample : tuple of float
@@ -180,7 +188,15 @@ def window_changes(
     The kernel's normalised ``sigma_hat_zz`` on a sample of its solved
     wavenumbers (as :func:`window_check`) is compared with the same slab on
     the window extended by ``weak_levels`` weak levels and by
-    ``strong_levels`` strong ones. With ``search``, the ends are moved by
+    ``strong_levels`` strong ones. The two ends are measured differently
+    because their changes are shaped differently: the weak-end change sits
+    at the smallest ``k``, where the largest change of ``sigma_hat_zz``
+    matches that of the profiles (the 8-fold ``j = 1`` member at ``p = 10``,
+    ``m_lo = -6``, depth 10: ``1.9e-3`` against ``1.7e-3``); the strong-end
+    change spreads over a band of ``k`` and adds up in ``x`` (``p = 30``,
+    ``m_hi = 2``, depth 100: largest change ``2.7e-4``, profiles ``3.8e-4``),
+    so it is bounded by its integral over ``k`` instead (``4.8e-4`` on the
+    sample, ``4.5e-4`` on every solved ``k``). With ``search``, the ends are moved by
     :func:`fixedpoints.window.search_window` (the strong end first, one
     step at a time, then the weak end, until neither change exceeds
     ``tol``), every window solved on the same sample only; where the weak
@@ -229,9 +245,13 @@ def window_changes(
             cache[lo, hi] = _normalised(K, spec.sigma_zz)
         return cache[lo, hi]
 
+    k, peak = K.k[idx], np.max(np.abs(K.sigma_zz), axis=1)
+
     def change(end: str, lo: int, hi: int) -> float:
-        ext = (lo - weak_levels, hi) if end == "weak" else (lo, hi + strong_levels)
-        return _change(sampled(lo, hi), sampled(*ext))
+        if end == "weak":
+            return _change(sampled(lo, hi), sampled(lo - weak_levels, hi))
+        diff = np.abs(sampled(lo, hi) - sampled(lo, hi + strong_levels))
+        return float(np.max(np.trapezoid(diff, k, axis=0) / np.pi / peak))
 
     lo, hi, note = lo0, hi0, ""
     if search:
