@@ -95,7 +95,10 @@ def test_slow_modes_choose_their_window_by_convergence():
     assert S.converged
     start = fx.anisotropic(2, 1, 10.0, tol=1e-4)
     assert S.windows[0] == (int(start.m[0]), int(start.m[-1]))
-    assert S.windows[1] == (int(start.m[0]) - 10, int(start.m[-1]))
+    # The weak extension is by the default step, 11 levels (odd: it changes the parity of m_lo),
+    # and the strong one by a level.
+    assert S.windows[1] == (int(start.m[0]) - 11, int(start.m[-1]))
+    assert S.windows[2] == (int(start.m[0]), int(start.m[-1]) + 1)
 
 
 def test_slow_modes_warn_when_the_window_cap_stops_them():

@@ -41,13 +41,30 @@ from .branches import SeparationError
 from .records import SlowModes
 from .windows import END_NAMES, Window, analyse, compare_windows
 
-__all__ = ["MAX_SLOW_LEVELS", "START_TOL", "Search", "converged_window", "given_windows"]
+__all__ = [
+    "DEFAULT_EXTEND",
+    "MAX_SLOW_LEVELS",
+    "START_TOL",
+    "Search",
+    "converged_window",
+    "given_windows",
+]
 
 #: Starting window of ``slow_modes(window="converge")``: the one this stress tolerance picks.
 START_TOL = 1e-4
 
 #: Most levels of a reference window of ``slow_modes(window="converge")``.
 MAX_SLOW_LEVELS = 64
+
+#: Default weak step of ``slow_modes``: odd, so that every comparison changes the parity of
+#: ``m_lo``. The 12-fold families with ``|zeta_j| = 1`` (``j = 2, 4, 8, 10``) depend on it:
+#: for ``j = 4`` at ``p = 1.2`` the windows ``m_lo = -36, -46, -56`` agree to ``1.3e-3`` in
+#: ``c`` (``c = 0.086, 0.169``) and ``-53, -63`` among themselves (``c = 0.121, 0.135``),
+#: so that steps of 10 called the mode converged on either parity; steps of 11 see the
+#: change (0.07 per step, not shrinking) and flag it. Members that do not depend on the
+#: parity give the same modes (8-fold ``j = 1`` at ``p = 10``, the 12-fold isotropic point,
+#: the 16-fold ``j = 1`` member at ``K = 0.5``: the same ``c`` to 1e-5).
+DEFAULT_EXTEND = 11
 
 
 @dataclass(frozen=True)
@@ -115,7 +132,8 @@ def converged_window(
 
     The search is :func:`fixedpoints.window.search_window` with the change
     at an end the largest ``SlowMode.changes`` there (``rtol`` its
-    tolerance): inf where only the extension separates the slow
+    tolerance; modes that no window resolves on the ladder are left out,
+    they stay flagged as unresolved): inf where only the extension separates the slow
     eigenvalues, NaN where the extension does not (the end is then left
     unchecked). Where neither extension of a failing window separates them,
     both ends are moved.
@@ -150,7 +168,9 @@ def converged_window(
         if isinstance(ref, SeparationError) or isinstance(ext, SeparationError):
             return np.inf if isinstance(ext, Window) else np.nan
         S = compare_windows([ref, ext], [end], ks, load, rtol, amplitudes=False)
-        return max((m.changes[END_NAMES.index(end)] for m in S), default=0.0)
+        told = [m.changes[END_NAMES.index(end)] for m in S]
+        told = [c for c in told if not np.isnan(c)]  # modes no window resolves tell nothing
+        return max(told) if told else (np.nan if len(S) else 0.0)
 
     lo, hi = int(start.m[0]), int(start.m[-1])
     while True:

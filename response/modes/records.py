@@ -81,9 +81,11 @@ class SlowMode(ShortRepr):
         then those extended at the weak end, then at the strong end
         (:attr:`SlowModes.window_ends` names the end of each).
     c_windows, D_windows, b_windows : tuple of float
-        The fitted values on every window (NaN where the mode was not found).
+        The fitted values on every window (NaN where the mode was not found),
+        as fitted: where perturbation theory replaces an unresolved fit (see
+        ``resolved``), the mode's ``c`` and ``D`` differ from the first.
     kind_windows : tuple of str
-        The kind on every window (``""`` where not found).
+        The kind of the fit on every window (``""`` where not found).
     converged : bool
         The fit is resolved and ``unconverged`` is empty: at both ends every
         window agrees on the kind, on ``c`` (absolute ``rtol``) and on ``D``
@@ -105,12 +107,13 @@ class SlowMode(ShortRepr):
     changes : tuple of float
         ``(weak, strong)``: the largest spread of ``c`` (absolute), ``D`` and
         ``b`` (relative) between the reference and the windows of that end;
-        inf where the mode was lost or changed kind, 0 where no window was
+        inf where the mode was lost or changed kind, NaN where no window of
+        that end and not the reference resolve it, 0 where no window was
         compared.
     D_drift, b_drift : float
         Change of ``D`` (``b``) per added level between the reference and its
         first weak extension, ``(D_ext - D) / levels``; NaN where there is no
-        weak extension or the value is undefined. A mode that does not
+        weak extension, either fit is unresolved or the value is undefined. A mode that does not
         converge as the weak end deepens (the 12-fold ``j = 1`` modes) keeps
         a drift of the same size on every window.
     """
@@ -326,16 +329,17 @@ def mode_differences(
 
     The two sets agree when they have as many modes controlled from each
     side, and the modes paired side by side by their ``c`` (the assignment
-    minimising the total ``|c - c_ref|``) have the same kind,
-    ``|c - c_ref| <= c_rtol max(|c_ref|, c_scale)``
-    (``c_scale`` keeps the relative test meaningful for ``c ~ 0``, whose
-    fits are rounding-level), and:
+    minimising the total ``|c - c_ref|``) have the same kind, and:
 
-    * where the reference mode is converged: ``D`` (or ``b``) within
-      ``rate_rtol`` of the reference's, relative, and the mode converged too;
-    * where it is not (its window or its fit did not converge): the mode is
-      not converged either, so that no value is claimed that the reference
-      could not confirm.
+    * where the reference mode is converged:
+      ``|c - c_ref| <= c_rtol max(|c_ref|, c_scale)`` (``c_scale`` keeps the
+      relative test meaningful for ``c ~ 0``, whose fits are
+      rounding-level), ``D`` (or ``b``) within ``rate_rtol`` of the
+      reference's, relative, and the mode converged too;
+    * where it is not (its window or its fit did not converge, so that its
+      values are those of one window among others): the mode is not
+      converged either, so that no value is claimed that the reference could
+      not confirm.
 
     Parameters
     ----------
@@ -370,9 +374,9 @@ def mode_differences(
         name = f"mode c = {r.c:.6g} ({r.kind}, {r.side})"
         if m.kind != r.kind:
             out.append(f"{name}: {m.kind}")
-        if not abs(m.c - r.c) <= c_rtol * max(abs(r.c), c_scale):
-            out.append(f"{name}: c = {m.c:.6g}")
         if r.converged:
+            if not abs(m.c - r.c) <= c_rtol * max(abs(r.c), c_scale):
+                out.append(f"{name}: c = {m.c:.6g}")
             rate, rate_ref = (m.D, r.D) if math.isfinite(r.D) else (m.b, r.b)
             if not abs(rate - rate_ref) <= rate_rtol * abs(rate_ref):
                 out.append(f"{name}: D or b = {rate:.6g} against {rate_ref:.6g}")

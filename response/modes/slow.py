@@ -56,7 +56,7 @@ are); every mode reports them as ``c_pt``, ``D_pt``.
 
 **Convergence in the window.** Both ends of the window of levels are
 truncations, and each is checked: the modes are recomputed on the window
-extended by ``extend`` weak levels and by ``strong`` strong levels, and
+extended by ``extend`` weak levels (default 11) and by ``strong`` strong levels (1), and
 ``c``, ``D``/``b``, the kind and the number of zero modes must agree with
 the reference to ``rtol`` (absolute for ``c``) at each end, otherwise the
 mode is not converged and ``SlowMode.unconverged`` names the end. The
@@ -90,7 +90,7 @@ from fixedpoints.validate import choice, instance, integer, positive, real_array
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
 from .ladder import K_MAX, K_MIN
-from .policy import MAX_SLOW_LEVELS, Search, converged_window, given_windows
+from .policy import DEFAULT_EXTEND, MAX_SLOW_LEVELS, Search, converged_window, given_windows
 from .records import SlowModes, SlowModeWarning
 
 __all__ = ["slow_modes", "spectrum"]
@@ -128,7 +128,7 @@ def slow_modes(
     *,
     window: Literal["converge", "given"] = "converge",
     load: str | np.ndarray = "needle",
-    extend: int | Sequence[int] = 10,
+    extend: int | Sequence[int] = DEFAULT_EXTEND,
     strong: int | Sequence[int] = 1,
     k_max: float = K_MAX,
     k_min: float = K_MIN,
@@ -170,7 +170,9 @@ def slow_modes(
         stress ``f_m sum_n P[n, m]``) or a vector over ``Transport.down``.
     extend : int or sequence of int, keyword-only
         Weak levels added for the comparison (an int ``>= 1`` for
-        ``window="converge"``, its step).
+        ``window="converge"``, its step). The default, 11, is odd so that
+        each extension changes the parity of ``m_lo``, on which some members
+        depend (:data:`response.modes.policy.DEFAULT_EXTEND`).
     strong : int or sequence of int, keyword-only
         Strong levels added for the comparison (default 1; an int ``>= 1``
         for ``window="converge"``, its step). Strong densities fall like
@@ -280,11 +282,15 @@ def _warn_unconverged(found: Search) -> None:
         if not bad:
             continue
         others = [w for w, e in zip(S.windows, S.window_ends, strict=True) if e == end]
-        part = f"at the {end} end (c = {', '.join(f'{m.c:.4g}' for m in bad)}; " + (
-            f"change up to {max(m.changes[i] for m in bad):.3g} against m = "
-            + ", ".join(f"{a}..{b}" for a, b in others)
-            if others
-            else "not compared with any extension"
+        told = [m.changes[i] for m in bad if not np.isnan(m.changes[i])]
+        if not others:
+            how = "not compared with any extension"
+        elif not told:
+            how = "resolved on none of the windows m = "
+        else:
+            how = f"change up to {max(told):.3g} against m = "
+        part = f"at the {end} end (c = {', '.join(f'{m.c:.4g}' for m in bad)}; {how}" + ", ".join(
+            f"{a}..{b}" for a, b in others
         )
         drift = [abs(m.D_drift) for m in bad if np.isfinite(m.D_drift)]
         drift += [abs(m.b_drift) for m in bad if np.isfinite(m.b_drift)]

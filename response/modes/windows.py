@@ -195,14 +195,18 @@ def compare_windows(
     number of zero modes), every fit is resolved, the kinds are equal and
     the spreads of ``c`` (absolute), ``D`` and ``b`` (relative) are at most
     ``rtol``; ``SlowMode.changes`` holds the largest such spread at each end
-    (inf for a missing match or another kind; an unresolved fit counts by its
-    values, so that a window search is not sent deeper by a mode that no
-    window resolves on the ladder). A mode is converged when it is
+    (inf for a missing match or another kind, NaN where no window of the
+    comparison resolves the mode: no evidence either way, so that a window
+    search is not sent deeper by a mode that the ladder does not resolve on
+    any window). The windows are compared fit with fit: perturbation theory,
+    which replaces an unresolved fit of the reference, stands in for the
+    reported values only. A mode is converged when it is
     resolved and agrees at both ends; an end named in ``unchecked``, or
     compared on no window although the model has more than one level, is
     listed in ``SlowMode.unconverged`` whatever the others say.
     ``SlowMode.D_drift`` (``b_drift``) is the change of ``D`` (``b``) per
-    added level between the reference and its first weak extension.
+    added level between the reference and its first weak extension (NaN
+    unless both fits are resolved).
 
     ``amplitudes=False`` leaves every ``sigma_zz`` 0 (a comparison that is not
     returned to the user does not need the half-space problem, which costs a
@@ -242,11 +246,14 @@ def compare_windows(
             same = win.counts[t][1] == alg
             pairs = _match_branches(own.branches[s].lam, win.branches[t].lam) if same else {}
             per_window.append((t, pairs))
-        for j, fit in enumerate(own.fits[s]):
+        for j, raw in enumerate(own.fits[s]):
+            fit = raw
             if fit.n_fit < MIN_POINTS and np.isfinite(D_pt[j]):
                 # No point resolved: the fit is rounding noise, perturbation theory is not.
                 fit = BranchFit(2.0, float(c_pt[j]), float(D_pt[j]), np.nan, fit.n_fit)
-            fits, kinds = [fit], [branch_kind(own.sides[s][j], fit)]
+            # Windows are compared fit with fit (perturbation theory stands in for the
+            # reference only): like is compared with like.
+            fits, kinds = [raw], [branch_kind(own.sides[s][j], raw)]
             for win, (t, pairs) in zip(wins[1:], per_window, strict=True):
                 if j in pairs:
                     f = win.fits[t][pairs[j]]
@@ -260,7 +267,12 @@ def compare_windows(
                 at = [i for i, e in enumerate(ends, start=1) if e == end]
                 group = [fits[i] for i in [0, *at]]
                 same_kind = len({kinds[i] for i in [0, *at]}) == 1
-                change.append(_fit_change(group) if same_kind else np.inf)
+                if not same_kind:
+                    change.append(np.inf)
+                elif all(f.n_fit < MIN_POINTS for f in group):
+                    change.append(np.nan)  # no window resolves it: no evidence either way
+                else:
+                    change.append(_fit_change(group))
                 if (
                     end in unchecked
                     or (truncated and not at)
@@ -269,15 +281,15 @@ def compare_windows(
                 ):
                     unconverged.append(end)
             drift = [np.nan, np.nan]
-            if weak:
+            if weak and min(raw.n_fit, fits[weak[0]].n_fit) >= MIN_POINTS:
                 f_w = fits[weak[0]]
-                drift = [(f_w.D - fit.D) / step, (f_w.b - fit.b) / step]
+                drift = [(f_w.D - raw.D) / step, (f_w.b - raw.b) / step]
             resolved = fit.n_fit >= MIN_POINTS
             modes.append(
                 SlowMode(
                     subnetwork=s,
                     side=own.sides[s][j],
-                    kind=kinds[0],
+                    kind=branch_kind(own.sides[s][j], fit),
                     power=fit.power,
                     c=fit.c,
                     D=fit.D,
