@@ -12,7 +12,8 @@ instead of raising:
 2. its neutral manifold (``dim ker J``, zero modes of ``M(0)``), recomputed on
    a window extended at the weak end to check the counts;
 3. every slow mode (:func:`response.modes.slow.slow_modes`: ``c``, ``D`` or ``b``,
-   kind, side, convergence between windows);
+   kind, side, convergence between windows at both ends), on the report's
+   window or the ``tol = 1e-4`` one where that is wider;
 4. the kernel ``sigma_zz(x, z)`` (:func:`response.kernel`) on the grids the
    settings ask for (see :mod:`response.report.settings`), with its error estimates,
    plus a truncation check (:func:`response.kernels.convergence.window_check`);
@@ -44,6 +45,7 @@ from response.kernels.convergence import window_check
 from response.kernels.grids import PerDepthGrid, UniformGrid
 from response.kernels.result import Kernel, NoTransmissionError
 from response.modes import SlowModes, slow_modes
+from response.modes.policy import START_TOL
 from response.peaks.analysis import PeakAnalysis, analyse_peaks
 from response.util.values import clean, error_line, finite
 
@@ -206,8 +208,23 @@ def _neutral(fp: FixedPoint, ext: FixedPoint | None) -> NeutralSummary:
 
 
 def _slow(fp: FixedPoint, settings: Settings) -> tuple[SlowModes, SlowModesSummary]:
+    """The slow modes on the report's window, or the wider one they need at least.
+
+    That is the window ``min(Settings.tol, START_TOL = 1e-4)`` picks (where
+    ``slow_modes(window="converge")`` starts), checked at both ends
+    (``extend = Settings.extend`` weak levels, one strong level). A kernel at a
+    loose ``tol`` can do with less, the slow modes cannot: at ``--quick``
+    (``tol = 1e-2``) the 8-fold ``j = 1`` and ``j = 5`` window ``m = -11..3``
+    turns one zero mode of ``M(0)`` per sub-network into a fast eigenvalue of
+    modulus ``1.1e-6``, which the default ladder cannot separate from the slow
+    ones; the ``tol = 1e-4`` window ``m = -24..3`` keeps three zero modes and
+    a gap of ``0.27``.
+    """
     load = settings.load if settings.load in ("needle", "proportional") else "needle"
-    S = slow_modes(fp, window="given", load=load, extend=settings.extend, rtol=settings.slow_rtol)
+    window = fp.windowed(min(settings.tol, START_TOL))
+    S = slow_modes(
+        window, window="given", load=load, extend=settings.extend, rtol=settings.slow_rtol
+    )
     return S, SlowModesSummary.of(S, settings.slow_rtol, load)
 
 
