@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validate import integer, positive, tolerance
+from .validate import boolean, choice, integer, positive, tolerance
 
 __all__ = [
     "choose_window",
@@ -127,22 +127,30 @@ class WindowSearch:
         The last reference window.
     weak, strong : float
         How much the result moves when that window is extended at the weak
-        (strong) end; NaN where that could not be told.
+        (strong) end; NaN where that could not be told. Where the search
+        stopped on the change of both ends at once (``both``), each is that
+        change.
+    tol : float
+        The tolerance the search was run with.
     note : str
-        Why the search stopped short of ``tol`` (empty when both changes are
-        within it, or could not be told).
+        Why the search stopped short of ``tol`` (empty otherwise).
+    both : float
+        The change when both ends are extended at once, where the search
+        stopped on it (NaN otherwise).
     """
 
     m_lo: int
     m_hi: int
     weak: float
     strong: float
+    tol: float
     note: str = ""
+    both: float = math.nan
 
     @property
     def converged(self) -> bool:
-        """Both changes are at most the tolerance the search was run with."""
-        return not self.note and math.isfinite(self.weak) and math.isfinite(self.strong)
+        """Neither change exceeds ``tol`` (and both were told)."""
+        return bool(self.weak <= self.tol and self.strong <= self.tol)
 
 
 def search_window(
@@ -154,19 +162,26 @@ def search_window(
     weak_step: int,
     strong_step: int = 1,
     max_levels: int,
+    move: tuple[str, ...] = ("weak", "strong"),
+    combined: bool = False,
 ) -> WindowSearch:
     """Extend the ends of ``m_lo .. m_hi`` while extending them changes a result.
 
     ``change(end, lo, hi)`` says how much the result computed on ``lo..hi``
     moves when the window is extended at ``end`` (``"weak"``: to
-    ``lo - weak_step``, ``"strong"``: to ``hi + strong_step``), in the
-    caller's measure; inf when the extension changes it qualitatively, NaN
-    when it cannot be told (that end is then left as it is). The rule:
+    ``lo - weak_step``, ``"strong"``: to ``hi + strong_step``, ``"both"``:
+    both at once), in the caller's measure; inf when the extension changes
+    it qualitatively, NaN when it cannot be told (that end is then left as it
+    is). The rule:
 
+    0. with ``combined``, first extend both ends at once: if that changes
+       nothing beyond ``tol``, neither end does (a weak and a strong change
+       that cancel are not looked for) and the search stops there, one
+       comparison instead of two;
     1. while the strong change exceeds ``tol``, move the strong end (strong
        levels are few and cheap: densities fall like ``p^(-2^m)``);
     2. then, if the weak change exceeds ``tol``, move the weak end and go
-       back to 1;
+       back to 0;
     3. stop when neither exceeds ``tol``; or when the next reference would
        hold more than ``max_levels`` levels; or when the weak changes stop
        shrinking fast enough: with the last two, ``d1`` then ``d2``, shrinking
@@ -189,6 +204,11 @@ def search_window(
         Levels added at each end per step (``>= 1``).
     max_levels : int
         Most levels of a reference window (``>= m_hi - m_lo + 1``).
+    move : tuple of str
+        The ends that may be moved (both by default); an end not named is
+        measured on the last window only.
+    combined : bool
+        Try both ends at once first (step 0).
 
     Returns
     -------
@@ -208,23 +228,30 @@ def search_window(
     weak_step = integer(weak_step, "weak_step", lo=1)
     strong_step = integer(strong_step, "strong_step", lo=1)
     max_levels = integer(max_levels, "max_levels", lo=hi - lo + 1)
+    for end in move:
+        choice(end, "move", ("weak", "strong"))
+    combined = boolean(combined, "combined")
     weak_changes: list[float] = []
     while True:
+        if combined:
+            both = change("both", lo, hi)
+            if both <= tol:
+                return WindowSearch(lo, hi, both, both, tol, both=both)
         strong = change("strong", lo, hi)
-        if strong > tol:
+        if strong > tol and "strong" in move:
             if hi + strong_step - lo + 1 > max_levels:
-                return WindowSearch(lo, hi, change("weak", lo, hi), strong, _cap(max_levels))
+                return WindowSearch(lo, hi, change("weak", lo, hi), strong, tol, _cap(max_levels))
             hi += strong_step
             continue
         weak = change("weak", lo, hi)
-        if not weak > tol:
-            return WindowSearch(lo, hi, weak, strong)
+        if not weak > tol or "weak" not in move:
+            return WindowSearch(lo, hi, weak, strong, tol)
         weak_changes.append(weak)
         if hi - lo + 1 + weak_step > max_levels:
-            return WindowSearch(lo, hi, weak, strong, _cap(max_levels))
+            return WindowSearch(lo, hi, weak, strong, tol, _cap(max_levels))
         note = _stalled(weak_changes, hi - lo + 1, weak_step, tol, max_levels)
         if note:
-            return WindowSearch(lo, hi, weak, strong, note)
+            return WindowSearch(lo, hi, weak, strong, tol, note)
         lo -= weak_step
 
 

@@ -95,10 +95,11 @@ def test_slow_modes_choose_their_window_by_convergence():
     assert S.converged
     start = fx.anisotropic(2, 1, 10.0, tol=1e-4)
     assert S.windows[0] == (int(start.m[0]), int(start.m[-1]))
-    # The weak extension is by the default step, 11 levels (odd: it changes the parity of m_lo),
-    # and the strong one by a level.
-    assert S.windows[1] == (int(start.m[0]) - 11, int(start.m[-1]))
-    assert S.windows[2] == (int(start.m[0]), int(start.m[-1]) + 1)
+    # Compared with the window extended at both ends at once, which changes nothing: the weak
+    # end by the default step, 11 levels (odd: it changes the parity of m_lo), the strong end
+    # by a level.
+    assert S.windows[1] == (int(start.m[0]) - 11, int(start.m[-1]) + 1)
+    assert S.window_ends == ("reference", "both")
 
 
 def test_slow_modes_warn_when_the_window_cap_stops_them():

@@ -73,7 +73,7 @@ WINDOW_EXTEND = 10
 #: 3.8e-4 of the peak, which adding ``m = 3`` shows.
 WINDOW_STRONG = 1
 
-#: Most levels of a window that ``window="tol"`` adopts when its check moves an end.
+#: Most levels of a window that ``window="tol"`` adopts when its check moves the strong end.
 WINDOW_MAX_LEVELS = 64
 
 #: Solved wavenumbers (besides ``k = 0``) the window check recomputes.
@@ -162,14 +162,14 @@ def kernel(
     window : {"tol", "given"}
         ``"tol"`` (default): the fixed point is re-windowed from its closed form
         at ``tol`` (:meth:`fixedpoints.FixedPoint.windowed`), and, with
-        ``check_window``, an end whose check exceeds ``tol`` is moved until
-        it does not (the window policy of docs/tolerances.rst, searched on the
-        check's sample of wavenumbers, :func:`response.kernels.convergence.window_changes`)
-        and the kernel solved again on that window; a weak end that does not
-        converge within ``WINDOW_MAX_LEVELS = 64`` levels (or whose change does
-        not shrink) stays where ``tol`` put it, with a warning. ``"given"``: its
-        window is used as it is, with a :class:`KernelWarning` if it is shorter
-        than the one ``tol`` picks.
+        ``check_window``, a strong end whose check exceeds ``tol`` is moved,
+        a level at a time, until it does not (the window policy of
+        docs/tolerances.rst, searched on the check's sample of wavenumbers,
+        :func:`response.kernels.convergence.window_changes`) and the kernel is
+        solved again on that window; a weak end that fails is warned about,
+        not moved (see :func:`~response.kernels.convergence.window_changes`
+        for why). ``"given"``: its window is used as it is, with a
+        :class:`KernelWarning` if it is shorter than the one ``tol`` picks.
     grid : UniformGrid or PerDepthGrid, optional
         The wavenumber grids (:mod:`response.kernels.grids`). Default
         ``PerDepthGrid(tol)``: one grid per depth, refined until its
@@ -205,7 +205,7 @@ def kernel(
         ``WINDOW_STRONG = 1`` strong level added; the largest changes are
         ``errors.window`` and ``errors.window_strong``, and a
         :class:`KernelWarning` says when either exceeds ``tol`` (with
-        ``window="tol"``, after the failing end was moved where it could be).
+        ``window="tol"``, after a failing strong end was moved).
         Default on: it costs two solves of the sample on the larger
         operators (measured in docs/tolerances.rst), nothing for the 6-fold
         model. ``False`` (or a ``g_bottom``, which the check does not carry

@@ -5,8 +5,8 @@ of its solved wavenumbers with the fixed point on an extended window (weak
 levels added, docs/numerics.rst "Known numerical facts"; or strong ones) and
 reports how far the normalised amplitudes and the transmitted fraction move.
 :func:`window_changes` measures that change at each end of the kernel's
-window, and (``search=True``) moves the ends by the window policy of
-:func:`fixedpoints.window.search_window` until both are within ``tol``
+window, and (``search=True``) moves the strong end by the window policy of
+:func:`fixedpoints.window.search_window` until it is within ``tol``
 (docs/tolerances.rst, "Window policy"), all on the same sample.
 """
 
@@ -196,13 +196,19 @@ def window_changes(
     change spreads over a band of ``k`` and adds up in ``x`` (``p = 30``,
     ``m_hi = 2``, depth 100: largest change ``2.7e-4``, profiles ``3.8e-4``),
     so it is bounded by its integral over ``k`` instead (``4.8e-4`` on the
-    sample, ``4.5e-4`` on every solved ``k``). With ``search``, the ends are moved by
-    :func:`fixedpoints.window.search_window` (the strong end first, one
-    step at a time, then the weak end, until neither change exceeds
-    ``tol``), every window solved on the same sample only; where the weak
-    end does not converge in reach (``max_levels``, or changes that do not
-    shrink), it stays where the kernel had it (a deeper window would cost a
-    full solve and still miss ``tol``) and ``note`` says why.
+    sample, ``4.5e-4`` on every solved ``k``).
+
+    With ``search``, the strong end is moved by
+    :func:`fixedpoints.window.search_window` (one level at a time, while
+    its change exceeds ``tol``), every window solved on the same sample
+    only; the weak end is measured on the window found, not moved: moving it
+    takes two more sample solves on windows 10 and 20 levels deeper before
+    anything is known (for the 12-fold ``j = 1`` kernel of
+    ``benchmarks/api_defaults.py``, 2.9 times its run time), and a weak end
+    that fails ``tol`` is, where measured, a family that does not converge
+    in the window (that kernel: a change of ``4.0e-2``, then ``9.4e-3`` 10
+    levels deeper, which would need more than 64 levels); ``note`` says when
+    the strong end stopped at ``max_levels``.
 
     Parameters
     ----------
@@ -213,8 +219,8 @@ def window_changes(
     weak_levels, strong_levels : int, keyword-only
         Levels added at each end per comparison (``>= 1``).
     search : bool, keyword-only
-        Move the ends until both changes are within ``tol`` (default: only
-        measure them).
+        Move the strong end until its change is within ``tol`` (default:
+        only measure both).
     max_levels : int, keyword-only
         Most levels of a window the search adopts.
     n_sample, rtol, workers : keyword-only
@@ -263,11 +269,9 @@ def window_changes(
             weak_step=weak_levels,
             strong_step=strong_levels,
             max_levels=max(max_levels, hi0 - lo0 + 1),
+            move=("strong",),
         )
         lo, hi, note = found.m_lo, found.m_hi, found.note
-        if not found.weak <= tol:
-            lo = lo0
-            note += f"; the kernel keeps the weak end m_lo = {lo0} that its tol picks"
     return WindowChanges(
         window=(lo, hi),
         weak=change("weak", lo, hi),

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse.linalg import LinearOperator, eigs, splu
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs, splu
 
 from fixedpoints.linear import Transport
 
@@ -131,7 +131,10 @@ def eig_nearest_zero(
     leaves ``3e-9 ||M||_1``, ``4e-6 |lambda|``, on the outermost one and
     ``1e-16 ||M||_1`` on the slow ones). None when a check fails (near a
     Jordan block ``M(k)^-1`` is too large for the LU solves to resolve the
-    subspace: the 8-fold isotropic point at ``k = 1e-6`` gives ``1e-6``), and
+    subspace: the 8-fold isotropic point at ``k = 1e-6`` gives ``1e-6``) or
+    ARPACK does not converge (the 12-fold ``j = 2`` member at ``p = 30`` on
+    its ``tol = 1e-13`` window ``m = -58..3`` extended by 10 or 11 weak
+    levels: 8 of 14 Ritz vectors after 3781 iterations, which raised), and
     the caller decomposes that ``M(k)`` densely.
     """
     M = T.sparse_matrix(k, sub)
@@ -139,7 +142,10 @@ def eig_nearest_zero(
     op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
     v0 = np.ones(sub.size, dtype=complex)
     guard = min(nev + _SPARSE_GUARD, sub.size - 2)
-    _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    try:
+        _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    except ArpackNoConvergence:
+        return None
     for _ in range(2):
         Q = np.linalg.qr(lu.solve(V))[0]
         w, Y = np.linalg.eig(Q.conj().T @ (M @ Q))

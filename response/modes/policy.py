@@ -15,11 +15,15 @@ with those of the window extended by ``extend`` weak levels and by
   own window against each extension asked for;
 * :func:`converged_window` (``window="converge"``, the default): from the
   window that ``tol = 1e-4`` picks, the search of
-  :func:`fixedpoints.window.search_window`: extend the strong end while its
-  extension changes the modes (cheap: one level at a time), then the weak
-  end while its extension does (``extend`` levels at a time), and again
-  until neither does. A window whose slow eigenvalues are not separated
-  from the fast ones (:class:`response.modes.branches.SeparationError`)
+  :func:`fixedpoints.window.search_window`: compare first with the window
+  extended at both ends at once (where that changes nothing, neither end
+  does: one analysis instead of two, so that the check of the strong end
+  costs one level more of the one analysis the weak end needed alone);
+  otherwise extend the strong end while its extension changes the modes
+  (cheap: one level at a time), then the weak end while its extension does
+  (``extend`` levels at a time), and again until neither does. A window
+  whose slow eigenvalues are not separated from the fast ones
+  (:class:`response.modes.branches.SeparationError`)
   counts as changed by any extension that separates them. The search stops
   at ``max_levels`` levels, or as soon as the changes at the weak end stop
   shrinking fast enough to fall below ``rtol`` within ``max_levels``: the
@@ -168,14 +172,21 @@ def converged_window(
         if isinstance(ref, SeparationError) or isinstance(ext, SeparationError):
             return np.inf if isinstance(ext, Window) else np.nan
         S = compare_windows([ref, ext], [end], ks, load, rtol, amplitudes=False)
-        told = [m.changes[END_NAMES.index(end)] for m in S]
+        told = [max(m.changes) if end == "both" else m.changes[END_NAMES.index(end)] for m in S]
         told = [c for c in told if not np.isnan(c)]  # modes no window resolves tell nothing
         return max(told) if told else (np.nan if len(S) else 0.0)
 
     lo, hi = int(start.m[0]), int(start.m[-1])
     while True:
         found = search_window(
-            change, lo, hi, tol=rtol, weak_step=extend, strong_step=strong, max_levels=max_levels
+            change,
+            lo,
+            hi,
+            tol=rtol,
+            weak_step=extend,
+            strong_step=strong,
+            max_levels=max_levels,
+            combined=True,
         )
         lo, hi = found.m_lo, found.m_hi
         ref = window(lo, hi)
@@ -188,7 +199,7 @@ def converged_window(
             )
         lo, hi = lo - extend, hi + strong  # no extension separates them: widen both
     wins, ends, unchecked, notes = [ref], [], [], [found.note] if found.note else []
-    for end in END_NAMES:
+    for end in ("both",) if np.isfinite(found.both) else END_NAMES:
         ext = window(*_ends(lo, hi, end, extend, strong))
         if isinstance(ext, SeparationError):
             unchecked.append(end)
@@ -201,8 +212,11 @@ def converged_window(
 
 
 def _ends(lo: int, hi: int, end: str, extend: int, strong: int) -> tuple[int, int]:
-    """The window ``lo..hi`` extended at ``end`` by its step."""
-    return (lo - extend, hi) if end == "weak" else (lo, hi + strong)
+    """The window ``lo..hi`` extended at ``end`` (``"weak"``, ``"strong"``, ``"both"``)."""
+    return (
+        lo - (extend if end in ("weak", "both") else 0),
+        hi + (strong if end in ("strong", "both") else 0),
+    )
 
 
 def _extended(fp: FixedPoint, lo: int, hi: int, end: str, levels: int) -> FixedPoint:

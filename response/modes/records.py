@@ -168,7 +168,9 @@ class SlowModes(ShortRepr):
         Windows used for the convergence check, own first.
     window_ends : tuple of str
         What each of ``windows`` is: ``"reference"`` (the first), ``"weak"``
-        or ``"strong"`` (the end at which it extends the reference).
+        or ``"strong"`` (the end at which it extends the reference), or
+        ``"both"`` (both ends at once: ``window="converge"`` where that
+        changes nothing, see :mod:`response.modes.policy`).
     injected_force : float
         ``t_z = sum_down f cos^2 theta g`` of the load.
     solvers : tuple of str

@@ -148,14 +148,16 @@ def slow_modes(
         ``"converge"`` (default): the window is chosen by the convergence of
         the slow modes themselves at both ends (docs/tolerances.rst, "Window
         policy"). It starts from the window that ``tol = 1e-4`` picks from
-        the closed form (:meth:`fixedpoints.FixedPoint.windowed`); while the
-        window with ``strong`` more strong levels changes some mode (its
-        kind, ``c``, ``D`` or ``b`` beyond ``rtol``, or the number of zero
-        modes), that window becomes the reference; then, while the window
-        with ``extend`` more weak levels does, that one; until neither
-        changes the modes. The search stops at ``max_levels`` levels, or
-        when the changes at the weak end do not shrink fast enough to reach
-        ``rtol`` within ``max_levels``; the modes that still differ are then
+        the closed form (:meth:`fixedpoints.FixedPoint.windowed`); where the
+        window with ``extend`` more weak and ``strong`` more strong levels
+        changes no mode (its kind, ``c``, ``D`` or ``b`` beyond ``rtol``, or
+        the number of zero modes), that is the result; otherwise, while the
+        window with ``strong`` more strong levels changes some mode, that
+        window becomes the reference; then, while the window with ``extend``
+        more weak levels does, that one; until neither changes the modes.
+        The search stops at ``max_levels`` levels, or when the changes at
+        the weak end do not shrink fast enough to reach ``rtol`` within
+        ``max_levels``; the modes that still differ are then
         flagged (``converged=False``, ``unconverged``, ``D_drift``) with a
         :class:`SlowModeWarning`. ``"given"``: the fixed point's own window
         is the reference, compared with ``fp.with_window(m_lo - e, m_hi)``
@@ -281,7 +283,7 @@ def _warn_unconverged(found: Search) -> None:
         bad = [m for m in S.modes if end in m.unconverged]
         if not bad:
             continue
-        others = [w for w, e in zip(S.windows, S.window_ends, strict=True) if e == end]
+        others = [w for w, e in zip(S.windows, S.window_ends, strict=True) if e in (end, "both")]
         told = [m.changes[i] for m in bad if not np.isnan(m.changes[i])]
         if not others:
             how = "not compared with any extension"

@@ -189,8 +189,9 @@ def compare_windows(
 ) -> SlowModes:
     """The slow modes of the reference window ``wins[0]``, each compared with ``wins[1:]``.
 
-    ``ends[i]`` (``"weak"`` or ``"strong"``) says at which end ``wins[i + 1]``
-    extends the reference. At each end, a mode *agrees* when on every window
+    ``ends[i]`` (``"weak"``, ``"strong"`` or ``"both"``) says at which end
+    ``wins[i + 1]`` extends the reference (a ``"both"`` window counts at
+    each end). At each end, a mode *agrees* when on every window
     of that end a branch is matched to it (its sub-network having the same
     number of zero modes), every fit is resolved, the kinds are equal and
     the spreads of ``c`` (absolute), ``D`` and ``b`` (relative) are at most
@@ -224,7 +225,7 @@ def compare_windows(
     M0, M1, M2 = T.expansion()
     windows = tuple((int(fp.m[0]), int(fp.m[-1])) for fp in fps)
     lo = windows[0][0]
-    weak = [i for i, e in enumerate(ends, start=1) if e == "weak"]
+    weak = [i for i, e in enumerate(ends, start=1) if e in ("weak", "both")]
     step = lo - windows[weak[0]][0] if weak else 0
     truncated = bool(fixed_point.star.level_shift)
     missing = BranchFit(np.nan, np.nan, np.nan, np.nan, 0)
@@ -264,7 +265,7 @@ def compare_windows(
                     kinds.append("")
             change, unconverged = [], []
             for end in END_NAMES:
-                at = [i for i, e in enumerate(ends, start=1) if e == end]
+                at = [i for i, e in enumerate(ends, start=1) if e in (end, "both")]
                 group = [fits[i] for i in [0, *at]]
                 same_kind = len({kinds[i] for i in [0, *at]}) == 1
                 if not same_kind:
