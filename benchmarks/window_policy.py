@@ -7,6 +7,7 @@ machine; the 8-fold grid alone, ``--N 2``, a quarter of that)::
     python benchmarks/window_policy.py --N 2 --no-store      # the 8-fold grid, table only
     python benchmarks/window_policy.py --only 8f-j1-p30,12f-j1-p10
     python benchmarks/window_policy.py --defaults-only       # stored references, new defaults
+    python benchmarks/window_policy.py --table docs/window_policy/grid_table.md  # from the store
 
 The grid: every admissible member ``fx.anisotropic(N, j, p)`` (each ``j`` the
 constructor accepts whose member has no ``issues``) and ``fx.isotropic(N, p)``
@@ -34,7 +35,11 @@ Printed: one row per member (the default's window and time, the deep
 window's time, agreement, what differs); written (unless ``--no-store``):
 ``tests/data/window_policy_reference.json``, the deep references (each mode a
 :class:`response.modes.records.ModeRecord`) that ``tests/test_window_policy.py``
-compares the default with. Times are wall-clock seconds of one run and CPU
+compares the default with, with each default's window, times, warnings and
+agreement (``--table`` writes the table of the stored entries, computing
+nothing). A member whose deep window cannot be analysed (``SeparationError``)
+is stored with ``deep_error`` and no modes; the default agrees with it when
+it claims no converged mode. Times are wall-clock seconds of one run and CPU
 seconds (``time.process_time``, which counts this process only and so holds
 better on a loaded machine).
 """
