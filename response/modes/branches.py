@@ -18,6 +18,7 @@ from fixedpoints.linear import Transport
 __all__ = [
     "SPARSE_MIN_SIZE",
     "Branches",
+    "SeparationError",
     "choose_solver",
     "eig_nearest_zero",
     "subnetwork_matrix",
@@ -51,6 +52,19 @@ _SPARSE_EXTRA_RESIDUAL = 1e-4
 #: At the smallest ``k`` the largest slow modulus must be below this fraction of the
 #: smallest fast one.
 _SEPARATION = 0.5
+
+
+class SeparationError(ValueError):
+    """At the smallest ``k`` the slow eigenvalues are not separated from the fast ones.
+
+    Raised by :func:`track_branches`. A window cut too short at either end
+    can turn a zero mode of ``M(0)`` into a fast mode of tiny modulus (the
+    8-fold ``j = 3`` member at ``p = 1.5``: on ``m = -25..5`` two zero modes
+    per sub-network and a fast eigenvalue of modulus ``3.6e-7``, on
+    ``m = -25..6`` three zero modes and a gap of ``4.3e-3``), and
+    ``window="converge"`` then extends the window
+    (:mod:`response.modes.policy`).
+    """
 
 
 def subnetwork_matrix(T: Transport, k: float, sub: np.ndarray) -> np.ndarray:
@@ -115,17 +129,23 @@ def eig_nearest_zero(
     leaves ``3e-9 ||M||_1``, ``4e-6 |lambda|``, on the outermost one and
     ``1e-16 ||M||_1`` on the slow ones). None when a check fails (near a
     Jordan block ``M(k)^-1`` is too large for the LU solves to resolve the
-    subspace: the 8-fold isotropic point at ``k = 1e-6`` gives ``1e-6``), and
+    subspace: the 8-fold isotropic point at ``k = 1e-6`` gives ``1e-6``) or
+    ARPACK does not converge (the 12-fold ``j = 2`` member at ``p = 30`` on
+    its ``tol = 1e-13`` window ``m = -58..3`` extended by 10 or 11 weak
+    levels: 8 of 14 Ritz vectors after 3781 iterations, which raised), and
     the caller decomposes that ``M(k)`` densely.
     """
     M = T.sparse_matrix(k, sub)
-    from scipy.sparse.linalg import LinearOperator, eigs, splu
+    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs, splu
 
     lu = splu(M)
     op = LinearOperator(M.shape, matvec=lu.solve, dtype=complex)
     v0 = np.ones(sub.size, dtype=complex)
     guard = min(nev + _SPARSE_GUARD, sub.size - 2)
-    _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    try:
+        _, V = eigs(M, k=guard, sigma=0.0, which="LM", v0=v0, tol=0.0, OPinv=op)
+    except ArpackNoConvergence:
+        return None
     for _ in range(2):
         Q = np.linalg.qr(lu.solve(V))[0]
         w, Y = np.linalg.eig(Q.conj().T @ (M @ Q))
@@ -164,9 +184,9 @@ def track_branches(
 
     Raises
     ------
-    ValueError
-        If at the smallest ``k`` the slow eigenvalues are not separated from
-        the fast ones (``max |slow| >= 0.5 min |fast|``).
+    SeparationError
+        A ``ValueError``: if at the smallest ``k`` the slow eigenvalues are not
+        separated from the fast ones (``max |slow| >= 0.5 min |fast|``).
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -190,7 +210,7 @@ def track_branches(
             if fast.size and np.max(np.abs(w[slow]), initial=0) >= _SEPARATION * np.min(
                 np.abs(w[fast])
             ):
-                raise ValueError(
+                raise SeparationError(
                     f"at k = {ks[i]:.3g} the {n0} slow eigenvalues are not separated from the "
                     "fast ones; lower k_min"
                 )
