@@ -350,12 +350,16 @@ def _fmt(v, flag: bool | None = None) -> str:
     return s if flag is None or flag else s + "?"
 
 
+def _header(cells: str) -> str:
+    """A Markdown table's header row and separator, from ``"a | b | c"``."""
+    return f"| {cells} |\n" + "|---" * (cells.count("|") + 1) + "|\n"
+
+
 def table(rows: list[dict]) -> str:
     """Markdown table: one line per case; ``?`` marks a value not converged in the window."""
-    head = (
-        "| family | N | K or p | window | kind | top slow modes: c, D (hyperbolic) or b "
-        "(elliptic), power | peaks at z=100 | directions x/z | width exp. |\n"
-        "|---|---|---|---|---|---|---|---|---|\n"
+    head = _header(
+        "family | N | K or p | window | kind | top slow modes: c, D (hyperbolic) or b "
+        "(elliptic), power | peaks at z=100 | directions x/z | width exp."
     )
     lines = []
     for r in rows:
@@ -404,11 +408,6 @@ def _hyperbolic_pt(sub: dict) -> list[tuple[float, float]]:
 
 def scan_table(rows: list[dict]) -> str:
     """Markdown: per case and window, zero modes, gap and the non-degenerate ``(c, D)``."""
-    head = (
-        "| family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
-        "gap | perturbative c: D (non-degenerate modes, one sub-network) |\n"
-        "|---|---|---|---|---|---|---|---|\n"
-    )
     lines = []
     for r in rows:
         if r["status"] != "ok":
@@ -425,6 +424,10 @@ def scan_table(rows: list[dict]) -> str:
                 f"| {r['family']} | {r['N']} | {r['param']:g} | {w['window'][0]}..{w['window'][1]} "
                 f"| {zm} | {w['margin'][0]:.1e} / {w['margin'][1]:.1e} | {gap:.3g} | {cd} |"
             )
+    head = _header(
+        "family | N | K or p | window | zero modes per sub-network (ker dims) | rank margin | "
+        "gap | perturbative c: D (non-degenerate modes, one sub-network)"
+    )
     return head + "\n".join(lines) + "\n"
 
 

@@ -4,6 +4,7 @@ closed form in its rows, subcommands, and one-line errors with exit status 2 for
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import re
@@ -14,16 +15,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fixedpoints as fx
+from response import slow_modes
 from response.cli import commands as cli
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
+from response.peaks import analyse_peaks
+from response.peaks.fits import POWER_LAW_SPREAD
 from response.report import stages as report
-from response.report.catalogue import default_families
+from response.report.catalogue import FamilySpec, default_families
+from response.report.settings import quick_settings
 from response.report.summary import (
     FIGURES,
     REQUIRED_MODE_FIELDS,
     REQUIRED_ROW_FIELDS,
+    FamilyRow,
+    SlowModesSummary,
     validate_summary,
 )
+from response.report.tables import WIDTH, summary_table
 
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
@@ -179,6 +188,36 @@ def test_python_m_response_help():
         assert text in proc.stdout
 
 
+@pytest.mark.parametrize("sub", [[], *([c] for c in cli.SUBCOMMANDS)], ids=repr)
+def test_help_is_plain_text(sub, capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main([*sub, "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    for markup in ("``", ":mod:", ":func:", ":data:", ":class:"):
+        assert markup not in text, (sub, markup)
+    assert text.count("exit status") == 1
+    if not sub:  # the default report, as default_families has it
+        assert f"runs 'report': the {len(default_families())} default families" in text
+        assert "antisymmetric j = 6..11" in text
+    if sub == ["select"]:
+        assert "[default ./select]" in text and "summary" not in text
+
+
+def test_default_table_fits_the_terminal_and_wide_has_every_column(quick_report, tmp_path, capsys):
+    _, proc, _ = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = proc.stdout.split("\nsettings:")[0].splitlines()
+    assert len(table) > 25 and max(len(line) for line in table) <= WIDTH
+    assert table[0].split() == "family status kind top |c| D or b T max err conv time".split()
+    argv = ["family", "--a", "2", "--quick", "--no-progress", "--wide"]
+    assert cli.main([*argv, "--out", str(tmp_path)]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    columns = ("family", "status", "window", "ker/0", "slow modes (top side; ? = not converged)")
+    columns += ("T", "width exp", "pos exp", "max err", "conv", "time")
+    assert re.split(r"\s{2,}", head.strip()) == list(columns)
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -306,3 +345,95 @@ def test_grids_option_selects_the_kernel_grids(tmp_path):
     # rigid bottom's reflection at depth 8, 9.4e-6).
     t_u, t_p = (rows[g]["transmitted"]["value"] for g in ("uniform", "per-depth"))
     assert abs(t_u - t_p) < 1e-12 and abs(t_u - 0.75) < 1e-4
+
+
+def test_summary_says_whether_the_exponents_are_power_laws(quick_report):
+    out, _, summary = quick_report
+    with (out / "summary.csv").open() as fh:
+        csv_rows = {r["key"]: r for r in csv.DictReader(fh)}
+    for r in summary["families"]:
+        ex = r["exponents"]
+        if ex is None:
+            continue
+        main = ex["tracks"][ex["main_track"]] if ex["main_track"] is not None else None
+        for name in ("width", "position"):
+            flag = ex[f"{name}_power_law"]
+            if ex[f"{name}_exponent"] is None:
+                assert flag is None, r["key"]
+                continue
+            fit = main[name]
+            assert flag is fit["power_law"], r["key"]
+            assert fit["power_law"] == (fit["exponent_spread"] <= POWER_LAW_SPREAD)
+            lo, hi = fit["z_range"]
+            assert 0 < lo < hi <= r["kernel"]["depth"] and fit["residual"] >= 0
+            assert csv_rows[r["key"]][f"{name}_power_law"] == str(flag), r["key"]
+
+
+def _s_shaped_row() -> FamilyRow:
+    """A row whose width exponent comes from an S-shaped (no power-law) width."""
+    x = 0.1 * (np.arange(3000) - 1500)
+    z = np.geomspace(1.0, 100.0, 30)
+    w = np.exp(2.5 / (1 + np.exp((3.45 - np.log(z)) / 0.3)))
+    sigma = np.exp(-0.5 * (x[None] / w[:, None]) ** 2) / w[:, None]
+    row = FamilyRow.empty(FamilySpec(6, a=2.0))
+    row.exponents = analyse_peaks(x, z, sigma, symmetric=True, fit_from_depth=10.0).exponents
+    return row
+
+
+def test_wide_table_marks_an_exponent_that_is_no_power_law():
+    row = _s_shaped_row()
+    ex = row.exponents
+    assert ex.width_power_law is False
+    lines = summary_table([row], wide=True).splitlines()
+    head = re.split(r"\s{2,}", lines[0].strip())
+    cells = re.split(r"\s{2,}", lines[2].strip())
+    assert (
+        cells[head.index("width exp")] == f"{ex.width_exponent:.3f}+-{ex.width_exponent_error:.2g}?"
+    )
+    assert cells[head.index("pos exp")] == "-"  # a central track has no position exponent
+    assert "? = not a power law" in "\n".join(lines[3:])
+    clean = dataclasses.replace(row, exponents=dataclasses.replace(ex, width_power_law=True))
+    cells = re.split(r"\s{2,}", summary_table([clean], wide=True).splitlines()[2].strip())
+    assert not cells[head.index("width exp")].endswith("?")
+
+
+def test_direction_flags_follow_the_directions():
+    S = slow_modes(fx.sixfold(2.0))
+    sm = SlowModesSummary.of(S, 1e-3, "needle")
+    assert sm.direction_converged == (True, True) and len(sm.directions) == 2
+    modes = tuple(
+        dataclasses.replace(m, converged=m.c > 0) if m.side == "top" else m for m in sm.modes
+    )
+    flagged = dataclasses.replace(sm, modes=modes)
+    assert [c > 0 for c in flagged.directions] == list(flagged.direction_converged)
+
+
+def test_report_stage_passes_the_flags_to_the_figures(tmp_path, monkeypatch):
+    passed = {}
+    monkeypatch.setattr(report, "write_figures", lambda *a, **kw: passed.update(kw) or {})
+    res = report.run_family(FamilySpec(6, a=2.0), quick_settings(), out_dir=tmp_path)
+    row = res.row
+    assert passed["directions"] == row.slow_modes.directions
+    assert passed["converged"] == row.slow_modes.direction_converged == (True, True)
+    assert (
+        passed["kernel_error"]
+        == row.kernel_error
+        == max(v for k, v in row.errors.items() if k.startswith("kernel_") and "residual" not in k)
+    )
+    assert passed["tol"] == quick_settings().tol
+
+
+def test_a_kernel_the_size_check_refuses_fails_the_kernel_command(tmp_path, capsys):
+    """``kernel --depth 10000 --nz 1000`` is inside the options' ranges, but its grid (1012
+    depths of 2^18 points) is refused by the kernel's size check: no npz, exit status 1 and
+    one line on stderr naming the limit (it exited 0 with the reason on stdout)."""
+    npz = tmp_path / "k.npz"
+    opts = ["--a", "2", "--depth", "10000", "--nz", "1000", "--no-progress"]
+    assert cli.main(["kernel", *opts, "--npz", str(npz)]) == cli.EXIT_FAILED
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no kernel to write to --npz" in err[0], err
+    assert "above the limit of 67108864 points" in err[0] and not npz.exists()
+    out = tmp_path / "family"
+    rc = cli.main(["family", *opts, "--out", str(out), "--npz", str(npz)])
+    assert rc == cli.EXIT_FAILED and not npz.exists()
+    assert json.loads((out / "summary.json").read_text())["status"] == "failed"

@@ -1,7 +1,8 @@
 """dfcn-response report --processes P: the families in worker processes give the same rows, in
 the same order, as one after the other; SIGINT, SIGTERM, an error in a worker and a killed
 worker stop the run as in the sequential path (families in flight marked and their folders
-removed, exit statuses 130, 143, 1) and leave no worker process behind."""
+removed, exit statuses 130, 143, 1) and leave no worker process behind; a command killed with
+SIGKILL leaves no worker computing either."""
 
 from __future__ import annotations
 
@@ -14,8 +15,10 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import alive, children
 
 from response.cli import commands as cli
+from response.report import runner
 from response.report.catalogue import default_families
 from response.report.summary import validate_summary
 from response.util.workers import n_workers
@@ -43,31 +46,9 @@ def _comparable(obj):
     return obj
 
 
-def _children(pid: int) -> set[int]:
-    """The processes whose parent is ``pid`` (from /proc: Linux)."""
-    kids = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            text = stat.read_text()
-        except OSError:
-            continue
-        if int(text.rsplit(")", 1)[1].split()[1]) == pid:
-            kids.add(int(stat.parent.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    """Whether ``pid`` is a process that has not exited (a zombie counts as exited)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 def test_submission_order_is_largest_model_first():
     specs = default_families()
-    order = cli._submission_order(specs)
+    order = runner._submission_order(specs)
     assert sorted(order) == list(range(len(specs)))
     models = [specs[i].model for i in order]
     assert models == sorted(models, reverse=True) and models[0] == 12 and models[-1] == 6
@@ -103,14 +84,14 @@ def test_processes_give_the_sequential_rows(tmp_path, capsys):
 
 def test_an_error_in_a_worker_fails_the_run(tmp_path, monkeypatch, capsys):
     # The test double reaches the forked workers; it raises in the 8-fold one only.
-    real = cli.run_family
+    real = runner.run_family
 
     def run_family(spec, settings, **kwargs):
         if spec.model == 8:
             raise RuntimeError("solver on fire")
         return real(spec, settings, **kwargs)
 
-    monkeypatch.setattr(cli, "run_family", run_family)
+    monkeypatch.setattr(runner, "run_family", run_family)
     out = tmp_path / "r"
     rc = cli.main([*QUICK, "--only", "6f-a2,8f-iso", "--processes", "2", "--out", str(out)])
     err = capsys.readouterr().err
@@ -136,7 +117,7 @@ def _start_and_wait_for_two_in_flight(out: Path):
             running = [r["key"] for r in rows if r["status"] == "running"]
         except (OSError, ValueError, KeyError):
             running = []
-        workers = _children(proc.pid)
+        workers = children(proc.pid)
         if len(running) == 2 and len(workers) == 2:
             return proc, running, workers
         time.sleep(0.02)
@@ -155,7 +136,7 @@ def _assert_stopped(out: Path, running, workers, proc, err, status: str, why: st
         assert rows[key]["status"] == status, rows[key]
         assert not (out / key).exists()  # its half-written folder is removed
     assert rows["6f-a2"]["status"] == "not-run"  # submitted last
-    assert not any(_alive(pid) for pid in workers)  # reaped before the command exited
+    assert not any(alive(pid) for pid in workers)  # reaped before the command exited
 
 
 @pytest.mark.parametrize(
@@ -182,3 +163,42 @@ def test_a_killed_worker_fails_its_family_and_the_run(tmp_path):
     _assert_stopped(out, running, workers, proc, err, "failed", "died (killed by SIGKILL)")
     reason = json.loads((out / "summary.json").read_text())["reason"]
     assert any(f"computing {key} died" in reason for key in running), reason
+
+
+def test_a_killed_parent_leaves_no_worker_computing(tmp_path):
+    # After a SIGKILL of the command its workers computed on (over 12 minutes on the full
+    # report) and wrote their families into the folder: now they die with it.
+    out = tmp_path / "r"
+    proc, running, workers = _start_and_wait_for_two_in_flight(out)
+    t0 = time.monotonic()
+    proc.kill()
+    proc.communicate(timeout=60)
+    while any(alive(pid) for pid in workers) and time.monotonic() - t0 < 5:
+        time.sleep(0.05)
+    assert not any(alive(pid) for pid in workers), "a worker outlived its parent by 5 s"
+    written = sorted(p.relative_to(out).as_posix() for p in out.rglob("*"))
+    time.sleep(1)
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*")) == written
+    summary = json.loads((out / "summary.json").read_text())  # what a killed run leaves
+    assert validate_summary(summary) == [] and summary["status"] == "running"
+    in_flight = sorted(r["key"] for r in summary["families"] if r["status"] == "running")
+    assert in_flight == sorted(running)
+
+
+@pytest.mark.parametrize("asked", ["64", None])
+def test_report_processes_are_capped_at_the_families_and_the_cpus(tmp_path, monkeypatch, asked):
+    """``--processes 64`` (its largest value) would start one process per family, 24 on the
+    default report, on a machine with 2 CPUs; the report takes at most the usable CPUs."""
+    seen = []
+
+    def record(specs, settings, **kwargs):
+        seen.append((len(specs), kwargs["processes"]))
+        raise SystemExit(0)  # stop before computing
+
+    monkeypatch.setattr(cli, "run_families", record)
+    monkeypatch.setattr("response.util.workers.usable_cpus", lambda: 2)
+    argv = [*QUICK, "--out", str(tmp_path / "r")] + (["--processes", asked] if asked else [])
+    with pytest.raises(SystemExit):
+        cli.main(argv)
+    ((families, processes),) = seen
+    assert families > 2 and processes == 2

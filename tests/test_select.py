@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 import fixedpoints as fx
-from fixedpoints.nonlinear import injected_stress, preset
+from fixedpoints.nonlinear import injected_stress, nonlinear_slab, preset
 from response.cli.commands import main
 from response.cli.select import parse_plate
 
@@ -89,3 +90,131 @@ def test_select_refuses_bad_numbers_at_the_door(option, value, words, capsys, tm
     err = capsys.readouterr().err
     assert words in err and option in err
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "words"),
+    [
+        ("--top", "0,5", "plate entries are n,m=value"),
+        ("--top", "0,x=1", "invalid literal"),
+        ("--bottom", "0=1", "give n,m=value"),
+    ],
+)
+def test_select_refuses_bad_plates_at_the_door(option, value, words, capsys, tmp_path):
+    argv = ["select", "--out", str(tmp_path / "s"), f"{option}={value}"]
+    if option == "--bottom":
+        argv += ["--preset", "BC1"]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"argument {option}" in err and words in err
+    assert not (tmp_path / "s").exists()
+
+
+# (options after "select", the option the message names, words it holds): each refused with
+# one line and exit status 2 before anything is computed (several were a traceback and exit
+# status 1 from inside the slab solver, "--depth 5,,10" silently ran two depths).
+DOOR_CASES = [
+    (["--top", "garbage"], "--top", "plate entries are n,m=value (6-fold n=value), got 'garbage'"),
+    (["--top", "0,5=x"], "--top", "plate entry '0,5=x': the value must be a number, got 'x'"),
+    (["--top", "a,5=1"], "--top", "plate entry 'a,5=1': n and m must be integers"),
+    (["--top", "0,5=1 0,5=2"], "--top", "plate entry '0,5=2': 0,5 is given twice"),
+    (["--top", "3,5=1"], "--top", "direction n = 3 (theta = 112.5 deg) is not ingoing at the top"),
+    (
+        ["--top", "0,5=-1"],
+        "--top",
+        "top[(0, 5)] must lie in [0, 1e+06] (a density, at most MAX_DENSITY), got -1.0",
+    ),
+    (["--top", "0,5=nan"], "--top", "top[(0, 5)] must be finite, got nan"),
+    (["--top", "0,5=0 1,5=0"], "--top", "must prescribe at least one positive ingoing density"),
+    (["--top", "0,5=1", "--levels=-3,3"], "--top", "level m = 5 lies outside the window -3 .. 3"),
+    (["--preset", "BC1", "--levels=-3,3"], "--levels", "top: level m = 5 lies outside"),
+    (["--preset", "BC1", "--levels=0,2"], "--levels", "spanning at least four levels"),
+    (["--a", "2", "--levels=-3,3"], "--levels", "the 6-fold model has the single level m = 0"),
+    (
+        ["--preset", "BC1", "--bottom", "sticky"],
+        "--bottom",
+        "must be mirror, reflecting, absorbing",
+    ),
+    (["--preset", "BC1", "--bottom", "0,5=1"], "--bottom", "is not ingoing at the bottom plate"),
+    (
+        ["--a", "2", "--bottom", "3=-1"],
+        "--bottom",
+        "bottom[3] must lie in [0, 1e+06] (a density, at most MAX_DENSITY), got -1.0",
+    ),
+    (["--a", "2", "--depth", "5,,10"], "--depth", "lambda, got '5,,10' (an empty entry)"),
+    (["--a", "2", "--depth", "5,"], "--depth", "lambda, got '5,' (an empty entry)"),
+]
+
+
+@pytest.mark.parametrize(("given", "option", "words"), DOOR_CASES)
+def test_select_refuses_bad_input_before_computing(
+    given, option, words, capsys, tmp_path, monkeypatch
+):
+    import response.cli.select as select_cli
+
+    def computed(*args, **kwargs):
+        raise AssertionError("a slab was solved although the options were refused")
+
+    monkeypatch.setattr(select_cli, "nonlinear_slab", computed)
+    with pytest.raises(SystemExit) as exc:
+        main(["select", "--out", str(tmp_path / "s"), *given])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert f"argument {option}:" in err and words in err, err
+    assert not (tmp_path / "s").exists()
+
+
+def test_select_json_is_replaced_atomically(tmp_path, monkeypatch, capsys):
+    # A rerun into the same folder needs --overwrite now (it was replaced silently, and with
+    # it a user's files): refused, the previous select.json stays whole; with --overwrite and
+    # a disk that refuses the new file, one line, exit status 1 and no temporary file.
+    from response.util import atomic
+
+    out = tmp_path / "sel"
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "8", "--out", str(out)]
+    assert main([*argv, "--no-check", "--no-relax"]) == 0
+    first = (out / "select.json").read_text()
+    assert json.loads(first)["results"][0]["depth"] == 8.0
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "--no-check"])
+    assert info.value.code == 2 and "--overwrite" in capsys.readouterr().err
+    assert (out / "select.json").read_text() == first  # the previous file, whole
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "replace", full_disk)
+    assert main([*argv, "--no-check", "--overwrite"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left" in err[0] and "select.json" in err[0]
+    assert not list(out.glob("*.tmp"))
+    assert list(out.iterdir()) == []  # the earlier output removed, the new one never in place
+
+
+def test_select_shows_its_progress_on_stderr(tmp_path, capsys):
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "6,8", "--no-check"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    captured = capsys.readouterr()
+    assert "slabs" in captured.err and "Newton iteration" in captured.err
+    assert "d=8: unique" in captured.out and "slabs" not in captured.out
+    assert main([*argv, "--out", str(tmp_path / "b"), "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and "d=8: unique" in captured.out
+
+
+def test_nonlinear_slab_progress_changes_nothing():
+    star, top = fx.sixfold_star(), {0: 2.0, 1: 2.0}
+    lines: list[str] = []
+    quiet = nonlinear_slab(star, 8.0, top, None)
+    told = nonlinear_slab(star, 8.0, top, None, progress=lines.append)
+    assert np.array_equal(told.P, quiet.P) and told.convergence == quiet.convergence
+    assert told.bulk == quiet.bulk and told.status == quiet.status
+    assert any(line.startswith("depth 8/8, Newton iteration") for line in lines)
+    assert any("relaxation" in line for line in lines)
+    assert any(line.startswith("mesh check: ") for line in lines)  # the check re-solves
+    with pytest.raises(TypeError, match="progress must be callable or None, got str"):
+        nonlinear_slab(star, 8.0, top, None, progress="loud")

@@ -9,30 +9,46 @@ The subcommand of :mod:`response.cli.commands` (which registers it with
 :func:`response.sweep` with a tqdm progress bar, keeps every finished
 case under ``--store`` (default ``OUT/cases``: the same command with the
 same ``--out`` resumes a killed run), and writes ``OUT/sweep.nc`` and
-``OUT/sweep.png`` (:func:`response.sweeps.plot.sweep_figure`).
+``OUT/sweep.png`` (:func:`response.sweeps.plot.sweep_figure`), each replaced
+atomically (:mod:`response.util.atomic`: a full disk is one line on stderr,
+exit status 1, and no partial file).
+
+``--out`` is locked for the run (:func:`response.util.folders.folder_lock`: a
+second sweep into it is refused). The cases run in
+:func:`response.util.workers.pool_size` processes, ``min(--workers, cases,
+usable CPUs)``, which die with the command (:func:`response.util.workers.die_with_parent`:
+a sweep killed with SIGKILL leaves no worker computing).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from response.modes import MAX_SLOW_LEVELS
 from response.report.catalogue import MATCHED_P
 from response.sweeps.plot import sweep_figure
 from response.sweeps.runner import sweep
+from response.util.atomic import write_atomically, write_file_atomically
+from response.util.folders import FolderError, folder_lock
+from response.util.workers import die_with_parent, pool_size
 
-from .options import Range, number, numbers
+from .options import RANGES, Range, number, numbers
 
-__all__ = ["DEFAULTS", "QUICK", "RANGES", "add_parser", "run"]
+if TYPE_CHECKING:
+    import xarray as xr
+
+__all__ = ["DEFAULTS", "EXIT_STATUS", "QUICK", "add_parser", "run"]
 
 #: Defaults of the options (``--quick`` replaces those it names).
 DEFAULTS = {
@@ -58,27 +74,44 @@ QUICK = {
 }
 
 
-#: The ranges of the numeric options: those :func:`response.sweep` accepts.
-RANGES: dict[str, Range] = {
-    "N": Range(2, None),
-    "j": Range(0, None),
-    "p": Range(1.0, None, lo_open=True),
-    "K": Range(0.0, None, lo_open=True),
-    "tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
-    "extend": Range(1, None),
-    "max-levels": Range(2, None),
-    "depth": Range(1.0, None, lo_open=True),
-    "nz": Range(3, None),
-    "workers": Range(1, None),
+#: Exit statuses of ``dfcn-response sweep``.
+EXIT_STATUS: dict[int, str] = {
+    0: "the sweep finished (a case it could not compute is flagged with its reason)",
+    1: "an error (a traceback) or an unwritable file (one line); finished cases are kept in "
+    "--store",
+    2: "invalid options, an unusable --out or --store, or an --out in use (nothing computed)",
+    130: "interrupted by SIGINT (Ctrl-C); finished cases are kept in --store: the same command "
+    "resumes",
+    143: "terminated by SIGTERM; the same",
 }
 
 
+#: The key in :data:`response.cli.options.RANGES` of each numeric option (the
+#: sweep's own bounds where the report's differ: see there).
+_RANGE_KEYS = {
+    "N": "sweep-N",
+    "j": "j",
+    "p": "sweep-p",
+    "K": "K",
+    "tol": "sweep-tol",
+    "extend": "extend",
+    "max-levels": "max-levels",
+    "depth": "sweep-depth",
+    "nz": "sweep-nz",
+    "workers": "sweep-workers",
+}
+
+
+def _range(name: str) -> Range:
+    return RANGES[_RANGE_KEYS[name]]
+
+
 def _number(name: str, *, integer: bool = False):
-    return number(name, RANGES[name], integer=integer)
+    return number(name, _range(name), integer=integer)
 
 
 def _numbers(name: str, *, integer: bool = False):
-    return numbers(name, RANGES[name], integer=integer)
+    return numbers(name, _range(name), integer=integer)
 
 
 def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
@@ -101,20 +134,22 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "cases flagged with their reason) and OUT/sweep.png (response type and peak count over "
         "(N, p) or (N, K) for each j; c and D against N). Finished cases are kept under "
         "--store, so the same command resumes a killed run.",
+        epilog="exit status:\n"
+        + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
     g = par.add_argument_group("cases")
     g.add_argument(
         "--N",
         type=_numbers("N", integer=True),
         metavar="N,..",
-        help=f"4N-fold models [integers {RANGES['N']}; {both('N')}]",
+        help=f"4N-fold models [integers {_range('N')}; {both('N')}]",
     )
     g.add_argument(
         "--j",
         type=_numbers("j", integer=True),
         metavar="J,..",
         help="families: 0 = isotropic, else j as in Socolar 2003 (j > 4N - 1 is flagged "
-        f"invalid for that N) [integers {RANGES['j']}; {both('j')}]",
+        f"invalid for that N) [integers {_range('j')}; {both('j')}]",
     )
     p_or_k = g.add_mutually_exclusive_group()
     p_or_k.add_argument(
@@ -122,7 +157,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         type=_numbers("p"),
         metavar="P,..",
         help="family parameter p: normal-form members q0 = x0 = 1 "
-        f"[numbers {RANGES['p']}; {both('p')}]",
+        f"[numbers {_range('p')}; {both('p')}]",
     )
     p_or_k.add_argument(
         "--K",
@@ -130,7 +165,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         metavar="K,..",
         help="stress ratio K = sigma_xx/sigma_zz instead of --p: the member of each family "
         f"with that K, matched at p = {MATCHED_P:g} (j = 0 only at K = 1; a K the family "
-        f"cannot reach is flagged inadmissible) [numbers {RANGES['K']}; no default]",
+        f"cannot reach is flagged inadmissible) [numbers {_range('K')}; no default]",
     )
     g = par.add_argument_group("numerics")
     g.add_argument(
@@ -143,7 +178,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         type=_number("tol"),
         metavar="TOL",
         help="window tolerance of the fixed points and the kernels' tol "
-        f"[{RANGES['tol']}; {both('tol', '{:g}'.format)}]",
+        f"[{_range('tol')}; {both('tol', '{:g}'.format)}]",
     )
     g.add_argument(
         "--window",
@@ -155,7 +190,7 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--extend",
         type=_number("extend", integer=True),
         metavar="E",
-        help=f"weak levels added per window comparison [levels {RANGES['extend']}; "
+        help=f"weak levels added per window comparison [levels {_range('extend')}; "
         f"{both('extend')}]",
     )
     g.add_argument(
@@ -164,19 +199,19 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         default=MAX_SLOW_LEVELS,
         metavar="L",
         help="most levels of a window (--window converge) "
-        f"[integer {RANGES['max-levels']}; default {MAX_SLOW_LEVELS}]",
+        f"[integer {_range('max-levels')}; default {MAX_SLOW_LEVELS}]",
     )
     g.add_argument(
         "--depth",
         type=_number("depth"),
         metavar="D",
-        help=f"kernel depth [lambda, {RANGES['depth']}; {both('depth', '{:g}'.format)}]",
+        help=f"kernel depth [lambda, {_range('depth')}; {both('depth', '{:g}'.format)}]",
     )
     g.add_argument(
         "--nz",
         type=_number("nz", integer=True),
         metavar="NZ",
-        help=f"kernel depths, geometric 1..depth [integer {RANGES['nz']}; {both('nz')}]",
+        help=f"kernel depths, geometric 1..depth [integer {_range('nz')}; {both('nz')}]",
     )
     g.add_argument(
         "--quick",
@@ -189,8 +224,8 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
         "--workers",
         type=_number("workers", integer=True),
         metavar="W",
-        help=f"processes running the cases [integer {RANGES['workers']}; default: one per "
-        "usable CPU]",
+        help=f"processes running the cases, at most one per case and one per usable CPU "
+        f"(min(W, cases, CPUs)) [integer {_range('workers')}; default: one per usable CPU]",
     )
     ex.add_argument(
         "--dask",
@@ -230,9 +265,39 @@ def _folder(path: Path, option: str, parser) -> Path:
     return path
 
 
-def _executor(args, parser, stack: ExitStack) -> Executor:
+@contextmanager
+def _process_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A pool of ``workers`` processes that die with this one, stopped at once if the block raises.
+
+    A sweep stopped by SIGINT or SIGTERM, or by an error, terminates the
+    workers instead of waiting for the cases they compute, whose results
+    would be dropped (SIGTERM on ``--quick --workers 2`` took 9.3 s to exit,
+    1.0 s now; minutes for large cases); the pool is then shut down and its
+    processes reaped.
+    """
+    pool = ProcessPoolExecutor(
+        max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),)
+    )
+    try:
+        yield pool
+    except BaseException:
+        terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        else:  # the processes, before shutdown() forgets them
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True)
+
+
+def _executor(args, parser, stack: ExitStack, cases: int) -> Executor:
+    """A process pool of :func:`pool_size` workers dying with this process, or a Dask executor."""
     if args.dask is None:
-        return stack.enter_context(ProcessPoolExecutor(max_workers=args.workers))
+        return stack.enter_context(_process_pool(pool_size(args.workers, cases)))
     try:
         from distributed import Client
     except ImportError:
@@ -245,11 +310,11 @@ def _executor(args, parser, stack: ExitStack) -> Executor:
     return client.get_executor()
 
 
-def _resume_hint(store: Path) -> None:
-    """Said when the sweep stops early (interrupted, or a worker died)."""
+def _resume_hint(store: Path, why: str = "stopped") -> None:
+    """Said when the sweep stops early (interrupted, a worker died, a file not written)."""
     done = len(list(store.glob("*.json")))
     print(
-        f"dfcn-response sweep: stopped; {done} finished cases are kept in {store}: the same "
+        f"dfcn-response sweep: {why}; {done} finished cases are kept in {store}: the same "
         "command resumes from them",
         file=sys.stderr,
     )
@@ -258,11 +323,28 @@ def _resume_hint(store: Path) -> None:
 def run(args, parser, argv: Sequence[str]) -> int:
     """Run ``dfcn-response sweep`` (parsed ``args``); returns the exit status."""
     out = _folder(Path(args.out or f"dfcn-sweep-{time.strftime('%Y%m%d-%H%M%S')}"), "--out", parser)
-    store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
-    t0 = time.perf_counter()
     with ExitStack() as stack:
-        executor = _executor(args, parser, stack)
-        parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
+        try:
+            stack.enter_context(folder_lock(out))
+        except FolderError as exc:
+            parser.error(f"argument --out: {exc}")
+        store = _folder(Path(args.store) if args.store else out / "cases", "--store", parser)
+        try:
+            return _run(args, parser, argv, out, store)
+        except OSError as exc:  # a full disk: one line, no traceback
+            where = f": {exc.filename!r}" if exc.filename else ""
+            _resume_hint(store, f"failed: {exc.strerror or exc}{where}")
+            return 1
+
+
+def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
+    """The sweep into ``out`` (locked) and ``store``; the exit status."""
+    t0 = time.perf_counter()
+    parameter = {"p": _option(args, "p")} if args.K is None else {"K": args.K}
+    (values,) = parameter.values()
+    cases = math.prod(len(v) for v in (_option(args, "N"), _option(args, "j"), values))
+    with ExitStack() as stack:
+        executor = _executor(args, parser, stack, cases)
         try:
             ds = sweep(
                 _option(args, "N"),
@@ -279,14 +361,17 @@ def run(args, parser, argv: Sequence[str]) -> int:
                 store=store,
                 progress=not args.no_progress,
             )
+        except OSError:
+            raise  # said by run(), with the resume hint
         except BaseException:
             _resume_hint(store)
             raise
     elapsed = time.perf_counter() - t0
     ds.attrs["command"] = " ".join(["dfcn-response", *argv])
     nc, png = out / "sweep.nc", out / "sweep.png"
-    ds.to_netcdf(nc)
-    sweep_figure(ds, png)
+    write_file_atomically(nc, ds.to_netcdf)
+    fig = sweep_figure(ds)
+    write_atomically(png, lambda fh: fig.savefig(fh, format="png", dpi=110), binary=True)
     print(table(ds))
     n = ds.attrs["n_cases"]
     print(

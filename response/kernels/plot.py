@@ -18,23 +18,36 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fixedpoints.validate import boolean, instance, interval, positive, real_array
+
 from .elastic import flamant
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["heatmap", "profiles", "collapse", "peaks_vs_depth"]
+__all__ = ["DIRECTION_STYLES", "heatmap", "profiles", "collapse", "peaks_vs_depth"]
 
 _SIGMA_UNIT = r"$\sigma_{zz}$  [per unit transmitted force, $1/\lambda$]"
 
 
 def _axes(ax: Axes | None) -> Axes:
-    """``ax``, or the Axes of a new figure (no pyplot)."""
+    """``ax`` (checked to be a matplotlib Axes), or the Axes of a new figure (no pyplot)."""
     if ax is not None:
-        return ax
+        from matplotlib.axes import Axes
+
+        return instance(ax, "ax", Axes)
     from matplotlib.figure import Figure
 
     return Figure(figsize=(6.4, 4.8)).add_subplot()
+
+
+def _labelled(ax: Axes, xlabel: str, ylabel: str, title: str | None) -> Axes:
+    """Axis labels (with units) and the optional title; returns ``ax``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    return ax
 
 
 def _unpack(x, z, sigma):
@@ -50,9 +63,16 @@ def _unpack(x, z, sigma):
 
 
 def _nearest(z: np.ndarray, depths: Sequence[float] | None) -> list[int]:
+    """Indices of the grid depths ``z`` nearest each of ``depths`` (finite, in
+    ``[0, max z]``), or of five spread over ``z``."""
     if depths is None:
         return sorted(set(np.linspace(0, z.size - 1, 5).round().astype(int).tolist()))
-    return sorted({int(np.argmin(np.abs(z - d))) for d in depths})
+    wanted = real_array(depths, "depths", lo=0.0, hi=float(z.max()))
+    return sorted({int(np.argmin(np.abs(z - d))) for d in wanted})
+
+
+def _xlim(xlim: float | None) -> float | None:
+    return None if xlim is None else positive(xlim, "xlim")
 
 
 def heatmap(
@@ -82,6 +102,8 @@ def heatmap(
     from matplotlib.colors import LogNorm
 
     x, z, sigma = _unpack(x, z, sigma)
+    xlim = _xlim(xlim)
+    floor = interval(floor, "floor", 0.0, 1.0, open_lo=True, open_hi=True)
     ax = _axes(ax)
     if xlim is not None:
         keep = np.abs(x) <= xlim
@@ -100,12 +122,8 @@ def heatmap(
         rasterized=True,
     )
     ax.set_ylim(float(z.max()), 0.0)
-    ax.set_xlabel(r"$x$  [$\lambda$]")
-    ax.set_ylabel(r"depth $z$  [$\lambda$]")
     ax.figure.colorbar(mesh, ax=ax, label=_SIGMA_UNIT)
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(ax, r"$x$  [$\lambda$]", r"depth $z$  [$\lambda$]", title)
 
 
 def profiles(
@@ -120,18 +138,22 @@ def profiles(
 ) -> Axes:
     """Profiles ``sigma_zz(x)`` at the grid depths nearest ``depths`` (default five)."""
     x, z, sigma = _unpack(x, z, sigma)
+    rows, xlim = _nearest(z, depths), _xlim(xlim)
     ax = _axes(ax)
-    for i in _nearest(z, depths):
+    for i in rows:
         ax.plot(x, sigma[i], label=f"z = {z[i]:g}")
     if xlim is not None:
         ax.set_xlim(-xlim, xlim)
     ax.axhline(0.0, color="0.6", lw=0.5)
-    ax.set_xlabel(r"$x$  [$\lambda$]")
-    ax.set_ylabel(_SIGMA_UNIT)
     ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(ax, r"$x$  [$\lambda$]", _SIGMA_UNIT, title)
+
+
+#: Line styles of the slow-mode directions on :func:`collapse`: converged, not converged.
+DIRECTION_STYLES = {
+    True: {"color": "0.4", "ls": "--", "lw": 0.8, "label": "slow-mode c"},
+    False: {"color": "0.65", "ls": ":", "lw": 1.2, "label": "slow-mode c ? (not converged)"},
+}
 
 
 def collapse(
@@ -142,6 +164,7 @@ def collapse(
     ax: Axes | None = None,
     *,
     directions: Sequence[float] = (),
+    converged: Sequence[bool] | None = None,
     xlim: float | None = None,
     title: str | None = None,
     elastic: bool = True,
@@ -149,15 +172,51 @@ def collapse(
     """Scaled collapse ``z sigma_zz`` against ``x / z``.
 
     Hyperbolic kernels sharpen onto the slow-mode directions ``x/z = c``
-    (drawn as dashed lines from ``directions``); elliptic ones collapse onto a
+    (drawn as vertical lines from ``directions``); elliptic ones collapse onto a
     single curve of width of order 1. With ``elastic`` the isotropic elastic
     half-plane (Flamant, :func:`response.kernels.elastic.flamant`) is overlaid: its
     collapse ``z sigma_zz = 2 / (pi (1 + (x/z)^2)^2)`` is the same at every
     depth, so hyperbolic and elliptic behaviour can be told apart at a glance.
+
+    Parameters
+    ----------
+    x, z, sigma : arrays or Kernel
+        See the module notes.
+    depths : sequence of float, optional
+        Depths drawn (the nearest grid depths; default five).
+    ax : matplotlib Axes, optional
+    directions : sequence of float
+        Slow-mode directions ``c``.
+    converged : sequence of bool, optional
+        Whether each direction converged in the window (default: all). A
+        converged one is dashed, labelled ``slow-mode c``; one that did not is
+        dotted and lighter, labelled ``slow-mode c ? (not converged)``
+        (:data:`DIRECTION_STYLES`), so that the figure, like the report's
+        tables, shows which directions to doubt.
+    xlim : float, optional
+        Show ``|x/z| <= xlim`` (default ``max(3, 1.5 max |c|)``).
+    title : str, optional
+    elastic : bool
+        Overlay the Flamant collapse.
+
+    Raises
+    ------
+    ValueError
+        If ``converged`` does not have one flag per direction.
     """
+    flags = [True] * len(directions) if converged is None else list(converged)
+    if len(flags) != len(directions):
+        raise ValueError(
+            f"converged must have one flag per direction: {len(directions)} directions, "
+            f"{len(flags)} flags"
+        )
+    flags = [boolean(f, "converged") for f in flags]
     x, z, sigma = _unpack(x, z, sigma)
+    rows, xlim = _nearest(z, depths), _xlim(xlim)
+    directions = real_array(directions, "directions", nonempty=False).tolist()
+    elastic = boolean(elastic, "elastic")
     ax = _axes(ax)
-    for i in _nearest(z, depths):
+    for i in rows:
         if z[i] > 0:
             ax.plot(x / z[i], z[i] * sigma[i], label=f"z = {z[i]:g}")
     if elastic:
@@ -170,18 +229,45 @@ def collapse(
             lw=1.5,
             label="isotropic elasticity (Flamant)",
         )
-    for c in directions:
-        ax.axvline(c, color="0.4", ls="--", lw=0.8)
-    if directions:
-        ax.plot([], [], color="0.4", ls="--", lw=0.8, label="slow-mode c")
+    for c, ok in zip(directions, flags, strict=True):
+        ax.axvline(c, **DIRECTION_STYLES[ok])
     span = max([3.0] + [1.5 * abs(c) for c in directions]) if xlim is None else xlim
     ax.set_xlim(-span, span)
-    ax.set_xlabel(r"$x / z$  [dimensionless]")
-    ax.set_ylabel(r"$z\,\sigma_{zz}$  [per unit transmitted force, dimensionless]")
-    ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title)
-    return ax
+    handles = dict(zip(*reversed(ax.get_legend_handles_labels()), strict=True))
+    ax.legend(handles.values(), handles.keys(), fontsize="small")  # one entry per label
+    return _labelled(
+        ax,
+        r"$x / z$  [dimensionless]",
+        r"$z\,\sigma_{zz}$  [per unit transmitted force, dimensionless]",
+        title,
+    )
+
+
+def _power_law(ax: Axes, fit, style: str, colour: str) -> None:
+    """Draw the fitted power law over its range; one that is not a power law gets no line.
+
+    The legend entry gives the exponent, its error, the range and the rms
+    residual of ``ln y``; where the fit fails :attr:`PowerLawFit.power_law`
+    (:class:`response.peaks.records.PowerLawFit`) it says so, with the spread of
+    the local exponent, and no line is drawn through the data.
+    """
+    lo, hi = fit.z_range
+    text = (
+        f"z^{fit.exponent:.3f} +- {fit.exponent_error:.2g} over z = {lo:.3g}..{hi:.3g}, "
+        f"rms {fit.residual:.1g}"
+    )
+    if fit.power_law:
+        zf = np.geomspace(lo, hi, 32)
+        ax.plot(
+            zf, fit.prefactor * zf**fit.exponent, style, color=colour, lw=1, label="  fit " + text
+        )
+    else:
+        ax.plot(
+            [],
+            [],
+            ls="none",
+            label=f"  no power law (exponent varies by {fit.exponent_spread:.2g}): {text}",
+        )
 
 
 def peaks_vs_depth(
@@ -193,8 +279,10 @@ def peaks_vs_depth(
     ----------
     tracks : response.peaks.analysis.PeakTracks
     fits : dict, optional
-        ``{track: {"position": PowerLawFit, "width": PowerLawFit, "z_min": float}}``;
-        each fit is drawn over ``z >= z_min`` with its exponent in the legend.
+        ``{track: {"position": PowerLawFit, "width": PowerLawFit}}``: each fit
+        is drawn over its ``z_range``, with its exponent, range and residual in
+        the legend; a fit that is not a power law (``power_law`` False) is
+        listed as such and drawn as no line.
     ax : matplotlib Axes, optional
     title : str, optional
     """
@@ -214,32 +302,15 @@ def peaks_vs_depth(
         pos = np.abs(tracks.positions(t)[present])
         wid = tracks.widths(t)[present]
         f = fits.get(t, {})
-        zf = zt[zt >= f.get("z_min", zt.min())]
         if label != "central":
             ok = pos > 0
             ax.plot(zt[ok], pos[ok], "o", color=col, ms=3, label=f"|x_peak| ({label})")
-            fit = f.get("position")
-            if fit is not None and zf.size:
-                ax.plot(
-                    zf,
-                    fit.prefactor * zf**fit.exponent,
-                    "-",
-                    color=col,
-                    lw=1,
-                    label=f"  fit z^{fit.exponent:.3f} +- {fit.exponent_error:.2g}",
-                )
+            if f.get("position") is not None:
+                _power_law(ax, f["position"], "-", col)
         ok = np.isfinite(wid) & (wid > 0)
         ax.plot(zt[ok], wid[ok], "s", color=col, ms=3, mfc="none", label=f"width ({label})")
-        fit = f.get("width")
-        if fit is not None and zf.size:
-            ax.plot(
-                zf,
-                fit.prefactor * zf**fit.exponent,
-                "--",
-                color=col,
-                lw=1,
-                label=f"  fit z^{fit.exponent:.3f} +- {fit.exponent_error:.2g}",
-            )
+        if f.get("width") is not None:
+            _power_law(ax, f["width"], "--", col)
         drawn += 1
     if drawn:
         ax.set_xscale("log")
@@ -249,8 +320,6 @@ def peaks_vs_depth(
         ax.text(
             0.5, 0.5, "no peak tracked at two or more depths", ha="center", transform=ax.transAxes
         )
-    ax.set_xlabel(r"depth $z$  [$\lambda$]")
-    ax.set_ylabel(r"peak position $|x|$, width  [$\lambda$]")
-    if title:
-        ax.set_title(title)
-    return ax
+    return _labelled(
+        ax, r"depth $z$  [$\lambda$]", r"peak position $|x|$, width  [$\lambda$]", title
+    )

@@ -86,6 +86,7 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import DEFAULT_RTOL
 from fixedpoints.validate import choice, instance, integer, positive, real_array, tolerance
+from response.kernels.memory import check_operator
 
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
@@ -93,7 +94,16 @@ from .ladder import K_MAX, K_MIN
 from .policy import DEFAULT_EXTEND, MAX_SLOW_LEVELS, Search, converged_window, given_windows
 from .records import SlowModes, SlowModeWarning
 
-__all__ = ["slow_modes", "spectrum"]
+__all__ = ["MAX_SLOW_ORDER", "check_slow_order", "slow_modes", "spectrum"]
+
+#: Largest order of a sub-network of ``M(k)`` (:func:`response.kernels.memory.subnetwork_order`)
+#: on the largest window :func:`slow_modes` would decompose. Measured on the shared
+#: 2-core machine: the 40-fold ``j = 1`` slow modes (order 1280 on 64 levels) took 40 s
+#: at load 1.5; on ``window="given"`` the 40- and 48-fold isotropic ones (orders 1200
+#: and 1440) took 152 s and 325 s at load 8-10, the dense decompositions growing as
+#: the cube. ``slow_modes(isotropic(200, 10.0))`` (order 25600) ran for minutes, with
+#: hours to go.
+MAX_SLOW_ORDER = 1536
 
 
 def spectrum(fixed_point: FixedPoint, k: float | Sequence[float] | np.ndarray) -> np.ndarray:
@@ -216,7 +226,11 @@ def slow_modes(
         For a non-admissible fixed point, a bad ladder, a ``max_levels``
         below the starting window, or slow eigenvalues not separated from the
         fast ones at ``k_min`` (on the given window; ``window="converge"``:
-        on every window up to ``max_levels``).
+        on every window up to ``max_levels``); and, before anything is
+        computed, for a sub-network of ``M(k)`` beyond :data:`MAX_SLOW_ORDER`
+        on the largest window the call would decompose (``max_levels`` levels
+        for ``window="converge"``, the own levels plus the largest ``extend``
+        or ``strong`` step for ``"given"``).
 
     Warns
     -----
@@ -247,6 +261,7 @@ def slow_modes(
     rtol, rank_rtol = tolerance(rtol, "rtol"), tolerance(rank_rtol, "rank_rtol")
     max_levels = integer(max_levels, "max_levels", lo=2)
     extend, strong = _steps(extend, "extend", window), _steps(strong, "strong", window)
+    _check_size(fixed_point, window, extend, strong, max_levels)
     ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
@@ -307,6 +322,55 @@ def _warn_unconverged(found: Search) -> None:
         + (f"; {found.note}" if found.note else ""),
         SlowModeWarning,
         stacklevel=3,
+    )
+
+
+def check_slow_order(
+    label: str, n_dirs: int, n_levels: int, level_shift: bool, change: str
+) -> None:
+    """Refuse slow modes of the model ``label`` whose largest window (``n_levels``) has a
+    sub-network of ``M(k)`` beyond :data:`MAX_SLOW_ORDER`, before any operator is built
+    (:func:`response.kernels.memory.check_operator`; :func:`response.sweep` checks its
+    cases with it up front)."""
+    check_operator(
+        label,
+        n_dirs,
+        n_levels,
+        level_shift,
+        limit=MAX_SLOW_ORDER,
+        why="the 40-fold slow modes took 40 s at order 1280, growing as the cube",
+        change=change,
+    )
+
+
+def _check_size(
+    fixed_point: FixedPoint,
+    window: str,
+    extend: int | list[int],
+    strong: int | list[int],
+    max_levels: int,
+) -> None:
+    """:func:`check_slow_order` on the largest window :func:`slow_modes` would decompose.
+
+    It has ``max_levels`` levels (``window="converge"``, which grows the window up
+    to there) or the fixed point's own levels plus the largest ``extend`` or
+    ``strong`` step (``"given"``, which extends one end at a time); the 6-fold
+    model is never extended.
+    """
+    if not fixed_point.star.level_shift:
+        levels = fixed_point.n_levels
+    elif window == "converge":
+        levels = max_levels
+    else:
+        steps = [*np.atleast_1d(extend), *np.atleast_1d(strong)]
+        levels = fixed_point.n_levels + max(steps, default=0)
+    check_slow_order(
+        fixed_point.label,
+        fixed_point.star.n_dirs,
+        int(levels),
+        bool(fixed_point.star.level_shift),
+        "choose a smaller model (N), or window='given' on a shorter window (fewer levels) "
+        "or a smaller max_levels",
     )
 
 

@@ -49,7 +49,7 @@ from response.modes import ModeRecord, SlowModes
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
 from response.peaks.records import PeakExponents
 from response.util.atomic import write_atomically
-from response.util.values import clean, optional
+from response.util.values import clean, finite, optional
 
 from .catalogue import FamilySpec
 from .settings import Settings
@@ -246,6 +246,18 @@ class SlowModesSummary:
     load: str
     modes: tuple[ModeRecord, ...]
 
+    @property
+    def direction_converged(self) -> tuple[bool, ...]:
+        """Whether each of ``directions`` converged in the window (its mode's ``converged``).
+
+        ``directions`` are the top-controlled hyperbolic modes' ``c``, sorted;
+        these flags are in the same order (for the collapse figure).
+        """
+        top = sorted(
+            (m.c, m.converged) for m in self.modes if m.side == "top" and m.kind == "hyperbolic"
+        )
+        return tuple(ok for _, ok in top)
+
     @classmethod
     def of(cls, S: SlowModes, rtol: float, load: str) -> SlowModesSummary:
         """The summary of ``S`` (computed with ``rtol`` and ``load``)."""
@@ -367,7 +379,7 @@ class Benchmark:
             c=sixfold_speed(),
             D=sixfold_diffusion(a),
             transmitted=sixfold_transmitted(a),
-            note="c = 1/sqrt3, D(a) = 4 a^2 / (sqrt3 (a^4 - 1)), transmitted 1 - a^-2"
+            note="c = 1/sqrt3, D(a) = 4 a^2 / (sqrt3 (a^4 - 1)), transmitted 1 - a^-2 (thick slab)"
             + ("" if a > 1 else "; a < 1: slow pair controlled from the bottom, D < 0"),
         )
 
@@ -418,6 +430,22 @@ class FamilyRow:
         row = cls.empty(spec)
         row.status, row.reason = status, reason
         return row
+
+    @property
+    def kernel_error(self) -> float | None:
+        """The largest of the kernel's error estimates in ``errors`` (residuals apart; None: none).
+
+        The kernel's own (``kernel_*``: force balance, periodic images, k tail)
+        and the window check's (``kernel_window``); the ODE and boundary
+        residuals are left out (they measure the solver, not ``sigma_zz``). The
+        table's ``max err`` and the figures' titles show it.
+        """
+        errs = [
+            v
+            for k, v in self.errors.items()
+            if k.startswith("kernel_") and "residual" not in k and finite(v) is not None
+        ]
+        return max(errs) if errs else None
 
     @property
     def finished(self) -> bool:
@@ -517,6 +545,8 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
         "crossover_depth",
         "n_peaks_deepest",
         "exponents_converged",
+        "width_power_law",
+        "position_power_law",
         "err_force_balance",
         "err_periodic_images",
         "err_window",
@@ -581,6 +611,8 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
                 "crossover_depth": ex.get("crossover_depth"),
                 "n_peaks_deepest": ex.get("n_peaks_deepest"),
                 "exponents_converged": ex.get("converged"),
+                "width_power_law": ex.get("width_power_law"),
+                "position_power_law": ex.get("position_power_law"),
                 "err_force_balance": e.get("kernel_force_balance"),
                 "err_periodic_images": e.get("kernel_periodic_images"),
                 "err_window": e.get("kernel_window"),
@@ -701,8 +733,16 @@ def validate_summary(obj: dict[str, Any]) -> list[str]:
 
 
 def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
-    """Write a kernel to ``.npz``: x, z, k, the three stresses, transmitted and metadata (JSON)."""
+    """Write a kernel to ``.npz``: x, z, k, the three stresses, transmitted and metadata (JSON).
+
+    ``.npz`` is appended to a ``path`` without it (as :func:`numpy.savez` does).
+    The file is replaced atomically (:func:`response.util.atomic.write_atomically`):
+    a write that fails (a full disk) leaves the previous file, or none, and
+    raises the :class:`OSError`.
+    """
     path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_name(path.name + ".npz")
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = {
         "label": K.fixed_point.label,
@@ -719,8 +759,7 @@ def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
         "errors": clean(K.errors.to_dict()),
         "units": "lengths in lambda; sigma per unit transmitted vertical force",
     }
-    np.savez_compressed(
-        path,
+    arrays = dict(
         x=K.x,
         z=K.z,
         k=K.k,
@@ -731,4 +770,4 @@ def save_kernel_npz(K: Kernel, path: str | Path) -> Path:
         period=np.float64(K.period),
         metadata=np.array(json.dumps(meta)),
     )
-    return path
+    return write_atomically(path, lambda fh: np.savez_compressed(fh, **arrays), binary=True)
