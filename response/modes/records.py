@@ -16,7 +16,6 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.reprs import ShortRepr
@@ -367,6 +366,8 @@ def mode_differences(
         if mine:
             c = np.array([m.c for m in mine], dtype=float)
             c_ref = np.array([r.c for r in theirs], dtype=float)
+            from scipy.optimize import linear_sum_assignment  # not at import: start-up
+
             rows, cols = linear_sum_assignment(np.abs(c_ref[:, None] - c[None, :]))
             pairs += [
                 (theirs[i], mine[j]) for i, j in zip(rows.tolist(), cols.tolist(), strict=True)
