@@ -29,6 +29,11 @@ with those of the window extended by ``extend`` weak levels and by
   shrinking fast enough to fall below ``rtol`` within ``max_levels``: the
   modes are then flagged, with the drift measured, rather than equated with
   any one window.
+
+With a weak-chain cutoff (``slow_modes(cutoff=f_min)``, :mod:`fixedpoints.cutoff`)
+the weak end is part of the model, not a truncation: it is set by the cutoff,
+never moved or compared, and both policies check (and ``converged_window``
+moves) the strong end only.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fixedpoints.cutoff import with_cutoff
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.window import search_window
 
@@ -98,17 +104,25 @@ def given_windows(
     rtol: float,
     rank_rtol: float,
     solver: str,
+    cutoff: float | None = None,
 ) -> Search:
     """``slow_modes(window="given")``: the own window against each weak and strong extension.
 
     An extension whose slow eigenvalues are not separated leaves its end
-    unchecked (named in ``note``); a failing own window raises.
+    unchecked (named in ``note``); a failing own window raises. With a
+    ``cutoff`` the own window starts at the cutoff's level and is compared at
+    the strong end only.
     """
+    fixed = ("weak",) if cutoff is not None else ()
+    if fixed:
+        fixed_point = with_cutoff(fixed_point, cutoff, int(fixed_point.m[-1]))
     own = analyse(fixed_point, ks, rank_rtol, solver)
     wins, ends, unchecked, notes = [own], [], [], []
     if fixed_point.star.level_shift:
         lo, hi = int(fixed_point.m[0]), int(fixed_point.m[-1])
         for end, steps in zip(END_NAMES, (extend, strong), strict=True):
+            if end in fixed:
+                continue
             for e in steps:  # each >= 1: checked by slow_modes
                 ext = _extended(fixed_point, lo, hi, end, int(e))
                 try:
@@ -117,7 +131,7 @@ def given_windows(
                 except SeparationError as exc:
                     unchecked.append(end)
                     notes.append(f"m = {ext.m[0]}..{ext.m[-1]} could not be analysed: {exc}")
-    S = compare_windows(wins, ends, ks, load, rtol, unchecked=unchecked)
+    S = compare_windows(wins, ends, ks, load, rtol, unchecked=unchecked, fixed=fixed)
     return Search(S, "; ".join(notes))
 
 
@@ -131,6 +145,7 @@ def converged_window(
     rank_rtol: float,
     max_levels: int,
     solver: str,
+    cutoff: float | None = None,
 ) -> Search:
     """``slow_modes(window="converge")``: extend each end while its extension changes the modes.
 
@@ -140,7 +155,9 @@ def converged_window(
     they stay flagged as unresolved): inf where only the extension separates the slow
     eigenvalues, NaN where the extension does not (the end is then left
     unchecked). Where neither extension of a failing window separates them,
-    both ends are moved.
+    both ends are moved. With a ``cutoff`` the weak end is the cutoff's
+    level: the search moves the strong end only (``move=("strong",)``) and
+    the weak end is neither moved nor compared.
 
     Raises
     ------
@@ -151,11 +168,15 @@ def converged_window(
         If no window up to ``max_levels`` separates the slow eigenvalues.
     """
     start = fixed_point.windowed(START_TOL)
+    fixed = ("weak",) if cutoff is not None else ()
+    if fixed:
+        start = with_cutoff(fixed_point, cutoff, int(start.m[-1]))
     if start.n_levels > max_levels:
         raise ValueError(
             f"max_levels must be at least the {start.n_levels} levels of the starting window "
-            f"m = {start.m[0]}..{start.m[-1]} (the one tol = {START_TOL:g} picks), got "
-            f"max_levels = {max_levels}"
+            f"m = {start.m[0]}..{start.m[-1]} (the one tol = {START_TOL:g} picks"
+            + (f", from the cutoff {cutoff:g} up" if fixed else "")
+            + f"), got max_levels = {max_levels}"
         )
     cache: dict[tuple[int, int], Window | SeparationError] = {}
 
@@ -168,6 +189,8 @@ def converged_window(
         return cache[lo, hi]
 
     def change(end: str, lo: int, hi: int) -> float:
+        if end in fixed:
+            return 0.0  # the model's own end: nothing to compare
         ref, ext = window(lo, hi), window(*_ends(lo, hi, end, extend, strong))
         if isinstance(ref, SeparationError) or isinstance(ext, SeparationError):
             return np.inf if isinstance(ext, Window) else np.nan
@@ -186,13 +209,14 @@ def converged_window(
             weak_step=extend,
             strong_step=strong,
             max_levels=max_levels,
-            combined=True,
+            move=("strong",) if fixed else ("weak", "strong"),
+            combined=not fixed,
         )
         lo, hi = found.m_lo, found.m_hi
         ref = window(lo, hi)
         if isinstance(ref, Window):
             break
-        if found.note or hi - lo + 1 + extend + strong > max_levels:
+        if found.note or fixed or hi - lo + 1 + extend + strong > max_levels:
             raise SeparationError(
                 f"{fixed_point.label}: no window up to max_levels = {max_levels} levels "
                 f"separates the slow eigenvalues (last m = {lo}..{hi}): {ref}"
@@ -200,6 +224,8 @@ def converged_window(
         lo, hi = lo - extend, hi + strong  # no extension separates them: widen both
     wins, ends, unchecked, notes = [ref], [], [], [found.note] if found.note else []
     for end in ("both",) if np.isfinite(found.both) else END_NAMES:
+        if end in fixed:
+            continue
         ext = window(*_ends(lo, hi, end, extend, strong))
         if isinstance(ext, SeparationError):
             unchecked.append(end)
@@ -207,7 +233,7 @@ def converged_window(
         else:
             wins.append(ext)
             ends.append(end)
-    S = compare_windows(wins, ends, ks, load, rtol, unchecked=unchecked)
+    S = compare_windows(wins, ends, ks, load, rtol, unchecked=unchecked, fixed=fixed)
     return Search(S, "; ".join(notes))
 
 

@@ -175,6 +175,10 @@ class SlowModes(ShortRepr):
     solvers : tuple of str
         Per sub-network of the reference window, ``"dense"`` or ``"sparse"``:
         how the eigenvalues on the ladder were computed.
+    cutoff : float or None
+        The weak-chain cutoff ``f_min`` (units of ``f0``) that set the weak end
+        of the window (:mod:`fixedpoints.cutoff`), None where the weak end is a
+        truncation chosen by the window policy.
     """
 
     fixed_point: FixedPoint
@@ -186,6 +190,7 @@ class SlowModes(ShortRepr):
     injected_force: float
     solvers: tuple[str, ...]
     window_ends: tuple[str, ...]
+    cutoff: float | None = None
 
     def __len__(self) -> int:
         return len(self.modes)

@@ -75,6 +75,7 @@ ladder and its scaling by the spectral gap of ``M(0)``).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from typing import Literal
@@ -82,6 +83,7 @@ from typing import Literal
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from fixedpoints.cutoff import cutoff_level
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import DEFAULT_RTOL
@@ -91,7 +93,14 @@ from response.kernels.memory import check_operator
 from .branches import subnetwork_matrix
 from .fits import MIN_POINTS
 from .ladder import K_MAX, K_MIN
-from .policy import DEFAULT_EXTEND, MAX_SLOW_LEVELS, Search, converged_window, given_windows
+from .policy import (
+    DEFAULT_EXTEND,
+    MAX_SLOW_LEVELS,
+    START_TOL,
+    Search,
+    converged_window,
+    given_windows,
+)
 from .records import SlowModes, SlowModeWarning
 
 __all__ = ["MAX_SLOW_ORDER", "check_slow_order", "slow_modes", "spectrum"]
@@ -147,6 +156,7 @@ def slow_modes(
     rank_rtol: float = DEFAULT_RTOL,
     max_levels: int = MAX_SLOW_LEVELS,
     solver: Literal["auto", "dense", "sparse"] = "auto",
+    cutoff: float | None = None,
 ) -> SlowModes:
     """Every slow mode of a fixed point: ``c``, ``D`` or ``b``, kind, side and load amplitude.
 
@@ -213,6 +223,16 @@ def slow_modes(
         :data:`response.modes.branches.SPARSE_MIN_SIZE` or more. The two agree
         to the accuracy of the eigenvalues (``tests/test_spectrum.py``). The zero-mode count comes
         from the ranks of powers of ``M(0)`` either way.
+    cutoff : float, optional, keyword-only
+        The weak-chain cutoff ``f_min`` (units of ``f0``; :mod:`fixedpoints.cutoff`):
+        the model keeps the levels ``f_m = xi^m >= f_min``, closed conservatively
+        below, so that the weak end is part of the model, not a truncation: it
+        is neither moved nor compared (``extend`` is not used), and the window
+        policy moves (``"converge"``) or checks (``"given"``) the strong end
+        only. ``0 < cutoff <= xi^(m_hi - 1)`` with ``m_hi`` the strong end of the
+        starting window (``"converge"``) or of the fixed point's own (``"given"``);
+        refused for the 6-fold model. Default None: the weak end is a truncation
+        chosen by ``window``. Recorded as :attr:`SlowModes.cutoff`.
 
     Returns
     -------
@@ -262,20 +282,24 @@ def slow_modes(
     max_levels = integer(max_levels, "max_levels", lo=2)
     extend, strong = _steps(extend, "extend", window), _steps(strong, "strong", window)
     _check_size(fixed_point, window, extend, strong, max_levels)
+    if cutoff is not None:  # a bad cutoff is refused before anything is computed
+        top = fixed_point if window == "given" else fixed_point.windowed(START_TOL)
+        cutoff_level(fixed_point, cutoff, int(top.m[-1]))
+        cutoff = float(cutoff)
     ks = np.geomspace(k_max, k_min, n_k)
     # Small dense eigen-problems: one BLAS thread is faster (and far faster on a
     # loaded machine) than a threaded BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
         if window == "given" or not fixed_point.star.level_shift:
             steps = (np.atleast_1d(extend), np.atleast_1d(strong))
-            found = given_windows(fixed_point, ks, load, *steps, rtol, rank_rtol, solver)
+            found = given_windows(fixed_point, ks, load, *steps, rtol, rank_rtol, solver, cutoff)
         else:
             found = converged_window(
-                fixed_point, ks, load, extend, strong, rtol, rank_rtol, max_levels, solver
+                fixed_point, ks, load, extend, strong, rtol, rank_rtol, max_levels, solver, cutoff
             )
     _warn_unresolved(found.modes)
     _warn_unconverged(found)
-    return found.modes
+    return dataclasses.replace(found.modes, cutoff=cutoff)
 
 
 def _steps(value: int | Sequence[int], name: str, window: str) -> int | list[int]:

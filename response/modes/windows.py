@@ -189,6 +189,7 @@ def compare_windows(
     *,
     amplitudes: bool = True,
     unchecked: Sequence[str] = (),
+    fixed: Sequence[str] = (),
 ) -> SlowModes:
     """The slow modes of the reference window ``wins[0]``, each compared with ``wins[1:]``.
 
@@ -211,6 +212,10 @@ def compare_windows(
     ``SlowMode.D_drift`` (``b_drift``) is the change of ``D`` (``b``) per
     added level between the reference and its first weak extension (NaN
     unless both fits are resolved).
+
+    An end named in ``fixed`` is no truncation but part of the model (the
+    weak end set by a cutoff, :mod:`fixedpoints.cutoff`): it is compared on
+    no window, its change is 0 and it is never listed in ``unconverged``.
 
     ``amplitudes=False`` leaves every ``sigma_zz`` 0 (a comparison that is not
     returned to the user does not need the half-space problem, which costs a
@@ -270,6 +275,9 @@ def compare_windows(
                     kinds.append("")
             change, unconverged = [], []
             for end in END_NAMES:
+                if end in fixed:
+                    change.append(0.0)
+                    continue
                 at = [i for i, e in enumerate(ends, start=1) if e in (end, "both")]
                 group = [fits[i] for i in [0, *at]]
                 same_kind = len({kinds[i] for i in [0, *at]}) == 1
