@@ -30,6 +30,7 @@ from typing import Literal
 
 import numpy as np
 
+from fixedpoints.cutoff import with_cutoff
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.validate import (
@@ -130,8 +131,11 @@ def _check_finite(fixed_point: FixedPoint, fields: np.ndarray) -> None:
         )
 
 
-def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
-    """The fixed point on the window the kernel uses (see :func:`kernel`'s ``window``)."""
+def _window(
+    fixed_point: FixedPoint, tol: float, window: str, cutoff: float | None = None
+) -> FixedPoint:
+    """The fixed point on the window the kernel uses (see :func:`kernel`'s ``window``
+    and ``cutoff``)."""
     instance(fixed_point, "fixed_point", FixedPoint)
     choice(window, "window", ("tol", "given"))
     if not fixed_point.admissible:
@@ -139,6 +143,9 @@ def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
             f"fixed_point {fixed_point.label} is not admissible: {'; '.join(fixed_point.issues)}"
         )
     wanted = fixed_point.windowed(tol)
+    if cutoff is not None:  # the weak end is the model's: only the strong end is chosen
+        hi = wanted.m[-1] if window == "tol" else fixed_point.m[-1]
+        return with_cutoff(fixed_point, cutoff, int(hi))
     if window == "tol":
         return wanted
     have, want = fixed_point.m, wanted.m
@@ -171,6 +178,7 @@ def kernel(
     workers: int | None = None,
     check_window: bool = True,
     normalise: bool = True,
+    cutoff: float | None = None,
 ) -> Kernel:
     """Stress response kernel of a slab ``0 <= z <= depth`` to a top load.
 
@@ -256,6 +264,15 @@ def kernel(
         the response to the load as given, per unit footprint area, and
         ``transmitted`` is NaN (with a :class:`KernelWarning`) when no vertical
         force is injected.
+    cutoff : float, optional
+        The weak-chain cutoff ``f_min`` (units of ``f0``; :mod:`fixedpoints.cutoff`):
+        the model keeps the levels ``f_m = xi^m >= f_min``, closed conservatively
+        below. The weak end is then part of the model: ``tol`` (``window="tol"``)
+        or the fixed point's own window (``"given"``) sets the strong end only, the
+        check moves (``"tol"``) and measures the strong end only, and
+        ``errors.window`` is 0. ``0 < cutoff <= xi^(m_hi - 1)``; refused for the
+        6-fold model. Default None: the weak end is the truncation ``tol`` picks.
+        Recorded in ``settings.cutoff``.
 
     Returns
     -------
@@ -319,7 +336,8 @@ def kernel(
     check_window = boolean(check_window, "check_window")
     normalise = boolean(normalise, "normalise")
     workers = n_workers(workers)
-    fixed_point = _window(fixed_point, tol, window)
+    fixed_point = _window(fixed_point, tol, window, cutoff)
+    cutoff = None if cutoff is None else float(cutoff)
     _check_order(fixed_point)  # before the transport operator is built
     if g_bottom is not None:
         g_bottom = real_array(g_bottom, "g_bottom", shape=(transport(fixed_point).up.size,))
@@ -338,6 +356,7 @@ def kernel(
         progress=progress,
         workers=workers,
         normalise=normalise,
+        cutoff=cutoff,
     )
     K = solve(fixed_point)
     if check_window and g_bottom is None:
@@ -351,6 +370,7 @@ def kernel(
             n_sample=WINDOW_SAMPLE,
             rtol=rtol,
             workers=workers,
+            weak_fixed=cutoff is not None,
         )
         if changes.window != K.settings.window:
             K = solve(fixed_point.with_window(*changes.window))
@@ -389,6 +409,7 @@ def _solve(
     progress: bool,
     workers: int,
     normalise: bool,
+    cutoff: float | None,
 ) -> Kernel:
     """The kernel of ``fixed_point`` on its window, arguments checked (see :func:`kernel`)."""
     _check_order(fixed_point)  # the window may have been extended
@@ -428,6 +449,7 @@ def _solve(
         matrix_size=T.size,
         subnetworks=tuple(len(b) for b in T.subnetworks),
         rtol=rtol,
+        cutoff=cutoff,
     )
     return Kernel(
         fixed_point=fixed_point,

@@ -18,7 +18,7 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
-from fixedpoints.validate import instance, integer, tolerance
+from fixedpoints.validate import boolean, instance, integer, tolerance
 from fixedpoints.window import search_window
 from response.bvp.loads import Load, make_load
 from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
@@ -182,6 +182,7 @@ def window_changes(
     n_sample: int = 8,
     rtol: float = 1e-8,
     workers: int | None = None,
+    weak_fixed: bool = False,
 ) -> WindowChanges:
     """The change of ``kernel`` at both ends of its window, or the window that meets ``tol``.
 
@@ -225,6 +226,10 @@ def window_changes(
         Most levels of a window the search adopts.
     n_sample, rtol, workers : keyword-only
         As in :func:`window_check`.
+    weak_fixed : bool, keyword-only
+        The weak end is the model's own (a weak-chain cutoff,
+        :mod:`fixedpoints.cutoff`), no truncation: it is not compared and
+        ``weak`` is 0.
 
     Returns
     -------
@@ -239,6 +244,7 @@ def window_changes(
     n_sample = integer(n_sample, "n_sample", lo=1)
     rtol = tolerance(rtol, "rtol")
     workers = n_workers(workers)
+    weak_fixed = boolean(weak_fixed, "weak_fixed")
     if not fp.star.level_shift:
         return WindowChanges((0, 0), 0.0, 0.0)
     lo0, hi0 = int(fp.m[0]), int(fp.m[-1])
@@ -255,6 +261,8 @@ def window_changes(
 
     def change(end: str, lo: int, hi: int) -> float:
         if end == "weak":
+            if weak_fixed:
+                return 0.0
             return _change(sampled(lo, hi), sampled(lo - weak_levels, hi))
         diff = np.abs(sampled(lo, hi) - sampled(lo, hi + strong_levels))
         return float(np.max(np.trapezoid(diff, k, axis=0) / np.pi / peak))

@@ -64,8 +64,10 @@ class KernelErrors:
         How far the normalised ``sigma_hat_zz`` moves (relative to its peak,
         on a sample of the solved wavenumbers) when ``WINDOW_EXTEND`` weak
         levels are added to the window (:func:`response.kernels.convergence.window_changes`);
-        0 for the 6-fold model (a single level, no truncation); **None when it
-        was not checked** (``kernel(..., check_window=False)``).
+        0 for the 6-fold model (a single level, no truncation) and where a
+        ``cutoff`` set the weak end (part of the model, no truncation);
+        **None when it was not checked** (``kernel(..., check_window=False)``,
+        and the far field, whose slow modes carry their own window checks).
     window_strong : float or None
         The same when ``WINDOW_STRONG`` strong levels are added (None when not
         checked).
@@ -123,6 +125,14 @@ class KernelSettings(ShortRepr):
         Size of each independent sub-network.
     rtol : float
         Residual tolerance of the slab solves.
+    cutoff : float or None
+        The weak-chain cutoff ``f_min`` (units of ``f0``) that set the weak end
+        of ``window`` (:mod:`fixedpoints.cutoff`); None where the weak end is a
+        truncation chosen from ``tol``.
+    far_field : bool
+        True for the far field of the slow modes alone
+        (:func:`response.kernels.farfield.far_field`), which solves no slab: then
+        ``grid`` is None, ``bands`` and ``n_k_solved``, ``n_schur`` are empty or 0.
     """
 
     grid: Grid
@@ -136,6 +146,8 @@ class KernelSettings(ShortRepr):
     matrix_size: int
     subnetworks: tuple[int, ...]
     rtol: float
+    cutoff: float | None = None
+    far_field: bool = False
 
     def to_dict(self) -> dict:
         """Plain values (the grid description as ``grid_kind`` and its fields)."""
@@ -150,7 +162,10 @@ class KernelSettings(ShortRepr):
             matrix_size=self.matrix_size,
             subnetworks=list(self.subnetworks),
             rtol=self.rtol,
+            cutoff=self.cutoff,
         )
+        if self.far_field:
+            out["far_field"] = True
         return out
 
 
