@@ -199,6 +199,8 @@ def records_to_dataset(
     }
     for f in dataclasses.fields(settings):
         v = getattr(settings, f.name)
+        if v is None:  # an unset optional setting (cutoff): netCDF has no None
+            continue
         attrs[f.name] = ",".join(v) if isinstance(v, tuple) else v
     return xr.Dataset(data, coords=coords, attrs=attrs)
 

@@ -10,7 +10,7 @@ turns the records into arrays.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -32,7 +32,13 @@ _NAN = float("nan")
 
 @dataclass(frozen=True)
 class SweepSettings:
-    """What every case of a sweep computes, and how (:func:`response.sweeps.runner.sweep`)."""
+    """What every case of a sweep computes, and how (:func:`response.sweeps.runner.sweep`).
+
+    ``cutoff`` is the weak-chain cutoff ``f_min`` of every case (None: none,
+    the weak end a truncation); while None it is left out of a case's identity
+    in the store and of the dataset's attributes, so that stores and datasets
+    made without it are the same as before it existed.
+    """
 
     quantities: tuple[str, ...] = ("modes",)
     tol: float = 1e-4
@@ -42,6 +48,7 @@ class SweepSettings:
     max_levels: int = MAX_SLOW_LEVELS
     depth: float = 100.0
     n_z: int = 12
+    cutoff: float | None = field(default=None, metadata={"omit_none": True})
 
     def depths(self) -> np.ndarray:
         """The kernel's depths: ``n_z`` geometric from 1 to ``depth``."""

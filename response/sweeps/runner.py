@@ -166,6 +166,7 @@ def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
                 extend=settings.extend,
                 rtol=settings.rtol,
                 max_levels=settings.max_levels,
+                cutoff=settings.cutoff,
             )
             found.update(_modes_fields(S))
             if "kernel" in settings.quantities:
@@ -237,7 +238,14 @@ def _modes_fields(S: SlowModes) -> dict[str, Any]:
 
 
 def _kernel_fields(fp, elliptic: bool, settings: SweepSettings) -> dict[str, Any]:
-    K = kernel(fp, settings.depth, z=settings.depths(), tol=settings.tol, workers=1)
+    K = kernel(
+        fp,
+        settings.depth,
+        z=settings.depths(),
+        tol=settings.tol,
+        workers=1,
+        cutoff=settings.cutoff,
+    )
     A = analyse_peaks(
         K.x, K.z, K.sigma_zz, symmetric=transport(fp).mirror.symmetric, elliptic=elliptic
     )
@@ -276,6 +284,7 @@ def sweep(
     max_levels: int = MAX_SLOW_LEVELS,
     depth: float = 100.0,
     n_z: int = 12,
+    cutoff: float | None = None,
     executor: Executor | None = None,
     store: str | Path | None = None,
     progress: bool = False,
@@ -319,6 +328,14 @@ def sweep(
         Kernel depth ``d > 1`` (units of ``lambda``).
     n_z : int, keyword-only
         Kernel depths, geometric from 1 to ``depth`` (at least 3, for the fits).
+    cutoff : float, keyword-only
+        The weak-chain cutoff ``f_min > 0`` (units of ``f0``) of every case,
+        passed to :func:`response.slow_modes` and :func:`response.kernel`
+        (:mod:`fixedpoints.cutoff`): the weak end of each window is set by it
+        and the window policy moves the strong end only. A cutoff at or above
+        a case's strongest levels (fewer than two kept) is that case's
+        ``"error"``. Recorded in the settings (the store's case identity, the
+        dataset's ``cutoff`` attribute); default None, no cutoff.
     executor : concurrent.futures.Executor, keyword-only
         Runs :func:`run_case` on each case not in the store. Default: a
         process pool with one process per usable CPU, shut down at the end.
@@ -391,6 +408,7 @@ def sweep(
             depth, "depth", 1.0, open_lo=True, why="the kernel depths run from 1 to depth"
         ),
         n_z=integer(n_z, "n_z", lo=3),
+        cutoff=None if cutoff is None else positive(cutoff, "cutoff"),
     )
     if executor is not None:
         instance(executor, "executor", Executor)

@@ -38,9 +38,14 @@ FORMAT = 2
 
 
 def _plain(obj: Any) -> Any:
-    """JSON-ready copy of a dataclass tree (tuples as lists; NaN stays JSON ``NaN``)."""
+    """JSON-ready copy of a dataclass tree (tuples as lists; NaN stays JSON ``NaN``; a field
+    with ``metadata["omit_none"]`` is left out while None)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        return {
+            f.name: _plain(getattr(obj, f.name))
+            for f in dataclasses.fields(obj)
+            if not (f.metadata.get("omit_none") and getattr(obj, f.name) is None)
+        }
     if isinstance(obj, list | tuple):
         return [_plain(v) for v in obj]
     return obj
