@@ -23,6 +23,7 @@ from response.kernels import (
     PerDepthGrid,
     UniformGrid,
     WindowCheck,
+    far_field,
     kernel,
     window_check,
 )
@@ -82,6 +83,7 @@ __all__ = [
     "analyse_peaks",
     "elastic_fourier",
     "elastic_kernel",
+    "far_field",
     "find_peaks_at_depth",
     "fit_linear",
     "fit_power_law",

@@ -9,12 +9,14 @@ inverse FFT of :mod:`~response.kernels.fft`, within the memory that
 (:mod:`~response.kernels.convergence`) and returns a
 :class:`~response.kernels.result.Kernel`. Beside it: the elastic slab by the same
 engine (:mod:`~response.kernels.elastic`), the kernel of the state a nonlinear
-slab selects (:mod:`~response.kernels.selected`) and the figures
+slab selects (:mod:`~response.kernels.selected`), the far field of the slow
+modes alone (:mod:`~response.kernels.farfield`) and the figures
 (:mod:`~response.kernels.plot`, which imports matplotlib only when it draws).
 """
 
 from .build import kernel
 from .convergence import WindowCheck, window_check
+from .farfield import far_field
 from .grids import GridWarning, PerDepthGrid, UniformGrid
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 from .selected import selected_response
@@ -29,6 +31,7 @@ __all__ = [
     "PerDepthGrid",
     "UniformGrid",
     "WindowCheck",
+    "far_field",
     "kernel",
     "selected_response",
     "window_check",

@@ -9,6 +9,7 @@ transmitted force where no vertical force is transmitted.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,7 +53,8 @@ class KernelErrors:
         Largest :func:`response.kernels.assembly.images_estimate` of any depth, relative to
         that depth's peak.
     residual_bc, residual_ode : float
-        Largest slab residuals over all wavenumbers.
+        Largest slab residuals over all wavenumbers (NaN: no slab was solved, the
+        far field of :func:`response.kernels.farfield.far_field`).
     k_tail : float or None
         The largest estimated k-truncation error of any depth, relative to
         its peak: per-depth grids, what their refinement leaves beyond their
@@ -99,8 +101,9 @@ class KernelErrors:
         return out
 
     def largest(self) -> float:
-        """The largest of the estimates (the window's only where it was checked)."""
-        return max(self.to_dict().values())
+        """The largest of the estimates (the window's only where it was checked; NaN, not
+        computed, left out: the far field's residuals)."""
+        return max((v for v in self.to_dict().values() if not math.isnan(v)), default=math.nan)
 
 
 @dataclass(frozen=True, repr=False)
@@ -109,8 +112,8 @@ class KernelSettings(ShortRepr):
 
     Attributes
     ----------
-    grid : UniformGrid or PerDepthGrid
-        The grid description asked for.
+    grid : UniformGrid or PerDepthGrid or None
+        The grid description asked for (None for the far field).
     period, n_x, dx : float, int, float
         The common x grid of the profiles (``x_i = (i - n_x/2) dx``, ``n_x dx = period``).
     bands : tuple
@@ -135,7 +138,7 @@ class KernelSettings(ShortRepr):
         ``grid`` is None, ``bands`` and ``n_k_solved``, ``n_schur`` are empty or 0.
     """
 
-    grid: Grid
+    grid: Grid | None
     period: float
     n_x: int
     dx: float
@@ -205,12 +208,14 @@ class Kernel:
         makes the spectrum Hermitian.
     settings : KernelSettings
         Grid and solver settings used.
-    spectrum : WavenumberSolution
+    spectrum : WavenumberSolution or None
         The per-wavenumber amplitudes and residuals on ``k``, every ``k``
-        solved at every depth.
+        solved at every depth; None for the far field
+        (:func:`response.kernels.farfield.far_field`, ``settings.far_field``),
+        which solves no wavenumber.
     grids : list of DepthGrid
         Each depth's grid: its bands (period, number of wavenumbers) and its
-        ``k_tail`` and ``images`` error estimates.
+        ``k_tail`` and ``images`` error estimates (empty for the far field).
     """
 
     fixed_point: FixedPoint
@@ -226,7 +231,7 @@ class Kernel:
     k: np.ndarray
     errors: KernelErrors
     settings: KernelSettings
-    spectrum: WavenumberSolution = field(repr=False)
+    spectrum: WavenumberSolution | None = field(repr=False)
     grids: list[DepthGrid] = field(repr=False)
     normalised: bool = True
 
@@ -299,6 +304,8 @@ class Kernel:
     def depth_spectrum(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """``(k, sigma_hat_zz(k, z_i))`` on depth ``i``'s own grid (unnormalised)."""
         i = integer(i, "i", lo=0, hi=self.z.size - 1)
+        if self.spectrum is None:
+            raise ValueError("the far field has no spectrum: it solves no wavenumber")
         want = np.unique(np.concatenate([b.k() for b in self.grids[i].bands]))
         j = np.searchsorted(self.k, want * (1 - 1e-12))
         if not np.allclose(self.k[j], want, rtol=1e-12, atol=0):

@@ -1,0 +1,318 @@
+"""The far field: the kernel at large depth from the slow modes alone.
+
+Deep in the slab every fast mode has decayed (``Re lambda`` of order one at
+``k = 0``) and the wavenumbers that matter are ``k ~ z^(-1/2)`` (hyperbolic) or
+``k ~ 1/z`` (elliptic), where each slow mode ``j`` contributes
+``sigma_hat_zz(k, z) = A_j e^{lambda_j(k) z}`` with ``A_j`` its load amplitude
+as ``k -> 0`` (:attr:`response.modes.records.SlowMode.sigma_zz`, real part; the
+imaginary part is ``O(k)``). With the kernel's convention
+``sigma(x) = (1/2 pi) integral sigma_hat(k) e^{i k x} dk`` and ``xi = x - c z``:
+
+* hyperbolic, ``lambda = -i c k - D k^2``, under the footprint
+  ``phi_hat = e^{-k^2 w0^2 / 2}``: a drifting Gaussian of variance
+  ``s^2 = 2 D z + w0^2``, ``sigma_zz = A e^{-xi^2 / 2 s^2} / sqrt(2 pi s^2)``;
+* elliptic, ``lambda = -i c k - b |k|``: a Poisson (Cauchy) profile
+  ``sigma_zz = A (b z / pi) / (xi^2 + b^2 z^2)`` (the footprint changes it by
+  ``O((w0 / b z)^2)``, beyond the far field's order, and is left out);
+* a double elliptic root (two top modes of one sub-network with the same
+  ``c`` and ``b`` to :data:`DEGENERATE_RTOL`, the isotropic states' Jordan
+  pairs): ``(alpha + beta |k| z) e^{lambda z}``, ``alpha = A_1 + A_2``,
+  ``beta = sum_j A_j (lambda_j - lambda_mean) / k`` at the amplitudes'
+  wavenumber, whose second term is ``beta (z / pi) (b^2 z^2 - xi^2) /
+  (xi^2 + b^2 z^2)^2`` (Flamant's ``e^{-|k| z}(1 + |k| z)`` for ``alpha = beta``).
+
+The shear and horizontal stresses follow mode by mode from force balance,
+``d_z sigma_zz + d_x sigma_xz = 0`` and ``d_z sigma_xz + d_x sigma_xx = 0``:
+``sigma_hat_xz = (i lambda / k) sigma_hat_zz``, ``sigma_hat_xx = (i lambda / k)^2
+sigma_hat_zz``. Profiles are on the infinite line (no periodic images), normalised
+as :func:`response.kernel` normalises: per unit transmitted vertical force,
+``sum_j A_j``, so that ``integral sigma_zz dx = 1``. The error is that of the
+asymptotics: ``O(z^(-1/2))`` relative for a hyperbolic mode (the ``O(k)`` part of
+``A_j``, the ``k^3`` term of ``lambda``), measured against :func:`response.kernel`
+in docs/numerics.rst ("The far field").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import transport
+from fixedpoints.validate import instance, nonnegative, real_array, size_limit
+from response.bvp.loads import make_load
+from response.modes.records import SlowModes
+from response.modes.slow import slow_modes
+
+from .build import MIN_TRANSMITTED
+from .planning import MAX_X_POINTS
+from .result import Kernel, KernelErrors, KernelSettings, NoTransmissionError
+
+__all__ = ["DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
+
+#: Two top-controlled elliptic modes of one sub-network whose ``c`` (absolute) and ``b``
+#: (relative) agree to this are one double root (the ``rtol`` of :func:`response.slow_modes`:
+#: the 12-fold isotropic pairs agree to 2e-6, the distinct 8-fold isotropic ones differ by 0.16).
+DEGENERATE_RTOL = 1e-3
+
+#: Default x spacing: this many points per width (``s`` or ``b z``) of the narrowest profile.
+POINTS_PER_WIDTH = 8
+
+#: Default x extent: this many widths beyond the outermost drift ``|c| z`` (Gaussians), or
+#: this many times ``b z`` (Poisson profiles, which leave ``2 / (pi 200)`` of their force
+#: outside, 3e-3).
+GAUSS_WIDTHS, POISSON_WIDTHS = 8.0, 200.0
+
+
+@dataclass(frozen=True)
+class _Term:
+    """One far-field profile: ``kind`` "gauss" (rate ``D``), "poisson" or "double" (rate ``b``)."""
+
+    kind: str
+    c: float
+    rate: float
+    amplitude: float
+    beta: float = 0.0
+
+
+def far_field(
+    fixed_point: FixedPoint,
+    z: float | np.ndarray,
+    *,
+    x: np.ndarray | None = None,
+    load: str | np.ndarray = "needle",
+    cutoff: float | None = None,
+    w0: float = 1.0,
+    modes: SlowModes | None = None,
+) -> Kernel:
+    """The kernel at large depth from the slow modes alone (see the module notes).
+
+    Parameters
+    ----------
+    fixed_point : FixedPoint
+        An admissible fixed point.
+    z : float or array_like
+        Depths ``> 0`` (units of ``lambda``); the far field holds where every
+        fast mode has decayed and ``z`` is large against ``1 / k_valid``.
+    x : array_like, optional
+        Horizontal positions (finite, increasing, uniform spacing for
+        ``period`` and ``dx`` to mean anything); default a uniform grid of
+        :data:`POINTS_PER_WIDTH` points per width of the narrowest profile,
+        over the widest (at most ``MAX_X_POINTS``).
+    load : str or ndarray, keyword-only
+        The top load, as in :func:`response.slow_modes` (default the needle).
+    cutoff : float, optional, keyword-only
+        The weak-chain cutoff ``f_min`` (units of ``f0``), as in :func:`response.slow_modes`.
+    w0 : float, keyword-only
+        Gaussian footprint width, as in :func:`response.kernel` (default 1;
+        exact for the Gaussians, left out of the Poisson profiles).
+    modes : SlowModes, optional, keyword-only
+        ``slow_modes(fixed_point, load=load, cutoff=cutoff)`` if already
+        computed: then no slow modes are computed (the far field at any depths
+        costs one slow-mode call).
+
+    Returns
+    -------
+    Kernel
+        ``sigma_zz, sigma_xz, sigma_xx`` of shape ``(n_z, n_x)`` per unit
+        transmitted vertical force; ``transmitted`` the slow modes' share of
+        the injected force; ``settings.far_field`` True, ``settings.grid`` None,
+        no wavenumbers (``k`` empty, ``spectrum`` None, ``grids`` empty);
+        ``errors.force_balance`` the spread over depth of ``integral sigma_zz dx``
+        on the x grid (the tails it leaves out), ``periodic_images`` 0 (no
+        images), ``residual_bc``, ``residual_ode`` NaN (no slab solved), the
+        window's None (the slow modes carry their own window check:
+        ``modes.converged``).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arguments (as :func:`response.slow_modes`; ``z <= 0``, an
+        ``x`` that is not finite and increasing, ``modes`` of another fixed
+        point or cutoff), a top-controlled mode that is ill-posed (its far
+        field grows), an x grid beyond ``MAX_X_POINTS``.
+    NoTransmissionError
+        When the slow modes transmit less than ``MIN_TRANSMITTED`` of the
+        injected force (as :func:`response.kernel`).
+    """
+    instance(fixed_point, "fixed_point", FixedPoint)
+    z = real_array(z, "z", ndim=1)
+    if not np.all(z > 0):
+        raise ValueError(f"z must be > 0 (depths below the top), got min z = {z.min():g}")
+    w0 = nonnegative(w0, "w0")
+    if modes is None:
+        modes = slow_modes(fixed_point, load=load, cutoff=cutoff)
+    instance(modes, "modes", SlowModes)
+    own = modes.fixed_point
+    if own.label != fixed_point.label or own.star != fixed_point.star:
+        raise ValueError(f"modes must be those of {fixed_point.label}, got {own.label}'s")
+    if modes.cutoff != (None if cutoff is None else float(cutoff)):
+        raise ValueError(f"modes were computed with cutoff = {modes.cutoff}, not cutoff = {cutoff}")
+    terms = _terms(modes)
+    total = sum(t.amplitude for t in terms)
+    fraction = total / modes.injected_force if modes.injected_force else math.nan
+    if not abs(fraction) >= MIN_TRANSMITTED:
+        raise NoTransmissionError(
+            f"{own.label}: the slow modes transmit {fraction:.3g} of the injected force, "
+            f"below MIN_TRANSMITTED = {MIN_TRANSMITTED:g}: no far field per unit transmitted "
+            "force exists"
+        )
+    x = _default_x(terms, z, w0) if x is None else _given_x(x)
+    fields = np.zeros((3, z.size, x.size))
+    for t in terms:
+        fields += _profile(t, x[None, :], z[:, None], w0)
+    fields /= total
+    dx = float(x[1] - x[0]) if x.size > 1 else math.nan
+    integral = np.trapezoid(fields[0], x, axis=-1)
+    T = transport(own)
+    errors = KernelErrors(
+        force_balance=float(np.ptp(integral)) if x.size > 1 else math.nan,
+        periodic_images=0.0,
+        residual_bc=math.nan,
+        residual_ode=math.nan,
+    )
+    settings = KernelSettings(
+        grid=None,
+        period=float(x[-1] - x[0] + dx) if x.size > 1 else math.nan,
+        n_x=int(x.size),
+        dx=dx,
+        bands=(),
+        n_k_solved=0,
+        n_schur=0,
+        window=tuple(int(m) for m in modes.windows[0]),
+        matrix_size=T.size,
+        subnetworks=tuple(len(s) for s in T.subnetworks),
+        rtol=math.nan,
+        cutoff=modes.cutoff,
+        far_field=True,
+    )
+    return Kernel(
+        fixed_point=own,
+        load=make_load(T, load, w0=w0),
+        depth=float(z.max()),
+        x=x,
+        z=z,
+        sigma_zz=fields[0],
+        sigma_xz=fields[1],
+        sigma_xx=fields[2],
+        transmitted=float(fraction),
+        period=settings.period,
+        k=np.zeros(0),
+        errors=errors,
+        settings=settings,
+        spectrum=None,
+        grids=[],
+    )
+
+
+def _terms(S: SlowModes) -> list[_Term]:
+    """The far-field profiles of the top-controlled modes (double elliptic roots paired).
+
+    Raises
+    ------
+    ValueError
+        For an ill-posed top-controlled mode (anti-diffusive: no far field).
+    """
+    bad = [m for m in S.top if m.kind == "ill-posed"]
+    if bad:
+        raise ValueError(
+            f"{S.fixed_point.label}: the top-controlled mode(s) c = "
+            f"{', '.join(f'{m.c:.4g}' for m in bad)} are ill-posed (D or b < 0): their "
+            "far field grows with depth"
+        )
+    terms, used = [], set()
+    top = list(S.top)
+    for i, m in enumerate(top):
+        if i in used:
+            continue
+        if m.kind == "hyperbolic":
+            terms.append(_Term("gauss", m.c, m.D, m.sigma_zz.real))
+            continue
+        twin = next(
+            (
+                j
+                for j in range(i + 1, len(top))
+                if j not in used
+                and top[j].kind == "elliptic"
+                and top[j].subnetwork == m.subnetwork
+                and abs(top[j].c - m.c) <= DEGENERATE_RTOL
+                and abs(top[j].b - m.b) <= DEGENERATE_RTOL * abs(m.b)
+            ),
+            None,
+        )
+        if twin is None:
+            terms.append(_Term("poisson", m.c, m.b, m.sigma_zz.real))
+            continue
+        used.add(twin)
+        pair = (m, top[twin])
+        at = int(np.argmin(np.abs(np.asarray(m.k) - m.sigma_k)))
+        lam = np.array([p.eigenvalues[at] for p in pair])
+        A = np.array([p.sigma_zz for p in pair])
+        beta = np.sum(A * (lam - lam.mean())) / m.k[at]
+        c = float(np.mean([p.c for p in pair]))
+        b = float(np.mean([p.b for p in pair]))
+        terms.append(_Term("double", c, b, float(A.sum().real), float(beta.real)))
+    return terms
+
+
+def _profile(t: _Term, x: np.ndarray, z: np.ndarray, w0: float) -> np.ndarray:
+    """``(sigma_zz, sigma_xz, sigma_xx)`` of one term (unnormalised), broadcast over x, z."""
+    xi = x - t.c * z
+    if t.kind == "gauss":
+        s2 = 2.0 * t.rate * z + w0**2
+        g = t.amplitude * np.exp(-(xi**2) / (2.0 * s2)) / np.sqrt(2.0 * np.pi * s2)
+        # i lambda / k = c - i D k  ->  c - D d/dx on the profile, d/dx g = -(xi / s^2) g.
+        u = t.c + t.rate * xi / s2
+        return np.stack(np.broadcast_arrays(g, u * g, (u**2 - t.rate**2 / s2) * g))
+    y = t.rate * z
+    r2 = xi**2 + y**2
+    P, Q = y / (np.pi * r2), xi / (np.pi * r2)  # Poisson kernel and its conjugate
+    # i lambda / k = c - i b sgn k: the Hilbert transform takes P to Q and Q to -P.
+    zz, xz = P, t.c * P + t.rate * Q
+    xx = (t.c**2 - t.rate**2) * P + 2.0 * t.c * t.rate * Q
+    out = t.amplitude * np.stack(np.broadcast_arrays(zz, xz, xx))
+    if t.kind == "double":
+        # |k| z e^{-b |k| z}: z d/dy of -P (y = b z); its Hilbert pair the same of -Q.
+        dP = z * (y**2 - xi**2) / (np.pi * r2**2)
+        dQ = z * 2.0 * xi * y / (np.pi * r2**2)
+        out = out + t.beta * np.stack(
+            np.broadcast_arrays(
+                dP,
+                t.c * dP + t.rate * dQ,
+                (t.c**2 - t.rate**2) * dP + 2.0 * t.c * t.rate * dQ,
+            )
+        )
+    return out
+
+
+def _widths(t: _Term, z: np.ndarray, w0: float) -> np.ndarray:
+    return np.sqrt(2.0 * t.rate * z + w0**2) if t.kind == "gauss" else t.rate * z
+
+
+def _default_x(terms: list[_Term], z: np.ndarray, w0: float) -> np.ndarray:
+    """Uniform x: :data:`POINTS_PER_WIDTH` per narrowest width, over the widest extent."""
+    dx = min(float(np.min(_widths(t, z, w0))) for t in terms) / POINTS_PER_WIDTH
+    spread = {"gauss": GAUSS_WIDTHS}
+    half = max(
+        float(np.max(abs(t.c) * z + spread.get(t.kind, POISSON_WIDTHS) * _widths(t, z, w0)))
+        for t in terms
+    )
+    n = 2 * math.ceil(half / dx)
+    size_limit(
+        n,
+        MAX_X_POINTS,
+        "the far field's default x grid",
+        why="the kernels' limit on one depth's x grid",
+        change="pass x, or depths closer together (it resolves the shallowest over the widest)",
+        unit="points",
+    )
+    return (np.arange(n) - n // 2) * dx
+
+
+def _given_x(x: object) -> np.ndarray:
+    x = real_array(x, "x", ndim=1)
+    if x.size > 1 and not np.all(np.diff(x) > 0):
+        raise ValueError("x must be increasing")
+    return x
