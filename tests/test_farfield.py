@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import json
 import math
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import fixedpoints as fx
-from response import Kernel, far_field, kernel, slow_modes
+from response import Kernel, KernelWarning, far_field, slow_modes
+
+REFERENCE = Path(__file__).parent / "data" / "farfield_reference.json"
 
 
 @pytest.fixture(scope="module")
@@ -65,21 +70,61 @@ def test_far_field_stresses_balance_forces(j1):
         assert 3.6 < coarse / fine < 4.4
 
 
-def test_far_field_transmits_the_kernels_force_and_approaches_it_with_depth(j1):
-    """The slow modes' amplitudes (a half-space problem at small k) and the slab's
-    sigma_hat_zz(0) (the kernel's normalisation) are two routes to the transmitted force;
-    they agree to 1.5e-11 (measured). The far field differs from the kernel by
-    max |difference| / peak = 7.3e-2 at z = 100 and 5.3e-2 at z = 400 (measured), falling
-    with the O(z^-1/2) corrections it leaves out (docs/numerics.rst, "The far field")."""
-    fp, S = j1
+#: The members of tests/data/farfield_reference.json (examples/farfield_reference.py).
+REFERENCE_MEMBERS = {
+    "8-fold j=1": lambda: fx.anisotropic(2, 1, 10.0),
+    "12-fold j=1 cutoff xi^-20": lambda: fx.anisotropic(3, 1, 10.0),
+}
+
+#: (transmitted: largest relative difference far field / slab at each depth,
+#:  error at z = 100, error at z = 500) as measured, max |far - kernel| / peak.
+#: 8-fold j = 1: every slow mode top-controlled, the slab transmits what the half space
+#: does (1.5e-11). 12-fold j = 1 at the cutoff xi^-20: the slab's excess over the half
+#: space decays with depth (2.9e-3 at d = 100, 8.9e-6 at 500).
+MEASURED = {
+    "8-fold j=1": ((2e-11, 2e-11), 0.0727, 0.0516),
+    "12-fold j=1 cutoff xi^-20": ((3e-3, 1e-5), 0.357, 0.0395),
+}
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE_MEMBERS))
+def test_far_field_approaches_the_kernel_as_depth_grows(name):
+    """The far field against full kernels of slabs of depth z at z (stored: their cost is
+    minutes), with one slow-mode call. The transmitted force is reached by two routes,
+    the slow modes' half-space amplitudes and the slab's sigma_hat_zz(0); the profiles'
+    difference, max |far - kernel| / peak, falls from z = 100 to 500 (8-fold j = 1:
+    7.3e-2 -> 5.2e-2, the O(z^-1/2) corrections the far field leaves out; 12-fold j = 1
+    at the cutoff xi^-20: 0.357 -> 3.95e-2, its fast modes and wide, overlapping modes
+    still felt at 100)."""
+    record = json.loads(REFERENCE.read_text())[name]
+    fp = REFERENCE_MEMBERS[name]()
+    level = record["cutoff_level"]
+    cutoff = None if level is None else fp.star.xi**level
+    S = slow_modes(fp, cutoff=cutoff)
+    (t100, t500), e100, e500 = MEASURED[name]
     errors = []
-    for z in (100.0, 400.0):
-        K = kernel(fp, z, z=[z])
-        F = far_field(fp, K.z, x=K.x, modes=S)
-        assert F.transmitted == pytest.approx(K.transmitted, rel=1e-9)
-        errors.append(float(np.max(np.abs(F.sigma_zz - K.sigma_zz)) / np.max(K.sigma_zz)))
-    assert errors[1] < 0.8 * errors[0]
-    assert errors[0] < 0.1
+    for row, t_rtol in zip(record["kernels"], (t100, t500), strict=True):
+        x, ref = np.array(row["x"]), np.array(row["sigma_zz"])
+        F = far_field(fp, [row["z"]], x=x, modes=S, cutoff=cutoff)
+        assert F.settings.cutoff == S.cutoff and F.settings.window == tuple(row["window"])
+        assert F.transmitted == pytest.approx(row["transmitted"], rel=1.1 * t_rtol)
+        errors.append(float(np.max(np.abs(F.sigma_zz[0] - ref)) / np.max(ref)))
+    # The measured errors with a margin of 10 % (the differences of float formatting
+    # and BLAS are 1e-5 of them): the decrease is what is tested.
+    assert errors[0] <= 1.1 * e100 and errors[1] <= 1.1 * e500
+    assert errors[1] <= 0.75 * errors[0]
+
+
+def test_far_field_warns_where_it_is_no_slabs_kernel(j1):
+    """8-fold j = 3 has bottom-controlled slow modes: the half space transmits 0.651 of the
+    injected force, slabs of depth 100 and 300 0.757 (examples/farfield_accuracy.py)."""
+    fp = fx.anisotropic(2, 3, 10.0)
+    with pytest.warns(KernelWarning, match="bottom-controlled slow modes"):
+        F = far_field(fp, [100.0])
+    assert F.transmitted == pytest.approx(0.651, abs=1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        far_field(j1[0], [100.0], modes=j1[1])
 
 
 def test_far_field_refuses_bad_input(j1):

@@ -30,11 +30,22 @@ as :func:`response.kernel` normalises: per unit transmitted vertical force,
 asymptotics: ``O(z^(-1/2))`` relative for a hyperbolic mode (the ``O(k)`` part of
 ``A_j``, the ``k^3`` term of ``lambda``), measured against :func:`response.kernel`
 in docs/numerics.rst ("The far field").
+
+It is the response of a top-loaded *half space*. A slab of depth ``d`` (what
+:func:`response.kernel` solves, rigid bottom by default) differs from it where
+the bottom is felt at every depth, and :func:`far_field` warns there
+(:class:`~response.kernels.result.KernelWarning`): bottom-controlled slow modes
+carry what the bottom reflects (8-fold ``j = 3``: the half space transmits 0.651 of
+the injected force, slabs of depth 100 and 300 0.757), and elliptic modes feel the
+bottom at ``k < 1 / d`` (their amplitudes at the ladder's smallest ``k`` are,
+moreover, not their ``k -> 0`` limit: 8-fold isotropic, 3.6e-4 of the injected
+force against the slab's 0.776).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,8 +58,8 @@ from response.modes.records import SlowModes
 from response.modes.slow import slow_modes
 
 from .build import MIN_TRANSMITTED
-from .planning import MAX_X_POINTS
-from .result import Kernel, KernelErrors, KernelSettings, NoTransmissionError
+from .planning import MAX_GRID_POINTS, MAX_X_POINTS
+from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
 __all__ = ["DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
 
@@ -60,10 +71,10 @@ DEGENERATE_RTOL = 1e-3
 #: Default x spacing: this many points per width (``s`` or ``b z``) of the narrowest profile.
 POINTS_PER_WIDTH = 8
 
-#: Default x extent: this many widths beyond the outermost drift ``|c| z`` (Gaussians), or
-#: this many times ``b z`` (Poisson profiles, which leave ``2 / (pi 200)`` of their force
-#: outside, 3e-3).
-GAUSS_WIDTHS, POISSON_WIDTHS = 8.0, 200.0
+#: Default x extent: this many widths beyond the outermost drift ``|c| z`` (Gaussians, which
+#: leave 1e-15 of their force outside), or this many times ``b z`` (Poisson profiles, which
+#: leave ``2 / (pi 100)`` = 6e-3 of theirs at the deepest depth: pass ``x`` for more).
+GAUSS_WIDTHS, POISSON_WIDTHS = 8.0, 100.0
 
 
 @dataclass(frozen=True)
@@ -132,10 +143,19 @@ def far_field(
         For bad arguments (as :func:`response.slow_modes`; ``z <= 0``, an
         ``x`` that is not finite and increasing, ``modes`` of another fixed
         point or cutoff), a top-controlled mode that is ill-posed (its far
-        field grows), an x grid beyond ``MAX_X_POINTS``.
+        field grows), a default x grid beyond ``MAX_X_POINTS`` or profiles
+        beyond ``MAX_GRID_POINTS`` (as :func:`response.kernel`).
     NoTransmissionError
         When the slow modes transmit less than ``MIN_TRANSMITTED`` of the
         injected force (as :func:`response.kernel`).
+
+    Warns
+    -----
+    KernelWarning
+        Where the far field, the response of a top-loaded half space, is
+        measured not to approximate a slab's kernel: members with
+        bottom-controlled slow modes (a slab's bottom reflects into them) and
+        with elliptic modes (the module notes).
     """
     instance(fixed_point, "fixed_point", FixedPoint)
     z = real_array(z, "z", ndim=1)
@@ -151,6 +171,7 @@ def far_field(
     if modes.cutoff != (None if cutoff is None else float(cutoff)):
         raise ValueError(f"modes were computed with cutoff = {modes.cutoff}, not cutoff = {cutoff}")
     terms = _terms(modes)
+    _warn_half_space(modes)
     total = sum(t.amplitude for t in terms)
     fraction = total / modes.injected_force if modes.injected_force else math.nan
     if not abs(fraction) >= MIN_TRANSMITTED:
@@ -160,9 +181,17 @@ def far_field(
             "force exists"
         )
     x = _default_x(terms, z, w0) if x is None else _given_x(x)
+    size_limit(
+        z.size * x.size,
+        MAX_GRID_POINTS,
+        "the far field's profiles (depths times x points)",
+        why="the kernels' limit on their profiles",
+        change="pass fewer depths or a coarser x",
+        unit="points",
+    )
     fields = np.zeros((3, z.size, x.size))
     for t in terms:
-        fields += _profile(t, x[None, :], z[:, None], w0)
+        _add_profile(fields, t, x[None, :], z[:, None], w0)
     fields /= total
     dx = float(x[1] - x[0]) if x.size > 1 else math.nan
     integral = np.trapezoid(fields[0], x, axis=-1)
@@ -257,34 +286,60 @@ def _terms(S: SlowModes) -> list[_Term]:
     return terms
 
 
-def _profile(t: _Term, x: np.ndarray, z: np.ndarray, w0: float) -> np.ndarray:
-    """``(sigma_zz, sigma_xz, sigma_xx)`` of one term (unnormalised), broadcast over x, z."""
+def _warn_half_space(S: SlowModes) -> None:
+    """A :class:`KernelWarning` where the half-space far field is not a slab's kernel.
+
+    Measured against :func:`response.kernel` (docs/numerics.rst, "The far field"):
+    bottom-controlled slow modes carry what a slab's bottom reflects at every depth
+    (8-fold ``j = 3``: transmitted 0.651 in the half space, 0.757 in slabs of depth
+    100 and 300); elliptic modes feel the bottom at ``k < 1 / d`` whatever the depth,
+    and their amplitudes at the smallest ``k`` of the ladder are not those of the
+    ``k -> 0`` limit (8-fold isotropic: 3.6e-4 of the injected force against 0.776).
+    """
+    why = []
+    if any(m.side == "bottom" for m in S):
+        why.append("it has bottom-controlled slow modes, which carry what a slab's bottom reflects")
+    if any(m.kind == "elliptic" for m in S.top):
+        why.append(
+            "it has elliptic modes, which feel a slab's bottom at every depth and whose "
+            "amplitudes at the ladder's smallest k are not their k -> 0 limit"
+        )
+    if why:
+        warnings.warn(
+            f"{S.fixed_point.label}: the far field is the top-loaded half space's and does not "
+            f"approximate a slab's kernel here: {'; '.join(why)} (transmitted "
+            f"{S.transmitted.real / S.injected_force:.3g} of the injected force)",
+            KernelWarning,
+            stacklevel=3,
+        )
+
+
+def _add_profile(out: np.ndarray, t: _Term, x: np.ndarray, z: np.ndarray, w0: float) -> None:
+    """Add ``(sigma_zz, sigma_xz, sigma_xx)`` of one term (unnormalised) to ``out``,
+    shape ``(3, n_z, n_x)``, for ``x`` of shape ``(1, n_x)`` and ``z`` of ``(n_z, 1)``."""
     xi = x - t.c * z
     if t.kind == "gauss":
         s2 = 2.0 * t.rate * z + w0**2
-        g = t.amplitude * np.exp(-(xi**2) / (2.0 * s2)) / np.sqrt(2.0 * np.pi * s2)
+        g = np.exp(-(xi**2) / (2.0 * s2)) * (t.amplitude / np.sqrt(2.0 * np.pi * s2))
         # i lambda / k = c - i D k  ->  c - D d/dx on the profile, d/dx g = -(xi / s^2) g.
         u = t.c + t.rate * xi / s2
-        return np.stack(np.broadcast_arrays(g, u * g, (u**2 - t.rate**2 / s2) * g))
+        out[0] += g
+        out[1] += u * g
+        out[2] += (u**2 - t.rate**2 / s2) * g
+        return
     y = t.rate * z
-    r2 = xi**2 + y**2
-    P, Q = y / (np.pi * r2), xi / (np.pi * r2)  # Poisson kernel and its conjugate
-    # i lambda / k = c - i b sgn k: the Hilbert transform takes P to Q and Q to -P.
-    zz, xz = P, t.c * P + t.rate * Q
-    xx = (t.c**2 - t.rate**2) * P + 2.0 * t.c * t.rate * Q
-    out = t.amplitude * np.stack(np.broadcast_arrays(zz, xz, xx))
-    if t.kind == "double":
-        # |k| z e^{-b |k| z}: z d/dy of -P (y = b z); its Hilbert pair the same of -Q.
-        dP = z * (y**2 - xi**2) / (np.pi * r2**2)
-        dQ = z * 2.0 * xi * y / (np.pi * r2**2)
-        out = out + t.beta * np.stack(
-            np.broadcast_arrays(
-                dP,
-                t.c * dP + t.rate * dQ,
-                (t.c**2 - t.rate**2) * dP + 2.0 * t.c * t.rate * dQ,
-            )
-        )
-    return out
+    inv = 1.0 / (np.pi * (xi**2 + y**2))
+    # The Poisson kernel P = y inv and its conjugate Q = xi inv; i lambda / k = c - i b sgn k,
+    # and the Hilbert transform (-i sgn k) takes P to Q.
+    terms = [(t.amplitude, y * inv, xi * inv)]
+    if t.kind == "double":  # |k| z e^{-b |k| z} and its Hilbert pair
+        inv2 = np.pi * inv**2 * z
+        terms.append((t.beta, (y**2 - xi**2) * inv2, (2.0 * y) * xi * inv2))
+    c, b = t.c, t.rate
+    for a, p, q in terms:
+        out[0] += a * p
+        out[1] += (a * c) * p + (a * b) * q
+        out[2] += (a * (c**2 - b**2)) * p + (2.0 * a * c * b) * q
 
 
 def _widths(t: _Term, z: np.ndarray, w0: float) -> np.ndarray:
