@@ -1,7 +1,7 @@
 """How close the far field of the slow modes is to the full kernel, family by family.
 
-For every admissible family of the default report (``default_families()``,
-4N-fold only: the 6-fold model is in tests/test_farfield.py) and each depth
+For every admissible family of the default report (``default_families()``, or
+those whose keys ``--families`` lists) and each depth
 ``z`` asked for, the kernel of a slab of depth ``z`` at ``z`` (``response.kernel``,
 its defaults: ``tol = 1e-4``, ``w0 = 1``) is compared with
 ``far_field(fp, z, x=K.x, modes=slow_modes(fp))`` on the kernel's x grid:
@@ -9,14 +9,15 @@ its defaults: ``tol = 1e-4``, ``w0 = 1``) is compared with
 of both. One JSON line per (family, z) is appended to the record as soon as it is
 computed, so an interrupted run keeps what it measured.
 
-Usage: ``python examples/farfield_accuracy.py [OUT.jsonl] [z ...]`` (default
-``docs/directions/farfield_accuracy.jsonl``, ``z = 100 300 1000``).
+Usage: ``python examples/farfield_accuracy.py [--out OUT.jsonl] [--families K1,K2]
+[z ...]`` (default ``docs/directions/farfield_accuracy.jsonl``, every family,
+``z = 100 300 1000``).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 import time
 import warnings
 from pathlib import Path
@@ -28,10 +29,15 @@ from response.report.catalogue import default_families
 
 
 def main() -> None:
-    out = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/directions/farfield_accuracy.jsonl")
-    depths = [float(v) for v in sys.argv[2:]] or [100.0, 300.0, 1000.0]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="docs/directions/farfield_accuracy.jsonl")
+    parser.add_argument("--families", default="", help="comma-separated keys (default: all)")
+    parser.add_argument("z", nargs="*", type=float, default=[100.0, 300.0, 1000.0])
+    args = parser.parse_args()
+    out, depths = Path(args.out), args.z
+    keys = set(filter(None, args.families.split(",")))
     for spec in default_families():
-        if spec.model == 6:
+        if keys and spec.key not in keys:
             continue
         fp = spec.build(1e-13)
         if not fp.admissible:
@@ -44,6 +50,7 @@ def main() -> None:
         kinds = sorted({m.kind for m in S.top})
         for z in depths:
             row = {"family": spec.key, "label": fp.label, "z": z, "kinds": kinds}
+            row["n_bottom"] = sum(m.side == "bottom" for m in S)
             row["modes_converged"] = bool(S.converged)
             row["modes_warnings"] = len(caught)
             try:
