@@ -37,9 +37,10 @@ the bottom is felt at every depth, and :func:`far_field` warns there
 (:class:`~response.kernels.result.KernelWarning`): bottom-controlled slow modes
 carry what the bottom reflects (8-fold ``j = 3``: the half space transmits 0.651 of
 the injected force, slabs of depth 100 and 300 0.757), and elliptic modes feel the
-bottom at ``k < 1 / d`` (their amplitudes at the ladder's smallest ``k`` are,
-moreover, not their ``k -> 0`` limit: 8-fold isotropic, 3.6e-4 of the injected
-force against the slab's 0.776).
+bottom at ``k < 1 / d``, and the half space may transmit nothing as ``k -> 0``:
+8-fold isotropic, the half space's share of the injected force at the modes'
+``k = 1.43e-4`` is 1.56e-4, and solved afresh at ``k = 1e-4 .. 1e-1`` it is
+``1.09 k`` (against the slab's 0.776 at depths 100 and 300).
 """
 
 from __future__ import annotations
@@ -293,16 +294,16 @@ def _warn_half_space(S: SlowModes) -> None:
     bottom-controlled slow modes carry what a slab's bottom reflects at every depth
     (8-fold ``j = 3``: transmitted 0.651 in the half space, 0.757 in slabs of depth
     100 and 300); elliptic modes feel the bottom at ``k < 1 / d`` whatever the depth,
-    and their amplitudes at the smallest ``k`` of the ladder are not those of the
-    ``k -> 0`` limit (8-fold isotropic: 3.6e-4 of the injected force against 0.776).
+    and the half space's share of the force may vanish with ``k`` (8-fold isotropic:
+    ``1.09 k``, against 0.776 in the slabs).
     """
     why = []
     if any(m.side == "bottom" for m in S):
         why.append("it has bottom-controlled slow modes, which carry what a slab's bottom reflects")
     if any(m.kind == "elliptic" for m in S.top):
         why.append(
-            "it has elliptic modes, which feel a slab's bottom at every depth and whose "
-            "amplitudes at the ladder's smallest k are not their k -> 0 limit"
+            "it has elliptic modes, which feel a slab's bottom at every depth, and the half "
+            "space's share of the force may vanish with k (8-fold isotropic: 1.09 k)"
         )
     if why:
         warnings.warn(
