@@ -45,6 +45,7 @@ def test_sixfold_far_field_is_the_closed_form(sixfold):
     np.testing.assert_allclose(np.trapezoid(F.sigma_zz, F.x, axis=1), 1.0, atol=1e-9)
     assert math.isnan(F.errors.residual_bc) and F.errors.window is None
     assert F.errors.largest() == F.errors.force_balance
+    assert "far field of the slow modes" in repr(F) and "largest error" not in repr(F)
     with pytest.raises(ValueError, match="no spectrum"):
         F.depth_spectrum(0)
 

@@ -239,12 +239,16 @@ class Kernel:
         z = self.z
         checked = "" if self.errors.window_checked else " (window not checked)"
         norm = "" if self.normalised else ", not normalised"
+        errors = (
+            "far field of the slow modes (its error is that of the asymptotics)"
+            if self.settings.far_field
+            else f"largest error {self.errors.largest():.1e}{checked}"
+        )
         return (
             f"<Kernel {self.fixed_point.label}: {self.load.kind} load (level "
             f"{self.load.level}, w0 {self.load.w0:g}), depth {self.depth:g}, {z.size} depths "
             f"{z.min():g}..{z.max():g}, {self.x.size} x points over period {self.period:g}, "
-            f"transmitted {self.transmitted:.6g}{norm}, largest error "
-            f"{self.errors.largest():.1e}{checked}>"
+            f"transmitted {self.transmitted:.6g}{norm}, {errors}>"
         )
 
     def to_xarray(self):
