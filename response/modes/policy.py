@@ -219,7 +219,8 @@ def converged_window(
         if found.note or fixed or hi - lo + 1 + extend + strong > max_levels:
             raise SeparationError(
                 f"{fixed_point.label}: no window up to max_levels = {max_levels} levels "
-                f"separates the slow eigenvalues (last m = {lo}..{hi}): {ref}"
+                + ("with the cutoff's weak end " if fixed else "")
+                + f"separates the slow eigenvalues (last m = {lo}..{hi}): {ref}"
             )
         lo, hi = lo - extend, hi + strong  # no extension separates them: widen both
     wins, ends, unchecked, notes = [ref], [], [], [found.note] if found.note else []
