@@ -11,6 +11,7 @@ import xarray as xr
 
 import fixedpoints as fx
 import response
+import response.kernels.planning as planning
 from response import KernelWarning, PerDepthGrid, SlowModeWarning, kernel, slow_modes
 
 
@@ -48,7 +49,11 @@ def test_a_given_window_shorter_than_tol_asks_for_warns():
         ((fx.sixfold(2.0), 10.0), {"z": [1e-9, 5.0]}, "dx"),  # dx = z / 4 = 2.5e-10
     ],
 )
-def test_requests_beyond_memory_are_refused_before_allocation(args, kwargs, name):
+def test_requests_beyond_memory_are_refused_before_allocation(args, kwargs, name, monkeypatch):
+    # Both requests are also beyond the fixed size limits, which are checked first (the
+    # same refusal on any machine); lifted here, the memory check must still refuse them.
+    monkeypatch.setattr(planning, "MAX_X_POINTS", 2**62)
+    monkeypatch.setattr(planning, "MAX_GRID_POINTS", 2**62)
     with pytest.raises(ValueError, match="GiB") as info:
         kernel(*args, **kwargs)
     assert name in str(info.value)
