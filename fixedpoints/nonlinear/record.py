@@ -83,6 +83,11 @@ class NonlinearSlab(ShortRepr):
     alternatives : tuple of ndarray
         Other solutions found (densities shaped like ``P``) when the answer
         is not unique.
+    bottom : str
+        The bottom plate's kind: ``"absorbing"``, ``"prescribed"`` (given
+        densities), ``"mirror"`` (the reflection of the top plate's) or
+        ``"reflecting"`` (specular). The linear response about the slab
+        (:func:`response.kernel`) takes its perturbation's bottom condition from it.
     """
 
     label: str
@@ -102,6 +107,7 @@ class NonlinearSlab(ShortRepr):
     messages: tuple[str, ...]
     convergence: dict[str, Any] = field(repr=False)
     alternatives: tuple[np.ndarray, ...] = field(default=(), repr=False)
+    bottom: str = "prescribed"
 
     @property
     def unique(self) -> bool:

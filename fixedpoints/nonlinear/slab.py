@@ -629,7 +629,15 @@ def nonlinear_slab(
         messages=tuple(messages),
         convergence=convergence,
         alternatives=tuple(alternatives),
+        bottom=_bottom_kind(bottom),
     )
+
+
+def _bottom_kind(bottom) -> str:
+    """The bottom plate's kind for the record: a name, "absorbing" (None) or "prescribed"."""
+    if isinstance(bottom, str):
+        return bottom
+    return "absorbing" if bottom is None else "prescribed"
 
 
 def _label(star: Star, depth: float, top, bottom) -> str:

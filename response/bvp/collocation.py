@@ -52,6 +52,7 @@ operator on the window -8..4 (n = 104) at d = 50 in about 3.5 s (15).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +97,18 @@ class CollocationSolution(ShortRepr):
     def n_domains(self) -> int:
         """Number of subintervals."""
         return self.breakpoints.size - 1
+
+
+def _varying(M: Callable[[np.ndarray], np.ndarray], depth: float) -> Callable:
+    """``M(z)`` as a checked stack ``(len(z), n, n)`` of finite numbers (``z`` in ``[0, d]``)."""
+
+    def checked(z: np.ndarray) -> np.ndarray:
+        out = np.asarray(M(np.clip(z, 0.0, depth)))
+        if not (out.ndim == 3 and out.shape[0] == len(z) and np.all(np.isfinite(out))):
+            raise ValueError(f"M(z) must return a finite stack (len(z), n, n), got {out.shape}")
+        return out
+
+    return checked
 
 
 def _positive(value: object, name: str) -> float:
@@ -212,17 +225,29 @@ def _values(value: object, rows: int, name: str, like: tuple[int, ...] | None) -
     return g
 
 
+def _coefficients(M: sp.csr_matrix | Callable, nodes: np.ndarray, scale: float) -> sp.spmatrix:
+    """``scale`` times the block-diagonal ``diag(M(z_j))`` over one subinterval's ``nodes``."""
+    if not callable(M):
+        return sp.kron(sp.identity(nodes.size) * scale, M)
+    return sp.block_diag([scale * Mj for Mj in M(nodes)])
+
+
 def _assemble(
-    M: sp.csr_matrix, breakpoints: np.ndarray, N: int, top: np.ndarray, bottom: np.ndarray
+    M: sp.csr_matrix | Callable,
+    breakpoints: np.ndarray,
+    N: int,
+    top: np.ndarray,
+    bottom: np.ndarray,
+    n: int,
 ) -> sp.csc_matrix:
     """The collocation matrix, unknowns and equations ordered node-major (``p * n + i``).
 
     Row ``(p, i)`` is the residual of component ``i`` at global node ``p``
     taken in the subinterval upstream of ``p`` for that component (the one
     above it for components in ``top``, below it otherwise), or the boundary
-    value where ``(p, i)`` is prescribed.
+    value where ``(p, i)`` is prescribed. ``M`` is a constant sparse matrix
+    or ``M(z)``, the stack ``(len(z), n, n)`` at the depths ``z``.
     """
-    n = M.shape[0]
     _, D = cheb(N)
     D = -D  # nodes t_j = -x_j increase from -1 to 1
     h = np.diff(breakpoints)
@@ -230,9 +255,11 @@ def _assemble(
     from_top = np.zeros(n, dtype=bool)
     from_top[top] = True
     base = sp.kron(D, sp.identity(n)).tocoo()
+    t = np.sort(-cheb(N)[0])
     rows, cols, vals = [], [], []
     for e in range(n_domains):
-        block = (base - sp.kron(sp.identity(N + 1) * (h[e] / 2), M)).tocoo()
+        nodes = breakpoints[e] + (1 + t) * h[e] / 2
+        block = (base - _coefficients(M, nodes, h[e] / 2)).tocoo()
         j, i = np.divmod(block.row, n)
         keep = np.where(from_top[i], j > 0, j < N)
         if e == n_domains - 1:
@@ -283,7 +310,7 @@ def _nodes(breakpoints: np.ndarray, N: int) -> np.ndarray:
 
 
 def _solve(
-    M: sp.csr_matrix,
+    M: sp.csr_matrix | Callable,
     breakpoints: np.ndarray,
     N: int,
     top: np.ndarray,
@@ -292,8 +319,8 @@ def _solve(
     g_bottom: np.ndarray,
 ) -> np.ndarray:
     """Node values, shape (n_domains N + 1, n) + g_top.shape[1:]."""
-    n = M.shape[0]
-    A = _assemble(M, breakpoints, N, top, bottom)
+    n = top.size + bottom.size
+    A = _assemble(M, breakpoints, N, top, bottom, n)
     n_nodes = (breakpoints.size - 1) * N + 1
     dtype = np.result_type(A.dtype, g_top.dtype, g_bottom.dtype, float)
     rhs = np.zeros((n_nodes * n,) + g_top.shape[1:], dtype=dtype)
@@ -308,7 +335,7 @@ def _solve(
 
 
 def solve_collocation(
-    M: np.ndarray,
+    M: np.ndarray | Callable[[np.ndarray], np.ndarray],
     depth: float,
     z: np.ndarray,
     *,
@@ -320,13 +347,16 @@ def solve_collocation(
     n_domains: int | None = None,
     boundary_width: float | None = None,
     max_width: float | None = None,
+    breakpoints: np.ndarray | None = None,
 ) -> CollocationSolution:
     """Solve ``du/dz = M u``, ``u[top](0) = g_top``, ``u[bottom](d) = g_bottom``.
 
     Parameters
     ----------
-    M : array_like, shape (n, n)
-        Real or complex, finite.
+    M : array_like, shape (n, n), or callable
+        Real or complex, finite; or ``z``-dependent coefficients, ``M(z)``
+        returning the stack ``(len(z), n, n)`` at an array of depths (evaluated
+        at every collocation node; ``du/dz = M(z) u``).
     depth : float
         Slab thickness ``d > 0`` (finite).
     z : array_like, shape (nz,)
@@ -354,6 +384,11 @@ def solve_collocation(
         It must resolve what survives in the interior of the slab (the
         slowly varying modes); :attr:`CollocationSolution.error` tells when
         it does not.
+    breakpoints : array_like, optional
+        The subintervals' ends ``0 = z_0 < ... < z_D = depth`` as given (then
+        ``n_domains``, ``boundary_width`` and ``max_width`` are not used):
+        for coefficients smooth on each of them but not across (a state
+        interpolated piecewise between mesh nodes).
 
     Returns
     -------
@@ -366,13 +401,18 @@ def solve_collocation(
     numpy.linalg.LinAlgError
         If the collocation matrix is singular.
     """
-    M = np.asarray(M)
-    if not (M.ndim == 2 and M.shape[0] == M.shape[1] and M.shape[0] > 0):
-        raise ValueError(f"M must be a non-empty square matrix, got shape {M.shape}")
-    if not (np.issubdtype(M.dtype, np.number) and np.all(np.isfinite(M))):
-        raise ValueError("M must be finite and numeric")
-    n = M.shape[0]
     depth = _positive(depth, "depth")
+    varying = callable(M)
+    if varying:
+        M = _varying(M, depth)
+        sample = M(np.linspace(0.0, depth, 5))
+    else:
+        sample = np.asarray(M)[None]
+    if not (sample.ndim == 3 and sample.shape[1] == sample.shape[2] and sample.shape[1] > 0):
+        raise ValueError(f"M must be a non-empty square matrix, got shape {sample.shape[1:]}")
+    if not (np.issubdtype(sample.dtype, np.number) and np.all(np.isfinite(sample))):
+        raise ValueError("M must be finite and numeric")
+    n = sample.shape[1]
     try:
         z = np.asarray(z, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -392,14 +432,24 @@ def solve_collocation(
     N = _count(n_points, "n_points", 8) - 1
     if n_domains is not None:
         n_domains = _count(n_domains, "n_domains", 1)
-    if boundary_width is None:
-        rate = np.linalg.norm(M, 2)
-        boundary_width = min(1.0, N / (2 * rate)) if rate > 0 else 1.0
-    boundary_width = min(_positive(boundary_width, "boundary_width"), depth)
-    max_width = _positive(8 * boundary_width if max_width is None else max_width, "max_width")
-
-    breakpoints = _mesh(depth, n_domains, boundary_width, max_width)
-    Ms = sp.csr_matrix(M)
+    if breakpoints is not None:
+        breakpoints = np.asarray(breakpoints, dtype=float)
+        if not (
+            breakpoints.ndim == 1
+            and breakpoints.size >= 2
+            and breakpoints[0] == 0
+            and breakpoints[-1] == depth
+            and np.all(np.diff(breakpoints) > 0)
+        ):
+            raise ValueError(f"breakpoints must increase strictly from 0 to depth = {depth}")
+    else:
+        if boundary_width is None:
+            rate = max(np.linalg.norm(Mj, 2) for Mj in sample)
+            boundary_width = min(1.0, N / (2 * rate)) if rate > 0 else 1.0
+        boundary_width = min(_positive(boundary_width, "boundary_width"), depth)
+        max_width = _positive(8 * boundary_width if max_width is None else max_width, "max_width")
+        breakpoints = _mesh(depth, n_domains, boundary_width, max_width)
+    Ms = M if varying else sp.csr_matrix(sample[0])
     U = _solve(Ms, breakpoints, N, top, bottom, g_top, g_bottom)
     U_coarse = _solve(Ms, breakpoints, N - COARSENING, top, bottom, g_top, g_bottom)
 

@@ -31,6 +31,7 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
+from fixedpoints.nonlinear.record import NonlinearSlab
 from fixedpoints.validate import (
     boolean,
     choice,
@@ -142,8 +143,8 @@ def _window(fixed_point: FixedPoint, tol: float, window: str) -> FixedPoint:
 
 
 def kernel(
-    fixed_point: FixedPoint,
-    depth: float,
+    fixed_point: FixedPoint | NonlinearSlab,
+    depth: float | None = None,
     z: np.ndarray | None = None,
     load: str | np.ndarray = "needle",
     *,
@@ -164,8 +165,13 @@ def kernel(
 
     Parameters
     ----------
-    fixed_point : FixedPoint
-        An admissible fixed point.
+    fixed_point : FixedPoint or NonlinearSlab
+        An admissible fixed point; or a solved nonlinear slab, whose
+        ``z``-dependent state is linearised (the real-slab kernel,
+        :func:`response.kernels.realslab.slab_kernel`: ``kernel(slab, z,
+        load=..., tol=..., grid=..., w0=..., level=..., angle=..., rtol=...,
+        normalise=...)``, the depth the slab's, ``load`` also a plate mapping
+        ``{(n, m): weight}``).
     depth : float
         Slab thickness ``d > 0`` (units of ``lambda``).
     z : array_like, optional
@@ -289,6 +295,26 @@ def kernel(
     >>> sorted(ds.data_vars)
     ['sigma_xx', 'sigma_xz', 'sigma_zz']
     """
+    if isinstance(fixed_point, NonlinearSlab):
+        from .realslab import slab_kernel  # the real-slab kernel: the depth is the slab's
+
+        if depth is not None and z is not None or g_bottom is not None or window != "tol":
+            raise TypeError(
+                "kernel(slab, z, load=...): the depth, the window and the bottom are the "
+                "slab's; pass no depth, window or g_bottom"
+            )
+        return slab_kernel(
+            fixed_point,
+            depth if z is None else z,
+            load,
+            tol=tol,
+            grid=grid,
+            w0=w0,
+            level=level,
+            angle=angle,
+            rtol=rtol,
+            normalise=normalise,
+        )
     depth, z = _validate_depths(depth, z)
     tol = tolerance(tol)
     rtol = tol if rtol is None else tolerance(rtol, "rtol")

@@ -479,6 +479,7 @@ def plan_grids(
     load: Load,
     z: np.ndarray,
     depth: float,
+    spectra: type[SpectrumCache] = SpectrumCache,
     **solver,
 ) -> tuple[SpectrumCache, list[DepthGrid]]:
     """The wavenumber grids of every depth for a grid description, solved.
@@ -489,9 +490,14 @@ def plan_grids(
         What to build (see each class).
     T, load, z, depth
         The slab problem (see :class:`response.kernels.spectra.SpectrumCache`).
+    spectra : type
+        The cache that solves the wavenumbers: :class:`SpectrumCache` (the
+        homogeneous slab) or a subclass with its own ``solve`` (the linearised
+        nonlinear slab, :mod:`response.kernels.realslab`).
     **solver
-        ``g_bottom``, ``rtol``, ``max_basis_condition``, ``workers``,
-        ``progress``, passed to :func:`response.bvp.wavenumbers.solve_wavenumbers`.
+        Passed to ``spectra``: for :class:`SpectrumCache` ``g_bottom``,
+        ``rtol``, ``max_basis_condition``, ``workers``, ``progress``, given to
+        :func:`response.bvp.wavenumbers.solve_wavenumbers`.
 
     Returns
     -------
@@ -503,9 +509,9 @@ def plan_grids(
         L = grid.period
         if L is None:
             L = float(starting_period(z.max(), load.w0, grid.factor, grid.speed))
-        cache = SpectrumCache(T, load, z, depth, unit=L, **solver)
+        cache = spectra(T, load, z, depth, unit=L, **solver)
         return cache, plan_uniform_grid(cache, grid)
     if isinstance(grid, PerDepthGrid):
-        cache = SpectrumCache(T, load, z, depth, **solver)
+        cache = spectra(T, load, z, depth, **solver)
         return cache, plan_depth_grids(cache, tol=float(grid.tol), dx=grid.dx, period0=grid.period)
     raise TypeError(f"grid must be a UniformGrid or a PerDepthGrid, got {grid!r}")

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.nonlinear.record import NonlinearSlab
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import boolean, integer
 from response.bvp.loads import Load
@@ -66,6 +67,11 @@ class KernelErrors:
         levels are added to the window (:func:`response.kernels.convergence.window_check`);
         0 for the 6-fold model (a single level, no truncation); **None when it
         was not checked** (``kernel(..., check_window=False)``).
+    mesh : float or None
+        The real-slab kernel's estimated mesh error of ``sigma_hat_zz``
+        (:func:`response.kernels.realslab.slab_kernel`, relative to each
+        depth's largest amplitude); None for the homogeneous kernel, whose
+        slab solutions have no depth mesh.
     """
 
     force_balance: float
@@ -74,6 +80,7 @@ class KernelErrors:
     residual_ode: float
     k_tail: float | None = None
     window: float | None = None
+    mesh: float | None = None
 
     @property
     def window_checked(self) -> bool:
@@ -81,12 +88,14 @@ class KernelErrors:
         return self.window is not None
 
     def to_dict(self) -> dict[str, float]:
-        """The estimates by name (``k_tail`` and ``window`` only where they were estimated)."""
+        """The estimates by name (``k_tail``, ``window``, ``mesh`` only where estimated)."""
         out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
         if self.k_tail is not None:
             out["k_tail"] = self.k_tail
         if self.window is not None:
             out["window"] = self.window
+        if self.mesh is not None:
+            out["mesh"] = self.mesh
         out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
         return out
 
@@ -154,8 +163,10 @@ class Kernel:
 
     Attributes
     ----------
-    fixed_point : FixedPoint
-        The background state.
+    fixed_point : FixedPoint or NonlinearSlab
+        The background state: a homogeneous fixed point, or the nonlinear
+        slab whose ``z``-dependent state was linearised (the real-slab kernel,
+        :mod:`response.kernels.realslab`).
     load : Load
         The top load.
     depth : float
@@ -192,7 +203,7 @@ class Kernel:
         ``k_tail`` and ``images`` error estimates.
     """
 
-    fixed_point: FixedPoint
+    fixed_point: FixedPoint | NonlinearSlab
     load: Load
     depth: float
     x: np.ndarray
@@ -236,7 +247,11 @@ class Kernel:
         attrs = {
             "title": f"DFCN stress response kernel: {self.fixed_point.label}",
             "fixed_point": self.fixed_point.label,
-            "family": self.fixed_point.family,
+            "family": (
+                self.fixed_point.family
+                if isinstance(self.fixed_point, FixedPoint)
+                else "nonlinear slab"
+            ),
             "window_m_lo": int(self.settings.window[0]),
             "window_m_hi": int(self.settings.window[1]),
             "load": self.load.kind,

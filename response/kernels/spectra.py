@@ -74,23 +74,12 @@ class SpectrumCache:
         return 2.0 * np.pi * np.asarray(keys, dtype=float) / (self.unit * 2.0**_FINEST)
 
     def ensure(self, keys: np.ndarray) -> None:
-        """Solve every key not yet in the cache (one batched call)."""
+        """Solve every key not yet in the cache (one batched call of :meth:`solve`)."""
         keys = np.unique(np.asarray(keys, dtype=np.int64))
         new = np.array([q for q in keys.tolist() if q not in self.row], dtype=np.int64)
         if new.size == 0:
             return
-        sol = solve_wavenumbers(
-            self.T,
-            self.load,
-            self.k(new),
-            self.z,
-            self.depth,
-            g_bottom=self.g_bottom,
-            rtol=self.rtol,
-            max_basis_condition=self.max_basis_condition,
-            workers=self.workers,
-            progress=self.progress,
-        )
+        sol = self.solve(self.k(new))
         need = self._n + new.size
         if need > self._data.shape[1]:
             grown = np.zeros((3, max(need, 2 * self._data.shape[1]), self.z.size), dtype=complex)
@@ -105,6 +94,28 @@ class SpectrumCache:
             self.row[q] = self._n + i
         self._n = need
         self.calls.append(dict(sol.stats, n_new=int(new.size)))
+
+    def solve(self, k: np.ndarray) -> WavenumberSolution:
+        """``sigma_hat`` at the wavenumbers ``k`` and every depth: the one solver call.
+
+        Here :func:`response.bvp.wavenumbers.solve_wavenumbers` on the operator
+        ``T``; a cache of another slab problem (the linearised nonlinear slab,
+        :mod:`response.kernels.realslab`) overrides it, and everything else
+        (the nesting, :meth:`ensure`, :meth:`get`, :meth:`solution`, the grid
+        planning on top) stays the same.
+        """
+        return solve_wavenumbers(
+            self.T,
+            self.load,
+            k,
+            self.z,
+            self.depth,
+            g_bottom=self.g_bottom,
+            rtol=self.rtol,
+            max_basis_condition=self.max_basis_condition,
+            workers=self.workers,
+            progress=self.progress,
+        )
 
     def get(self, keys: np.ndarray) -> np.ndarray:
         """``sigma_hat`` (3, len(keys), nz) for known keys."""

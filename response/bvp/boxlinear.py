@@ -1,0 +1,249 @@
+"""The linearised nonlinear slab on the box scheme's mesh: one sparse complex system per ``k``.
+
+A state ``P(z)`` of the ``x``-independent slab (:func:`fixedpoints.nonlinear_slab`)
+perturbed by ``u(z) e^{i k x}`` obeys (docs/physics.rst, "Linear response", with
+``z``-dependent coefficients)::
+
+    C du/dz + i k S u = J(P(z)) u,     C = diag(cos th),  S = diag(sin th),
+
+``J`` the Jacobian of ``F`` under the window closure the slab was solved with.
+The box scheme of :mod:`fixedpoints.nonlinear.boxscheme`, linearised, is::
+
+    C (u_{j+1} - u_j) / h_j - (G_j u_j + G_{j+1} u_{j+1}) / 2 = 0   (non-horizontal rows)
+    G_j u_j = 0                                                      (horizontal rows)
+    G_j = J(P_j) - i k S,
+
+with the plates' own conditions for the perturbation: the load ``g phi_hat(k)``
+on the downward chains at ``z = 0``; at ``z = d`` zero on the upward chains
+(absorbing or prescribed bottom), the mirror image of the load (a ``"mirror"``
+bottom, tied to the top plate), or the specular reflection of the perturbation
+itself (``"reflecting"``). Its matrix is the Newton matrix of the nonlinear
+scheme plus ``i k`` times the scheme's mass matrix times ``S``::
+
+    A(k) = R'(P) + i k M S      (BoxProblem.jacobian, BoxProblem.mass),
+
+so at ``k = 0`` the solution is the exact derivative of the discrete nonlinear
+solution with respect to the plate data, and the stresses
+``sigma_hat_zz(0, z)``, ``sigma_hat_xz(0, z)`` are the same at every node (the
+conservative closure, as for the nonlinear slab). Each ``k`` is one sparse LU
+(SuperLU, :func:`scipy.sparse.linalg.splu`, natural order on the node-ordered
+banded rows). scipy's SuperLU interface offers no refactorisation on a stored
+symbolic structure, so every ``k`` factorises afresh; with the natural order
+there is no ordering step to save, and the numeric factorisation is the cost
+(measured in ``benchmarks/realslab.py``).
+
+The mesh is the slab's own (``refine = 1``) or each of its intervals cut into
+``refine`` equal ones, the densities interpolated linearly between the slab's
+nodes; the scheme is second order in the spacing, and :func:`box_spectrum`
+with a coarser mesh (every other node) gives the error estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fixedpoints.nonlinear.boxscheme import BoxProblem
+from fixedpoints.star import Star
+
+from .loads import FOOTPRINT_CUT
+
+__all__ = ["LinearBox", "box_spectrum", "linear_boxes", "refined_mesh"]
+
+
+@dataclass(frozen=True, eq=False)
+class LinearBox:
+    """The linearised box scheme of one closed sub-network on one mesh.
+
+    Attributes
+    ----------
+    z : ndarray
+        Mesh nodes ``0 = z_0 < ... < z_J = d``.
+    chains : ndarray of int
+        Flat chain indices ``n * n_levels + m`` solved for.
+    jacobian, gradient : scipy.sparse.csc_matrix
+        ``R'(P)`` and ``M S``: ``A(k) = jacobian + i k gradient``.
+    rhs : ndarray
+        Right-hand side for a unit footprint (the plate rows), ``b(k) = phi_hat(k) rhs``.
+    weights : ndarray, shape (3, K)
+        Stress weights ``f_m n_a n_b`` (zz, xz, xx) of the chains.
+    plates : tuple of (ndarray, ndarray, ndarray)
+        The plate rows as ``u[idx] - u[partner] = value`` for a unit footprint
+        (``partner = -1``: no partner; a specular bottom's upward chain takes
+        its downward partner's value): the direct check of the plate conditions.
+    """
+
+    z: np.ndarray
+    chains: np.ndarray
+    jacobian: sp.csc_matrix
+    gradient: sp.csc_matrix
+    rhs: np.ndarray
+    weights: np.ndarray
+    plates: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+    def matrix(self, k: float) -> sp.csc_matrix:
+        """``A(k) = R'(P) + i k M S`` (real at ``k = 0``)."""
+        if k == 0:
+            return self.jacobian
+        return (self.jacobian + (1j * k) * self.gradient).tocsc()
+
+
+def refined_mesh(z: np.ndarray, P: np.ndarray, refine: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each interval of ``z`` cut into ``refine`` equal ones, ``P`` interpolated linearly.
+
+    ``refine = 1`` returns ``z`` and ``P`` themselves. ``P`` has depth first.
+    """
+    if refine == 1:
+        return z, P
+    t = np.arange(refine) / refine
+    fine = np.append((z[:-1, None] + np.diff(z)[:, None] * t[None]).ravel(), z[-1])
+    flat = P.reshape(z.size, -1)
+    out = np.stack([np.interp(fine, z, flat[:, c]) for c in range(flat.shape[1])], axis=1)
+    return fine, out.reshape((fine.size,) + P.shape[1:])
+
+
+def linear_boxes(
+    star: Star,
+    m: np.ndarray,
+    z: np.ndarray,
+    P: np.ndarray,
+    components: list[np.ndarray],
+    g_top: np.ndarray,
+    g_bottom: np.ndarray,
+    reflect: np.ndarray | None,
+) -> list[LinearBox]:
+    """The linearised box scheme about ``P`` (shape ``(len(z), n_dirs, len(m))``).
+
+    Parameters
+    ----------
+    star : Star
+        The model.
+    m : ndarray of int
+        The window of levels.
+    z, P : ndarray
+        Mesh and the state on it.
+    components : list of ndarray
+        Closed sub-networks (flat chain indices) as the nonlinear slab solves
+        them; those the load does not reach (zero ``g_top`` and ``g_bottom`` on
+        their chains) carry no perturbation and are left out.
+    g_top, g_bottom : ndarray, shape (n_dirs, len(m))
+        Perturbation of the ingoing densities for a unit footprint: downward
+        rows at ``z = 0``, upward rows at ``z = d`` (zero for the reflecting
+        bottom, whose rows are ``u_up(d) = u_partner(d)``).
+    reflect : ndarray or None
+        A specular bottom's map (:class:`~fixedpoints.nonlinear.boxscheme.BoxProblem`).
+
+    Returns
+    -------
+    list of LinearBox
+        One per sub-network the load reaches.
+    """
+    M = m.size
+    cos_all, sin_all = np.repeat(star.cos, M), np.repeat(star.sin, M)
+    f_all = np.tile(star.levels(m), star.n_dirs)
+    W_all = np.stack([f_all * cos_all**2, f_all * sin_all * cos_all, f_all * sin_all**2])
+    out = []
+    for chains in components:
+        if not (g_top.ravel()[chains].any() or g_bottom.ravel()[chains].any()):
+            continue
+        plate = BoxProblem(star, z, M, chains, g_top, g_bottom, reflect)
+        gradient = (plate.mass @ sp.diags(np.tile(sin_all[chains], z.size))).tocsc()
+        cos = cos_all[chains]
+        down, up = np.flatnonzero(cos > 0), np.flatnonzero(cos < 0)
+        last = (z.size - 1) * chains.size
+        # The plate rows as u[idx] - u[partner] = value (partner -1: none; the specular
+        # bottom's upward chain i takes the density of its downward partner at z = d).
+        partner = np.full(down.size + up.size, -1)
+        if reflect is not None:
+            local = {int(c): i for i, c in enumerate(chains)}
+            n, level = np.divmod(chains[up], M)
+            partner[down.size :] = last + np.array(
+                [local[int(reflect[a]) * M + int(b)] for a, b in zip(n, level, strict=True)]
+            )
+        plates = (
+            np.concatenate([down, last + up]),
+            partner,
+            np.concatenate([g_top.ravel()[chains][down], g_bottom.ravel()[chains][up]]),
+        )
+        out.append(
+            LinearBox(
+                z=z,
+                chains=chains,
+                jacobian=plate.jacobian(plate.pack(P)),
+                gradient=gradient,
+                rhs=-plate.residual(np.zeros(plate.size)),  # F(0) = 0: the plate rows only
+                weights=W_all[:, chains],
+                plates=plates,
+            )
+        )
+    return out
+
+
+def _interpolation(z: np.ndarray, z_out: np.ndarray) -> sp.csr_matrix:
+    """Linear interpolation from the nodes ``z`` to the depths ``z_out``, as a sparse matrix."""
+    j = np.clip(np.searchsorted(z, z_out, side="right") - 1, 0, z.size - 2)
+    t = (z_out - z[j]) / (z[j + 1] - z[j])
+    rows = np.repeat(np.arange(z_out.size), 2)
+    cols = np.stack([j, j + 1], axis=1).ravel()
+    vals = np.stack([1 - t, t], axis=1).ravel()
+    return sp.csr_matrix((vals, (rows, cols)), shape=(z_out.size, z.size))
+
+
+def box_spectrum(
+    boxes: list[LinearBox], k: np.ndarray, footprint, z_out: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``sigma_hat_ab(k, z_out)`` of the linearised slab, one sparse LU per ``k`` and box.
+
+    Parameters
+    ----------
+    boxes : list of LinearBox
+        From :func:`linear_boxes` (one mesh).
+    k : ndarray
+        Wavenumbers.
+    footprint : callable
+        ``phi_hat(k)`` of the load (:meth:`response.bvp.loads.Load.footprint`);
+        wavenumbers where it is below ``FOOTPRINT_CUT`` are not solved (zero).
+    z_out : ndarray
+        Depths in ``[0, d]``; the node values are interpolated linearly (second
+        order, like the scheme).
+
+    Returns
+    -------
+    sigma : ndarray, shape (3, len(k), len(z_out)), complex
+        ``sigma_hat`` for (zz, xz, xx) summed over the boxes.
+    residual_bc : ndarray, shape (len(k),)
+        ``max |u - prescribed|`` over the plate rows, relative to the largest prescribed value.
+    residual_ode : ndarray, shape (len(k),)
+        ``max |A u - b| / (max |A| max |u| + max |b|)`` of the linear system.
+    methods : ndarray of str
+        ``"box"``, or ``"skipped"`` where the footprint is negligible.
+    """
+    k = np.asarray(k, dtype=float)
+    sigma = np.zeros((3, k.size, z_out.size), dtype=complex)
+    res_bc, res_ode = np.zeros(k.size), np.zeros(k.size)
+    methods = np.full(k.size, "box", dtype=object)
+    if not boxes:
+        return sigma, res_bc, res_ode, methods
+    Q = _interpolation(boxes[0].z, np.asarray(z_out, dtype=float))
+    phi = np.asarray(footprint(k), dtype=float)
+    for i, (kk, ph) in enumerate(zip(k.tolist(), phi.tolist(), strict=True)):
+        if ph < FOOTPRINT_CUT:
+            methods[i] = "skipped"
+            continue
+        for box in boxes:
+            A = box.matrix(kk)
+            b = ph * box.rhs
+            u = spla.splu(A, permc_spec="NATURAL").solve(b if kk == 0 else b.astype(complex))
+            r = A @ u - b
+            scale = abs(A).max() * np.abs(u).max() + np.abs(b).max()
+            res_ode[i] = max(res_ode[i], float(np.abs(r).max() / scale))
+            idx, partner, values = box.plates
+            lhs = u[idx] - np.where(partner >= 0, u[np.maximum(partner, 0)], 0.0)
+            top = np.abs(values).max() * ph
+            res_bc[i] = max(res_bc[i], float(np.abs(lhs - ph * values).max() / top))
+            nodes = u.reshape(box.z.size, box.chains.size) @ box.weights.T  # (nodes, 3)
+            sigma[:, i] += (Q @ nodes).T
+    return sigma, res_bc, res_ode, methods

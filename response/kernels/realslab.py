@@ -1,0 +1,435 @@
+"""The real-slab kernel: the linear response about the ``z``-dependent state the plates make.
+
+:func:`slab_kernel` is what :func:`response.kernel` does with a
+:class:`~fixedpoints.nonlinear.NonlinearSlab`. The slab's state ``P(z)`` is
+linearised with the ``x``-gradients restored, ``C du/dz + i k S u = J(P(z)) u``,
+and solved at each wavenumber on the box scheme's mesh
+(:mod:`response.bvp.boxlinear`), with the plates' own conditions for the
+perturbation: the load on the downward chains at the top; at the bottom zero
+(absorbing or prescribed densities), the mirror image of the load (a
+``"mirror"`` bottom, whose densities are the top's reflected) or the specular
+reflection of the perturbation (``"reflecting"``). The grids, the inverse FFT
+and the record are those of the homogeneous kernel
+(:func:`response.kernels.planning.plan_grids` with a cache whose ``solve`` is
+the box scheme, :func:`response.kernels.assembly.assemble`,
+:class:`~response.kernels.result.Kernel`). :func:`collocation_spectrum` solves
+the same problem by Chebyshev collocation with ``z``-dependent coefficients
+(:func:`response.bvp.collocation.solve_collocation`), the independent check.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Mapping
+
+import numpy as np
+
+from fixedpoints.boltzmann import jacobian
+from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.linear import Transport, transport
+from fixedpoints.nonlinear.mesh import size_problem
+from fixedpoints.nonlinear.plates import chain_index, mirror_plate
+from fixedpoints.nonlinear.record import NonlinearSlab
+from fixedpoints.nonlinear.slab import _components
+from fixedpoints.validate import boolean, depths, instance, integer, real, tolerance
+from response.bvp.boxlinear import LinearBox, box_spectrum, linear_boxes, refined_mesh
+from response.bvp.collocation import solve_collocation
+from response.bvp.loads import Load, make_load
+from response.bvp.wavenumbers import WavenumberSolution
+
+from .assembly import assemble
+from .build import (
+    DEFAULT_TOL,
+    WINDOW_SAMPLE,
+    _check_finite,
+    _check_point_load,
+    _normalisation,
+    _warn_errors,
+)
+from .grids import Grid, PerDepthGrid, UniformGrid
+from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
+from .result import Kernel, KernelErrors, KernelSettings, KernelWarning
+from .spectra import SpectrumCache
+
+__all__ = ["SlabProblem", "collocation_spectrum", "slab_kernel", "slab_load"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SlabProblem:
+    """The linearised slab at one load: its mesh, the state on it and the perturbation's plates.
+
+    Attributes
+    ----------
+    slab : NonlinearSlab
+        The state.
+    plate : Transport
+        The operator at the top plate's densities ``P(0)``: the load's chain
+        order (``Transport.down``) and, with ``J`` replaced depth by depth, the
+        collocation route's ``M(k, z)``.
+    load : Load
+        The load (``g`` over ``plate.down``).
+    g_top, g_bottom : ndarray, shape (n_dirs, n_levels)
+        Perturbation of the ingoing densities for a unit footprint.
+    reflect : ndarray or None
+        The specular bottom's map.
+    components : list of ndarray
+        The closed sub-networks (all chains together for a specular bottom).
+    """
+
+    slab: NonlinearSlab
+    plate: Transport
+    load: Load
+    g_top: np.ndarray
+    g_bottom: np.ndarray
+    reflect: np.ndarray | None
+    components: list[np.ndarray]
+
+    def mesh(self, refine: int) -> tuple[np.ndarray, np.ndarray]:
+        """The slab's mesh cut ``refine`` times and the state on it (linear between nodes)."""
+        return refined_mesh(self.slab.z, self.slab.P, refine)
+
+    def boxes(self, z: np.ndarray, P: np.ndarray) -> list[LinearBox]:
+        """The linearised box scheme about the state ``P`` on the mesh ``z``."""
+        s = self.slab
+        return linear_boxes(
+            s.star, s.m, z, P, self.components, self.g_top, self.g_bottom, self.reflect
+        )
+
+
+def _plate_transport(slab: NonlinearSlab) -> Transport:
+    """The transport operator at the top plate's state ``P(0)`` (the load's chain order)."""
+    state = FixedPoint(
+        star=slab.star,
+        family="nonlinear slab",
+        label=f"{slab.label} (state at z = 0)",
+        params={},
+        m=slab.m,
+        P=slab.P[0],
+    )
+    return transport(state, "conservative" if slab.star.level_shift else "truncate")
+
+
+def _mapping_load(slab: NonlinearSlab, spec: Mapping) -> np.ndarray:
+    """A plate mapping ``{(n, m): weight}`` (6-fold ``{n: weight}``) as an array (n_dirs, M).
+
+    Raises
+    ------
+    TypeError
+        For keys that are not (pairs of) integers, or weights that are not real numbers.
+    ValueError
+        For a non-finite weight, a level outside the slab's window, or a chain
+        that is not ingoing (downward) at the top plate.
+    """
+    star, m = slab.star, slab.m
+    out = np.zeros((star.n_dirs, m.size))
+    for key, value in spec.items():
+        if star.level_shift:
+            if not (isinstance(key, tuple) and len(key) == 2):
+                raise TypeError(f"load keys must be (n, m) pairs (4N-fold model), got {key!r}")
+            n, level = integer(key[0], "load direction n"), integer(key[1], "load level m")
+        else:
+            n, level = integer(key, "load direction n"), 0
+        i = chain_index(star, n)
+        if i not in star.down:
+            raise ValueError(
+                f"load: direction n = {n} (theta = {np.degrees(star.theta[i]):.4g} deg) is not "
+                "ingoing at the top plate; ingoing there are the paper's n in "
+                f"{sorted(int((c + 1) % star.n_dirs) for c in star.down)}"
+            )
+        if not m[0] <= level <= m[-1]:
+            raise ValueError(f"load: level m = {level} lies outside the window {m[0]} .. {m[-1]}")
+        out[i, level - m[0]] = real(value, f"load[{key!r}]")
+    return out
+
+
+def slab_load(
+    slab: NonlinearSlab,
+    load: str | Mapping | np.ndarray = "needle",
+    *,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+) -> SlabProblem:
+    """The linearised slab under a top load (see :func:`slab_kernel` for the arguments).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a slab that is not a converged solve, and a load as
+        :func:`response.bvp.loads.make_load` refuses it (names, arrays) or as
+        :func:`_mapping_load` does (mappings).
+    """
+    instance(slab, "slab", NonlinearSlab)
+    if slab.status == "not converged" or not np.all(np.isfinite(slab.P)):
+        raise ValueError(
+            f"{slab.label}: the slab's solve has not converged (status {slab.status!r}: "
+            f"{'; '.join(slab.messages)}); its linear response is not defined"
+        )
+    star = slab.star
+    T = _plate_transport(slab)
+    spec = _mapping_load(slab, load) if isinstance(load, Mapping) else load
+    ld = make_load(T, spec, w0=w0, level=level, angle=angle)
+    g_top = np.zeros(star.n_dirs * slab.m.size)
+    g_top[T.active[T.down]] = ld.g
+    g_top = g_top.reshape(star.n_dirs, slab.m.size)
+    reflect = None
+    components = _components(star, slab.m.size)
+    g_bottom = np.zeros_like(g_top)
+    if slab.bottom == "mirror":
+        g_bottom = mirror_plate(star, g_top)  # the bottom's densities follow the top's
+    elif slab.bottom == "reflecting":
+        reflect = mirror_plate(star, np.arange(star.n_dirs))
+        components = [np.arange(g_top.size)]
+    return SlabProblem(slab, T, ld, g_top, g_bottom, reflect, components)
+
+
+class _SlabSpectra(SpectrumCache):
+    """The spectrum cache whose wavenumbers are solved by the linearised box scheme."""
+
+    def __init__(self, T, load, z, depth, *, boxes: list[LinearBox], unit: float = 1.0) -> None:
+        super().__init__(T, load, z, depth, unit=unit)
+        self.boxes = boxes
+
+    def solve(self, k: np.ndarray) -> WavenumberSolution:
+        sigma, res_bc, res_ode, methods = box_spectrum(self.boxes, k, self.load.footprint, self.z)
+        return WavenumberSolution(k, *sigma, res_bc, res_ode, methods, {"n_k": int(k.size)})
+
+
+def _mesh_error(
+    problem: SlabProblem, refine: int, solved: WavenumberSolution, z: np.ndarray
+) -> float:
+    """Richardson estimate of the mesh error of ``sigma_hat_zz``: ``|fine - coarse| / 3``.
+
+    ``coarse`` is the scheme on every other node of the kernel's mesh (the
+    slab's mesh cut ``refine`` times), at ``k = 0`` and ``WINDOW_SAMPLE`` more
+    of the solved wavenumbers spread over them; relative to each depth's
+    largest ``|sigma_hat_zz(k, z)|`` over the solved ``k`` (second order: the
+    coarse error is four times the fine one).
+    """
+    live = np.flatnonzero(solved.methods != "skipped")
+    pick = np.unique(live[np.linspace(0, live.size - 1, WINDOW_SAMPLE + 1).round().astype(int)])
+    fine_z, fine_P = problem.mesh(refine)
+    coarse = problem.boxes(fine_z[::2], fine_P[::2])
+    other = box_spectrum(coarse, solved.k[pick], problem.load.footprint, z)[0][0]
+    peak = np.abs(solved.sigma_zz).max(axis=0)
+    diff = np.abs(other - solved.sigma_zz[pick]).max(axis=0) / 3
+    return float(np.max(np.where(peak > 0, diff / np.where(peak > 0, peak, 1.0), 0.0)))
+
+
+def slab_kernel(
+    slab: NonlinearSlab,
+    z: np.ndarray | None = None,
+    load: str | Mapping | np.ndarray = "needle",
+    *,
+    tol: float = DEFAULT_TOL,
+    grid: Grid | None = None,
+    w0: float = 1.0,
+    level: int | None = None,
+    angle: float = 0.0,
+    rtol: float | None = None,
+    refine: int = 1,
+    check_mesh: bool = True,
+    normalise: bool = True,
+) -> Kernel:
+    """The stress response kernel about a nonlinear slab's state (the real-slab kernel).
+
+    Parameters
+    ----------
+    slab : NonlinearSlab
+        A converged solve of :func:`fixedpoints.nonlinear_slab` (any status
+        but ``"not converged"``); its depth, window, mesh and bottom kind are used.
+    z : array_like, optional
+        Depths in ``[0, d]``; default 100 depths ``d/100 .. d``.
+    load : mapping, {"needle", "needle-f0", "tilted", "proportional"} or array_like
+        A plate mapping ``{(n, m): weight}`` in the paper's indexing (6-fold
+        ``{n: weight}``; :mod:`fixedpoints.nonlinear.plates`), on downward
+        chains and levels of the slab's window, weights real (of either
+        sign); or a load of :func:`response.bvp.loads.make_load` for the
+        state at the top plate: ``"needle"`` at its most stress-carrying
+        level, ``"proportional"`` to its downward densities (the plate's own
+        prescribed densities), an array over ``Transport.down`` or of shape
+        ``(n_dirs, n_levels)``.
+    tol, grid, w0, level, angle, rtol, normalise
+        As for the homogeneous kernel (:func:`response.kernels.build.kernel`).
+    refine : int
+        Cut each interval of the slab's mesh into ``refine`` equal ones for
+        the linear problem, the densities interpolated linearly (default 1:
+        the slab's mesh, where ``k = 0`` is the exact derivative of the
+        discrete nonlinear solution).
+    check_mesh : bool
+        Estimate the mesh error (``errors.mesh``): the scheme on every other
+        node at ``k = 0`` and ``WINDOW_SAMPLE`` more solved wavenumbers,
+        ``|fine - coarse| / 3`` relative to each depth's largest
+        ``|sigma_hat_zz|``; a :class:`KernelWarning` when it exceeds ``tol``.
+
+    Returns
+    -------
+    Kernel
+        With ``fixed_point`` the slab (the background state); ``errors.window``
+        is None (the window is the slab's, checked by the slab itself).
+
+    Raises
+    ------
+    TypeError
+        For a ``slab`` that is not a NonlinearSlab, and arguments of the wrong type.
+    ValueError
+        For a slab whose solve has not converged, a load on chains that are
+        not ingoing at the top, NaN or infinite weights, depths outside
+        ``[0, d]``, a linear problem too big to solve
+        (:func:`fixedpoints.nonlinear.mesh.size_problem`), and as the
+        homogeneous kernel does.
+    """
+    problem = slab_load(slab, load, w0=w0, level=level, angle=angle)
+    depth = float(slab.depth)
+    z = np.linspace(depth / 100, depth, 100) if z is None else depths(z, depth)
+    tol = tolerance(tol)
+    rtol = tol if rtol is None else tolerance(rtol, "rtol")
+    grid = (
+        PerDepthGrid(tol) if grid is None else instance(grid, "grid", (UniformGrid, PerDepthGrid))
+    )
+    refine = integer(refine, "refine", lo=1, hi=64)
+    check_mesh = boolean(check_mesh, "check_mesh")
+    normalise = boolean(normalise, "normalise")
+    ld = problem.load
+    _check_point_load(ld, z, grid)
+    nodes = (slab.z.size - 1) * refine + 1
+    unknowns = max(c.size for c in problem.components)
+    if why := size_problem(nodes, unknowns, f"the linearised {slab.star.n_dirs}-fold slab"):
+        raise ValueError(why + " (each wavenumber is one such factorisation)")
+    boxes = problem.boxes(*problem.mesh(refine))
+    cache, grids = plan_grids(grid, problem.plate, ld, z, depth, spectra=_SlabSpectra, boxes=boxes)
+    transmitted_z = cache.get(np.array([0]))[0, 0].real
+    scale, fraction, force_scale = _normalisation(slab, ld, problem.plate, transmitted_z, normalise)
+    x, fields, L = assemble(cache, grids, scale)
+    _check_finite(slab, fields)
+    if isinstance(grid, UniformGrid):
+        measure_uniform_images(grids, fields[0], grid.image_tol)
+        measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
+    spec = cache.solution()
+    errors = KernelErrors(
+        force_balance=float(np.ptp(transmitted_z) / force_scale),
+        periodic_images=float(max(g.images for g in grids)),
+        residual_bc=float(spec.residual_bc.max(initial=0.0)),
+        residual_ode=float(spec.residual_ode.max(initial=0.0)),
+        k_tail=float(max(g.k_tail for g in grids)),
+        mesh=_mesh_error(problem, refine, spec, z) if check_mesh else None,
+    )
+    _warn_errors(slab, ld, errors, tol, grid, grids)
+    _warn_slab(slab, errors, tol, rtol)
+    settings = KernelSettings(
+        grid=grid,
+        period=L,
+        n_x=int(x.size),
+        dx=float(x[1] - x[0]),
+        bands=tuple(tuple((b.period, b.n_k) for b in g.bands) for g in grids),
+        n_k_solved=int(np.sum(spec.methods != "skipped")),
+        n_schur=0,
+        window=(int(slab.m[0]), int(slab.m[-1])),
+        matrix_size=int(unknowns),
+        subnetworks=tuple(int(b.chains.size) for b in boxes),
+        rtol=rtol,
+    )
+    return Kernel(
+        fixed_point=slab,
+        load=ld,
+        depth=depth,
+        x=x,
+        z=z,
+        sigma_zz=fields[0],
+        sigma_xz=fields[1],
+        sigma_xx=fields[2],
+        transmitted=fraction,
+        period=L,
+        k=spec.k,
+        errors=errors,
+        settings=settings,
+        spectrum=spec,
+        grids=grids,
+        normalised=normalise,
+    )
+
+
+def _warn_slab(slab: NonlinearSlab, errors: KernelErrors, tol: float, rtol: float) -> None:
+    """A :class:`KernelWarning` for a mesh error above ``tol``, residuals above ``rtol``,
+    or a state whose Newton matrix is near-singular (the response is then magnified)."""
+    problems = []
+    if errors.mesh is not None and errors.mesh > tol:
+        problems.append(
+            f"the mesh error of sigma_hat_zz is estimated at {errors.mesh:.2e} of its peak "
+            f"(> tol = {tol:g}); pass refine=2 or more, or solve the slab on a finer mesh"
+        )
+    if not max(errors.residual_bc, errors.residual_ode) <= rtol:
+        problems.append(
+            f"the linear box systems leave residuals {errors.residual_bc:.2e} (plates) and "
+            f"{errors.residual_ode:.2e} (equations), above rtol = {rtol:g}"
+        )
+    if slab.status in ("singular", "non-unique"):
+        problems.append(
+            f"the slab's status is {slab.status!r} (Newton matrix sigma_min / max|J| = "
+            f"{slab.convergence.get('sigma_min', float('nan')):.2g}): its linear response "
+            "is that of a state free to move, magnified near the singularity"
+        )
+    for text in problems:
+        warnings.warn(f"{slab.label}: {text}", KernelWarning, stacklevel=3)
+
+
+def collocation_spectrum(
+    problem: SlabProblem, k: np.ndarray, z: np.ndarray, *, n_points: int = 12
+) -> np.ndarray:
+    """``sigma_hat_ab(k, z)`` by Chebyshev collocation with ``z``-dependent coefficients.
+
+    ``du_a/dz = M(k, z) u_a`` with ``M(k, z)`` the operator of
+    :mod:`fixedpoints.linear` at the state ``P(z)`` (horizontal chains
+    eliminated by their Schur complement at each depth), ``P`` interpolated
+    linearly between the slab's nodes, one collocation subinterval per
+    interval of the slab's mesh (``P`` is linear on each, so the coefficients
+    are smooth there and the collocation converges spectrally);
+    ``sigma_hat = w_eff(k, z) . u_a`` (:meth:`fixedpoints.linear.Transport.weights`).
+    Independent of the box scheme: no box rows, no Newton matrix.
+
+    Returns
+    -------
+    ndarray, shape (3, len(k), len(z)), complex
+
+    Raises
+    ------
+    ValueError
+        For a specular bottom (its rows ``u_up(d) = u_partner(d)`` are no
+        prescribed values, which the collocation solver takes).
+    """
+    if problem.reflect is not None:
+        raise ValueError("collocation_spectrum takes prescribed bottom rows, not a specular bottom")
+    s, T = problem.slab, problem.plate
+    flat = s.P.reshape(s.z.size, -1)
+    closure = "conservative" if s.star.level_shift else "truncate"
+
+    def at(depth_: float) -> Transport:
+        P = np.array([np.interp(depth_, s.z, flat[:, c]) for c in range(flat.shape[1])])
+        J = jacobian(s.star, P.reshape(s.P.shape[1:]), closure).toarray()
+        return dataclasses.replace(T, J=J)
+
+    g_top = problem.g_top.ravel()[T.active[T.down]]
+    g_bot = problem.g_bottom.ravel()[T.active[T.up]]
+    z = np.asarray(z, dtype=float)
+    out = np.zeros((3, len(k), z.size), dtype=complex)
+    for i, kk in enumerate(np.asarray(k, dtype=float).tolist()):
+        ph = float(problem.load.footprint(kk))
+
+        def M(zs: np.ndarray, kk=kk) -> np.ndarray:
+            return np.stack([at(zz).matrices(kk)[0] for zz in zs])
+
+        sol = solve_collocation(
+            M,
+            s.depth,
+            z,
+            top=T.down,
+            g_top=ph * g_top,
+            bottom=T.up,
+            g_bottom=ph * g_bot,
+            n_points=n_points,
+            breakpoints=s.z,
+        )
+        for j, zz in enumerate(z.tolist()):
+            out[:, i, j] = at(zz).weights(kk)[0] @ sol.u[j]
+    return out
