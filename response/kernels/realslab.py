@@ -20,6 +20,7 @@ the same problem by Chebyshev collocation with ``z``-dependent coefficients
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from collections.abc import Mapping
 
@@ -52,7 +53,23 @@ from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning
 from .spectra import SpectrumCache
 
-__all__ = ["SlabProblem", "collocation_spectrum", "slab_kernel", "slab_load"]
+__all__ = [
+    "MAX_REFINE",
+    "MESH_SAFETY",
+    "SlabProblem",
+    "collocation_spectrum",
+    "slab_kernel",
+    "slab_load",
+]
+
+#: Most cuts of each mesh interval (the linear problem's cost grows with them).
+MAX_REFINE = 64
+
+#: Factor on the sampled Richardson estimate of the mesh error. Measured against the
+#: exact homogeneous kernel of slabs sitting on a fixed point: the true error was 1.07
+#: to 1.6 times the unscaled estimate (6-fold a = 2, d = 10, refine 1 and 4; 8-fold
+#: j = 1, p = 10 on m = -11..3, d = 5, refine 1).
+MESH_SAFETY = 2.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -197,24 +214,32 @@ class _SlabSpectra(SpectrumCache):
 
 
 def _mesh_error(
-    problem: SlabProblem, refine: int, solved: WavenumberSolution, z: np.ndarray
+    problem: SlabProblem,
+    refine: int,
+    solved: WavenumberSolution,
+    z: np.ndarray,
+    peaks: np.ndarray,
 ) -> float:
-    """Richardson estimate of the mesh error of ``sigma_hat_zz``: ``|fine - coarse| / 3``.
+    """Estimated mesh error of ``sigma_zz(x, z)``, relative to each depth's peak ``peaks``.
 
-    ``coarse`` is the scheme on every other node of the kernel's mesh (the
-    slab's mesh cut ``refine`` times), at ``k = 0`` and ``WINDOW_SAMPLE`` more
-    of the solved wavenumbers spread over them; relative to each depth's
-    largest ``|sigma_hat_zz(k, z)|`` over the solved ``k`` (second order: the
-    coarse error is four times the fine one).
+    The scheme is solved again on every other node of the kernel's mesh (the
+    slab's mesh cut ``refine`` times) at ``WINDOW_SAMPLE + 1`` of the solved
+    wavenumbers nearest to equal steps from 0 to the largest solved; second
+    order makes ``|fine - coarse| / 3`` the fine error of ``sigma_hat_zz``, and
+    ``|sigma(x)| <= (1/pi) integral_0^inf |sigma_hat(k)| dk`` turns it into a
+    bound in ``x`` (the integral by the trapezoidal rule over the sample),
+    times :data:`MESH_SAFETY`.
     """
-    live = np.flatnonzero(solved.methods != "skipped")
-    pick = np.unique(live[np.linspace(0, live.size - 1, WINDOW_SAMPLE + 1).round().astype(int)])
+    live = solved.k[solved.methods != "skipped"]
+    want = np.linspace(0.0, live.max(), WINDOW_SAMPLE + 1)
+    k = np.unique(live[np.abs(live[None, :] - want[:, None]).argmin(axis=1)])
+    rows = np.searchsorted(solved.k, k)
     fine_z, fine_P = problem.mesh(refine)
     coarse = problem.boxes(fine_z[::2], fine_P[::2])
-    other = box_spectrum(coarse, solved.k[pick], problem.load.footprint, z)[0][0]
-    peak = np.abs(solved.sigma_zz).max(axis=0)
-    diff = np.abs(other - solved.sigma_zz[pick]).max(axis=0) / 3
-    return float(np.max(np.where(peak > 0, diff / np.where(peak > 0, peak, 1.0), 0.0)))
+    other = box_spectrum(coarse, k, problem.load.footprint, z)[0][0]
+    diff = MESH_SAFETY * np.abs(other - solved.sigma_zz[rows]) / 3
+    bound = (diff.sum(axis=0) if k.size == 1 else np.trapezoid(diff, k, axis=0)) / np.pi
+    return float(np.max(np.where(peaks > 0, bound / np.where(peaks > 0, peaks, 1.0), 0.0)))
 
 
 def slab_kernel(
@@ -228,7 +253,7 @@ def slab_kernel(
     level: int | None = None,
     angle: float = 0.0,
     rtol: float | None = None,
-    refine: int = 1,
+    refine: int | None = None,
     check_mesh: bool = True,
     normalise: bool = True,
 ) -> Kernel:
@@ -252,16 +277,20 @@ def slab_kernel(
         ``(n_dirs, n_levels)``.
     tol, grid, w0, level, angle, rtol, normalise
         As for the homogeneous kernel (:func:`response.kernels.build.kernel`).
-    refine : int
-        Cut each interval of the slab's mesh into ``refine`` equal ones for
-        the linear problem, the densities interpolated linearly (default 1:
-        the slab's mesh, where ``k = 0`` is the exact derivative of the
-        discrete nonlinear solution).
+    refine : int, optional
+        Cut each interval of the slab's mesh into ``refine`` equal ones (at
+        most ``MAX_REFINE``) for the linear problem, the densities
+        interpolated linearly (1: the slab's mesh, where ``k = 0`` is the
+        exact derivative of the discrete nonlinear solution). Default: the
+        slab's mesh, and if its mesh error exceeds ``tol`` the kernel once
+        more with ``refine = ceil(sqrt(2 errors.mesh / tol))`` (second order:
+        aiming at ``tol / 2``); the mesh error is then always estimated.
     check_mesh : bool
-        Estimate the mesh error (``errors.mesh``): the scheme on every other
-        node at ``k = 0`` and ``WINDOW_SAMPLE`` more solved wavenumbers,
-        ``|fine - coarse| / 3`` relative to each depth's largest
-        ``|sigma_hat_zz|``; a :class:`KernelWarning` when it exceeds ``tol``.
+        Estimate the mesh error (``errors.mesh``, relative to each depth's
+        peak of ``sigma_zz``): the scheme on every other node at
+        ``WINDOW_SAMPLE + 1`` solved wavenumbers, ``|fine - coarse| / 3``
+        (second order) integrated over ``k`` into a bound in ``x``; a
+        :class:`KernelWarning` when it exceeds ``tol``.
 
     Returns
     -------
@@ -288,11 +317,38 @@ def slab_kernel(
     grid = (
         PerDepthGrid(tol) if grid is None else instance(grid, "grid", (UniformGrid, PerDepthGrid))
     )
-    refine = integer(refine, "refine", lo=1, hi=64)
+    if refine is not None:
+        refine = integer(refine, "refine", lo=1, hi=MAX_REFINE)
     check_mesh = boolean(check_mesh, "check_mesh")
     normalise = boolean(normalise, "normalise")
-    ld = problem.load
-    _check_point_load(ld, z, grid)
+    _check_point_load(problem.load, z, grid)
+    settings = (z, grid, tol, rtol, normalise)
+    if refine is not None:
+        K = _compute(problem, refine, check_mesh, *settings)
+    else:
+        # The slab's mesh first; the scheme is second order, so a mesh error e
+        # asks for refine = sqrt(2 e / tol) to reach tol / 2.
+        K = _compute(problem, 1, True, *settings)
+        if K.errors.mesh > tol:
+            r = min(MAX_REFINE, int(np.ceil(np.sqrt(2 * K.errors.mesh / tol))))
+            K = _compute(problem, r, True, *settings)
+    _warn_slab(slab, K.errors, tol, rtol)
+    return K
+
+
+def _compute(
+    problem: SlabProblem,
+    refine: int,
+    check_mesh: bool,
+    z: np.ndarray,
+    grid: Grid,
+    tol: float,
+    rtol: float,
+    normalise: bool,
+) -> Kernel:
+    """The kernel on the slab's mesh cut ``refine`` times (see :func:`slab_kernel`)."""
+    slab, ld = problem.slab, problem.load
+    depth = float(slab.depth)
     nodes = (slab.z.size - 1) * refine + 1
     unknowns = max(c.size for c in problem.components)
     if why := size_problem(nodes, unknowns, f"the linearised {slab.star.n_dirs}-fold slab"):
@@ -307,16 +363,16 @@ def slab_kernel(
         measure_uniform_images(grids, fields[0], grid.image_tol)
         measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
     spec = cache.solution()
+    peaks = np.abs(fields[0]).max(axis=-1) * abs(scale)
     errors = KernelErrors(
         force_balance=float(np.ptp(transmitted_z) / force_scale),
         periodic_images=float(max(g.images for g in grids)),
         residual_bc=float(spec.residual_bc.max(initial=0.0)),
         residual_ode=float(spec.residual_ode.max(initial=0.0)),
         k_tail=float(max(g.k_tail for g in grids)),
-        mesh=_mesh_error(problem, refine, spec, z) if check_mesh else None,
+        mesh=_mesh_error(problem, refine, spec, z, peaks) if check_mesh else None,
     )
     _warn_errors(slab, ld, errors, tol, grid, grids)
-    _warn_slab(slab, errors, tol, rtol)
     settings = KernelSettings(
         grid=grid,
         period=L,
@@ -329,6 +385,7 @@ def slab_kernel(
         matrix_size=int(unknowns),
         subnetworks=tuple(int(b.chains.size) for b in boxes),
         rtol=rtol,
+        refine=refine,
     )
     return Kernel(
         fixed_point=slab,
@@ -356,7 +413,7 @@ def _warn_slab(slab: NonlinearSlab, errors: KernelErrors, tol: float, rtol: floa
     problems = []
     if errors.mesh is not None and errors.mesh > tol:
         problems.append(
-            f"the mesh error of sigma_hat_zz is estimated at {errors.mesh:.2e} of its peak "
+            f"the mesh error of sigma_zz is estimated at {errors.mesh:.2e} of its peak "
             f"(> tol = {tol:g}); pass refine=2 or more, or solve the slab on a finer mesh"
         )
     if not max(errors.residual_bc, errors.residual_ode) <= rtol:
@@ -404,7 +461,8 @@ def collocation_spectrum(
     flat = s.P.reshape(s.z.size, -1)
     closure = "conservative" if s.star.level_shift else "truncate"
 
-    def at(depth_: float) -> Transport:
+    @functools.cache
+    def at(depth_: float) -> Transport:  # the operator at one depth, shared by every k
         P = np.array([np.interp(depth_, s.z, flat[:, c]) for c in range(flat.shape[1])])
         J = jacobian(s.star, P.reshape(s.P.shape[1:]), closure).toarray()
         return dataclasses.replace(T, J=J)

@@ -68,10 +68,9 @@ class KernelErrors:
         0 for the 6-fold model (a single level, no truncation); **None when it
         was not checked** (``kernel(..., check_window=False)``).
     mesh : float or None
-        The real-slab kernel's estimated mesh error of ``sigma_hat_zz``
-        (:func:`response.kernels.realslab.slab_kernel`, relative to each
-        depth's largest amplitude); None for the homogeneous kernel, whose
-        slab solutions have no depth mesh.
+        The real-slab kernel's estimated mesh error of ``sigma_zz``, relative
+        to each depth's peak (:func:`response.kernels.realslab.slab_kernel`);
+        None for the homogeneous kernel, whose slab solutions have no depth mesh.
     """
 
     force_balance: float
@@ -126,6 +125,10 @@ class KernelSettings(ShortRepr):
         Size of each independent sub-network.
     rtol : float
         Residual tolerance of the slab solves.
+    refine : int or None
+        The real-slab kernel's cuts of each interval of the slab's mesh
+        (:func:`response.kernels.realslab.slab_kernel`); None for the
+        homogeneous kernel.
     """
 
     grid: Grid
@@ -139,6 +142,7 @@ class KernelSettings(ShortRepr):
     matrix_size: int
     subnetworks: tuple[int, ...]
     rtol: float
+    refine: int | None = None
 
     def to_dict(self) -> dict:
         """Plain values (the grid description as ``grid_kind`` and its fields)."""
@@ -154,6 +158,8 @@ class KernelSettings(ShortRepr):
             subnetworks=list(self.subnetworks),
             rtol=self.rtol,
         )
+        if self.refine is not None:
+            out["refine"] = self.refine
         return out
 
 

@@ -1,0 +1,194 @@
+"""The real-slab kernel (response.kernels.realslab): the linear response about the
+z-dependent state of a nonlinear slab, checked against the nonlinear slab's own finite
+difference, the homogeneous kernel of a slab sitting on a fixed point, Chebyshev
+collocation with z-dependent coefficients, force balance and mesh refinement."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+import fixedpoints as fx
+import response
+from fixedpoints.linear import transport
+from fixedpoints.nonlinear import nonlinear_slab, preset
+from fixedpoints.nonlinear.closed import closed_fixed_point
+from response.bvp.boxlinear import box_spectrum
+from response.bvp.wavenumbers import solve_wavenumbers
+from response.kernels import UniformGrid
+from response.kernels.realslab import collocation_spectrum, slab_kernel, slab_load
+
+SIX = fx.sixfold_star()
+EIGHT = fx.fourfold_star(2)
+QUICK = {"check": False, "relax_check": False}
+#: A cheap wavenumber grid (9 wavenumbers) for the 8-fold comparisons.
+SMALL = UniformGrid(period=8.0, dx=0.5)
+
+
+def _slab(star, depth, top, bottom=None, levels=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # status warnings: the state is what is linearised
+        return nonlinear_slab(star, depth, top, bottom, levels=levels, **QUICK)
+
+
+def _sitting(fp, depth):
+    """The slab whose plates carry ``fp``'s ingoing densities: it sits on ``fp``."""
+    star = fp.star
+    levels = (int(fp.m[0]), int(fp.m[-1])) if star.level_shift else None
+    s = _slab(star, depth, fp.P * (star.cos > 0)[:, None], fp.P * (star.cos < 0)[:, None], levels)
+    assert s.status == "unique" and np.abs(s.P - fp.P[None]).max() < 1e-12 * fp.P.max()
+    return s
+
+
+@pytest.mark.parametrize(
+    "star, depth, top, bottom, load, levels",
+    [
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, None, {0: 1.0, 1: 1.0}, None),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, "mirror", {0: 1.0}, None),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, "reflecting", {0: 1.0, 1: 0.5}, None),
+        (EIGHT, 5.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 1.0}, (-6, 6)),
+    ],
+)
+@pytest.mark.filterwarnings("ignore::response.kernels.GridWarning")  # k = 0 only matters
+def test_k0_is_the_nonlinear_slabs_finite_difference(star, depth, top, bottom, load, levels):
+    """k = 0 on the slab's own mesh is the exact derivative of the discrete nonlinear
+    solution: perturbing the load's top densities by +-eps, d sigma_zz / d(injected force)
+    equals K.transmitted. Measured relative differences: 1.4e-11 (6-fold absorbing),
+    5.9e-9 (mirror), 6.2e-10 (reflecting), 2.8e-11 (8-fold BC1, mirror, d = 5)."""
+    s = _slab(star, depth, top, bottom, levels)
+    K = slab_kernel(s, [depth / 2, depth], load, grid=SMALL, refine=1, check_mesh=False)
+    eps = 1e-5
+    keys = set(top) | set(load)
+    shifted = [
+        _slab(
+            star, depth, {q: top.get(q, 0.0) + e * load.get(q, 0.0) for q in keys}, bottom, levels
+        )
+        for e in (eps, -eps)
+    ]
+    slope = (shifted[0].sigma_zz[0] - shifted[1].sigma_zz[0]) / (2 * eps * K.load.injected_force[1])
+    assert slope == pytest.approx(K.transmitted, rel=1e-7)
+    assert K.errors.force_balance < 1e-12  # measured 2e-16 .. 1.1e-14
+
+
+def test_sixfold_slab_on_a_fixed_point_gives_its_kernel():
+    """The slab with the a = 2 point's densities on both plates sits on it; its kernel is
+    the homogeneous kernel (rigid bottom both: zero perturbation there) to tol. Measured:
+    the slab's mesh alone errs by 7.9e-4 (estimated 1.5e-3 with MESH_SAFETY), so the
+    default cuts it 6 times: 1.0e-5 (sigma_zz) and 1.7e-5 (sigma_xx) of each depth's
+    peak, estimated 2.7e-5; transmitted to 1.6e-9."""
+    fp = fx.sixfold(2.0)
+    s = _sitting(fp, 10.0)
+    z = np.array([0.5, 5.0, 10.0])
+    K = response.kernel(s, z)
+    H = response.kernel(fp, 10.0, z)
+    assert K.settings.refine > 1 and K.errors.mesh < 1e-4
+    assert K.sigma_zz.shape == H.sigma_zz.shape
+    for ours, theirs in ((K.sigma_zz, H.sigma_zz), (K.sigma_xx, H.sigma_xx)):
+        err = np.abs(ours - theirs).max(axis=1) / np.abs(theirs).max(axis=1)
+        assert err.max() < 1e-4
+        assert err.max() < 2 * K.errors.mesh  # the estimate is not far below the error
+    assert K.transmitted == pytest.approx(H.transmitted, rel=1e-6)
+    assert K.fixed_point is s and K.to_xarray().attrs["family"] == "nonlinear slab"
+
+
+@pytest.mark.filterwarnings("ignore::response.kernels.GridWarning")  # one grid for both
+@pytest.mark.filterwarnings("ignore::response.kernels.KernelWarning")  # the closed window
+def test_eightfold_slab_on_a_closed_fixed_point_gives_its_kernel():
+    """8-fold j = 1, p = 10 moved onto its closed window m = -11..3: the slab of depth 5
+    sits on it. Measured on this grid with refine = 2: 2.9e-5 of the peak at worst
+    (estimated 6.0e-5), force balance 9e-16."""
+    fp = closed_fixed_point(fx.anisotropic(2, 1, 10.0).windowed(1e-2))
+    s = _sitting(fp, 5.0)
+    z = np.array([0.5, 2.5, 5.0])
+    K = slab_kernel(s, z, grid=SMALL, refine=2)
+    H = response.kernel(fp, 5.0, z, grid=SMALL, window="given", check_window=False)
+    err = np.abs(K.sigma_zz - H.sigma_zz).max(axis=1) / np.abs(H.sigma_zz).max(axis=1)
+    assert err.max() < 1e-4 and K.errors.mesh < 1e-4
+    assert K.errors.force_balance < 1e-12
+
+
+def test_box_scheme_converges_at_second_order_to_the_homogeneous_solution():
+    """On the slab sitting on a = 2 the box scheme's error against the modal solution
+    falls by 4.00 per halving (measured 3.99 and 4.00 from the slab's mesh to four cuts)."""
+    fp = fx.sixfold(2.0)
+    problem = slab_load(_sitting(fp, 10.0), "needle")
+    z, k = np.array([0.5, 5.0, 10.0]), np.array([0.0, 0.5, 1.0, 2.0])
+    exact = solve_wavenumbers(transport(fp), problem.load, k, z, 10.0).sigma_zz
+    errors = []
+    for refine in (1, 2, 4):
+        boxes = problem.boxes(*problem.mesh(refine))
+        sigma = box_spectrum(boxes, k, problem.load.footprint, z)[0][0]
+        errors.append(np.abs(sigma - exact).max() / np.abs(exact).max())
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((3.9 < ratios) & (ratios < 4.1)) and errors[-1] < 1e-5
+
+
+@pytest.mark.parametrize(
+    "star, depth, top, bottom, load, levels",
+    [
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, None, {0: 1.0, 1: 1.0}, None),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, "mirror", {0: 1.0}, None),
+        (EIGHT, 2.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 1.0}, (-2, 6)),
+    ],
+)
+def test_box_scheme_converges_to_collocation(star, depth, top, bottom, load, levels):
+    """Collocation with z-dependent coefficients (no box rows, no Newton matrix) on the
+    same piecewise-linear state, each stress relative to the larger of its own peak and
+    sigma_zz's. Measured from the slab's mesh to four cuts: 6-fold absorbing 5.5e-5 ->
+    3.4e-6 (ratio 16.2), mirror (a transition layer) 1.2e-2 -> 5.1e-4 (22.7), 8-fold BC1
+    (d = 2, drifting) 5.7e-4 -> 3.1e-5 (18.3)."""
+    problem = slab_load(_slab(star, depth, top, bottom, levels), load)
+    z, k = np.array([0.3, depth / 2, depth]), np.array([0.0, 2.0])
+    reference = collocation_spectrum(problem, k, z, n_points=10)
+    peak = np.abs(reference).max(axis=(1, 2))
+    scale = np.maximum(peak, peak[0])[:, None, None]
+    errors = []
+    for refine in (1, 4):
+        sigma = box_spectrum(problem.boxes(*problem.mesh(refine)), k, problem.load.footprint, z)[0]
+        errors.append(float((np.abs(sigma - reference) / scale).max()))
+    assert errors[1] < 1e-3 and errors[0] / errors[1] > 10  # second order: 16 ideally
+
+
+@pytest.mark.filterwarnings("ignore::response.kernels.GridWarning")  # k = 0 only matters
+def test_force_balance_at_every_depth_of_a_z_dependent_slab():
+    """6-fold over an absorbing bottom with unequal top densities: boundary layers at both
+    plates. The vertical and the shear force through every depth (k = 0) are the ones
+    through the top, to rounding (measured 2e-16 of sigma_zz), and the bottom takes
+    what is transmitted: sigma_hat_zz(0, d) from the solution's own chains there."""
+    s = _slab(SIX, 10.0, {0: 2.0, 1: 3.0})
+    problem = slab_load(s, {0: 1.0, 1: 1.0})
+    nodes = problem.mesh(1)[0]
+    sigma = box_spectrum(problem.boxes(s.z, s.P), np.array([0.0]), problem.load.footprint, nodes)
+    zz, xz = sigma[0][0, 0].real, sigma[0][1, 0].real
+    assert np.ptp(zz) < 1e-13 * abs(zz[0]) and np.ptp(xz) < 1e-13 * abs(zz[0])
+    K = slab_kernel(s, [2.0, 10.0], {0: 1.0, 1: 1.0}, grid=SMALL, refine=1, check_mesh=False)
+    assert K.transmitted == pytest.approx(zz[0] / problem.load.injected_force[1], rel=1e-12)
+    assert 0 < K.transmitted < 1  # the absorbing bottom takes what comes through
+
+
+def test_bad_input():
+    s = _slab(SIX, 5.0, {0: 2.0, 1: 2.0})
+    with pytest.raises(TypeError, match="slab must be a NonlinearSlab"):
+        slab_kernel(fx.sixfold(2.0), [1.0])
+    with pytest.raises(ValueError, match="has not converged"):
+        slab_kernel(dataclasses.replace(s, status="not converged"), [1.0])
+    with pytest.raises(ValueError, match="not ingoing at the top plate"):
+        slab_kernel(s, [1.0], {3: 1.0})
+    with pytest.raises(ValueError, match="must be finite"):
+        slab_kernel(s, [1.0], {0: float("nan")})
+    with pytest.raises(ValueError, match="finite"):
+        slab_kernel(s, [1.0], np.array([np.nan, 1.0]))
+    with pytest.raises(ValueError, match=r"z must lie in \[0, depth\]"):
+        slab_kernel(s, [6.0])
+    with pytest.raises(ValueError, match="refine must"):
+        slab_kernel(s, [1.0], refine=0)
+    with pytest.raises(TypeError, match="the depth, the window and the bottom are the slab's"):
+        response.kernel(s, 5.0, [1.0])
+    e = _slab(EIGHT, 2.0, preset("BC1"), "mirror", (-2, 6))
+    with pytest.raises(TypeError, match=r"\(n, m\) pairs"):
+        slab_kernel(e, [1.0], {0: 1.0})
+    with pytest.raises(ValueError, match="outside the window"):
+        slab_kernel(e, [1.0], {(0, 9): 1.0})
