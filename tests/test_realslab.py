@@ -131,7 +131,7 @@ def test_box_scheme_converges_at_second_order_to_the_homogeneous_solution():
     [
         (SIX, 10.0, {0: 2.0, 1: 3.0}, None, {0: 1.0, 1: 1.0}, None),
         (SIX, 10.0, {0: 2.0, 1: 3.0}, "mirror", {0: 1.0}, None),
-        (EIGHT, 2.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 1.0}, (-2, 6)),
+        (EIGHT, 2.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 0.5}, (-2, 6)),
     ],
 )
 def test_box_scheme_converges_to_collocation(star, depth, top, bottom, load, levels):
@@ -192,3 +192,22 @@ def test_bad_input():
         slab_kernel(e, [1.0], {0: 1.0})
     with pytest.raises(ValueError, match="outside the window"):
         slab_kernel(e, [1.0], {(0, 9): 1.0})
+
+
+def test_mirror_image_sub_network_reuses_the_factorisation(monkeypatch):
+    """8-fold BC1: the two sub-networks are mirror images and the state is symmetric, so
+    one LU per k serves both (the image's matrix is conj(A(k))). With the reuse switched
+    off the separate solves give the same stresses, shear included (measured 8e-16)."""
+    import response.bvp.boxlinear as boxlinear
+
+    s = _slab(EIGHT, 2.0, preset("BC1"), "mirror", (-2, 6))
+    problem = slab_load(s, {(0, 5): 1.0, (1, 5): 0.5})  # unequal: shear in the response
+    z, k = np.array([0.3, 1.0, 2.0]), np.array([0.0, 2.0])
+    shared = problem.boxes(s.z, s.P)
+    monkeypatch.setattr(boxlinear, "MIRROR_RTOL", -1.0)  # no state counts as symmetric
+    separate = problem.boxes(s.z, s.P)
+    assert [b.mirrored for b in shared] == [(False, True)] and len(separate) == 2
+    ours = box_spectrum(shared, k, problem.load.footprint, z)[0]
+    theirs = box_spectrum(separate, k, problem.load.footprint, z)[0]
+    assert np.abs(theirs[1]).max() > 5e-3 * np.abs(theirs[0]).max()  # measured 1.1e-2
+    assert np.abs(ours - theirs).max() < 1e-13 * np.abs(theirs).max()

@@ -30,7 +30,11 @@ conservative closure, as for the nonlinear slab). Each ``k`` is one sparse LU
 banded rows). scipy's SuperLU interface offers no refactorisation on a stored
 symbolic structure, so every ``k`` factorises afresh; with the natural order
 there is no ordering step to save, and the numeric factorisation is the cost
-(measured in ``benchmarks/realslab.py``).
+(measured in ``benchmarks/realslab.py``). A mirror-symmetric state (``P`` the
+same under ``x -> -x`` to ``MIRROR_RTOL``) whose sub-networks are each other's
+mirror images (the 8-fold ones) needs one factorisation for both: the image's
+matrix is ``conj(A(k))`` in the first one's order, so its solution is the
+conjugate of a second right-hand side's.
 
 The mesh is the slab's own (``refine = 1``) or each of its intervals cut into
 ``refine`` equal ones, the densities interpolated linearly between the slab's
@@ -46,6 +50,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from fixedpoints.linear import MIRROR_RTOL
 from fixedpoints.nonlinear.boxscheme import BoxProblem
 from fixedpoints.star import Star
 
@@ -66,14 +71,21 @@ class LinearBox:
         Flat chain indices ``n * n_levels + m`` solved for.
     jacobian, gradient : scipy.sparse.csc_matrix
         ``R'(P)`` and ``M S``: ``A(k) = jacobian + i k gradient``.
-    rhs : ndarray
-        Right-hand side for a unit footprint (the plate rows), ``b(k) = phi_hat(k) rhs``.
+    rhs : ndarray, shape (size, r)
+        Right-hand sides for a unit footprint (the plate rows), ``b(k) = phi_hat(k) rhs``.
     weights : ndarray, shape (3, K)
         Stress weights ``f_m n_a n_b`` (zz, xz, xx) of the chains.
     plates : tuple of (ndarray, ndarray, ndarray)
-        The plate rows as ``u[idx] - u[partner] = value`` for a unit footprint
-        (``partner = -1``: no partner; a specular bottom's upward chain takes
-        its downward partner's value): the direct check of the plate conditions.
+        The plate rows as ``u[idx] - u[partner] = value`` (values shape
+        ``(rows, r)``) for a unit footprint (``partner = -1``: no partner; a
+        specular bottom's upward chain takes its downward partner's value):
+        the direct check of the plate conditions.
+    mirrored : tuple of bool
+        Per column of ``rhs``: False, the sub-network's own load; True, the
+        load of its mirror image (``x -> -x``), whose solution is
+        ``conj(A(k)^-1 rhs)`` in this sub-network's order (the state is
+        mirror-symmetric, so ``A_image(k) = conj(A(k))`` there) and whose
+        shear weights change sign.
     """
 
     z: np.ndarray
@@ -83,6 +95,7 @@ class LinearBox:
     rhs: np.ndarray
     weights: np.ndarray
     plates: tuple[np.ndarray, np.ndarray, np.ndarray]
+    mirrored: tuple[bool, ...] = (False,)
 
     def matrix(self, k: float) -> sp.csc_matrix:
         """``A(k) = R'(P) + i k M S`` (real at ``k = 0``)."""
@@ -145,11 +158,29 @@ def linear_boxes(
     cos_all, sin_all = np.repeat(star.cos, M), np.repeat(star.sin, M)
     f_all = np.tile(star.levels(m), star.n_dirs)
     W_all = np.stack([f_all * cos_all**2, f_all * sin_all * cos_all, f_all * sin_all**2])
+    mir_n = star.n_dirs - 1 - np.arange(star.n_dirs)  # theta -> -theta
+    mir_flat = (mir_n[:, None] * M + np.arange(M)[None]).ravel()
+    symmetric = reflect is None and np.abs(P[:, mir_n] - P).max() <= MIRROR_RTOL * P.max()
+    loads = [(g_top, g_bottom)]
+    done: set[int] = set()
     out = []
-    for chains in components:
-        if not (g_top.ravel()[chains].any() or g_bottom.ravel()[chains].any()):
+    for a, chains in enumerate(components):
+        if a in done:
             continue
-        plate = BoxProblem(star, z, M, chains, g_top, g_bottom, reflect)
+        image = np.sort(mir_flat[chains])
+        pair = [
+            b
+            for b, other in enumerate(components)
+            if symmetric and b != a and np.array_equal(np.sort(other), image)
+        ]
+        columns = list(loads)
+        if pair:  # the image sub-network is solved through this one's factorisation
+            done.add(pair[0])
+            columns.append((g_top[mir_n], g_bottom[mir_n]))
+        if not any(t.ravel()[chains].any() or b.ravel()[chains].any() for t, b in columns):
+            continue
+        problems = [BoxProblem(star, z, M, chains, t, b, reflect) for t, b in columns]
+        plate = problems[0]
         gradient = (plate.mass @ sp.diags(np.tile(sin_all[chains], z.size))).tocsc()
         cos = cos_all[chains]
         down, up = np.flatnonzero(cos > 0), np.flatnonzero(cos < 0)
@@ -161,22 +192,24 @@ def linear_boxes(
             local = {int(c): i for i, c in enumerate(chains)}
             n, level = np.divmod(chains[up], M)
             partner[down.size :] = last + np.array(
-                [local[int(reflect[a]) * M + int(b)] for a, b in zip(n, level, strict=True)]
+                [local[int(reflect[i]) * M + int(j)] for i, j in zip(n, level, strict=True)]
             )
-        plates = (
-            np.concatenate([down, last + up]),
-            partner,
-            np.concatenate([g_top.ravel()[chains][down], g_bottom.ravel()[chains][up]]),
+        values = np.stack(
+            [np.concatenate([t.ravel()[chains][down], b.ravel()[chains][up]]) for t, b in columns],
+            axis=1,
         )
+        zero = np.zeros(plate.size)
         out.append(
             LinearBox(
                 z=z,
                 chains=chains,
                 jacobian=plate.jacobian(plate.pack(P)),
                 gradient=gradient,
-                rhs=-plate.residual(np.zeros(plate.size)),  # F(0) = 0: the plate rows only
+                # F(0) = 0: the plate rows only
+                rhs=np.stack([-pr.residual(zero) for pr in problems], axis=1),
                 weights=W_all[:, chains],
-                plates=plates,
+                plates=(np.concatenate([down, last + up]), partner, values),
+                mirrored=(False, True)[: len(columns)],
             )
         )
     return out
@@ -236,14 +269,21 @@ def box_spectrum(
         for box in boxes:
             A = box.matrix(kk)
             b = ph * box.rhs
-            u = spla.splu(A, permc_spec="NATURAL").solve(b if kk == 0 else b.astype(complex))
-            r = A @ u - b
-            scale = abs(A).max() * np.abs(u).max() + np.abs(b).max()
-            res_ode[i] = max(res_ode[i], float(np.abs(r).max() / scale))
+            U = spla.splu(A, permc_spec="NATURAL").solve(b if kk == 0 else b.astype(complex))
             idx, partner, values = box.plates
-            lhs = u[idx] - np.where(partner >= 0, u[np.maximum(partner, 0)], 0.0)
-            top = np.abs(values).max() * ph
-            res_bc[i] = max(res_bc[i], float(np.abs(lhs - ph * values).max() / top))
-            nodes = u.reshape(box.z.size, box.chains.size) @ box.weights.T  # (nodes, 3)
-            sigma[:, i] += (Q @ nodes).T
+            for c, image in enumerate(box.mirrored):
+                u, r = U[:, c], A @ U[:, c]
+                weights = box.weights
+                if image:  # the mirror image: A_image(k) = conj(A(k)), shear reversed
+                    u, r = np.conj(u), np.conj(r)
+                    weights = weights * np.array([1.0, -1.0, 1.0])[:, None]
+                scale = abs(A).max() * np.abs(u).max() + np.abs(b[:, c]).max()
+                if scale > 0:
+                    res_ode[i] = max(res_ode[i], float(np.abs(r - b[:, c]).max() / scale))
+                lhs = u[idx] - np.where(partner >= 0, u[np.maximum(partner, 0)], 0.0)
+                top = np.abs(values[:, c]).max() * ph
+                if top > 0:
+                    res_bc[i] = max(res_bc[i], float(np.abs(lhs - ph * values[:, c]).max() / top))
+                nodes = u.reshape(box.z.size, box.chains.size) @ weights.T  # (nodes, 3)
+                sigma[:, i] += (Q @ nodes).T
     return sigma, res_bc, res_ode, methods
