@@ -185,8 +185,10 @@ def test_bad_input():
         slab_kernel(s, [6.0])
     with pytest.raises(ValueError, match="refine must"):
         slab_kernel(s, [1.0], refine=0)
-    with pytest.raises(TypeError, match="the depth, the window and the bottom are the slab's"):
-        response.kernel(s, 5.0, [1.0])
+    with pytest.raises(TypeError, match="the depth is the slab's"):
+        response.kernel(s, [1.0], [2.0], "needle-f0")
+    with pytest.raises(TypeError, match="the window and the bottom are the slab's"):
+        response.kernel(s, [1.0], g_bottom=[0.0, 0.0])
     e = _slab(EIGHT, 2.0, preset("BC1"), "mirror", (-2, 6))
     with pytest.raises(TypeError, match=r"\(n, m\) pairs"):
         slab_kernel(e, [1.0], {0: 1.0})

@@ -298,10 +298,16 @@ def kernel(
     if isinstance(fixed_point, NonlinearSlab):
         from .realslab import slab_kernel  # the real-slab kernel: the depth is the slab's
 
-        if depth is not None and z is not None or g_bottom is not None or window != "tol":
+        # kernel(slab, z, load): the depth is the slab's, so the positional slots after
+        # the slab are the depths and the load.
+        if depth is not None and z is not None:
+            if not (isinstance(load, str) and load == "needle"):
+                raise TypeError("kernel(slab, z, load): the depth is the slab's; got three")
+            z, load = depth, z
+        if g_bottom is not None or window != "tol":
             raise TypeError(
-                "kernel(slab, z, load=...): the depth, the window and the bottom are the "
-                "slab's; pass no depth, window or g_bottom"
+                "kernel(slab, z, load): the window and the bottom are the slab's; pass no "
+                "window or g_bottom"
             )
         return slab_kernel(
             fixed_point,

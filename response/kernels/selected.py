@@ -13,6 +13,10 @@ __all__ = ["selected_response"]
 def selected_response(slab: NonlinearSlab, depth: float, z=None, **kernel_options) -> Kernel:
     """The response kernel of the fixed point a slab's bulk selects (:func:`response.kernel`).
 
+    The homogeneous state's response; the response about the slab's own
+    ``z``-dependent state, boundary layers included, is ``response.kernel(slab, z)``
+    (:func:`response.kernels.realslab.slab_kernel`).
+
     Raises
     ------
     ValueError
