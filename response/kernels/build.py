@@ -33,6 +33,7 @@ import numpy as np
 from fixedpoints.cutoff import with_cutoff
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
+from fixedpoints.nonlinear.record import NonlinearSlab
 from fixedpoints.validate import (
     boolean,
     choice,
@@ -161,8 +162,8 @@ def _window(
 
 
 def kernel(
-    fixed_point: FixedPoint,
-    depth: float,
+    fixed_point: FixedPoint | NonlinearSlab,
+    depth: float | None = None,
     z: np.ndarray | None = None,
     load: str | np.ndarray = "needle",
     *,
@@ -184,8 +185,13 @@ def kernel(
 
     Parameters
     ----------
-    fixed_point : FixedPoint
-        An admissible fixed point.
+    fixed_point : FixedPoint or NonlinearSlab
+        An admissible fixed point; or a solved nonlinear slab, whose
+        ``z``-dependent state is linearised (the real-slab kernel,
+        :func:`response.kernels.realslab.slab_kernel`: ``kernel(slab, z,
+        load=..., tol=..., grid=..., w0=..., level=..., angle=..., rtol=...,
+        normalise=...)``, the depth the slab's, ``load`` also a plate mapping
+        ``{(n, m): weight}``).
     depth : float
         Slab thickness ``d > 0`` (units of ``lambda``).
     z : array_like, optional
@@ -326,6 +332,32 @@ def kernel(
     >>> sorted(ds.data_vars)
     ['sigma_xx', 'sigma_xz', 'sigma_zz']
     """
+    if isinstance(fixed_point, NonlinearSlab):
+        from .realslab import slab_kernel  # the real-slab kernel: the depth is the slab's
+
+        # kernel(slab, z, load): the depth is the slab's, so the positional slots after
+        # the slab are the depths and the load.
+        if depth is not None and z is not None:
+            if not (isinstance(load, str) and load == "needle"):
+                raise TypeError("kernel(slab, z, load): the depth is the slab's; got three")
+            z, load = depth, z
+        if g_bottom is not None or window != "tol":
+            raise TypeError(
+                "kernel(slab, z, load): the window and the bottom are the slab's; pass no "
+                "window or g_bottom"
+            )
+        return slab_kernel(
+            fixed_point,
+            depth if z is None else z,
+            load,
+            tol=tol,
+            grid=grid,
+            w0=w0,
+            level=level,
+            angle=angle,
+            rtol=rtol,
+            normalise=normalise,
+        )
     depth, z = _validate_depths(depth, z)
     tol = tolerance(tol)
     rtol = tol if rtol is None else tolerance(rtol, "rtol")

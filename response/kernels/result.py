@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
+from fixedpoints.nonlinear.record import NonlinearSlab
 from fixedpoints.reprs import ShortRepr
 from fixedpoints.validate import boolean, integer
 from response.bvp.loads import Load
@@ -73,6 +74,10 @@ class KernelErrors:
     window_strong : float or None
         The same when ``WINDOW_STRONG`` strong levels are added (None when not
         checked).
+    mesh : float or None
+        The real-slab kernel's estimated mesh error of ``sigma_zz``, relative
+        to each depth's peak (:func:`response.kernels.realslab.slab_kernel`);
+        None for the homogeneous kernel, whose slab solutions have no depth mesh.
     """
 
     force_balance: float
@@ -82,6 +87,7 @@ class KernelErrors:
     k_tail: float | None = None
     window: float | None = None
     window_strong: float | None = None
+    mesh: float | None = None
 
     @property
     def window_checked(self) -> bool:
@@ -89,7 +95,7 @@ class KernelErrors:
         return self.window is not None
 
     def to_dict(self) -> dict[str, float]:
-        """The estimates by name (``k_tail`` and the window's only where they were estimated)."""
+        """The estimates by name (``k_tail``, the window's and ``mesh`` only where estimated)."""
         out = {"force_balance": self.force_balance, "periodic_images": self.periodic_images}
         if self.k_tail is not None:
             out["k_tail"] = self.k_tail
@@ -97,6 +103,8 @@ class KernelErrors:
             out["window"] = self.window
         if self.window_strong is not None:
             out["window_strong"] = self.window_strong
+        if self.mesh is not None:
+            out["mesh"] = self.mesh
         out.update(residual_bc=self.residual_bc, residual_ode=self.residual_ode)
         return out
 
@@ -136,6 +144,10 @@ class KernelSettings(ShortRepr):
         True for the far field of the slow modes alone
         (:func:`response.kernels.farfield.far_field`), which solves no slab: then
         ``grid`` is None, ``bands`` and ``n_k_solved``, ``n_schur`` are empty or 0.
+    refine : int or None
+        The real-slab kernel's cuts of each interval of the slab's mesh
+        (:func:`response.kernels.realslab.slab_kernel`); None for the
+        homogeneous kernel.
     """
 
     grid: Grid | None
@@ -151,6 +163,7 @@ class KernelSettings(ShortRepr):
     rtol: float
     cutoff: float | None = None
     far_field: bool = False
+    refine: int | None = None
 
     def to_dict(self) -> dict:
         """Plain values (the grid description as ``grid_kind`` and its fields)."""
@@ -169,6 +182,8 @@ class KernelSettings(ShortRepr):
         )
         if self.far_field:
             out["far_field"] = True
+        if self.refine is not None:
+            out["refine"] = self.refine
         return out
 
 
@@ -178,8 +193,10 @@ class Kernel:
 
     Attributes
     ----------
-    fixed_point : FixedPoint
-        The background state.
+    fixed_point : FixedPoint or NonlinearSlab
+        The background state: a homogeneous fixed point, or the nonlinear
+        slab whose ``z``-dependent state was linearised (the real-slab kernel,
+        :mod:`response.kernels.realslab`).
     load : Load
         The top load.
     depth : float
@@ -218,7 +235,7 @@ class Kernel:
         ``k_tail`` and ``images`` error estimates (empty for the far field).
     """
 
-    fixed_point: FixedPoint
+    fixed_point: FixedPoint | NonlinearSlab
     load: Load
     depth: float
     x: np.ndarray
@@ -266,7 +283,11 @@ class Kernel:
         attrs = {
             "title": f"DFCN stress response kernel: {self.fixed_point.label}",
             "fixed_point": self.fixed_point.label,
-            "family": self.fixed_point.family,
+            "family": (
+                self.fixed_point.family
+                if isinstance(self.fixed_point, FixedPoint)
+                else "nonlinear slab"
+            ),
             "window_m_lo": int(self.settings.window[0]),
             "window_m_hi": int(self.settings.window[1]),
             "load": self.load.kind,
