@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import warnings
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -44,6 +45,7 @@ from fixedpoints.validate import (
     tolerance,
 )
 from response.bvp.loads import Load, make_load, vertical_magnitude
+from response.bvp.wavenumbers import WavenumberSolution
 from response.util.workers import n_workers
 
 from .assembly import assemble
@@ -451,15 +453,60 @@ def _solve(
     cache, grids = plan_grids(
         grid, T, ld, z, depth, g_bottom=g_bottom, rtol=rtol, workers=workers, progress=progress
     )
-    spec = cache.get(np.array([0]))
-    transmitted_z = spec[0, 0].real
-    scale, fraction, force_scale = _normalisation(fixed_point, ld, T, transmitted_z, normalise)
+    return assemble_kernel(
+        fixed_point,
+        ld,
+        T,
+        cache,
+        grids,
+        depth=depth,
+        z=z,
+        grid=grid,
+        tol=tol,
+        rtol=rtol,
+        normalise=normalise,
+        window=(int(fixed_point.m[0]), int(fixed_point.m[-1])),
+        matrix_size=T.size,
+        subnetworks=tuple(len(b) for b in T.subnetworks),
+        cutoff=cutoff,
+    )
+
+
+def assemble_kernel(
+    source: FixedPoint | NonlinearSlab,
+    ld: Load,
+    operator,
+    cache,
+    grids: list,
+    *,
+    depth: float,
+    z: np.ndarray,
+    grid: Grid,
+    tol: float,
+    rtol: float,
+    normalise: bool,
+    mesh_error: Callable[[WavenumberSolution, np.ndarray], float] | None = None,
+    **settings,
+) -> Kernel:
+    """From solved spectra to the :class:`Kernel` record, for every kernel builder.
+
+    The homogeneous kernel (:func:`kernel`) and the real-slab kernel
+    (:func:`response.kernels.realslab.slab_kernel`) share it: the normalisation
+    (:func:`_normalisation`, ``operator`` giving the downward chains), the inverse
+    FFT (:func:`response.kernels.assembly.assemble`), the uniform grid's
+    measured images and ``k`` tail, the error estimates (``mesh_error(spec,
+    peaks)`` adds the real slab's mesh estimate) and the settings; ``settings``
+    are the builder's own :class:`KernelSettings` fields (window, matrix size,
+    sub-networks, cutoff or refine).
+    """
+    transmitted_z = cache.get(np.array([0]))[0, 0].real
+    scale, fraction, force_scale = _normalisation(source, ld, operator, transmitted_z, normalise)
     x, fields, L = assemble(cache, grids, scale)
-    _check_finite(fixed_point, fields)
-    uniform = isinstance(grid, UniformGrid)
-    if uniform:
+    _check_finite(source, fields)
+    peaks = np.abs(fields[0]).max(axis=-1) * abs(scale)
+    if isinstance(grid, UniformGrid):
         measure_uniform_images(grids, fields[0], grid.image_tol)
-        measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
+        measure_uniform_k_tail(cache, grids, peaks)
     spec = cache.solution()
     errors = KernelErrors(
         force_balance=float(np.ptp(transmitted_z) / force_scale),
@@ -467,9 +514,10 @@ def _solve(
         residual_bc=float(spec.residual_bc.max(initial=0.0)),
         residual_ode=float(spec.residual_ode.max(initial=0.0)),
         k_tail=float(max(g.k_tail for g in grids)),
+        mesh=None if mesh_error is None else mesh_error(spec, peaks),
     )
-    _warn_errors(fixed_point, ld, errors, tol, grid, grids)
-    settings = KernelSettings(
+    _warn_errors(source, ld, errors, tol, grid, grids)
+    kernel_settings = KernelSettings(
         grid=grid,
         period=L,
         n_x=int(x.size),
@@ -477,14 +525,11 @@ def _solve(
         bands=tuple(tuple((b.period, b.n_k) for b in g.bands) for g in grids),
         n_k_solved=int(np.sum(spec.methods != "skipped")),
         n_schur=int(np.sum(spec.methods == "schur")),
-        window=(int(fixed_point.m[0]), int(fixed_point.m[-1])),
-        matrix_size=T.size,
-        subnetworks=tuple(len(b) for b in T.subnetworks),
         rtol=rtol,
-        cutoff=cutoff,
+        **settings,
     )
     return Kernel(
-        fixed_point=fixed_point,
+        fixed_point=source,
         load=ld,
         depth=depth,
         x=x,
@@ -496,7 +541,7 @@ def _solve(
         period=L,
         k=spec.k,
         errors=errors,
-        settings=settings,
+        settings=kernel_settings,
         spectrum=spec,
         grids=grids,
         normalised=normalise,

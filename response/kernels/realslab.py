@@ -39,18 +39,10 @@ from response.bvp.collocation import solve_collocation
 from response.bvp.loads import Load, make_load
 from response.bvp.wavenumbers import WavenumberSolution
 
-from .assembly import assemble
-from .build import (
-    DEFAULT_TOL,
-    WINDOW_SAMPLE,
-    _check_finite,
-    _check_point_load,
-    _normalisation,
-    _warn_errors,
-)
+from .build import DEFAULT_TOL, WINDOW_SAMPLE, _check_point_load, assemble_kernel
 from .grids import Grid, PerDepthGrid, UniformGrid
-from .planning import measure_uniform_images, measure_uniform_k_tail, plan_grids
-from .result import Kernel, KernelErrors, KernelSettings, KernelWarning
+from .planning import plan_grids
+from .result import Kernel, KernelErrors, KernelWarning
 from .spectra import SpectrumCache
 
 __all__ = [
@@ -355,55 +347,25 @@ def _compute(
         raise ValueError(why + " (each wavenumber is one such factorisation)")
     boxes = problem.boxes(*problem.mesh(refine))
     cache, grids = plan_grids(grid, problem.plate, ld, z, depth, spectra=_SlabSpectra, boxes=boxes)
-    transmitted_z = cache.get(np.array([0]))[0, 0].real
-    scale, fraction, force_scale = _normalisation(slab, ld, problem.plate, transmitted_z, normalise)
-    x, fields, L = assemble(cache, grids, scale)
-    _check_finite(slab, fields)
-    if isinstance(grid, UniformGrid):
-        measure_uniform_images(grids, fields[0], grid.image_tol)
-        measure_uniform_k_tail(cache, grids, np.abs(fields[0]).max(axis=-1) * abs(scale))
-    spec = cache.solution()
-    peaks = np.abs(fields[0]).max(axis=-1) * abs(scale)
-    errors = KernelErrors(
-        force_balance=float(np.ptp(transmitted_z) / force_scale),
-        periodic_images=float(max(g.images for g in grids)),
-        residual_bc=float(spec.residual_bc.max(initial=0.0)),
-        residual_ode=float(spec.residual_ode.max(initial=0.0)),
-        k_tail=float(max(g.k_tail for g in grids)),
-        mesh=_mesh_error(problem, refine, spec, z, peaks) if check_mesh else None,
-    )
-    _warn_errors(slab, ld, errors, tol, grid, grids)
-    settings = KernelSettings(
+    return assemble_kernel(
+        slab,
+        ld,
+        problem.plate,
+        cache,
+        grids,
+        depth=depth,
+        z=z,
         grid=grid,
-        period=L,
-        n_x=int(x.size),
-        dx=float(x[1] - x[0]),
-        bands=tuple(tuple((b.period, b.n_k) for b in g.bands) for g in grids),
-        n_k_solved=int(np.sum(spec.methods != "skipped")),
-        n_schur=0,
+        tol=tol,
+        rtol=rtol,
+        normalise=normalise,
+        mesh_error=(lambda spec, peaks: _mesh_error(problem, refine, spec, z, peaks))
+        if check_mesh
+        else None,
         window=(int(slab.m[0]), int(slab.m[-1])),
         matrix_size=int(unknowns),
         subnetworks=tuple(int(b.chains.size) for b in boxes),
-        rtol=rtol,
         refine=refine,
-    )
-    return Kernel(
-        fixed_point=slab,
-        load=ld,
-        depth=depth,
-        x=x,
-        z=z,
-        sigma_zz=fields[0],
-        sigma_xz=fields[1],
-        sigma_xx=fields[2],
-        transmitted=fraction,
-        period=L,
-        k=spec.k,
-        errors=errors,
-        settings=settings,
-        spectrum=spec,
-        grids=grids,
-        normalised=normalise,
     )
 
 
