@@ -12,6 +12,7 @@ import pytest
 
 import fixedpoints as fx
 from response import Kernel, KernelWarning, far_field, slow_modes
+from response.kernels.farfield import BLOCK_POINTS
 
 REFERENCE = Path(__file__).parent / "data" / "farfield_reference.json"
 
@@ -140,3 +141,18 @@ def test_far_field_refuses_bad_input(j1):
         far_field(fp, 10.0, modes=S, x=[1.0, 0.0])
     with pytest.raises(TypeError, match="z must"):
         far_field(fp, "deep", modes=S)
+
+
+def test_far_field_blocks_of_depths_change_nothing(j1):
+    """The profiles are evaluated on blocks of about BLOCK_POINTS points (for the CPU
+    caches): 30 depths on 4001 points are 4 blocks of 8 depths, and every row is the
+    same, to the last bit, as the depth computed alone."""
+    fp, S = j1
+    x = np.linspace(-300.0, 300.0, 4001)
+    z = np.geomspace(50.0, 500.0, 30)
+    assert 1 < BLOCK_POINTS // x.size < z.size
+    F = far_field(fp, z, x=x, modes=S)
+    for i in (0, 7, 8, 29):  # either side of the first block's end, and the last
+        alone = far_field(fp, [z[i]], x=x, modes=S)
+        for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
+            np.testing.assert_array_equal(getattr(F, name)[i], getattr(alone, name)[0])

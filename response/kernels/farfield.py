@@ -62,7 +62,7 @@ from .build import MIN_TRANSMITTED
 from .planning import MAX_GRID_POINTS, MAX_X_POINTS
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
-__all__ = ["DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
+__all__ = ["BLOCK_POINTS", "DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
 
 #: Two top-controlled elliptic modes of one sub-network whose ``c`` (absolute) and ``b``
 #: (relative) agree to this are one double root (the ``rtol`` of :func:`response.slow_modes`:
@@ -76,6 +76,13 @@ POINTS_PER_WIDTH = 8
 #: leave 1e-15 of their force outside), or this many times ``b z`` (Poisson profiles, which
 #: leave ``2 / (pi 100)`` = 6e-3 of theirs at the deepest depth: pass ``x`` for more).
 GAUSS_WIDTHS, POISSON_WIDTHS = 8.0, 100.0
+
+#: The profiles are evaluated on blocks of depths of about this many points (at least one
+#: depth), so that each block's temporaries stay in the CPU caches: the same arithmetic,
+#: identical results. Measured on the 8-fold isotropic member (four Poisson profiles, 100
+#: depths x 18,842 points): 0.98 s at once, 0.38 s in blocks of 8,192 points, 0.36 s of
+#: 32,768, 0.63 s of 131,072 (load 4.6 on 2 cores; benchmarks/far_field.py).
+BLOCK_POINTS = 32768
 
 
 @dataclass(frozen=True)
@@ -191,8 +198,11 @@ def far_field(
         unit="points",
     )
     fields = np.zeros((3, z.size, x.size))
-    for t in terms:
-        _add_profile(fields, t, x[None, :], z[:, None], w0)
+    rows = max(1, BLOCK_POINTS // x.size)
+    for start in range(0, z.size, rows):
+        block = slice(start, start + rows)
+        for t in terms:
+            _add_profile(fields[:, block], t, x[None, :], z[block, None], w0)
     fields /= total
     dx = float(x[1] - x[0]) if x.size > 1 else math.nan
     integral = np.trapezoid(fields[0], x, axis=-1)
