@@ -60,6 +60,14 @@ class Settings:
         Tilt of a tilted load (radians).
     level : int or None
         Strength level ``m`` of a needle/tilted load (default: most stress).
+    cutoff : float or None
+        The weak-chain cutoff ``f_min`` (units of ``f0``) of the 4N-fold
+        families (:mod:`fixedpoints.cutoff`): their windows keep the levels
+        ``f_m = xi^m >= f_min`` up to the strong end ``tol`` picks, and the
+        weak end is part of the model, not a truncation (passed as ``cutoff=``
+        to :func:`response.slow_modes` and :func:`response.kernel`). None
+        (default): the weak end is chosen from ``tol``. The 6-fold families,
+        which have a single level, ignore it.
     dx_max : float
         Largest x-spacing (so shallow profiles are drawn smoothly).
     workers : int or None
@@ -100,6 +108,7 @@ class Settings:
     w0: float = 1.0
     angle: float = 0.0
     level: int | None = None
+    cutoff: float | None = None
     dx_max: float = 0.75
     grids: str = "per-depth"
     workers: int | None = None
@@ -132,7 +141,10 @@ class Settings:
         return float(min(bound, self.dx_max, self.z_grid()[0] / 2 if not self.w0 else np.inf))
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain values, with the grid's ``z_grid`` and ``dx``; ``cutoff`` only where set."""
         out = asdict(self)
+        if self.cutoff is None:  # no cutoff: the settings of the runs before it, unchanged
+            del out["cutoff"]
         out["depths"] = list(self.depths)
         out["z_grid"] = self.z_grid().tolist()
         out["dx"] = self.dx()

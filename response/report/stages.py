@@ -8,7 +8,10 @@ instead of raising:
 
 1. the fixed point on the window that ``Settings.tol`` picks (``tol=`` of the
    :mod:`fixedpoints` constructors); an inadmissible member is *skipped* with
-   its ``issues`` as the reason;
+   its ``issues`` as the reason. With ``Settings.cutoff`` a 4N-fold window's weak
+   end is the cutoff's level (:mod:`fixedpoints.cutoff`), part of the model: the
+   stages below run on that window, nothing checks its weak end, and the kernel
+   checks its strong end (``check_window``) in place of stage 4's check;
 2. its neutral manifold (``dim ker J``, zero modes of ``M(0)``), recomputed on
    a window extended at the weak end to check the counts;
 3. every slow mode (:func:`response.modes.slow.slow_modes`: ``c``, ``D`` or ``b``,
@@ -37,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from fixedpoints.cutoff import with_cutoff
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
@@ -160,8 +164,18 @@ def _run_stages(
     kernel_fn: Callable,
 ) -> None:
     fp, row = res.fixed_point, res.row
+    cutoff = _cutoff(fp, settings)
+    if cutoff is not None:  # the model's weak end: every stage on its window, none to check
+        fp = res.fixed_point = with_cutoff(fp, cutoff, int(fp.m[-1]))
+        row.truncation.window = (int(fp.m[0]), int(fp.m[-1]))
+        row.truncation.n_levels = int(fp.n_levels)
+        row.truncation.rule = (
+            f"weak end from the cutoff f_min = {cutoff:g} (fixedpoints.cutoff), strong end "
+            "from tol="
+        )
+        row.truncation.extend_checks = 0
     ext = None
-    if fp.star.level_shift:
+    if fp.star.level_shift and cutoff is None:
         ext = fp.with_window(int(fp.m[0]) - settings.extend, int(fp.m[-1]))
         row.truncation.extended_window = (int(ext.m[0]), int(ext.m[-1]))
     res.extended = ext
@@ -185,6 +199,11 @@ def _run_stages(
     if row.stage_errors and row.status == "ok":
         row.status = "error"
         row.reason = "; ".join(f"{k}: {v}" for k, v in row.stage_errors.items())
+
+
+def _cutoff(fp: FixedPoint, settings: Settings) -> float | None:
+    """The family's weak-chain cutoff: ``settings.cutoff``, None for the 6-fold model."""
+    return settings.cutoff if fp.star.level_shift else None
 
 
 def _stage(row: FamilyRow, name: str, fn: Callable, *args) -> tuple[bool, Any]:
@@ -223,7 +242,12 @@ def _slow(fp: FixedPoint, settings: Settings) -> tuple[SlowModes, SlowModesSumma
     load = settings.load if settings.load in ("needle", "proportional") else "needle"
     window = fp.windowed(min(settings.tol, START_TOL))
     S = slow_modes(
-        window, window="given", load=load, extend=settings.extend, rtol=settings.slow_rtol
+        window,
+        window="given",
+        load=load,
+        extend=settings.extend,
+        rtol=settings.slow_rtol,
+        cutoff=_cutoff(fp, settings),
     )
     return S, SlowModesSummary.of(S, settings.slow_rtol, load)
 
@@ -268,7 +292,10 @@ def _kernel(
         window="given",
         grid=grid,
         rtol=settings.tol,
-        check_window=False,  # the report's own window_check stage measures it
+        # the report's own window_check stage measures the weak end; with a cutoff, which
+        # fixes it, the kernel checks its strong end
+        check_window=_cutoff(fp, settings) is not None,
+        cutoff=_cutoff(fp, settings),
         progress=progress,
         workers=settings.workers,
     )
@@ -297,10 +324,14 @@ def _kernel_stages(
     res.kernel = K
     row.kernel = KernelSummary.of(K)
     row.errors.update({f"kernel_{k}": v for k, v in K.errors.to_dict().items()})
-    ok, win = _stage(
-        row,
-        "window_check",
-        lambda: window_check(K, res.extended, rtol=settings.tol, workers=settings.workers),
+    ok, win = (
+        _stage(
+            row,
+            "window_check",
+            lambda: window_check(K, res.extended, rtol=settings.tol, workers=settings.workers),
+        )
+        if _cutoff(fp, settings) is None  # with a cutoff the kernel checked its strong end
+        else (False, None)
     )
     if ok:
         row.errors["kernel_window"] = win.window_error
