@@ -77,10 +77,11 @@ from response.util.workers import pool_size
 
 from . import select
 from . import sweep as sweep_cli
-from .options import RANGES, Entry, add_options, numeric, option, switch
+from .options import CUTOFF_HELP, RANGES, Entry, add_options, numeric, option, switch
 from .resolve import (
     DEFAULTS,
     QUICK,
+    check_cutoff,
     check_load,
     npz_path,
     one_family,
@@ -145,6 +146,11 @@ def _numerics(*, kernel: bool, processes: bool) -> list[Entry]:
             f"the fixed-point constructors), bounds aliasing (sets dx) and periodic images, and "
             f"sets the convergence flags [dimensionless, {RANGES['tol']}; default {D.tol:g}, "
             f"--quick {Q.tol:g}]",
+        ),
+        numeric(
+            "--cutoff",
+            metavar="F_MIN",
+            help=CUTOFF_HELP[:-1] + ("; the 6-fold families run without it]" if processes else "]"),
         ),
         switch(
             "--quick",
@@ -508,6 +514,15 @@ def _cmd_report(args, parser, argv) -> int:
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
             check_load(spec, settings, parser)
+    if settings.cutoff is not None:
+        if all(spec.model == 6 for spec in specs):
+            parser.error(
+                "argument --cutoff: applies to the 4N-fold families, and --only selects none "
+                "(the 6-fold model has the single level m = 0)"
+            )
+        for spec in specs:
+            if spec.model != 6:
+                check_cutoff(spec, settings, parser)
     # Capped at the families and the usable CPUs, as a sweep's workers are.
     processes = pool_size(args.processes, len(specs))
     with report_folder(args, parser, "dfcn-report") as out:
@@ -535,7 +550,9 @@ def _finish(run: Run, *, wide: bool) -> int:
     print(
         f"settings: p = {s.p:g}, depth = {s.depth:g} lambda, tol = {s.tol:g} "
         f"on sigma_zz, load = {s.load} (w0 = {s.w0:g} lambda), dx = "
-        f"{s.dx():.3g} lambda" + (" [--quick]" if s.quick else "")
+        f"{s.dx():.3g} lambda"
+        + ("" if s.cutoff is None else f", cutoff f_min = {s.cutoff:g} f0 (4N-fold)")
+        + (" [--quick]" if s.quick else "")
     )
     n_ok = sum(r.status == "ok" for r in rows)
     print(f"{_families(len(rows))} ({n_ok} ok) in {run.elapsed:.1f} s")
@@ -603,7 +620,13 @@ def _cmd_modes(args, parser, argv) -> int:
     print(
         f"slow modes: lambda(k) = -i c k - D k^2 (hyperbolic) or -i c k - b|k| (elliptic); "
         f"converged = same c (abs) and D/b (rel) to {settings.slow_rtol:g} on windows extended "
-        f"by {settings.extend} weak levels; p = {settings.p:g}, tol = {settings.tol:g}"
+        + (
+            f"by {settings.extend} weak levels"
+            if settings.cutoff is None
+            else f"by one strong level (the weak end is the cutoff f_min = {settings.cutoff:g} "
+            "f0's in the 4N-fold families)"
+        )
+        + f"; p = {settings.p:g}, tol = {settings.tol:g}"
     )
     print(f"{_families(len(rows))} in {run.elapsed:.1f} s")
     return run.code
@@ -633,6 +656,12 @@ def _cmd_kernel(args, parser, argv) -> int:
         print(
             f"kernel written to {npz}: sigma_zz shape {K.sigma_zz.shape} (nz, nx), "
             f"depth {K.depth:g}, period {K.period:g}, transmitted {K.transmitted:.6g}"
+            + (
+                ""
+                if K.settings.cutoff is None
+                else f", window m = {K.settings.window[0]}..{K.settings.window[1]} from the "
+                f"cutoff f_min = {K.settings.cutoff:g} f0"
+            )
         )
     else:
         _report_stop(run)

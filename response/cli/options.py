@@ -31,6 +31,7 @@ from typing import Any
 from fixedpoints import validate
 
 __all__ = [
+    "CUTOFF_HELP",
     "RANGES",
     "Entry",
     "Option",
@@ -89,6 +90,11 @@ class Range:
 #: (the report's --nz counts the uniform depths d/N..d of the heat map); its --workers
 #: are processes, not kernel threads.
 #:
+#: --cutoff (report, family, modes, kernel, sweep): the weak-chain cutoff f_min > 0 in units
+#: of f0; its upper end, the second strongest level xi^(m_hi - 1) of the member's window (at
+#: least two levels kept), depends on the member: report, family, modes and kernel check it on
+#: the family before anything is computed, a sweep flags a case beyond it as that case's error.
+#:
 #: select: --a is a density on the top plate, any positive one (the report's --a is the
 #: parameter of a fixed point); --window-tol and --h-max as
 #: :func:`fixedpoints.nonlinear.nonlinear_slab` accepts them.
@@ -116,9 +122,20 @@ RANGES: dict[str, Range] = {
     "sweep-nz": Range(3, None),
     "sweep-workers": Range(1, None),
     "select-a": Range(0.0, None, lo_open=True),
+    "cutoff": Range(0.0, None, lo_open=True),
     "window-tol": Range(0.0, 1.0, lo_open=True, hi_open=True),
     "h-max": Range(0.0, None, lo_open=True),
 }
+
+
+#: The help text of --cutoff (report, family, modes, kernel and sweep): what it is and its range.
+CUTOFF_HELP = (
+    "weak-chain cutoff f_min: the weakest strength level kept, in units of f0 (the levels f_m = "
+    "xi^m >= f_min are kept; the weak end is then part of the model, not a truncation, and only "
+    f"the strong end is chosen and checked) [units of f0, {RANGES['cutoff']} and at most the "
+    "second strongest level xi^(m_hi - 1) of the member's window; 4N-fold only; default: none, "
+    "the weak end chosen from --tol]"
+)
 
 
 def number(

@@ -23,6 +23,7 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import replace
 from pathlib import Path
 
+from fixedpoints.cutoff import cutoff_level
 from fixedpoints.linear import transport
 from response.bvp.loads import make_load
 from response.report.catalogue import FamilySpec
@@ -34,6 +35,7 @@ from response.util.values import error_line
 __all__ = [
     "DEFAULTS",
     "QUICK",
+    "check_cutoff",
     "check_load",
     "npz_path",
     "one_family",
@@ -77,6 +79,7 @@ def run_settings(args, parser) -> Settings:
         ("load", "load"),
         ("w0", "w0"),
         ("level", "level"),
+        ("cutoff", "cutoff"),
     ):
         v = getattr(args, name, None)
         if v is not None:
@@ -140,7 +143,30 @@ def one_family(args, parser, settings: Settings) -> FamilySpec | None:
         parser.error(error_line(exc) if isinstance(exc, ArithmeticError) else str(exc))
     if getattr(args, "level", None) is not None or settings.load == "tilted":
         check_load(spec, settings, parser)
+    if settings.cutoff is not None:
+        check_cutoff(spec, settings, parser)
     return spec
+
+
+def check_cutoff(spec: FamilySpec, settings: Settings, parser) -> None:
+    """Reject a ``--cutoff`` the family cannot take before computing anything.
+
+    The range is the family's (:func:`fixedpoints.cutoff.cutoff_level` on the
+    window ``settings.tol`` picks, whose strong end the report keeps): at most
+    its second strongest level ``xi^(m_hi - 1)``, and no cutoff on the 6-fold model.
+    """
+    if spec.model == 6:
+        parser.error(
+            f"argument --cutoff: {spec.key}: applies to the 4N-fold models only (the 6-fold "
+            f"model has the single level m = 0, no weak levels to cut), got {settings.cutoff:g}"
+        )
+    fp = spec.build(settings.tol)
+    if not fp.admissible:  # skipped with its issues as the reason; nothing to cut
+        return
+    try:
+        cutoff_level(fp, settings.cutoff, int(fp.m[-1]))
+    except ValueError as exc:
+        parser.error(f"argument --cutoff: {spec.key}: {exc}")
 
 
 def check_load(spec: FamilySpec, settings: Settings, parser) -> None:

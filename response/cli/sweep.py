@@ -43,7 +43,7 @@ from response.util.atomic import write_atomically, write_file_atomically
 from response.util.folders import FolderError, folder_lock
 from response.util.workers import die_with_parent, pool_size
 
-from .options import RANGES, Entry, add_options, numeric, option, switch
+from .options import CUTOFF_HELP, RANGES, Entry, add_options, numeric, option, switch
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -148,6 +148,11 @@ def _options() -> dict[str, Sequence[Entry]]:
             metavar="TOL",
             help="window tolerance of the fixed points and the kernels' tol "
             f"[{RANGES['sweep-tol']}; {both('tol', '{:g}'.format)}]",
+        ),
+        numeric(
+            "--cutoff",
+            metavar="F_MIN",
+            help=CUTOFF_HELP[:-1] + "; a case beyond its member's range is flagged as its error]",
         ),
         option(
             "--window",
@@ -348,6 +353,7 @@ def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
                 max_levels=args.max_levels,
                 depth=_option(args, "depth"),
                 n_z=_option(args, "nz"),
+                cutoff=args.cutoff,
                 executor=executor,
                 store=store,
                 progress=not args.no_progress,
@@ -368,6 +374,7 @@ def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
     print(
         f"{n} cases ({ds.attrs['n_ok']} ok; {ds.attrs['n_from_store']} read from {store}) "
         f"in {elapsed:.1f} s"
+        + ("" if args.cutoff is None else f"; cutoff f_min = {args.cutoff:g} f0")
     )
     print(f"dataset: {nc}\nfigure: {png}")
     return 0
