@@ -160,6 +160,9 @@ def test_family_with_cutoff_writes_it_to_every_output(tmp_path, capsys):
     assert row["status"] == "ok" and row["truncation"]["window"] == [-4, 3]
     assert row["kernel"]["settings"]["cutoff"] == 0.25
     assert row["kernel"]["settings"]["window"] == [-4, 3]
+    # the weak end is the model's (nothing to compare), the strong end measured by the kernel
+    assert row["errors"]["kernel_window"] == 0.0 and row["errors"]["kernel_window_strong"] >= 0
+    assert "window_check" not in row["stage_errors"] and "kernel_check" not in row["truncation"]
     with np.load(npz) as data:
         meta = json.loads(str(data["metadata"]))
         dx = data["x"][1] - data["x"][0]

@@ -324,15 +324,13 @@ def _kernel_stages(
     res.kernel = K
     row.kernel = KernelSummary.of(K)
     row.errors.update({f"kernel_{k}": v for k, v in K.errors.to_dict().items()})
-    ok, win = (
-        _stage(
+    ok, win = False, None  # with a cutoff the kernel has checked its strong end itself
+    if _cutoff(fp, settings) is None:
+        ok, win = _stage(
             row,
             "window_check",
             lambda: window_check(K, res.extended, rtol=settings.tol, workers=settings.workers),
         )
-        if _cutoff(fp, settings) is None  # with a cutoff the kernel checked its strong end
-        else (False, None)
-    )
     if ok:
         row.errors["kernel_window"] = win.window_error
         row.errors["transmitted_window"] = win.transmitted_error
