@@ -187,3 +187,17 @@ def test_sweep_with_cutoff_records_it_and_flags_a_case_beyond_its_range(tmp_path
             assert str(case.status.values) == status
             if status == "error":
                 assert "cutoff must lie in (0, 2]" in str(case.reason.values)
+
+
+def test_modes_of_every_default_family_check_the_cutoff_on_each(capsys):
+    """modes without a family runs the default families: the cutoff is checked on each 4N-fold
+    one before anything is computed (the 8-fold isotropic point, first, keeps m <= 2 at
+    --quick: at most xi^(2 - 1) = sqrt 2)."""
+    with pytest.raises(SystemExit) as info:
+        cli.main(["modes", "--quick", "--cutoff", "1.5", "--no-progress"])
+    err = capsys.readouterr().err
+    fp = FamilySpec(8, p=10.0).build(quick_settings().tol)
+    top = fp.star.xi ** (int(fp.m[-1]) - 1)
+    assert info.value.code == 2 and len(err.strip().splitlines()) == 1
+    assert f"argument --cutoff: 8f-iso: cutoff must lie in (0, {top:.6g}]" in err
+    assert top == pytest.approx(math.sqrt(2), rel=1e-12)

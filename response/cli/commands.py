@@ -81,7 +81,7 @@ from .options import CUTOFF_HELP, RANGES, Entry, add_options, numeric, option, s
 from .resolve import (
     DEFAULTS,
     QUICK,
-    check_cutoff,
+    check_cutoffs,
     check_load,
     npz_path,
     one_family,
@@ -514,15 +514,7 @@ def _cmd_report(args, parser, argv) -> int:
     if settings.level is not None or settings.load == "tilted":
         for spec in specs:
             check_load(spec, settings, parser)
-    if settings.cutoff is not None:
-        if all(spec.model == 6 for spec in specs):
-            parser.error(
-                "argument --cutoff: applies to the 4N-fold families, and --only selects none "
-                "(the 6-fold model has the single level m = 0)"
-            )
-        for spec in specs:
-            if spec.model != 6:
-                check_cutoff(spec, settings, parser)
+    check_cutoffs(specs, settings, parser)
     # Capped at the families and the usable CPUs, as a sweep's workers are.
     processes = pool_size(args.processes, len(specs))
     with report_folder(args, parser, "dfcn-report") as out:
@@ -603,6 +595,8 @@ def _cmd_modes(args, parser, argv) -> int:
     settings = run_settings(args, parser)
     spec = one_family(args, parser, settings)
     specs = [spec] if spec is not None else default_families(settings.p)
+    if spec is None:
+        check_cutoffs(specs, settings, parser)
     run = run_families(
         specs,
         settings,

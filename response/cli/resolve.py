@@ -36,6 +36,7 @@ __all__ = [
     "DEFAULTS",
     "QUICK",
     "check_cutoff",
+    "check_cutoffs",
     "check_load",
     "npz_path",
     "one_family",
@@ -167,6 +168,23 @@ def check_cutoff(spec: FamilySpec, settings: Settings, parser) -> None:
         cutoff_level(fp, settings.cutoff, int(fp.m[-1]))
     except ValueError as exc:
         parser.error(f"argument --cutoff: {spec.key}: {exc}")
+
+
+def check_cutoffs(specs: Sequence[FamilySpec], settings: Settings, parser) -> None:
+    """Check ``--cutoff`` on each 4N-fold family of a run of several (report, modes).
+
+    The 6-fold families run without it; a run of 6-fold families only is refused.
+    """
+    if settings.cutoff is None:
+        return
+    if all(spec.model == 6 for spec in specs):
+        parser.error(
+            "argument --cutoff: applies to the 4N-fold families, and --only selects none "
+            "(the 6-fold model has the single level m = 0)"
+        )
+    for spec in specs:
+        if spec.model != 6:
+            check_cutoff(spec, settings, parser)
 
 
 def check_load(spec: FamilySpec, settings: Settings, parser) -> None:
