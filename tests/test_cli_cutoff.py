@@ -123,9 +123,17 @@ def test_with_cutoff_every_stage_runs_on_the_cutoffs_window(monkeypatch):
     assert settings.to_dict()["cutoff"] == 0.25
 
 
-def _calls(monkeypatch, settings) -> dict:
-    """What run_family passes to slow_modes and the kernel for 8-fold j = 1 (both stubbed to
-    record their arguments and raise, so that nothing is solved)."""
+def test_the_sixfold_families_of_a_report_run_without_the_cutoff(monkeypatch):
+    """A report's --cutoff is the 4N-fold families': a 6-fold one (a single level) is called
+    as without it."""
+    calls = _calls(monkeypatch, quick_settings(cutoff=0.25), FamilySpec(6, a=2.0))
+    assert calls["slow_modes"]["cutoff"] is None
+    assert calls["kernel"]["cutoff"] is None and calls["kernel"]["check_window"] is False
+
+
+def _calls(monkeypatch, settings, spec: FamilySpec | None = None) -> dict:
+    """What run_family passes to slow_modes and the kernel (default: for 8-fold j = 1), both
+    stubbed to record their arguments and raise, so that nothing is solved."""
     calls: dict = {}
 
     def fake_slow_modes(fp, **kwargs):
@@ -137,7 +145,8 @@ def _calls(monkeypatch, settings) -> dict:
         raise RuntimeError("recorded")
 
     monkeypatch.setattr(stages, "slow_modes", fake_slow_modes)
-    res = stages.run_family(FamilySpec(8, j=1, p=10.0), settings, kernel_fn=fake_kernel)
+    spec = spec or FamilySpec(8, j=1, p=10.0)
+    res = stages.run_family(spec, settings, kernel_fn=fake_kernel)
     assert set(res.row.stage_errors) == {"slow_modes", "kernel"}
     calls["extended"], calls["row"] = res.extended, res.row
     return calls
