@@ -210,3 +210,15 @@ def test_modes_of_every_default_family_check_the_cutoff_on_each(capsys):
     assert info.value.code == 2 and len(err.strip().splitlines()) == 1
     assert f"argument --cutoff: 8f-iso: cutoff must lie in (0, {top:.6g}]" in err
     assert top == pytest.approx(math.sqrt(2), rel=1e-12)
+
+
+def test_modes_with_cutoff_say_what_their_windows_compare(capsys):
+    """modes --cutoff: the windows are compared at the strong end only (the weak end is the
+    model's), and the footer says so and names the cutoff."""
+    assert cli.main(["modes", *J1, "--cutoff", "0.25"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "8f-j1-p10" in out and "hyperbolic" in out
+    assert (
+        "on windows extended by one strong level (in the 4N-fold families the weak end is the "
+        "cutoff's, f_min = 0.25 f0)" in out
+    )

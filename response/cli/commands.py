@@ -617,8 +617,8 @@ def _cmd_modes(args, parser, argv) -> int:
         + (
             f"by {settings.extend} weak levels"
             if settings.cutoff is None
-            else f"by one strong level (the weak end is the cutoff f_min = {settings.cutoff:g} "
-            "f0's in the 4N-fold families)"
+            else "by one strong level (in the 4N-fold families the weak end is the cutoff's, "
+            f"f_min = {settings.cutoff:g} f0)"
         )
         + f"; p = {settings.p:g}, tol = {settings.tol:g}"
     )
