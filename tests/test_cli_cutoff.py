@@ -51,18 +51,28 @@ def test_every_subcommand_of_slow_modes_or_kernels_takes_cutoff(sub, capsys):
         ([*J1, "--cutoff", "tiny"], "must be a number > 0, got 'tiny'"),
         ([*J1, "--cutoff", "2.1"], "8f-j1-p10: cutoff must lie in (0, 2]"),
         (["--a", "2", "--quick", "--cutoff", "1e-4"], "6f-a2: applies to the 4N-fold models"),
-        (["--only", "6f-a2", "--quick", "--cutoff", "1e-4"], "applies to the 4N-fold families"),
-        (["--only", "8f-j1", "--quick", "--cutoff", "3"], "8f-j1: cutoff must lie in (0, 2]"),
     ],
 )
 @pytest.mark.parametrize("sub", ["family", "modes", "kernel"])
 def test_a_bad_cutoff_is_one_line_and_status_2(sub, argv, says, capsys, tmp_path):
-    if argv[0] == "--only":
-        if sub != "family":  # the report's --only: once is enough
-            pytest.skip("report only")
-        argv = ["report", *argv, "--out", str(tmp_path / "r")]
-    else:
-        argv = [sub, *argv] + (["--npz", str(tmp_path / "k.npz")] if sub == "kernel" else [])
+    argv = [sub, *argv] + (["--npz", str(tmp_path / "k.npz")] if sub == "kernel" else [])
+    _refused(argv, says, capsys, tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("only", "cutoff", "says"),
+    [
+        ("6f-a2", "1e-4", "applies to the 4N-fold families, and --only selects none"),
+        ("6f-a2,8f-j1", "3", "8f-j1: cutoff must lie in (0, 2]"),
+    ],
+)
+def test_the_report_checks_the_cutoff_on_its_families(only, cutoff, says, capsys, tmp_path):
+    argv = ["report", "--only", only, "--quick", "--cutoff", cutoff, "--out", str(tmp_path / "r")]
+    _refused(argv, says, capsys, tmp_path)
+
+
+def _refused(argv: list[str], says: str, capsys, tmp_path) -> None:
+    """``argv`` is one line on stderr naming --cutoff, exit status 2, nothing written."""
     with pytest.raises(SystemExit) as info:
         cli.main(argv)
     err = capsys.readouterr().err
