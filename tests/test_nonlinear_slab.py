@@ -329,3 +329,78 @@ def test_mesh_size_is_known_before_the_mesh_is_built():
     assert abs(mesh_nodes(50.0, 0.2, 0.2) - slab_mesh(50.0, 0.2, 0.2).size) <= 2
     with pytest.raises(ValueError, match=r"about 3\.58e\+09 nodes .* MAX_NODES = 100000"):
         slab_mesh(10.0, h_min=1e-9)
+
+
+def _small_problem(depth: float = 6.0):
+    """The 8-fold BC1-like slab on the window m = -4..6, one sub-network, and its start."""
+    from fixedpoints.nonlinear.boxscheme import BoxProblem
+    from fixedpoints.nonlinear.slab import _components, _plates, _start
+
+    m = np.arange(-4, 7)
+    plates = _plates(EIGHT, {(0, 5): 1.0, (1, 5): 1.0}, "mirror", m)
+    chains = next(c for c in _components(EIGHT, m.size) if plates[0].ravel()[c].any())
+    z = slab_mesh(depth, h_min=0.1, h_max=1.0)
+    pr = BoxProblem(EIGHT, z, m.size, chains, plates[0], plates[1], plates[2])
+    x0 = pr.pack(np.repeat(_start(EIGHT, m, plates[0]).P[None], z.size, axis=0))
+    return pr, x0
+
+
+def test_box_scheme_assembly_matches_the_direct_products():
+    """The residual and the Jacobian on the fixed pattern equal ``D x - A F``, ``-H F`` and
+    ``D - A J_F``, ``-H J_F`` built from the per-node Jacobians of
+    :func:`fixedpoints.boltzmann.jacobian` (measured: equal to the last bit), and the
+    Jacobian matches central differences of the residual; the colouring of the chains
+    in ``_affine`` gives the same ``G`` as one perturbation a chain."""
+    import scipy.sparse as sp
+
+    from fixedpoints.nonlinear.boxscheme import _affine
+
+    pr, x0 = _small_problem()
+    x = x0 * np.random.default_rng(3).uniform(0.5, 1.5, x0.size)
+    nodes, K = pr.z.size, pr.K
+    P = pr.full(x)
+    blocks = [jacobian(EIGHT, P[j], "conservative")[pr.chains][:, pr.chains] for j in range(nodes)]
+    JF = sp.block_diag(blocks, format="csr")
+    F = [rhs(EIGHT, P[j], closure="conservative").ravel()[pr.chains] for j in range(nodes)]
+    F = np.concatenate(F)
+    D, A, H, B = pr._linear
+    top, bottom = pr._plates
+    r_ref = np.concatenate([D @ x - A @ F, -(H @ F), B @ x - np.concatenate([top, bottom])])
+    J_ref = sp.vstack([D - A @ JF, -(H @ JF), B], format="csr")[pr._order]
+    J = pr.jacobian(x)
+    scale = abs(J_ref).max()
+    assert abs(J - J_ref).max() <= 1e-14 * scale
+    assert np.max(np.abs(pr.residual(x) - r_ref[pr._order])) <= 1e-13 * np.abs(r_ref).max()
+    e = 1e-6 * np.random.default_rng(4).standard_normal(x.size)
+    central = (pr.residual(x + e) - pr.residual(x - e)) / 2
+    assert np.max(np.abs(central - J @ e)) <= 1e-9 * np.max(np.abs(J @ e))
+    # G by colouring against G one chain at a time (F is quadratic: exact either way)
+    rows, cols, J0, G = _affine(EIGHT, 11, tuple(int(c) for c in pr.chains))
+    for k in range(K):
+        unit = np.zeros(EIGHT.n_dirs * 11)
+        unit[pr.chains[k]] = 1.0
+        Jk = jacobian(EIGHT, unit.reshape(EIGHT.n_dirs, 11), "conservative")
+        assert np.array_equal(Jk[pr.chains][:, pr.chains].toarray()[rows, cols], J0 + G[:, k])
+
+
+def test_factorisation_reuse_reaches_the_reference_solution():
+    """Newton with its chord steps and the relaxation with its lagged matrices reach the
+    solutions of the reference variants (a fresh LU every step) to the solves' residual:
+    measured 2e-13 (Newton, 2 LUs against 4) and 3e-13 (relaxation, 5 LUs against 25) of
+    the largest density."""
+    from fixedpoints.nonlinear.boxscheme import newton, relax
+
+    pr, x0 = _small_problem()
+    xr_ref, info_ref = relax(pr, x0, reuse=False)
+    xr, info = relax(pr, x0)
+    assert info_ref.converged and info.converged
+    assert info.factorisations < info_ref.factorisations == info_ref.iterations
+    scale = np.max(np.abs(xr_ref))
+    assert np.max(np.abs(xr - xr_ref)) <= 1e-9 * scale
+    guess = 0.9 * xr_ref
+    xn_ref, info_ref = newton(pr, guess, reuse=False)
+    xn, info = newton(pr, guess)
+    assert info_ref.converged and info.converged
+    assert info.factorisations < info_ref.factorisations
+    assert np.max(np.abs(xn - xn_ref)) <= 1e-9 * scale
+    assert np.max(np.abs(xn - xr_ref)) <= 1e-9 * scale

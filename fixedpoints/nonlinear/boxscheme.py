@@ -42,12 +42,14 @@ __all__ = ["BoxProblem", "SolveInfo", "newton", "relax", "smallest_singular_valu
 
 @dataclass(frozen=True)
 class SolveInfo:
-    """What a solve did: ``converged``, iterations, final scaled residual, and a message."""
+    """What a solve did: ``converged``, iterations, final scaled residual, a message, and
+    the sparse LU factorisations it took."""
 
     converged: bool
     iterations: int
     residual: float
     message: str
+    factorisations: int = 0
 
 
 @lru_cache(maxsize=32)
@@ -56,6 +58,12 @@ def _affine(star: Star, M: int, chains: tuple[int, ...]) -> tuple[np.ndarray, ..
 
     Returns the pattern's rows and columns, ``J(0)`` on it and ``G``
     (pattern entries by chains), from :func:`fixedpoints.boltzmann.jacobian`.
+    ``G[(r, c), k] = d^2 F_r / dP_c dP_k`` vanishes unless ``(r, k)`` is in the
+    pattern too, so chains ``k`` that share no row of the pattern are
+    perturbed together (a greedy colouring of the pattern's columns, Curtis,
+    Powell & Reid 1974): ``J(sum_{k in group} e_k) - J(0)`` holds each entry's
+    ``G`` for the one chain of the group in its row. ``J`` is linear in ``P``,
+    so this is exact; about ten groups instead of one call a chain.
     """
     nd, idx = star.n_dirs, np.array(chains)
     closure = "conservative" if star.level_shift else "truncate"
@@ -65,14 +73,22 @@ def _affine(star: Star, M: int, chains: tuple[int, ...]) -> tuple[np.ndarray, ..
         P[idx] = P_flat
         return jacobian(star, P.reshape(nd, M), closure)[idx][:, idx].toarray()
 
-    generic = local(np.random.default_rng(2).uniform(1.0, 2.0, idx.size))
+    generic = local(np.random.default_rng(2).uniform(1.0, 2.0, idx.size)) != 0
     rows, cols = np.nonzero(generic)
     J0 = local(np.zeros(idx.size))[rows, cols]
-    G = np.empty((rows.size, idx.size))
+    colour = np.full(idx.size, -1)
     for k in range(idx.size):
-        e = np.zeros(idx.size)
-        e[k] = 1.0
-        G[:, k] = local(e)[rows, cols] - J0
+        taken = colour[generic[generic[:, k]].any(axis=0)]
+        colour[k] = min(set(range(idx.size)) - set(taken.tolist()))
+    G = np.zeros((rows.size, idx.size))
+    for c in range(colour.max() + 1):
+        group = colour == c
+        response = local(group.astype(float))[rows, cols] - J0
+        owner = np.full(idx.size, -1)  # the chain of the group in each row of the pattern
+        hit_rows, hit_cols = np.nonzero(generic[:, group])
+        owner[hit_rows] = np.flatnonzero(group)[hit_cols]
+        mine = owner[rows] >= 0
+        G[np.flatnonzero(mine), owner[rows[mine]]] = response[mine]
     return rows, cols, J0, G
 
 
@@ -147,26 +163,29 @@ class BoxProblem:
     def _affine(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return _affine(self.star, self.n_levels, tuple(int(c) for c in self.chains))
 
-    def _J(self, x: np.ndarray) -> sp.csr_matrix:
-        """Block-diagonal Jacobian of ``F`` at every node."""
-        rows, cols, J0, G = self._affine
+    def _values(self, x: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per-node values ``J(0) + half * X G^T`` on the pattern of :func:`_affine`, and ``X``.
+
+        ``half = 1`` gives the Jacobian of ``F`` at each node, ``half = 1/2`` the
+        matrix whose product with ``P`` is ``F(P)`` (``F`` is quadratic).
+        """
+        _, _, J0, G = self._affine
         X = x.reshape(self.z.size, self.K)
-        V = J0[None, :] + X @ G.T
-        V[np.abs(V) < _TINY] = 0.0
-        offset = (np.arange(self.z.size) * self.K)[:, None]
+        return J0[None, :] + half * (X @ G.T), X
+
+    @cached_property
+    def _scatter(self) -> sp.csr_matrix:
+        """``S[i, e] = 1`` for each pattern entry ``e`` in row ``i``: sums entries by row."""
+        rows = self._affine[0]
         return sp.csr_matrix(
-            (V.ravel(), ((rows[None, :] + offset).ravel(), (cols[None, :] + offset).ravel())),
-            shape=(self.size, self.size),
+            (np.ones(rows.size), (rows, np.arange(rows.size))), shape=(self.K, rows.size)
         )
 
     def _F(self, x: np.ndarray) -> np.ndarray:
         """``F`` at every node: ``F(P) = (J(0) + J(P)) P / 2`` for the quadratic ``F``."""
-        rows, cols, J0, G = self._affine
-        X = x.reshape(self.z.size, self.K)
-        V = J0[None, :] + 0.5 * (X @ G.T)
-        F = np.zeros_like(X)
-        np.add.at(F, (slice(None), rows), V * X[:, cols])
-        return F
+        cols = self._affine[1]
+        V, X = self._values(x, 0.5)
+        return np.asarray((self._scatter @ (V * X[:, cols]).T).T)
 
     @cached_property
     def _plates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -240,11 +259,48 @@ class BoxProblem:
         r = np.concatenate([D @ x - A @ F, -(H @ F), B @ x - np.concatenate([top, bottom])])
         return r[self._order]
 
-    def jacobian(self, x: np.ndarray) -> sp.csc_matrix:
-        """Sparse Jacobian of :meth:`residual`."""
+    @cached_property
+    def _pattern(self) -> tuple[np.ndarray, ...]:
+        """The Jacobian's fixed sparsity pattern and how its entries follow from ``J_F``.
+
+        The Jacobian of :meth:`residual` is ``L + Q J_F`` with the constant
+        ``L = [D; 0; B]`` and ``Q = [-A; -H; 0]`` (rows in the order of
+        :attr:`_order`), and ``J_F`` block diagonal with the per-node values of
+        :meth:`_values` on the pattern of :func:`_affine`. Each entry of ``Q J_F``
+        is a sum of terms ``Q[i, c] J_F[c, c']``. Returns the CSC ``indices`` and
+        ``indptr`` of the pattern, ``L`` on it, and for each product term its slot
+        in the pattern, its ``Q`` factor and the flat (node-major) index of its
+        ``J_F`` value.
+        """
         D, A, H, B = self._linear
-        JF = self._J(x)
-        return sp.vstack([D - A @ JF, -(H @ JF), B], format="csr")[self._order].tocsc()
+        rows, cols = self._affine[:2]
+        n, K, nodes = self.size, self.K, self.z.size
+        none = sp.csr_matrix((H.shape[0], n))
+        L = sp.vstack([D, none, B], format="csr")[self._order].tocoo()
+        Q = sp.vstack([-A, -H, sp.csr_matrix((B.shape[0], n))], format="csr")
+        Q = Q[self._order].tocsc()
+        offset = (np.arange(nodes) * K)[:, None]
+        c_from = (rows[None, :] + offset).ravel()  # J_F's row: the column of Q it meets
+        c_to = (cols[None, :] + offset).ravel()  # J_F's column: the product's column
+        counts = np.diff(Q.indptr)[c_from]
+        source = np.repeat(np.arange(c_from.size), counts)
+        first = np.cumsum(counts) - counts
+        q = np.repeat(Q.indptr[c_from], counts) + np.arange(source.size) - np.repeat(first, counts)
+        key_L = L.col.astype(np.int64) * n + L.row
+        key_Q = c_to[source].astype(np.int64) * n + Q.indices[q]
+        keys, slot = np.unique(np.concatenate([key_L, key_Q]), return_inverse=True)
+        const = np.bincount(slot[: key_L.size], weights=L.data, minlength=keys.size)
+        indices = (keys % n).astype(np.int32)
+        indptr = np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int32)
+        return indices, indptr, const, slot[key_L.size :], Q.data[q], source
+
+    def jacobian(self, x: np.ndarray) -> sp.csc_matrix:
+        """Sparse Jacobian of :meth:`residual`, assembled on its fixed :attr:`_pattern`."""
+        indices, indptr, const, slot, weight, source = self._pattern
+        V, _ = self._values(x, 1.0)
+        V[np.abs(V) < _TINY] = 0.0
+        data = const + np.bincount(slot, weights=weight * V.ravel()[source], minlength=const.size)
+        return sp.csc_matrix((data, indices, indptr), shape=(self.size, self.size))
 
     @cached_property
     def mass(self) -> sp.csc_matrix:
@@ -261,15 +317,31 @@ class BoxProblem:
         return float(s) if s > 0 else 1.0
 
 
+#: A step with a kept Newton factorisation (a chord step) is taken when it lowers
+#: ``max |R|`` by this factor or more; otherwise ``J`` is factorised afresh.
+REUSE_RATE = 0.25
+
+#: The relaxation keeps a factorisation of ``M / dt + J`` until ``dt`` has grown by this
+#: factor (then its steps lag the time step too far to keep its pace).
+REUSE_GROWTH = 8.0
+
+
 def _norm(r: np.ndarray, scale: float) -> float:
     return float(np.max(np.abs(r)) / scale) if r.size else 0.0
 
 
 def _lu(A: sp.csc_matrix):
-    """Sparse LU of a banded matrix (the rows are ordered by node): natural column order."""
+    """Sparse LU with the COLAMD column order (SuperLU's default).
+
+    The rows are ordered by node, so the matrix is banded; COLAMD still leaves
+    less fill than the natural order (8-fold BC1 slab at ``d = 100``, 131 nodes,
+    124 unknowns a node: 2.8e6 against 4.0e6 entries of ``L + U``, and 2.1 s
+    against 3.7 s a factorisation, medians of three in one run on the loaded
+    2-core machine; ``benchmarks/nonlinear_slab.py``).
+    """
     import scipy.sparse.linalg as spla
 
-    return spla.splu(A, permc_spec="NATURAL")
+    return spla.splu(A, permc_spec="COLAMD")
 
 
 def _merit(r: np.ndarray) -> float:
@@ -277,24 +349,45 @@ def _merit(r: np.ndarray) -> float:
 
 
 def newton(
-    problem: BoxProblem, x0: np.ndarray, *, tol: float = 1e-12, max_iter: int = 60
+    problem: BoxProblem,
+    x0: np.ndarray,
+    *,
+    tol: float = 1e-12,
+    max_iter: int = 60,
+    reuse: bool = True,
 ) -> tuple[np.ndarray, SolveInfo]:
     """Damped Newton iteration on :meth:`BoxProblem.residual` from ``x0``.
 
-    Each step solves ``J dx = -R`` by sparse LU; the step length halves until
-    the residual falls (at most 30 halvings), and densities are projected on
-    ``P >= 0``. Stops when ``max |R| <= tol * scale``.
+    Each Newton step solves ``J dx = -R`` by sparse LU; the step length halves
+    until the residual falls (at most 30 halvings), and densities are projected
+    on ``P >= 0``. With ``reuse`` (the default) the last factorisation is kept
+    and its full step ``dx = -J(x_old)^-1 R(x)`` (a chord step) taken while it
+    reduces ``max |R|`` by the factor :data:`REUSE_RATE` or more; a chord step
+    that does not is discarded and ``J`` factorised afresh at ``x``. Both
+    variants stop at the same test, ``max |R| <= tol * scale``, so from the same
+    neighbourhood they reach the same root to the solve's residual. ``iterations``
+    counts steps of either kind, ``factorisations`` the LUs.
     """
     x = np.maximum(np.asarray(x0, dtype=float), 0.0)
     r = problem.residual(x)
     res = _norm(r, problem.scale)
+    lu, factorisations = None, 0
     for it in range(1, max_iter + 1):
         if res <= tol:
-            return x, SolveInfo(True, it - 1, res, "converged")
+            return x, SolveInfo(True, it - 1, res, "converged", factorisations)
+        if lu is not None:
+            x_new = np.maximum(x + lu.solve(-r), 0.0)
+            r_new = problem.residual(x_new)
+            res_new = _norm(r_new, problem.scale)
+            if np.isfinite(res_new) and res_new <= REUSE_RATE * res:
+                x, r, res = x_new, r_new, res_new
+                continue
         try:
-            dx = _lu(problem.jacobian(x)).solve(-r)
+            lu = _lu(problem.jacobian(x))
         except RuntimeError as err:  # exactly singular factor
-            return x, SolveInfo(False, it, res, f"singular Newton matrix: {err}")
+            return x, SolveInfo(False, it, res, f"singular Newton matrix: {err}", factorisations)
+        factorisations += 1
+        dx = lu.solve(-r)
         t, merit = 1.0, _merit(r)
         for _ in range(30):
             x_new = np.maximum(x + t * dx, 0.0)
@@ -304,10 +397,14 @@ def newton(
                 break
             t *= 0.5
         else:
-            return x, SolveInfo(False, it, res, "no descent along the Newton direction")
+            message = "no descent along the Newton direction"
+            return x, SolveInfo(False, it, res, message, factorisations)
         x, r, res = x_new, r_new, res_new
+        if not reuse:
+            lu = None
     ok = res <= tol
-    return x, SolveInfo(ok, max_iter, res, "converged" if ok else "iteration limit reached")
+    message = "converged" if ok else "iteration limit reached"
+    return x, SolveInfo(ok, max_iter, res, message, factorisations)
 
 
 def relax(
@@ -317,6 +414,7 @@ def relax(
     tol: float = 1e-12,
     dt0: float = 0.1,
     max_steps: int = 400,
+    reuse: bool = True,
 ) -> tuple[np.ndarray, SolveInfo]:
     """Pseudo-transient relaxation of ``dP/dt + C dP/dz = F(P)`` to its steady state.
 
@@ -324,41 +422,68 @@ def relax(
     correction per pseudo-time step), with ``dt`` multiplied by ``R_old / R_new`` (at most
     4 per step, halved after a failed step). Densities are kept ``>= 0``.
     Stops when ``max |R| <= tol * scale``.
+
+    With ``reuse`` (the default) the factorisation of ``M / dt_f + J(x_f)`` is
+    kept for the following steps, each of pseudo-time ``dt_f`` with the
+    Jacobian lagged (a linearly implicit step with an approximate Jacobian: its
+    steady state is still ``R = 0``), while each step lowers ``max |R|``, and
+    ``dt`` has grown by less than :data:`REUSE_GROWTH` since ``dt_f`` or the
+    last step lowered ``max |R|`` by :data:`REUSE_RATE` or more (near the steady
+    state, where ``M / dt`` no longer matters, this is a chord step); a kept
+    step that raises the residual is discarded and the matrix factorised at the
+    current state and ``dt``. The path from rest is the relaxation's, taken with
+    the time step lagging, and the stopping test is the same.
     """
     M = problem.mass
     x = np.maximum(np.asarray(x0, dtype=float), 0.0)
     r = problem.residual(x)
     res = _norm(r, problem.scale)
-    dt = dt0
+    dt, dt_lu, lu, factorisations = dt0, dt0, None, 0
     for step in range(1, max_steps + 1):
         if res <= tol:
-            return x, SolveInfo(True, step - 1, res, "converged")
-        try:
-            dy = _lu((M / dt + problem.jacobian(x)).tocsc()).solve(-r)
-        except RuntimeError:
-            dt *= 0.25
-            continue
-        y = np.maximum(x + dy, 0.0)
+            return x, SolveInfo(True, step - 1, res, "converged", factorisations)
+        fresh = lu is None
+        if fresh:
+            try:
+                lu = _lu((M / dt + problem.jacobian(x)).tocsc())
+            except RuntimeError:
+                dt *= 0.25
+                continue
+            dt_lu, factorisations = dt, factorisations + 1
+        y = np.maximum(x + lu.solve(-r), 0.0)
         r_new = problem.residual(y)
         res_new = _norm(r_new, problem.scale)
+        if not fresh and not (np.isfinite(res_new) and res_new < res):
+            lu = None  # the lagged matrix no longer lowers the residual: refactorise here
+            continue
         if not np.isfinite(res_new):
             dt *= 0.25
+            lu = None
             continue
+        contracting = res_new <= REUSE_RATE * res
         if res_new < 1.5 * res or dt < dt0:
             dt *= min(4.0, max(0.5, res / max(res_new, 1e-300)))
             x, r, res = y, r_new, res_new
         else:
             dt *= 0.5
+            lu = None
+        if not reuse or (dt > REUSE_GROWTH * dt_lu and not contracting):
+            lu = None
     ok = res <= tol
-    return x, SolveInfo(ok, max_steps, res, "converged" if ok else "step limit reached")
+    message = "converged" if ok else "step limit reached"
+    return x, SolveInfo(ok, max_steps, res, message, factorisations)
 
 
-def smallest_singular_value(problem: BoxProblem, x: np.ndarray, iterations: int = 30) -> float:
+def smallest_singular_value(
+    problem: BoxProblem, x: np.ndarray, iterations: int = 30, rtol: float = 1e-6
+) -> float:
     """Estimate of ``sigma_min(J) / max|J|`` of the Newton matrix at ``x`` (inverse iteration).
 
-    Iterates ``v <- (J^T J)^-1 v`` with the sparse LU of ``J``; returns the
-    estimate relative to the largest entry of ``J`` (0 for an exactly
-    singular factor).
+    Iterates ``v <- (J^T J)^-1 v`` with the sparse LU of ``J``, at most
+    ``iterations`` times and until the growth ``|(J^T J)^-1 v|`` changes by less
+    than ``rtol`` relative (the estimate ``1 / sqrt(growth)`` then by about
+    ``rtol / 2``); returns the estimate relative to the largest entry of ``J``
+    (0 for an exactly singular factor).
     """
     Jm = problem.jacobian(x)
     try:
@@ -370,8 +495,10 @@ def smallest_singular_value(problem: BoxProblem, x: np.ndarray, iterations: int 
     growth = 0.0
     for _ in range(iterations):
         w = lu.solve(lu.solve(v, trans="T"))
-        growth = np.linalg.norm(w)
+        previous, growth = growth, np.linalg.norm(w)
         if not np.isfinite(growth) or growth == 0:
             return 0.0
         v = w / growth
+        if abs(growth - previous) <= rtol * growth:
+            break
     return float(1.0 / np.sqrt(growth) / abs(Jm).max())

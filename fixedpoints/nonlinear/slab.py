@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -138,14 +139,14 @@ def _continue(
     P = np.repeat(fp.P[None], z.size, axis=0)
     top0 = fp.P * (star.cos > 0)[:, None]
     bot0 = fp.P * (star.cos < 0)[:, None]
-    s, ds, steps = 0.0, 1.0, 0
+    s, ds, steps, lus = 0.0, 1.0, 0, 0
     info = SolveInfo(True, 0, 0.0, "")
     # Plate data: (1 - s) * the start's ingoing densities + s * the given ones.
     while s < 1.0:
         s_try = min(1.0, s + ds)
         pr = problem_at(z, (1 - s_try) * top0 + s_try * top, (1 - s_try) * bot0 + s_try * bottom)
         x, info = newton(pr, pr.pack(P), tol=tol)
-        steps += info.iterations
+        steps, lus = steps + info.iterations, lus + info.factorisations
         tell(f"plate data {s_try:.3g}/1, Newton iteration {steps}, residual {info.residual:.1e}")
         if info.converged:
             s, P = s_try, pr.full(x)
@@ -154,7 +155,7 @@ def _continue(
             ds /= 4
             if ds < 1e-4:
                 stalled = f"continuation in the plate data stalled at s = {s:.4g}"
-                return P, z, SolveInfo(False, steps, info.residual, stalled)
+                return P, z, SolveInfo(False, steps, info.residual, stalled, lus)
     d = d0
     dd = d0
     while d < depth:
@@ -162,7 +163,7 @@ def _continue(
         z_new = slab_mesh(d_try, **mesh)
         pr = problem_at(z_new, top, bottom)
         x, info = newton(pr, pr.pack(_remap(z, P, z_new)), tol=tol)
-        steps += info.iterations
+        steps, lus = steps + info.iterations, lus + info.factorisations
         tell(f"depth {d_try:.4g}/{depth:g}, Newton iteration {steps}, residual {info.residual:.1e}")
         if info.converged:
             d, z, P = d_try, z_new, pr.full(x)
@@ -171,8 +172,8 @@ def _continue(
             dd /= 4
             if dd < 1e-2:
                 stalled = f"continuation in depth stalled at d = {d:.4g}"
-                return P, z, SolveInfo(False, steps, info.residual, stalled)
-    return P, z, SolveInfo(True, steps, info.residual, "converged")
+                return P, z, SolveInfo(False, steps, info.residual, stalled, lus)
+    return P, z, SolveInfo(True, steps, info.residual, "converged", lus)
 
 
 def _plates(
@@ -242,8 +243,14 @@ def _newton(
             x, info = newton(pr, pr.pack(guess), tol=tol, max_iter=GUESS_ITERATIONS)
             tell(f"from a guess, Newton iteration {info.iterations}, residual {info.residual:.1e}")
         if not info.converged:
+            tried = info
             Pn, zn, info = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol, tell)
             x = pr.pack(Pn if info.converged else _remap(zn, Pn, z))
+            info = replace(
+                info,
+                iterations=info.iterations + tried.iterations,
+                factorisations=info.factorisations + tried.factorisations,
+            )
         P.reshape(z.size, -1)[:, chains] = x.reshape(z.size, -1)
         parts.append((chains, info))
     return P, parts
@@ -274,11 +281,17 @@ def _mesh_errors(
     P: np.ndarray,
     bulk: dict[str, Any],
     tell: Callable[[str], None],
+    solved: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """Changes of ``sigma_zz`` and the bulk on the mesh with twice the spacing."""
+    """Changes of ``sigma_zz`` and the bulk on the mesh with twice the spacing.
+
+    Newton there starts from ``solved`` when given (densities already solved for on
+    that mesh and window: it stops at once), else from ``P`` interpolated onto it.
+    """
     coarse = {k: 2 * v for k, v in mesh.items()}
     z_coarse = slab_mesh(depth, **coarse)
-    other, parts = _newton(star, m, plates, depth, coarse, tol, _remap(z, P, z_coarse), tell)
+    guess = _remap(z, P, z_coarse) if solved is None else solved
+    other, parts = _newton(star, m, plates, depth, coarse, tol, guess, tell)
     if not all(info.converged for _, info in parts):
         return {"mesh_error_sigma_zz": math.inf}
     s_zz = float(star.stress(m, P[:1])[0][0])
@@ -375,8 +388,11 @@ def nonlinear_slab(
     progress : callable, optional
         Called with a status line as the solve goes on (the depth the
         continuation tries, its Newton iterations so far and residual; the
-        relaxation; the same for the strong end's growth and the ``check``
-        re-solves, prefixed by what they are). Changes nothing else.
+        relaxation, at its start and its end; the Newton matrix's smallest
+        singular value; the same for the strong end's growth and the ``check``
+        re-solves, prefixed by what they are). Each line follows the work it
+        reports, so the times between lines are the phases' times
+        (``benchmarks/nonlinear_slab.py``). Changes nothing else.
     Returns
     -------
     NonlinearSlab
@@ -440,14 +456,18 @@ def nonlinear_slab(
     if why := too_big(m):
         raise ValueError(why)
     label = _label(star, depth, top, bottom)
-    newton_iterations = [0]
+    newton_iterations = [0, 0]  # Newton steps and factorisations, every solve included
+
+    def count(parts: list[tuple[np.ndarray, SolveInfo]]) -> None:
+        newton_iterations[0] += sum(info.iterations for _, info in parts)
+        newton_iterations[1] += sum(info.factorisations for _, info in parts)
 
     def solver(on: dict[str, float], what: str) -> Solve:
         def solve(m_new: np.ndarray, guess: np.ndarray | None) -> tuple[np.ndarray, bool]:
             plates_new = _widen_plates(plates0, m0, m_new)
             told = checking(f"{what}, levels {m_new[0]}..{m_new[-1]}")
             P, parts = _newton(star, m_new, plates_new, depth, on, tol, guess, told)
-            newton_iterations[0] += sum(info.iterations for _, info in parts)
+            count(parts)
             return P, all(info.converged for _, info in parts)
 
         return solve
@@ -455,20 +475,20 @@ def nonlinear_slab(
     solve = solver(mesh, "strong end")
     messages: list[str] = []
     grow = levels is None and star.level_shift
-    guess, window_solves = None, 0
+    guess, window_solves, P_coarse = None, 0, None
     if grow:
         # The strong end is first found on the mesh with twice the spacing (half the
         # nodes, half the cost of a solve), then the slab solved from there.
         coarse = {k: 2 * v for k, v in mesh.items()}
-        P_coarse, ok = solver(coarse, "strong end, twice the spacing")(m, None)
+        on_coarse = solver(coarse, "strong end, twice the spacing")
+        P_first, ok = on_coarse(m, None)
         if ok:
-            on_coarse = solver(coarse, "strong end, twice the spacing")
-            strong = grow_strong_end(star, m, P_coarse, on_coarse, window_tol, too_big)
-            m, window_solves = strong.m, strong.solves
+            strong = grow_strong_end(star, m, P_first, on_coarse, window_tol, too_big)
+            m, window_solves, P_coarse = strong.m, strong.solves, strong.P
             plates = _widen_plates(plates0, m0, m)
             guess = _remap(slab_mesh(depth, **coarse), strong.P, z_final)
     P_newton, parts = _newton(star, m, plates, depth, mesh, tol, guess, tell)
-    newton_iterations[0] += sum(info.iterations for _, info in parts)
+    count(parts)
     strong_end = ""
     if grow and all(info.converged for _, info in parts):
         strong = grow_strong_end(star, m, P_newton, solve, window_tol, too_big)
@@ -476,7 +496,7 @@ def nonlinear_slab(
         if strong_end:
             messages.append(strong_end)
         if strong.m.size != m.size:
-            m, plates = strong.m, _widen_plates(plates0, m0, strong.m)
+            m, plates, P_coarse = strong.m, _widen_plates(plates0, m0, strong.m), None
             # converged on this window already: Newton stops at once, giving the parts
             P_newton, parts = _newton(star, m, plates, depth, mesh, tol, strong.P, tell)
     M = m.size
@@ -489,6 +509,10 @@ def nonlinear_slab(
             tell(f"relaxation of the slab of depth {depth:g} from rest")
             fp = _start(star, m, plates[0])
             xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
+            tell(
+                f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
+                f"residual {info_r.residual:.1e}"
+            )
         else:
             xr, info_r = pr.pack(P_newton), SolveInfo(True, 0, info_n.residual, "not run")
         xn = pr.pack(P_newton)
@@ -502,6 +526,7 @@ def nonlinear_slab(
             xn, info_n = newton(pr, xr, tol=tol)
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
+            tell(f"smallest singular value of the Newton matrix: {sigma_min:.2g} of max|J|")
         P_newton.reshape(z_final.size, -1)[:, chains] = xn.reshape(z_final.size, -1)
         P_relax.reshape(z_final.size, -1)[:, chains] = xr.reshape(z_final.size, -1)
         infos["newton"].append(info_n)
@@ -577,8 +602,10 @@ def nonlinear_slab(
     bulk, layers = bulk_and_layers(nearest, z_final)
     convergence: dict[str, Any] = {
         "newton_iterations": newton_iterations[0],
+        "newton_factorisations": newton_iterations[1],
         "newton_residual": max((i.residual for i in infos["newton"]), default=0.0),
         "relax_steps": sum(i.iterations for i in infos["relax"]),
+        "relax_factorisations": sum(i.factorisations for i in infos["relax"]),
         "relax_residual": max((i.residual for i in infos["relax"]), default=0.0),
         "methods_difference": difference,
         "sigma_min": float(sigma_min),
@@ -597,8 +624,20 @@ def nonlinear_slab(
             if not convergence["window_converged"]:
                 window_ok = False
                 messages.append(_window_message(m, convergence, window_tol))
+        # the strong end's first solve already has the slab on the coarse mesh and this window
+        solved = P_coarse if P_coarse is not None and P_coarse.shape[2] == M else None
         convergence |= _mesh_errors(
-            star, m, plates, depth, mesh, tol, z_final, P_newton, bulk, checking("mesh check")
+            star,
+            m,
+            plates,
+            depth,
+            mesh,
+            tol,
+            z_final,
+            P_newton,
+            bulk,
+            checking("mesh check"),
+            solved,
         )
     if not window_ok:
         convergence["window_converged"] = False

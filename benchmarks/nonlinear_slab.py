@@ -1,0 +1,232 @@
+"""The nonlinear slab's default call against one plain Newton continuation, phase by phase.
+
+Run from the repository root (about 10 minutes for the default cases on the
+shared 2-core machine, most of it ``d = 400``)::
+
+    python benchmarks/nonlinear_slab.py                          # BC1 at d = 100 and 400
+    python benchmarks/nonlinear_slab.py --cases small --repeat 3  # the small cases, seconds each
+    python benchmarks/nonlinear_slab.py --out new.jsonl          # also write the records
+    python benchmarks/nonlinear_slab.py --compare old.jsonl      # differences from old records
+
+For each case :func:`fixedpoints.nonlinear_slab` runs with its defaults (both
+window ends chosen and checked, relaxation, the mesh check; what the CLI and the
+docs' tables run), and then the baseline: one plain Newton continuation
+(:func:`fixedpoints.nonlinear.slab._continue` through ``_newton`` without a guess:
+from the homogeneous start, plate data on a short slab, then depth, each step
+Newton on the library's box scheme) on the mesh and the window the default call
+ended with, at the same ``tol``; so both solve the same discrete equations to
+the same residual, and the baseline's ``sigma_zz`` is printed against the
+default's. The default call's times per phase come from its ``progress`` lines
+(each follows the work it reports): the strong end's first solve on the mesh
+with twice the spacing, Newton on the slab's mesh, the relaxation from rest, the
+smallest singular value, the window check and the mesh check.
+
+Printed: one row per case with the medians over ``--repeat`` runs of the
+baseline's and the default's wall-clock seconds, their ratio (from medians of
+the same run), the LU factorisations of each, and the load (``os.getloadavg``)
+before and after; then the phases of the default's last run. ``--out`` writes one
+JSON record per case (status, window, ``sigma_zz``, bulk, the checks' errors,
+times); ``--compare`` reads such records (written by an older checkout, say)
+and prints the relative differences of ``sigma_zz`` and the bulk parameters and
+whether the statuses agree.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import statistics
+import time
+import warnings
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import fixedpoints as fx  # noqa: E402
+from fixedpoints.nonlinear import slab as _slab  # noqa: E402
+
+#: name -> (model, top, bottom, depth); BC1 is ``preset("BC1")`` over a mirror bottom.
+CASES = {
+    "BC1 d=100": ("8-fold", "BC1", "mirror", 100.0),
+    "BC1 d=400": ("8-fold", "BC1", "mirror", 400.0),
+    "BC1 d=20": ("8-fold", "BC1", "mirror", 20.0),
+    "BC2-equal d=20": ("8-fold", "BC2-equal", "mirror", 20.0),
+    "6-fold d=20": ("6-fold", {0: 2.0, 1: 3.0}, None, 20.0),
+}
+
+GROUPS = {
+    "default": ["BC1 d=100", "BC1 d=400"],
+    "small": ["BC1 d=20", "BC2-equal d=20", "6-fold d=20"],
+}
+
+#: The bulk parameters compared between records.
+PARAMETERS = ("a", "theta0", "p", "x0")
+
+
+def _problem(name: str):
+    model, top, bottom, depth = CASES[name]
+    star = fx.sixfold_star() if model == "6-fold" else fx.fourfold_star(2)
+    plate = fx.nonlinear.preset(top) if isinstance(top, str) else top
+    return star, plate, bottom, depth
+
+
+def _phase(line: str) -> str:
+    """The phase a progress line reports: its prefix, without the window."""
+    if line.startswith("relaxation"):
+        return "relaxation" if line.startswith("relaxation:") else "(start of the relaxation)"
+    if line.startswith("smallest singular value"):
+        return "smallest singular value"
+    if ": " not in line or not line.split(": ")[0].startswith(("strong end", "window", "mesh")):
+        return "Newton on the slab's mesh"
+    return re.sub(r", levels -?\d+\.\.-?\d+", "", line.split(": ")[0])
+
+
+def default_call(name: str) -> tuple[float, dict, object]:
+    """The default call: seconds, seconds per phase, the record."""
+    star, top, bottom, depth = _problem(name)
+    phases: dict[str, float] = {}
+    last = [time.perf_counter()]
+
+    def tell(line: str) -> None:
+        now = time.perf_counter()
+        key = _phase(line)
+        phases[key] = phases.get(key, 0.0) + now - last[0]
+        last[0] = now
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fx.SelectionWarning)
+        r = fx.nonlinear_slab(star, depth, top, bottom, progress=tell)
+    seconds = time.perf_counter() - t0
+    phases["(after the last line)"] = time.perf_counter() - last[0]
+    return seconds, phases, r
+
+
+def plain_continuation(name: str, r) -> tuple[float, int, float]:
+    """One Newton continuation on the default's final mesh and window: seconds, LUs, sigma_zz."""
+    star, top, bottom, depth = _problem(name)
+    mesh = {"h_min": 0.05, "h_max": 0.5}
+    plates = _slab._plates(star, top, bottom, r.m)
+    t0 = time.perf_counter()
+    P, parts = _slab._newton(star, r.m, plates, depth, mesh, 1e-12)
+    seconds = time.perf_counter() - t0
+    if not all(info.converged for _, info in parts):
+        raise RuntimeError(f"{name}: the plain continuation did not converge")
+    lus = sum(getattr(info, "factorisations", 0) for _, info in parts)
+    return seconds, lus, float(star.stress(r.m, P[:1])[0][0])
+
+
+def record(name: str, r, seconds: float) -> dict:
+    """What ``--out`` writes and ``--compare`` reads for one case."""
+    c = r.convergence
+
+    def number(v):
+        return float(v) if math.isfinite(float(v)) else str(v)
+
+    return {
+        "case": name,
+        "status": r.status,
+        "window": [int(r.m[0]), int(r.m[-1])],
+        "nodes": int(r.z.size),
+        "sigma_zz": float(r.sigma_zz[0]),
+        "bulk": {k: number(r.bulk[k]) for k in PARAMETERS if k in r.bulk},
+        "bulk_family": r.bulk["family"],
+        "mesh_error_sigma_zz": number(c.get("mesh_error_sigma_zz", math.nan)),
+        "window_error_sigma_zz": number(c.get("window_error_sigma_zz", math.nan)),
+        "methods_difference": number(c["methods_difference"]),
+        "sigma_min": number(c["sigma_min"]),
+        "newton_factorisations": c.get("newton_factorisations"),
+        "relax_factorisations": c.get("relax_factorisations"),
+        "seconds": round(seconds, 2),
+    }
+
+
+def compare(records: list[dict], old_path: Path) -> None:
+    """Relative differences of ``sigma_zz`` and the bulk from the records in ``old_path``."""
+    old = {rec["case"]: rec for rec in map(json.loads, old_path.read_text().splitlines())}
+    print(f"\nagainst {old_path}:")
+    print(
+        "| case | status (old / new) | sigma_zz rel. diff | bulk rel. diff | sigma_min rel. diff |"
+    )
+    print("|---|---|---|---|---|")
+    for rec in records:
+        ref = old.get(rec["case"])
+        if ref is None:
+            continue
+        ds = abs(rec["sigma_zz"] - ref["sigma_zz"]) / abs(ref["sigma_zz"])
+        db = max(
+            (
+                abs(v - ref["bulk"][k]) / max(1.0, abs(ref["bulk"][k]))
+                for k, v in rec["bulk"].items()
+                if isinstance(v, float) and isinstance(ref["bulk"].get(k), float)
+            ),
+            default=0.0,
+        )
+        sm = abs(rec["sigma_min"] - ref["sigma_min"]) / abs(ref["sigma_min"])
+        status = f"{ref['status']} / {rec['status']}"
+        print(f"| {rec['case']} | {status} | {ds:.2g} | {db:.2g} | {sm:.2g} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cases", default="default", help="default, small, all, or a case name")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per case (medians)")
+    parser.add_argument("--out", type=Path, help="JSON lines file for the records")
+    parser.add_argument("--compare", type=Path, help="records to compare with")
+    parser.add_argument("--no-baseline", action="store_true", help="the default call only")
+    args = parser.parse_args()
+    names = (
+        list(CASES)
+        if args.cases == "all"
+        else GROUPS.get(args.cases, [c.strip() for c in args.cases.split(",")])
+    )
+    rows, records, phase_tables = [], [], {}
+    for name in names:
+        load0 = os.getloadavg()[0]
+        plain, default = [], []
+        for _ in range(args.repeat):
+            seconds, phases, r = default_call(name)
+            default.append(seconds)
+            if not args.no_baseline:
+                t, lus, s_zz = plain_continuation(name, r)
+                plain.append(t)
+        phase_tables[name] = phases
+        records.append(record(name, r, statistics.median(default)))
+        c = r.convergence
+        lus_default = (c.get("newton_factorisations") or 0) + (c.get("relax_factorisations") or 0)
+        t_plain = statistics.median(plain) if plain else math.nan
+        t_default = statistics.median(default)
+        row = (
+            f"| {name} | {r.z.size} | {r.m[0]}..{r.m[-1]} | {t_plain:.1f} | {t_default:.1f} | "
+            f"{t_default / t_plain:.2f} | "
+            + (f"{lus} | " if plain else "- | ")
+            + f"{lus_default} | {r.status} | "
+            + (f"{abs(s_zz - r.sigma_zz[0]) / abs(r.sigma_zz[0]):.1e} | " if plain else "- | ")
+            + f"{load0:.1f} / {os.getloadavg()[0]:.1f} |"
+        )
+        rows.append(row)
+        print(row, flush=True)
+    threads = os.environ["OPENBLAS_NUM_THREADS"]
+    print(f"\nmedians of {args.repeat} run(s); OPENBLAS_NUM_THREADS={threads}")
+    print(
+        "| case | nodes | window | plain continuation s | default call s | ratio | "
+        "LUs plain | LUs default | status | sigma_zz plain vs default | load before / after |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(rows))
+    for name, phases in phase_tables.items():
+        print(f"\n{name}, the default call's phases (last run):")
+        for key, value in phases.items():
+            print(f"  {key:45s} {value:7.1f} s")
+    if args.out:
+        args.out.write_text("".join(json.dumps(rec) + "\n" for rec in records))
+    if args.compare:
+        compare(records, args.compare)
+
+
+if __name__ == "__main__":
+    main()
