@@ -412,7 +412,7 @@ def relax(
     x0: np.ndarray,
     *,
     tol: float = 1e-12,
-    dt0: float = 0.1,
+    dt0: float = 10.0,
     max_steps: int = 400,
     reuse: bool = True,
 ) -> tuple[np.ndarray, SolveInfo]:
@@ -422,6 +422,13 @@ def relax(
     correction per pseudo-time step), with ``dt`` multiplied by ``R_old / R_new`` (at most
     4 per step, halved after a failed step). Densities are kept ``>= 0``.
     Stops when ``max |R| <= tol * scale``.
+
+    The first step ``dt0 = 10`` (units of ``lambda``: a chain crosses a few boundary
+    layers in it) replaced 0.1, which spent its first 30 steps on residuals above
+    0.1 (8-fold BC1 slab at ``d = 100``). Measured from rest with ``dt0 = 0.1, 1, 10``:
+    the same solutions and statuses (6-fold mirror and absorbing plates, 8-fold BC1, BC2
+    and BC1 over an absorbing bottom at ``d = 20``; Newton and relaxation agree to
+    1e-12 or better), with 14, 10 and 6 factorisations for BC1 (16, 14, 6 for BC2).
 
     With ``reuse`` (the default) the factorisation of ``M / dt_f + J(x_f)`` is
     kept for the following steps, each of pseudo-time ``dt_f`` with the

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
-from fixedpoints.boltzmann import jacobian
+from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.families import isotropic, sixfold
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.star import Star
@@ -82,6 +82,46 @@ def _components(star: Star, M: int) -> list[np.ndarray]:
     J = jacobian(star, P, closure)
     n, labels = connected_components(abs(J) + abs(J).T, directed=False)
     return [np.flatnonzero(labels == c) for c in range(n)]
+
+
+def _x_mirror(star: Star, M: int) -> np.ndarray | None:
+    """The reflection ``x -> -x`` on the chains, if it maps the slab equations onto themselves.
+
+    ``q[n * M + m] = n' * M + m`` with ``theta_n' = -theta_n``, so that ``P[q]``
+    is the reflected state; returned when ``F(P[q]) = F(P)[q]`` at a generic
+    ``P`` (to rounding), which with ``cos theta_n' = cos theta_n`` makes the
+    reflection of a solution a solution of the reflected plate conditions.
+    """
+    turn = np.exp(1j * star.theta)
+    p = np.array([int(np.argmin(np.abs(turn - np.conj(t)))) for t in turn])
+    if not np.allclose(turn[p], np.conj(turn), rtol=0, atol=1e-12):
+        return None
+    q = (p[:, None] * M + np.arange(M)[None, :]).ravel()
+    P = np.random.default_rng(3).uniform(0.5, 1.5, (star.n_dirs, M))
+    closure = "conservative" if star.level_shift and M >= 2 else "truncate"
+    F = rhs(star, P, closure=closure).ravel()
+    F_mirror = rhs(star, P.ravel()[q].reshape(P.shape), closure=closure).ravel()
+    return q if np.allclose(F_mirror, F[q], rtol=1e-13, atol=1e-13 * np.abs(F).max()) else None
+
+
+def _mirror_source(
+    q: np.ndarray | None, chains: np.ndarray, solved: list[np.ndarray], plates: tuple
+) -> np.ndarray | None:
+    """Chains whose densities, reflected, are those on ``chains``: ``P[:, chains] = P[:, src]``.
+
+    ``src = q[chains]`` when it is a sub-network already in ``solved`` and both
+    plates' densities on ``chains`` are the reflection of those on ``src``: the
+    sub-network's problem is then the mirror image of a solved one, and so is
+    its solution. Else None.
+    """
+    if q is None:
+        return None
+    src = q[chains]
+    if not any(np.array_equal(np.sort(src), done) for done in solved):
+        return None
+    if not all(np.array_equal(P.ravel()[chains], P.ravel()[src]) for P in plates[:2]):
+        return None
+    return src
 
 
 def _start(star: Star, m: np.ndarray, top: np.ndarray) -> FixedPoint:
@@ -220,7 +260,10 @@ def _newton(
     to the continuation of :func:`_continue` where Newton from it fails.
     Returns the densities on the mesh (continued to it where the continuation
     stalled) and, per loaded sub-network, its chains and what happened.
-    ``tell`` hears how far each Newton solve got.
+    ``tell`` hears how far each Newton solve got. A sub-network whose problem is
+    the mirror image (``x -> -x``) of one solved before (:func:`_mirror_source`; the
+    8-fold presets' two sub-networks) takes that one's solution reflected, once
+    its residual passes ``tol``: no iterations.
     """
     P_top, P_bot, reflect = plates
     M = m.size
@@ -228,8 +271,10 @@ def _newton(
     # A specular plate links each upward chain to a downward one of the other
     # sub-network (4N-fold): solve them together.
     components = [np.arange(star.n_dirs * M)] if reflect is not None else _components(star, M)
+    q = _x_mirror(star, M)
     P = np.zeros((z.size, star.n_dirs, M))
-    parts = []
+    flat = P.reshape(z.size, -1)
+    parts: list[tuple[np.ndarray, SolveInfo]] = []
     for chains in components:
 
         def problem_at(zz, t, b, chains=chains):
@@ -238,6 +283,15 @@ def _newton(
         if not (P_top.ravel()[chains].any() or P_bot.ravel()[chains].any()):
             continue  # an unloaded sub-network stays empty
         pr = problem_at(z, P_top, P_bot)
+        src = _mirror_source(q, chains, [c for c, _ in parts], plates)
+        if src is not None:
+            # the mirror image of a solved sub-network: its solution, reflected
+            flat[:, chains] = flat[:, src]
+            done = next(i for c, i in parts if np.array_equal(c, np.sort(src)))
+            res = float(np.max(np.abs(pr.residual(pr.pack(P))))) / pr.scale
+            if res <= tol or not done.converged:
+                parts.append((chains, SolveInfo(done.converged, 0, res, done.message, 0)))
+                continue
         info = SolveInfo(False, 0, math.inf, "no guess")
         if guess is not None:
             x, info = newton(pr, pr.pack(guess), tol=tol, max_iter=GUESS_ITERATIONS)
@@ -251,7 +305,7 @@ def _newton(
                 iterations=info.iterations + tried.iterations,
                 factorisations=info.factorisations + tried.factorisations,
             )
-        P.reshape(z.size, -1)[:, chains] = x.reshape(z.size, -1)
+        flat[:, chains] = x.reshape(z.size, -1)
         parts.append((chains, info))
     return P, parts
 
@@ -503,7 +557,20 @@ def nonlinear_slab(
     P_relax = np.zeros_like(P_newton)
     infos: dict[str, list] = {"newton": [], "relax": []}
     sigma_min = np.inf
+    q, done = _x_mirror(star, M), []
+    newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_final.size, -1)
     for chains, info_n in parts:
+        src = _mirror_source(q, chains, done, plates)
+        if src is not None:
+            # the mirror image of a sub-network done before: both solutions reflected,
+            # the same singular values (its Newton matrix is a permutation of that one's)
+            newton_flat[:, chains], relax_flat[:, chains] = newton_flat[:, src], relax_flat[:, src]
+            k = next(i for i, c in enumerate(done) if np.array_equal(c, np.sort(src)))
+            for key in ("newton", "relax"):
+                infos[key].append(replace(infos[key][k], iterations=0, factorisations=0))
+            done.append(chains)
+            continue
+        done.append(chains)
         pr = BoxProblem(star, z_final, M, chains, plates[0], plates[1], plates[2])
         if relax_check or not info_n.converged:
             tell(f"relaxation of the slab of depth {depth:g} from rest")
@@ -527,8 +594,8 @@ def nonlinear_slab(
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
             tell(f"smallest singular value of the Newton matrix: {sigma_min:.2g} of max|J|")
-        P_newton.reshape(z_final.size, -1)[:, chains] = xn.reshape(z_final.size, -1)
-        P_relax.reshape(z_final.size, -1)[:, chains] = xr.reshape(z_final.size, -1)
+        newton_flat[:, chains] = xn.reshape(z_final.size, -1)
+        relax_flat[:, chains] = xr.reshape(z_final.size, -1)
         infos["newton"].append(info_n)
         infos["relax"].append(info_r)
 
