@@ -404,3 +404,32 @@ def test_factorisation_reuse_reaches_the_reference_solution():
     assert info.factorisations < info_ref.factorisations
     assert np.max(np.abs(xn - xn_ref)) <= 1e-9 * scale
     assert np.max(np.abs(xn - xr_ref)) <= 1e-9 * scale
+
+
+def test_mirror_image_sub_network_gives_the_solved_answer(monkeypatch):
+    """Under x-symmetric plates the two 8-fold sub-networks are mirror images: the default
+    solves one and reflects it; solving both (the reflection switched off) gives the same
+    densities to the solves' residual (measured 8e-16 of the largest density), stresses,
+    checks (to 1e-14) and status, with twice the factorisations."""
+    import fixedpoints.nonlinear.slab as slab
+    from fixedpoints.nonlinear.slab import _components, _x_mirror
+
+    q = _x_mirror(EIGHT, 9)
+    one, two = _components(EIGHT, 9)
+    assert np.array_equal(np.sort(q[one]), two) and np.array_equal(q[q], np.arange(q.size))
+    assert _x_mirror(SIX, 1) is not None
+    top = {(0, 2): 1.0, (1, 2): 1.0}
+    kw = {"levels": (-4, 4), "check": True}
+    with pytest.warns(SelectionWarning):
+        fast = nonlinear_slab(EIGHT, 4.0, top, **kw)
+    monkeypatch.setattr(slab, "_x_mirror", lambda star, M: None)
+    with pytest.warns(SelectionWarning):
+        both = nonlinear_slab(EIGHT, 4.0, top, **kw)
+    assert np.max(np.abs(fast.P - both.P)) <= 1e-11 * np.max(both.P)
+    assert fast.status == both.status
+    assert fast.sigma_zz[0] == pytest.approx(both.sigma_zz[0], rel=1e-12)
+    for key in ("mesh_error_sigma_zz", "window_error_weak_sigma_zz", "sigma_min"):
+        assert fast.convergence[key] == pytest.approx(both.convergence[key], rel=1e-6)
+    lus = fast.convergence["newton_factorisations"] + fast.convergence["relax_factorisations"]
+    lus_both = both.convergence["newton_factorisations"] + both.convergence["relax_factorisations"]
+    assert 2 * lus == lus_both
