@@ -22,9 +22,11 @@ with twice the spacing, Newton on the slab's mesh, the relaxation from rest, the
 smallest singular value, the window check and the mesh check.
 
 Printed: one row per case with the medians over ``--repeat`` runs of the
-baseline's and the default's wall-clock seconds, their ratio (from medians of
-the same run), the LU factorisations of each, and the load (``os.getloadavg``)
-before and after; then the phases of the default's last run. ``--out`` writes one
+baseline's and the default's wall-clock seconds and CPU seconds
+(``time.process_time``, this process only: steadier on the loaded machine),
+their ratios (from medians of the same run), the LU factorisations of each,
+and the load (``os.getloadavg``) before and after; then the phases of the
+default's last run. ``--out`` writes one
 JSON record per case (status, window, ``sigma_zz``, bulk, the checks' errors,
 times); ``--compare`` reads such records (written by an older checkout, say)
 and prints the relative differences of ``sigma_zz`` and the bulk parameters and
@@ -85,35 +87,43 @@ def _phase(line: str) -> str:
     return re.sub(r", levels -?\d+\.\.-?\d+", "", line.split(": ")[0])
 
 
-def default_call(name: str) -> tuple[float, dict, object]:
-    """The default call: seconds, seconds per phase, the record."""
-    star, top, bottom, depth = _problem(name)
-    phases: dict[str, float] = {}
-    last = [time.perf_counter()]
+def _clocks() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
 
-    def tell(line: str) -> None:
-        now = time.perf_counter()
-        key = _phase(line)
-        phases[key] = phases.get(key, 0.0) + now - last[0]
+
+def default_call(name: str) -> tuple[tuple[float, float], dict, object]:
+    """The default call: (wall, CPU) seconds, (wall, CPU) seconds per phase, the record."""
+    star, top, bottom, depth = _problem(name)
+    phases: dict[str, tuple[float, float]] = {}
+    last = [_clocks()]
+
+    def add(key: str) -> None:
+        now = _clocks()
+        old = phases.get(key, (0.0, 0.0))
+        phases[key] = (old[0] + now[0] - last[0][0], old[1] + now[1] - last[0][1])
         last[0] = now
 
-    t0 = time.perf_counter()
+    start = _clocks()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", fx.SelectionWarning)
-        r = fx.nonlinear_slab(star, depth, top, bottom, progress=tell)
-    seconds = time.perf_counter() - t0
-    phases["(after the last line)"] = time.perf_counter() - last[0]
-    return seconds, phases, r
+        r = fx.nonlinear_slab(star, depth, top, bottom, progress=lambda line: add(_phase(line)))
+    end = _clocks()
+    add("(after the last line)")
+    return (end[0] - start[0], end[1] - start[1]), phases, r
 
 
-def plain_continuation(name: str, r) -> tuple[float, int, float]:
-    """One Newton continuation on the default's final mesh and window: seconds, LUs, sigma_zz."""
+def plain_continuation(name: str, r) -> tuple[tuple[float, float], int, float]:
+    """One Newton continuation on the default's final mesh and window.
+
+    Returns (wall, CPU) seconds, the LU factorisations and ``sigma_zz``.
+    """
     star, top, bottom, depth = _problem(name)
     mesh = {"h_min": 0.05, "h_max": 0.5}
     plates = _slab._plates(star, top, bottom, r.m)
-    t0 = time.perf_counter()
+    start = _clocks()
     P, parts = _slab._newton(star, r.m, plates, depth, mesh, 1e-12)
-    seconds = time.perf_counter() - t0
+    end = _clocks()
+    seconds = (end[0] - start[0], end[1] - start[1])
     if not all(info.converged for _, info in parts):
         raise RuntimeError(f"{name}: the plain continuation did not converge")
     lus = sum(getattr(info, "factorisations", 0) for _, info in parts)
@@ -195,14 +205,20 @@ def main() -> None:
                 t, lus, s_zz = plain_continuation(name, r)
                 plain.append(t)
         phase_tables[name] = phases
-        records.append(record(name, r, statistics.median(default)))
+        records.append(record(name, r, statistics.median(w for w, _ in default)))
         c = r.convergence
         lus_default = (c.get("newton_factorisations") or 0) + (c.get("relax_factorisations") or 0)
-        t_plain = statistics.median(plain) if plain else math.nan
-        t_default = statistics.median(default)
+        t_plain, c_plain = (
+            (statistics.median(w for w, _ in plain), statistics.median(c for _, c in plain))
+            if plain
+            else (math.nan, math.nan)
+        )
+        t_default = statistics.median(w for w, _ in default)
+        c_default = statistics.median(c for _, c in default)
         row = (
-            f"| {name} | {r.z.size} | {r.m[0]}..{r.m[-1]} | {t_plain:.1f} | {t_default:.1f} | "
-            f"{t_default / t_plain:.2f} | "
+            f"| {name} | {r.z.size} | {r.m[0]}..{r.m[-1]} | {t_plain:.1f} ({c_plain:.1f}) | "
+            f"{t_default:.1f} ({c_default:.1f}) | {t_default / t_plain:.2f} "
+            f"({c_default / c_plain:.2f}) | "
             + (f"{lus} | " if plain else "- | ")
             + f"{lus_default} | {r.status} | "
             + (f"{abs(s_zz - r.sigma_zz[0]) / abs(r.sigma_zz[0]):.1e} | " if plain else "- | ")
@@ -213,15 +229,16 @@ def main() -> None:
     threads = os.environ["OPENBLAS_NUM_THREADS"]
     print(f"\nmedians of {args.repeat} run(s); OPENBLAS_NUM_THREADS={threads}")
     print(
-        "| case | nodes | window | plain continuation s | default call s | ratio | "
+        "| case | nodes | window | plain continuation s (CPU) | default call s (CPU) | "
+        "ratio (CPU) | "
         "LUs plain | LUs default | status | sigma_zz plain vs default | load before / after |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     for name, phases in phase_tables.items():
         print(f"\n{name}, the default call's phases (last run):")
-        for key, value in phases.items():
-            print(f"  {key:45s} {value:7.1f} s")
+        for key, (wall, cpu) in phases.items():
+            print(f"  {key:45s} {wall:7.1f} s wall {cpu:7.1f} s CPU")
     if args.out:
         args.out.write_text("".join(json.dumps(rec) + "\n" for rec in records))
     if args.compare:
