@@ -7,6 +7,7 @@ shared 2-core machine, most of it ``d = 400``)::
     python benchmarks/nonlinear_slab.py --cases small --repeat 3  # the small cases, seconds each
     python benchmarks/nonlinear_slab.py --out new.jsonl          # also write the records
     python benchmarks/nonlinear_slab.py --compare old.jsonl      # differences from old records
+    python benchmarks/nonlinear_slab.py --lu --cases "BC1 d=100" # natural vs COLAMD order
 
 For each case :func:`fixedpoints.nonlinear_slab` runs with its defaults (both
 window ends chosen and checked, relaxation, the mesh check; what the CLI and the
@@ -130,6 +131,40 @@ def plain_continuation(name: str, r) -> tuple[tuple[float, float], int, float]:
     return seconds, lus, float(star.stress(r.m, P[:1])[0][0])
 
 
+def lu_orders(name: str, repeat: int) -> None:
+    """SuperLU with the natural and the COLAMD column order on one Newton matrix of the case.
+
+    The matrix: the slab's default window from the plates, the mesh with twice the
+    default spacing, at the start state times a random factor in 0.5 .. 1.5.
+    """
+    import numpy as np
+    import scipy.sparse.linalg as spla
+
+    from fixedpoints.nonlinear.boxscheme import BoxProblem
+    from fixedpoints.nonlinear.mesh import slab_mesh
+    from fixedpoints.nonlinear.window import initial_window
+
+    star, top, bottom, depth = _problem(name)
+    m = initial_window(star, top, None, 1e-4)
+    plates = _slab._plates(star, top, bottom, m)
+    chains = next(c for c in _slab._components(star, m.size) if plates[0].ravel()[c].any())
+    z = slab_mesh(depth, h_min=0.1, h_max=1.0)
+    pr = BoxProblem(star, z, m.size, chains, *plates)
+    rest = pr.pack(np.repeat(_slab._start(star, m, plates[0]).P[None], z.size, axis=0))
+    J = pr.jacobian(rest * np.random.default_rng(0).uniform(0.5, 1.5, rest.size))
+    for order in ("NATURAL", "COLAMD"):
+        times, lu = [], None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            lu = spla.splu(J, permc_spec=order)
+            times.append(time.perf_counter() - t0)
+        print(
+            f"{name}: {z.size} nodes, {pr.K} unknowns a node, {order}: "
+            f"{statistics.median(times):.2f} s a factorisation (median of {repeat}), "
+            f"L + U {lu.L.nnz + lu.U.nnz:.3g} entries"
+        )
+
+
 def record(name: str, r, seconds: float) -> dict:
     """What ``--out`` writes and ``--compare`` reads for one case."""
     c = r.convergence
@@ -188,12 +223,17 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="JSON lines file for the records")
     parser.add_argument("--compare", type=Path, help="records to compare with")
     parser.add_argument("--no-baseline", action="store_true", help="the default call only")
+    parser.add_argument("--lu", action="store_true", help="only time the LU column orders")
     args = parser.parse_args()
     names = (
         list(CASES)
         if args.cases == "all"
         else GROUPS.get(args.cases, [c.strip() for c in args.cases.split(",")])
     )
+    if args.lu:
+        for name in names:
+            lu_orders(name, max(args.repeat, 3))
+        return
     rows, records, phase_tables = [], [], {}
     for name in names:
         load0 = os.getloadavg()[0]

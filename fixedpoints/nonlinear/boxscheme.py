@@ -22,6 +22,12 @@ Two globalisations of the same discrete equations:
 * :func:`relax` -- pseudo-transient continuation: implicit (backward Euler)
   steps of ``dP/dt + C dP/dz = F(P)`` in the same box form, from rest, with a
   time step that grows as the residual falls (switched evolution relaxation).
+
+The sparse LU factorisations are nearly all of the cost (82 % of the 8-fold
+BC1 slab at ``d = 100`` before they were spared, ``docs/performance.rst``), so
+both keep a factorisation while its steps still lower the residual enough
+(:data:`REUSE_RATE`, :data:`REUSE_GROWTH`); the Jacobian is assembled on a
+fixed pattern from per-node values, linear in ``P`` because ``F`` is quadratic.
 """
 
 from __future__ import annotations
@@ -334,10 +340,11 @@ def _lu(A: sp.csc_matrix):
     """Sparse LU with the COLAMD column order (SuperLU's default).
 
     The rows are ordered by node, so the matrix is banded; COLAMD still leaves
-    less fill than the natural order (8-fold BC1 slab at ``d = 100``, 131 nodes,
-    124 unknowns a node: 2.8e6 against 4.0e6 entries of ``L + U``, and 2.1 s
-    against 3.7 s a factorisation, medians of three in one run on the loaded
-    2-core machine; ``benchmarks/nonlinear_slab.py``).
+    less fill than the natural order (8-fold BC1 slab at ``d = 100`` on the mesh
+    with twice the default spacing, 133 nodes, 124 unknowns a node: 2.8e6 against
+    4.0e6 entries of ``L + U``, and 2.4 s against 4.2 s a factorisation, medians of
+    three in one run at load 12 on the 2-core machine; ``benchmarks/nonlinear_slab.py
+    --lu``).
     """
     import scipy.sparse.linalg as spla
 

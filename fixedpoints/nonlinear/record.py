@@ -74,7 +74,9 @@ class NonlinearSlab(ShortRepr):
     messages : tuple of str
         What the checks found.
     convergence : dict
-        Iterations and residuals of both methods, their difference,
+        Iterations, factorisations (``newton_factorisations``, every Newton
+        solve counted, and ``relax_factorisations``) and residuals of both
+        methods, their difference,
         ``sigma_min`` of the Newton matrix; (4N-fold) the window ``(m_lo,
         m_hi)``, the solves it took to grow the strong end and its top level's
         share of the stress; and with ``check=True`` the mesh error and the

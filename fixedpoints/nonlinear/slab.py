@@ -482,6 +482,11 @@ def nonlinear_slab(
     ``z -> d - z`` (``bottom`` the mirror of ``top``) whose solution is not
     symmetric, so that its reflection is a second solution; and a Newton
     matrix whose smallest singular value is below :data:`SINGULAR_TOL`.
+
+    A sub-network whose problem is the mirror image (``x -> -x``) of another's
+    (the two 8-fold sub-networks under plates symmetric in ``x``, as the
+    presets are) is not solved again: it takes the other's solutions, relaxed
+    and Newton's, reflected, and the same ``sigma_min``.
     """
     if not isinstance(model, Star):
         raise TypeError(
