@@ -295,7 +295,10 @@ def _newton(
         info = SolveInfo(False, 0, math.inf, "no guess")
         if guess is not None:
             x, info = newton(pr, pr.pack(guess), tol=tol, max_iter=GUESS_ITERATIONS)
-            tell(f"from a guess, Newton iteration {info.iterations}, residual {info.residual:.1e}")
+            tell(
+                f"from a guess, Newton iteration {info.iterations} "
+                f"({info.factorisations} factorisations), residual {info.residual:.1e}"
+            )
         if not info.converged:
             tried = info
             Pn, zn, info = _continue(problem_at, star, m, P_top, P_bot, depth, mesh, tol, tell)
