@@ -66,6 +66,17 @@ _KERNEL_VARS: dict[str, str] = {
     "peaks_converged": "width exponent error < 0.05 from >= 3 depths",
 }
 
+#: The variables of a case with the far field, as :data:`_CASE_VARS`.
+_FAR_FIELD_VARS: dict[str, str] = {
+    "ff_ok": "the far field exists (no ill-posed top-controlled mode, force transmitted)",
+    "ff_reason": "why the far field does not exist",
+    "ff_transmitted": "slow modes' transmitted vertical force fraction (far field)",
+    "ff_n_peaks": "maxima of the far field's sigma_zz at z = 1e4",
+    "ff_width_exponent": "far field's main peak track: width ~ z^b, z = 1e3 .. 1e5",
+    "ff_width_exponent_error": "standard error of ff_width_exponent",
+    "ff_peaks_converged": "far field's width exponent error < 0.05 from >= 3 depths",
+}
+
 #: The variables of a slow mode (dims ``N, j, p, mode``), as :data:`_CASE_VARS`: each
 #: holds the :class:`response.modes.ModeRecord` field of its name without ``mode_``.
 _MODE_VARS: dict[str, str] = {
@@ -130,7 +141,11 @@ def records_to_dataset(
     ``mode_converged``, ``mode_subnetwork``; with the kernel also
     ``transmitted``, ``kernel_error``, ``kernel_converged``, ``n_peaks``,
     ``width_exponent(_error)``, ``position_exponent(_error)``,
-    ``peaks_converged`` and ``peak_x_over_z`` (dims ``N, j, p, peak``).
+    ``peaks_converged`` and ``peak_x_over_z`` (dims ``N, j, p, peak``); with
+    the far field ``ff_ok``, ``ff_reason``, ``ff_transmitted``,
+    ``ff_n_peaks``, ``ff_width_exponent(_error)``, ``ff_peaks_converged`` and
+    ``ff_peak_x_over_z`` (dims ``N, j, p, ff_peak``) and
+    ``ff_n_peaks_by_depth`` (dims ``N, j, p, ff_z``).
     Where a value is missing (a case not ok, a padded mode) floats are NaN,
     counts -1, flags False and strings empty; ``status`` says why. Every
     variable has a ``long_name``; the settings are attributes, so
@@ -175,31 +190,46 @@ def records_to_dataset(
                 arr[(*idx, m)] = getattr(mode, field)
         data[name] = ((*dims, "mode"), arr, {"long_name": text})
 
-    if "kernel" in settings.quantities:
-        fill(_KERNEL_VARS)
-        n_peak = max([1] + [len(r.peak_x_over_z) for r in records])
+    coords: dict[str, Any] = {}
+
+    def peaks(name: str, dim: str, text: str) -> None:
+        """The positions ``name`` of every case, padded with NaN along ``dim``."""
+        n_peak = max([1] + [len(getattr(r, name)) for r in records])
         arr = np.full((*shape, n_peak), _NAN)
         for idx, rec in np.ndenumerate(grid):
-            arr[idx][: len(rec.peak_x_over_z)] = rec.peak_x_over_z
-        data["peak_x_over_z"] = (
-            (*dims, "peak"),
-            arr,
-            {"long_name": "maxima of sigma_zz at the deepest depth: x / z, increasing"},
-        )
+            arr[idx][: len(getattr(rec, name))] = getattr(rec, name)
+        data[name] = ((*dims, dim), arr, {"long_name": text})
+        coords[dim] = (dim, np.arange(n_peak, dtype=np.int32))
 
-    coords = {
+    if "kernel" in settings.quantities:
+        fill(_KERNEL_VARS)
+        peaks("peak_x_over_z", "peak", "maxima of sigma_zz at the deepest depth: x / z, increasing")
+    if "far_field" in settings.quantities:
+        fill(_FAR_FIELD_VARS)
+        peaks(
+            "ff_peak_x_over_z",
+            "ff_peak",
+            "maxima of the far field's sigma_zz at z = 1e4: x / z, increasing",
+        )
+        arr = np.full((*shape, len(settings.far_field_z)), -1, dtype=np.int32)
+        for idx, rec in np.ndenumerate(grid):
+            arr[idx][: len(rec.ff_n_peaks_by_depth)] = rec.ff_n_peaks_by_depth
+        data["ff_n_peaks_by_depth"] = (
+            (*dims, "ff_z"),
+            arr,
+            {"long_name": "maxima of the far field's sigma_zz at each far-field depth"},
+        )
+        coords["ff_z"] = ("ff_z", np.asarray(settings.far_field_z), {"long_name": "far-field z"})
+
+    coords |= {
         "N": ("N", np.asarray(N, dtype=np.int32), {"long_name": "4N-fold model"}),
         "j": ("j", np.asarray(j, dtype=np.int32), {"long_name": "family j (0: isotropic)"}),
         parameter: (parameter, np.asarray(p, dtype=float), {"long_name": _PARAMETERS[parameter]}),
         "n_dirs": ("N", 4 * np.asarray(N, dtype=np.int32), {"long_name": "directions 4N"}),
         "mode": ("mode", np.arange(n_mode, dtype=np.int32)),
     }
-    if "kernel" in settings.quantities:
-        coords["peak"] = ("peak", np.arange(data["peak_x_over_z"][1].shape[-1], dtype=np.int32))
     attrs = {
-        "title": "DFCN sweep: slow modes"
-        + (" and kernels" if "kernel" in settings.quantities else "")
-        + " of 4N-fold families",
+        "title": f"DFCN sweep: {_what(settings.quantities)} of 4N-fold families",
         "dfcn_version": _version(),
         "missing_values": "float NaN, count -1, flag False (0), string empty; see status/reason",
         "n_cases": len(records),
@@ -210,8 +240,19 @@ def records_to_dataset(
         v = getattr(settings, f.name)
         if v is None:  # an unset optional setting (cutoff): netCDF has no None
             continue
-        attrs[f.name] = ",".join(v) if isinstance(v, tuple) else v
+        attrs[f.name] = (
+            ",".join(f"{x:g}" if isinstance(x, float) else x for x in v)
+            if isinstance(v, tuple)
+            else v
+        )
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _what(quantities: tuple[str, ...]) -> str:
+    """``"slow modes"``, ``"slow modes and kernels"``, ``"slow modes, kernels and far fields"``."""
+    names = {"modes": "slow modes", "kernel": "kernels", "far_field": "far fields"}
+    parts = [names[q] for q in quantities]
+    return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
 
 
 def _version() -> str:

@@ -61,8 +61,10 @@ def phase_map(ds: xr.Dataset, j: int, ax: Axes | None = None) -> Axes:
 
     Cells are coloured by ``kind`` (:data:`KIND_COLOURS`); a case that is not
     ok is grey and says why (``inadm.``, ``invalid``, ``error``). The text in a
-    cell is the number of maxima at the deepest depth (when the sweep computed
-    kernels) and ``?`` when a slow mode did not converge between windows.
+    cell is the number of maxima at the kernel's deepest depth (when the sweep
+    computed kernels), else at the far field's ``z = 1e4`` (when it computed
+    far fields; ``no ff`` where the far field does not exist), and ``?`` when
+    a slow mode did not converge between windows.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
@@ -77,12 +79,19 @@ def phase_map(ds: xr.Dataset, j: int, ax: Axes | None = None) -> Axes:
     norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, cmap.N)
     ax.imshow(index, cmap=cmap, norm=norm, origin="lower", aspect="auto")
     converged = case.converged.transpose(par, "N").values
-    peaks = case.n_peaks.transpose(par, "N").values if "n_peaks" in case else None
+    name = next((v for v in ("n_peaks", "ff_n_peaks") if v in case), None)
+    peaks = None if name is None else case[name].transpose(par, "N").values
+    no_ff = (
+        ~case.ff_ok.transpose(par, "N").values
+        if name == "ff_n_peaks"
+        else np.zeros(status.shape, dtype=bool)
+    )
     for (ip, iN), st in np.ndenumerate(status):
         if st != "ok":
             text = {"inadmissible": "inadm."}.get(st, st)
         else:
             text = "" if peaks is None or peaks[ip, iN] < 0 else f"{peaks[ip, iN]} pk"
+            text = "no ff" if no_ff[ip, iN] else text
             text += "" if converged[ip, iN] else "?"
         ax.text(iN, ip, text, ha="center", va="center", fontsize=8)
     ax.set_xticks(range(ds.sizes["N"]), [f"{int(n)}" for n in ds.N.values])

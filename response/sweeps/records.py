@@ -18,10 +18,24 @@ import numpy as np
 from fixedpoints.reprs import ShortRepr
 from response.modes import MAX_SLOW_LEVELS, ModeRecord
 
-__all__ = ["MODE_FIELDS", "QUANTITIES", "STATUSES", "SweepRecord", "SweepSettings"]
+__all__ = [
+    "FAR_FIELD_PEAK_Z",
+    "FAR_FIELD_Z",
+    "MODE_FIELDS",
+    "QUANTITIES",
+    "STATUSES",
+    "SweepRecord",
+    "SweepSettings",
+]
 
-#: What a case can compute: the slow modes always, the kernel and its peaks on request.
-QUANTITIES = ("modes", "kernel")
+#: What a case can compute: the slow modes always, the kernel and its peaks, and the far
+#: field (:func:`response.far_field`) from the case's own slow modes and its peaks, on request.
+QUANTITIES = ("modes", "kernel", "far_field")
+#: Depths of the far field (units of ``lambda``): five geometric from ``1e3`` to ``1e5``,
+#: where every fast mode has decayed; the width law is fitted over all of them.
+FAR_FIELD_Z = (1e3, 10**3.5, 1e4, 10**4.5, 1e5)
+#: The far field's depth of the peak count and directions (the middle of :data:`FAR_FIELD_Z`).
+FAR_FIELD_PEAK_Z = 1e4
 #: ``status`` of a case.
 STATUSES = ("ok", "inadmissible", "invalid", "error")
 #: The fields of a slow mode that a sweep keeps, in the order of its store's files.
@@ -37,7 +51,9 @@ class SweepSettings:
     ``cutoff`` is the weak-chain cutoff ``f_min`` of every case (None: none,
     the weak end a truncation); while None it is left out of a case's identity
     in the store and of the dataset's attributes, so that stores and datasets
-    made without it are the same as before it existed.
+    made without it are the same as before it existed. ``far_field_z`` holds
+    the far field's depths (:data:`FAR_FIELD_Z`) when ``"far_field"`` is in
+    ``quantities``, and is None, left out alike, otherwise.
     """
 
     quantities: tuple[str, ...] = ("modes",)
@@ -49,6 +65,7 @@ class SweepSettings:
     depth: float = 100.0
     n_z: int = 12
     cutoff: float | None = field(default=None, metadata={"omit_none": True})
+    far_field_z: tuple[float, ...] | None = field(default=None, metadata={"omit_none": True})
 
     def depths(self) -> np.ndarray:
         """The kernel's depths: ``n_z`` geometric from 1 to ``depth``."""
@@ -117,6 +134,27 @@ class SweepRecord(ShortRepr):
         The main peak track's ``width ~ z^b`` and ``|x| ~ z^a`` (NaN where not fitted).
     peaks_converged : bool
         :attr:`response.peaks.analysis.PeakExponents.converged`.
+    ff_ok : bool
+        The far field was computed (``quantities`` with ``"far_field"``).
+    ff_reason : str
+        Why not, where :func:`response.far_field` raised (ill-posed
+        top-controlled modes, no transmitted force, a grid beyond the size
+        limits); empty otherwise.
+    ff_transmitted : float
+        The slow modes' share of the injected force (the far field's ``transmitted``).
+    ff_n_peaks : int
+        Maxima of the far field's ``sigma_zz`` at :data:`FAR_FIELD_PEAK_Z` (-1 without it).
+    ff_peak_x_over_z : tuple of float
+        Their positions over that depth, increasing.
+    ff_n_peaks_by_depth : tuple of int
+        Maxima at each depth of :data:`FAR_FIELD_Z` (the first, ``z = 1e3``, to
+        compare with a kernel of depth 1000).
+    ff_width_exponent, ff_width_exponent_error : float
+        The main peak track's ``width ~ z^b`` over :data:`FAR_FIELD_Z`
+        (:func:`response.analyse_peaks`; 1/2 for drifting Gaussians, 1 for
+        Poisson profiles), and its standard error.
+    ff_peaks_converged : bool
+        :attr:`response.peaks.analysis.PeakExponents.converged` of the far field's fit.
     warnings : tuple of str
         Every distinct warning the case raised, ``"Category: message"``.
     seconds : float
@@ -151,6 +189,15 @@ class SweepRecord(ShortRepr):
     position_exponent: float = _NAN
     position_exponent_error: float = _NAN
     peaks_converged: bool = False
+    ff_ok: bool = False
+    ff_reason: str = ""
+    ff_transmitted: float = _NAN
+    ff_n_peaks: int = -1
+    ff_peak_x_over_z: tuple[float, ...] = ()
+    ff_n_peaks_by_depth: tuple[int, ...] = ()
+    ff_width_exponent: float = _NAN
+    ff_width_exponent_error: float = _NAN
+    ff_peaks_converged: bool = False
     warnings: tuple[str, ...] = ()
     seconds: float = _NAN
 
@@ -165,7 +212,7 @@ class SweepRecord(ShortRepr):
         """The record back from :meth:`to_dict` (a file of :mod:`response.sweeps.store`)."""
         out = dict(values)
         out["modes"] = tuple(ModeRecord.from_dict(m) for m in out.get("modes", ()))
-        for name in ("window", "peak_x_over_z", "warnings"):
-            if name in out:
+        for name in (f.name for f in fields(cls) if f.type.startswith("tuple")):
+            if name in out and name != "modes":
                 out[name] = tuple(out[name])
         return cls(**out)

@@ -22,10 +22,20 @@ different state for each ``N``) through the public API, each in a call of
    (hyperbolic, elliptic, ill-posed, mixed, bottom-controlled), and each mode's
    ``c``, ``D`` or ``b``, kind, controlling side, power of ``k`` and
    convergence between windows;
-3. optionally (``quantities=("modes", "kernel")``) the kernel
+3. optionally (``"kernel"`` in ``quantities``) the kernel
    (:func:`response.kernel`) on ``n_z`` geometric depths ``1 .. depth`` and its
    peaks (:func:`response.analyse_peaks`): number of maxima and their
-   directions ``x/z`` at the deepest depth, width and position exponents.
+   directions ``x/z`` at the deepest depth, width and position exponents;
+4. optionally (``"far_field"`` in ``quantities``) the far field
+   (:func:`response.far_field`) from the case's own slow modes (no second
+   slow-mode call) at the depths :data:`response.sweeps.records.FAR_FIELD_Z`
+   (``1e3 .. 1e5``) and its peaks: the maxima of ``sigma_zz`` and their
+   directions at ``z = 1e4``, and the width law ``width ~ z^b`` fitted over
+   the depths, an independent check of the modes' kind (``b = 1/2`` for the
+   drifting Gaussians of hyperbolic modes, 1 for the Poisson profiles of
+   elliptic ones). Where the far field does not exist (ill-posed
+   top-controlled modes, no transmitted force) the case keeps
+   ``ff_ok = False`` and the reason, with status ``"ok"``.
 
 The cases run on any :class:`concurrent.futures.Executor` (by default a
 process pool over the usable CPUs, its workers dying with their parent,
@@ -66,6 +76,7 @@ from fixedpoints.validate import (
     writable_folder,
 )
 from response.kernels.build import kernel
+from response.kernels.farfield import far_field
 from response.modes import MAX_SLOW_LEVELS, ModeRecord, SlowModes, slow_modes
 from response.modes.slow import check_slow_order
 from response.peaks.analysis import analyse_peaks
@@ -74,7 +85,14 @@ from response.util.values import error_line
 from response.util.workers import die_with_parent, pool_size
 
 from .dataset import records_to_dataset
-from .records import MODE_FIELDS, QUANTITIES, SweepRecord, SweepSettings
+from .records import (
+    FAR_FIELD_PEAK_Z,
+    FAR_FIELD_Z,
+    MODE_FIELDS,
+    QUANTITIES,
+    SweepRecord,
+    SweepSettings,
+)
 from .store import case_path, load_case, save_case
 
 if TYPE_CHECKING:
@@ -171,6 +189,8 @@ def run_case(spec: FamilySpec, settings: SweepSettings) -> SweepRecord:
             found.update(_modes_fields(S))
             if "kernel" in settings.quantities:
                 found.update(_kernel_fields(fp, S.classification == "elliptic", settings))
+            if "far_field" in settings.quantities:
+                found.update(_far_field_fields(fp, S, settings))
         except Exception as exc:  # noqa: BLE001 - recorded in the case
             status, reason = "error", error_line(exc)
     notes = dict.fromkeys(_warning_line(w) for w in caught)
@@ -269,6 +289,44 @@ def _kernel_fields(fp, elliptic: bool, settings: SweepSettings) -> dict[str, Any
     }
 
 
+def _far_field_fields(fp, S: SlowModes, settings: SweepSettings) -> dict[str, Any]:
+    """The far-field fields of a :class:`SweepRecord` from the case's slow modes ``S``.
+
+    :func:`response.far_field` at ``settings.far_field_z``, then
+    :func:`response.analyse_peaks` on its ``sigma_zz`` (half widths at half
+    maximum where the modes are elliptic, as for the kernel): the maxima at
+    :data:`FAR_FIELD_PEAK_Z` and the main track's width exponent over every
+    depth. A far field that does not exist (``ValueError``, which
+    :class:`response.NoTransmissionError` is) gives ``ff_ok = False`` and its reason.
+    """
+    try:
+        F = far_field(fp, np.asarray(settings.far_field_z), cutoff=settings.cutoff, modes=S)
+    except ValueError as exc:
+        return {"ff_reason": error_line(exc)}
+    A = analyse_peaks(
+        F.x,
+        F.z,
+        F.sigma_zz,
+        symmetric=transport(fp).mirror.symmetric,
+        elliptic=S.classification == "elliptic",
+    )
+    e = A.exponents
+    at = int(np.argmin(np.abs(F.z - FAR_FIELD_PEAK_Z)))
+    maxima = [pk.position / F.z[at] for pk in A.tracks.peaks[at] if pk.kind == "maximum"]
+    return {
+        "ff_ok": True,
+        "ff_transmitted": float(F.transmitted),
+        "ff_n_peaks": len(maxima),
+        "ff_peak_x_over_z": tuple(sorted(float(x) for x in maxima)),
+        "ff_n_peaks_by_depth": tuple(int(n) for n in A.tracks.n_peaks),
+        "ff_width_exponent": _NAN if e.width_exponent is None else float(e.width_exponent),
+        "ff_width_exponent_error": (
+            _NAN if e.width_exponent_error is None else float(e.width_exponent_error)
+        ),
+        "ff_peaks_converged": bool(e.converged),
+    }
+
+
 def sweep(
     N: int | Sequence[int],
     j: int | Sequence[int] = 0,
@@ -315,8 +373,12 @@ def sweep(
         (``stress_ratio``), ``x0`` and ``normal_p``.
     symmetric : bool or None, keyword-only
         Passed to :func:`fixedpoints.anisotropic` (``None``: the paper's labels).
-    quantities : sequence of {"modes", "kernel"}, keyword-only
-        ``("modes",)`` (default) or ``("modes", "kernel")``.
+    quantities : sequence of {"modes", "kernel", "far_field"}, keyword-only
+        ``("modes",)`` (default), with ``"kernel"`` (the kernel at depths
+        ``1 .. depth`` and its peaks), ``"far_field"`` (the far field from
+        the slow modes at :data:`response.sweeps.records.FAR_FIELD_Z`, depths
+        ``1e3, 10^3.5, 1e4, 10^4.5, 1e5``: peaks at ``z = 1e4``, width law
+        over the depths), or both.
     tol : float, keyword-only
         Window tolerance of the fixed points (``tol=`` of the constructors)
         and the kernel's ``tol`` (:func:`response.kernel`).
@@ -410,6 +472,8 @@ def sweep(
         n_z=integer(n_z, "n_z", lo=3),
         cutoff=None if cutoff is None else positive(cutoff, "cutoff"),
     )
+    if "far_field" in settings.quantities:
+        settings = replace(settings, far_field_z=FAR_FIELD_Z)
     if executor is not None:
         instance(executor, "executor", Executor)
     progress = boolean(progress, "progress")
@@ -516,7 +580,7 @@ def _values(value, name: str, check) -> tuple:
 
 
 def _quantities(value) -> tuple[str, ...]:
-    """``value`` in the order of :data:`QUANTITIES`, if it is ``("modes",)`` or both."""
+    """``value`` in the order of :data:`QUANTITIES`, if it holds ``"modes"`` and any others."""
     if not isinstance(value, str | Sequence):
         raise TypeError(
             f"quantities must be a sequence of {QUANTITIES}, got {type(value).__name__} {value!r}"
@@ -524,4 +588,9 @@ def _quantities(value) -> tuple[str, ...]:
     vals = (value,) if isinstance(value, str) else tuple(value)
     if set(vals) <= set(QUANTITIES):
         vals = tuple(q for q in QUANTITIES if q in vals)
-    return choice(vals, "quantities", (QUANTITIES[:1], QUANTITIES))
+    allowed = tuple(
+        (QUANTITIES[0], *extra)
+        for n in range(len(QUANTITIES))
+        for extra in itertools.combinations(QUANTITIES[1:], n)
+    )
+    return choice(vals, "quantities", allowed)
