@@ -31,10 +31,14 @@ __all__ = [
 #: What a case can compute: the slow modes always, the kernel and its peaks, and the far
 #: field (:func:`response.far_field`) from the case's own slow modes and its peaks, on request.
 QUANTITIES = ("modes", "kernel", "far_field")
-#: Depths of the far field (units of ``lambda``): five geometric from ``1e3`` to ``1e5``,
-#: where every fast mode has decayed; the width law is fitted over all of them.
-FAR_FIELD_Z = (1e3, 10**3.5, 1e4, 10**4.5, 1e5)
-#: The far field's depth of the peak count and directions (the middle of :data:`FAR_FIELD_Z`).
+#: Depths of the far field (units of ``lambda``): nine geometric from ``1e3`` to ``1e5``
+#: (a factor ``10^(1/4)`` apart), where every fast mode has decayed; the width law is
+#: fitted over all of them. Five depths (a factor ``10^(1/2)``) are too few for the peak
+#: tracks: on the 8-fold ``j = 1`` member at ``p = 10`` the track of the ``c = 0.84`` peak at
+#: ``z = 1e3`` is linked to the ``c = 0.03`` one at ``10^3.5`` (width exponent 0.535 +- 0.020
+#: of a mislinked track, against 0.5000 on nine depths).
+FAR_FIELD_Z = tuple(10.0 ** (3.0 + 0.25 * i) for i in range(9))
+#: The far field's depth of the peak count and directions (one of :data:`FAR_FIELD_Z`).
 FAR_FIELD_PEAK_Z = 1e4
 #: ``status`` of a case.
 STATUSES = ("ok", "inadmissible", "invalid", "error")

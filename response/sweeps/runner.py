@@ -377,8 +377,8 @@ def sweep(
         ``("modes",)`` (default), with ``"kernel"`` (the kernel at depths
         ``1 .. depth`` and its peaks), ``"far_field"`` (the far field from
         the slow modes at :data:`response.sweeps.records.FAR_FIELD_Z`, depths
-        ``1e3, 10^3.5, 1e4, 10^4.5, 1e5``: peaks at ``z = 1e4``, width law
-        over the depths), or both.
+        ``10^3, 10^3.25, .., 10^5``: peaks at ``z = 1e4``, width law over the
+        depths), or both.
     tol : float, keyword-only
         Window tolerance of the fixed points (``tol=`` of the constructors)
         and the kernel's ``tol`` (:func:`response.kernel`).
