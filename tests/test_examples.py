@@ -6,6 +6,7 @@ examples' docstrings and in ``tests/test_benchmark_sixfold.py``.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -96,3 +97,32 @@ def test_peak_widths_lists_skipped_families(peak_widths, j):
     _, lines = peak_widths
     (row,) = [line for line in lines if line.startswith(f"8-fold j={j} (") and "skipped:" in line]
     assert ("zeta_j = 0" in row) if j != 4 else ("do not decay" in row)
+
+
+def test_asymptotic_study_quick_writes_records_and_resumes(tmp_path):
+    lines = run_example("asymptotic_study.py", tmp_path)
+    assert "j1 cutoff 0.0001: 2 cases (0 from the store), 2 new rows" in lines[0]
+    rows = [json.loads(line) for line in (tmp_path / "asymptotic.jsonl").read_text().splitlines()]
+    by_k = {r["K_requested"]: r for r in rows}
+    assert sorted(by_k) == [0.1, 0.5]
+    for r in rows:
+        for name in ("N", "j", "K", "cutoff", "kind", "n_peaks", "width_exponent", "converged"):
+            assert name in r
+    low, mid = by_k[0.1], by_k[0.5]
+    assert low["status"] == "inadmissible" and "ratio must lie between 0.17" in low["reason"]
+    assert mid["status"] == "ok" and mid["kind"] == "hyperbolic" and mid["ff_ok"]
+    assert mid["N"] == 2 and mid["j"] == 1 and mid["cutoff"] == 1e-4
+    assert abs(mid["K_achieved"] - 0.5) < 1e-3
+    # Drifting Gaussians: width exponent 1/2 within 1 / (4 D z_min) (z_min = 1e3).
+    D_min = min(m["D"] for m in mid["top_modes"])
+    assert abs(mid["width_exponent"] - 0.5) < 1 / (4 * D_min * 1e3)
+    # One maximum per positive-amplitude pair direction: directions are among the modes' c.
+    cs = [m["c"] for m in mid["top_modes"]]
+    assert mid["n_peaks"] == len(mid["peak_x_over_z"]) >= 1
+    assert all(min(abs(x - c) for c in cs) < 0.01 for x in mid["peak_x_over_z"])
+    assert_png(tmp_path / "asymptotic_phase_0.0001.png")
+    table = (tmp_path / "asymptotic_table.md").read_text()
+    assert "| 0.0001 | j1 | 2 | 0.5 |" in table and "| inadmissible |" in table
+    again = run_example("asymptotic_study.py", tmp_path)
+    assert "2 cases (2 from the store), 0 new rows" in again[0]
+    assert len((tmp_path / "asymptotic.jsonl").read_text().splitlines()) == 2
