@@ -34,7 +34,8 @@ every run (``--report-only``: only that).
 
 ``--kernels`` validates the far field's peak count with full kernels at depth
 1000 (:func:`response.sweep` with ``quantities=("modes", "kernel",
-"far_field")``, ``depth=1000``, cutoff ``1e-4``) on :data:`KERNEL_CASES` for
+"far_field")``, ``depth=1000``, cutoff ``1e-4``) on the members ``--kernel-K``
+(``j = 1, 2``; default 0.2, 0.5) and ``--kernel-p`` (isotropic, ``j = 3``; default 3, 10) for
 ``--kernel-N`` (default 2..6): ``asymptotic_kernels.jsonl`` records per case
 the kernel's maxima at ``z = 1000`` and the far field's at ``z = 1000``, and
 whether they agree.
@@ -71,18 +72,19 @@ from response.sweeps.plot import KIND_COLOURS, phase_map  # noqa: E402
 
 #: Family name: ``j`` and the swept parameter.
 FAMILIES = {"iso": (0, "p"), "j1": (1, "K"), "j2": (2, "K"), "j3": (3, "p")}
-#: Stress ratios of the ``j = 1, 2`` families (lowest reachable: 0.006 at N = 10, 0.17 at N = 2).
-K_GRID = (0.05, 0.1, 0.2, 0.35, 0.5, 0.7, 0.9)
+#: Stress ratios of the ``j = 1, 2`` families (lowest reachable: 0.17 at N = 2, 0.10 at N = 6,
+#: 0.006 at N = 10; below 0.1 the grid would cost more cases than the shared machine ran).
+K_GRID = (0.1, 0.2, 0.35, 0.5, 0.7, 0.9)
 #: ``p`` of the isotropic state and of ``j = 3``, whose ``K`` does not follow a grid.
 P_GRID = (2.0, 3.0, 10.0, 30.0, 100.0)
-#: Weak-chain cutoffs ``f_min / f0``, cheapest first; None: the converged window.
-CUTOFFS = (1e-4, 1e-6, 1e-8, None)
+#: Weak-chain cutoffs ``f_min / f0``, in the order run: the cheapest, then the two ends of
+#: the law of ``D`` against ``ln(f0 / f_min)``, then the middle; None: the converged window.
+CUTOFFS = (1e-4, 1e-8, 1e-6, None)
 #: Most levels of the converged window (``cutoff=None``): the 40-fold order is 20 per level.
 NONE_MAX_LEVELS = 40
-#: Kernel validation: depth, cutoff, and the two members per family.
+#: Kernel validation: depth and cutoff (members: ``--kernel-N``, ``--kernel-K``, ``--kernel-p``).
 KERNEL_DEPTH = 1000.0
 KERNEL_CUTOFF = 1e-4
-KERNEL_CASES = {"iso": (3.0, 10.0), "j1": (0.2, 0.5), "j2": (0.2, 0.5), "j3": (3.0, 10.0)}
 
 
 def cutoff_name(cutoff: float | None) -> str:
@@ -216,7 +218,7 @@ def run_kernels(args, executor: Executor, out: Path) -> None:
         ds = sweep(
             args.kernel_N,
             j,
-            **{par: list(KERNEL_CASES[family])},
+            **{par: list(args.kernel_K if par == "K" else args.kernel_p)},
             quantities=("modes", "kernel", "far_field"),
             depth=KERNEL_DEPTH,
             cutoff=KERNEL_CUTOFF,
@@ -323,7 +325,7 @@ def table(rows: list[dict], kernels: list[dict]) -> str:
         "top modes: c, D or b | s |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    order = {cutoff_name(c): i for i, c in enumerate(CUTOFFS)}
+    order = {cutoff_name(c): i for i, c in enumerate((*LAW_CUTOFFS, None))}
     fam_order = list(FAMILIES)
     for r in sorted(
         rows,
@@ -378,10 +380,121 @@ def table(rows: list[dict], kernels: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _member(r: dict) -> tuple:
+    return (list(FAMILIES).index(r["family"]), r["N"], r["K_requested"] or r["p"])
+
+
+def _cell(r: dict | None) -> str:
+    """A case in one word: its kind (``?``: modes not converged) and far-field maxima."""
+    if r is None:
+        return "not run"
+    if r["status"] != "ok":
+        return r["status"]
+    kind = r["kind"] + ("" if r["converged"] else "?")
+    return f"{kind}, {r['n_peaks']} pk" if r["ff_ok"] else f"{kind}, no far field"
+
+
+def kinds_table(rows: list[dict]) -> str:
+    """Per member: the kind and far-field maxima at every cutoff, side by side."""
+    by = {(_member(r), cutoff_name(r["cutoff"])): r for r in rows}
+    members = sorted({_member(r) for r in rows})
+    names = [cutoff_name(c) for c in (*LAW_CUTOFFS, None)]
+    lines = [
+        "## Kind and far-field maxima (z = 1e4) per member and cutoff",
+        "",
+        "| family | N | K or p | " + " | ".join(f"cutoff {n}" for n in names) + " |",
+        "|---|---|---|" + "---|" * len(names),
+    ]
+    for m in members:
+        fam = list(FAMILIES)[m[0]]
+        cells = " | ".join(_cell(by.get((m, n))) for n in names)
+        lines.append(f"| {fam} | {m[1]} | {m[2]:g} | {cells} |")
+    return "\n".join(lines) + "\n"
+
+
+#: Two top hyperbolic modes at neighbouring cutoffs are one mode when their ``c`` agree to this.
+C_MATCH = 0.02
+#: ``D`` has converged as ``f_min -> 0`` when it moves by less than this (relative) from
+#: ``f_min = 1e-6`` to ``1e-8``.
+D_RTOL = 1e-2
+#: The cutoffs of the law of ``D`` against ``ln(f0 / f_min)``.
+LAW_CUTOFFS = (1e-4, 1e-6, 1e-8)
+
+
+def d_law(rows: list[dict]) -> list[dict]:
+    """``D`` of each top hyperbolic mode against ``ln(f0 / f_min)`` at :data:`LAW_CUTOFFS`.
+
+    A mode of the ``1e-4`` case is followed to the others by the nearest ``c`` within
+    :data:`C_MATCH`. Its slopes ``dD / d ln(f0/f_min)`` on the two steps, and per weak level
+    (times ``ln xi``, ``xi = 2 cos(pi / 2N)`` the level ratio of the ``4N``-fold star), say
+    whether it converges (the last step below :data:`D_RTOL`) or grows (a law).
+    """
+    by = {(_member(r), cutoff_name(r["cutoff"])): r for r in rows}
+    out = []
+    for m in sorted({_member(r) for r in rows}):
+        cases = [by.get((m, cutoff_name(c))) for c in LAW_CUTOFFS]
+        if any(c is None or c["status"] != "ok" for c in cases):
+            continue
+        hyp = [[t for t in c["top_modes"] if t["kind"] == "hyperbolic"] for c in cases]
+        for t in hyp[0]:
+            chain = [t]
+            for later in hyp[1:]:
+                near = min(later, key=lambda u: abs(u["c"] - chain[-1]["c"]), default=None)
+                if near is None or abs(near["c"] - chain[-1]["c"]) > C_MATCH:
+                    break
+                chain.append(near)
+            if len(chain) < len(LAW_CUTOFFS) or t["c"] < -1e-12:
+                continue  # followed at every cutoff; one of each mirror pair
+            ell = [math.log(1 / c) for c in LAW_CUTOFFS]
+            D = [u["D"] for u in chain]
+            slopes = [(D[i + 1] - D[i]) / (ell[i + 1] - ell[i]) for i in range(len(D) - 1)]
+            xi = 2 * math.cos(math.pi / (2 * m[1]))  # fixedpoints' star.xi at s = 1
+            converged = abs(D[-1] - D[-2]) <= D_RTOL * abs(D[-1])
+            out.append(
+                {
+                    "family": list(FAMILIES)[m[0]],
+                    "N": m[1],
+                    "K_or_p": m[2],
+                    "c": [u["c"] for u in chain],
+                    "D": D,
+                    "ln_f0_over_fmin": ell,
+                    "slopes": slopes,
+                    "slope_per_level": [v * math.log(xi) for v in slopes],
+                    "converged": converged,
+                    "modes_converged": [u["converged"] for u in chain],
+                }
+            )
+    return out
+
+
+def law_table(law: list[dict]) -> str:
+    lines = [
+        "## D of the top hyperbolic modes against ln(f0/f_min), f_min = 1e-4, 1e-6, 1e-8",
+        "",
+        "| family | N | K or p | c (1e-4) | D (1e-4, 1e-6, 1e-8) | dD/dln(f0/f_min) "
+        "(two steps) | per weak level | converges |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in law:
+        lines.append(
+            f"| {r['family']} | {r['N']} | {r['K_or_p']:g} | {r['c'][0]:.4g} | "
+            f"{', '.join(f'{d:.4g}' for d in r['D'])} | "
+            f"{', '.join(f'{v:.3g}' for v in r['slopes'])} | "
+            f"{', '.join(f'{v:.3g}' for v in r['slope_per_level'])} | "
+            f"{'yes' if r['converged'] else 'no'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def report(out: Path) -> None:
     rows = list(load_rows(out / "asymptotic.jsonl").values())
     kernels = list(load_rows(out / "asymptotic_kernels.jsonl").values())
-    (out / "asymptotic_table.md").write_text(table(rows, kernels))
+    law = d_law(rows)
+    with open(out / "asymptotic_dlaw.jsonl", "w") as fh:
+        for r in law:
+            fh.write(json.dumps(r) + "\n")
+    text = table(rows, kernels)
+    (out / "asymptotic_table.md").write_text("\n".join([text, kinds_table(rows), law_table(law)]))
     for path in figures(rows, out):
         print(f"wrote {path}")
     print(f"wrote {out / 'asymptotic_table.md'} ({len(rows)} cases, {len(kernels)} kernels)")
@@ -403,11 +516,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--families", default="j1,j2,iso,j3", help="families [j1,j2,iso,j3]")
     ap.add_argument("--K", default=",".join(f"{k:g}" for k in K_GRID), help="K of j1, j2")
     ap.add_argument("--p", default=",".join(f"{p:g}" for p in P_GRID), help="p of iso, j3")
-    ap.add_argument("--cutoffs", default="1e-4,1e-6,1e-8,none", help="f_min/f0, or none")
+    ap.add_argument("--cutoffs", default="1e-4,1e-8,1e-6,none", help="f_min/f0, or none")
     ap.add_argument("--workers", type=int, default=2, help="local processes [2]")
     ap.add_argument("--dask", default=None, help="a Dask scheduler address instead of --workers")
     ap.add_argument("--kernels", action="store_true", help="only the depth-1000 kernel check")
     ap.add_argument("--kernel-N", default="2,3,4,5,6", help="N of the kernel check [2..6]")
+    ap.add_argument("--kernel-K", default="0.2,0.5", help="K of j1, j2 in the kernel check")
+    ap.add_argument("--kernel-p", default="3,10", help="p of iso, j3 in the kernel check")
     ap.add_argument("--report-only", action="store_true", help="only the table and figures")
     ap.add_argument("--quick", action="store_true", help="8-fold j = 1, K = 0.1 and 0.5, 1e-4")
     args = ap.parse_args(argv)
@@ -421,6 +536,7 @@ def main(argv: list[str] | None = None) -> int:
     if bad:
         ap.error(f"--families must be among {list(FAMILIES)}, got {bad}")
     args.K, args.p, args.cutoffs = _floats(args.K), _floats(args.p), _cutoffs(args.cutoffs)
+    args.kernel_K, args.kernel_p = _floats(args.kernel_K), _floats(args.kernel_p)
     if args.quick:
         args.N, args.families, args.K, args.cutoffs, args.workers = (
             [2],
