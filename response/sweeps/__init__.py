@@ -1,4 +1,4 @@
-"""Sweeps over 4N-fold families and parameters: the slow modes and kernels of many fixed points.
+"""Sweeps over 4N-fold families: the slow modes, kernels and far fields of many fixed points.
 
 The stage, one module per step: the cases of a grid ``N x j x p`` or
 ``N x j x K`` (:func:`sweep_cases`) -> each computed by :func:`run_case` on
@@ -11,11 +11,21 @@ and slow modes against ``N`` (:mod:`response.sweeps.plot`).
 
 from .dataset import KINDS, records_to_dataset
 from .plot import modes_against_n, phase_map, sweep_figure
-from .records import MODE_FIELDS, QUANTITIES, STATUSES, SweepRecord, SweepSettings
+from .records import (
+    FAR_FIELD_PEAK_Z,
+    FAR_FIELD_Z,
+    MODE_FIELDS,
+    QUANTITIES,
+    STATUSES,
+    SweepRecord,
+    SweepSettings,
+)
 from .runner import run_case, sweep, sweep_cases
 from .store import StoreWarning
 
 __all__ = [
+    "FAR_FIELD_PEAK_Z",
+    "FAR_FIELD_Z",
     "KINDS",
     "MODE_FIELDS",
     "QUANTITIES",
