@@ -426,8 +426,9 @@ def d_law(rows: list[dict]) -> list[dict]:
 
     A mode of the ``1e-4`` case is followed to the others by the nearest ``c`` within
     :data:`C_MATCH`. Its slopes ``dD / d ln(f0/f_min)`` on the two steps, and per weak level
-    (times ``ln xi``, ``xi = 2 cos(pi / 2N)`` the level ratio of the ``4N``-fold star), say
-    whether it converges (the last step below :data:`D_RTOL`) or grows (a law).
+    (``dD / dm_lo`` over the windows' weak ends, the levels ``f_m = xi^m >= f_min`` being
+    integers: ``ln(f0/f_min) / ln xi`` levels up to rounding), say whether it converges (the
+    last step below :data:`D_RTOL`) or grows (a law).
     """
     by = {(_member(r), cutoff_name(r["cutoff"])): r for r in rows}
     out = []
@@ -448,7 +449,8 @@ def d_law(rows: list[dict]) -> list[dict]:
             ell = [math.log(1 / c) for c in LAW_CUTOFFS]
             D = [u["D"] for u in chain]
             slopes = [(D[i + 1] - D[i]) / (ell[i + 1] - ell[i]) for i in range(len(D) - 1)]
-            xi = 2 * math.cos(math.pi / (2 * m[1]))  # fixedpoints' star.xi at s = 1
+            m_lo = [c["window"][0] for c in cases]
+            per_level = [(D[i] - D[i + 1]) / (m_lo[i] - m_lo[i + 1]) for i in range(len(D) - 1)]
             converged = abs(D[-1] - D[-2]) <= D_RTOL * abs(D[-1])
             out.append(
                 {
@@ -459,7 +461,8 @@ def d_law(rows: list[dict]) -> list[dict]:
                     "D": D,
                     "ln_f0_over_fmin": ell,
                     "slopes": slopes,
-                    "slope_per_level": [v * math.log(xi) for v in slopes],
+                    "m_lo": m_lo,
+                    "slope_per_level": per_level,
                     "converged": converged,
                     "modes_converged": [u["converged"] for u in chain],
                 }
