@@ -425,10 +425,11 @@ def d_law(rows: list[dict]) -> list[dict]:
     """``D`` of each top hyperbolic mode against ``ln(f0 / f_min)`` at :data:`LAW_CUTOFFS`.
 
     A mode of the ``1e-4`` case is followed to the others by the nearest ``c`` within
-    :data:`C_MATCH`. Its slopes ``dD / d ln(f0/f_min)`` on the two steps, and per weak level
-    (``dD / dm_lo`` over the windows' weak ends, the levels ``f_m = xi^m >= f_min`` being
-    integers: ``ln(f0/f_min) / ln xi`` levels up to rounding), say whether it converges (the
-    last step below :data:`D_RTOL`) or grows (a law).
+    :data:`C_MATCH`, and kept where it is converged between windows at every cutoff. Its
+    slopes ``dD / d ln(f0/f_min)`` on the two steps, and per weak level (``-dD / dm_lo``
+    over the windows' weak ends, the levels ``f_m = xi^m >= f_min`` being integers:
+    ``ln(f0/f_min) / ln xi`` levels up to rounding), say whether it converges (the last step
+    below :data:`D_RTOL`) or grows (a law).
     """
     by = {(_member(r), cutoff_name(r["cutoff"])): r for r in rows}
     out = []
@@ -446,11 +447,13 @@ def d_law(rows: list[dict]) -> list[dict]:
                 chain.append(near)
             if len(chain) < len(LAW_CUTOFFS) or t["c"] < -1e-12:
                 continue  # followed at every cutoff; one of each mirror pair
+            if not all(u["converged"] for u in chain):
+                continue  # D of a mode the window does not converge is no law
             ell = [math.log(1 / c) for c in LAW_CUTOFFS]
             D = [u["D"] for u in chain]
             slopes = [(D[i + 1] - D[i]) / (ell[i + 1] - ell[i]) for i in range(len(D) - 1)]
             m_lo = [c["window"][0] for c in cases]
-            per_level = [(D[i] - D[i + 1]) / (m_lo[i] - m_lo[i + 1]) for i in range(len(D) - 1)]
+            per_level = [(D[i + 1] - D[i]) / (m_lo[i] - m_lo[i + 1]) for i in range(len(D) - 1)]
             converged = abs(D[-1] - D[-2]) <= D_RTOL * abs(D[-1])
             out.append(
                 {
