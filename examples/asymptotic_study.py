@@ -285,7 +285,7 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
         fams = [f for f in FAMILIES if any(r["family"] == f for r in sel)]
         if not fams:
             continue
-        fig = Figure(figsize=(4.2 * len(fams), 4.4), layout="constrained")
+        fig = Figure(figsize=(max(4.2 * len(fams), 7.0), 4.8), layout="constrained")
         axes = fig.subplots(1, len(fams), squeeze=False)[0]
         for ax, fam in zip(axes, fams, strict=True):
             phase_map(_dataset([r for r in sel if r["family"] == fam], fam), FAMILIES[fam][0], ax)
@@ -293,11 +293,13 @@ def figures(rows: list[dict], out: Path) -> list[Path]:
                 ax.set_title(f"{ax.get_title()} (K not movable: swept p)", fontsize=9)
         what = "converged window" if cutoff is None else rf"cutoff $f_{{min}} = {name}\,f_0$"
         fig.suptitle(
-            f"Far-field response type ({what}); text: maxima of $\\sigma_{{zz}}$ at $z = 10^4$, "
-            "? = slow modes not converged"
+            f"Far-field response type ({what})\ntext: maxima of $\\sigma_{{zz}}$ at $z = 10^4$, "
+            "? = slow modes not converged",
+            fontsize=10,
         )
         handles = [Patch(color=c, label=k) for k, c in KIND_COLOURS.items()]
-        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
+        ncols = len(handles) if len(fams) > 1 else 3
+        fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=8)
         path = out / f"asymptotic_phase_{name}.png"
         fig.savefig(path, dpi=110)
         written.append(path)
