@@ -67,7 +67,7 @@ from fixedpoints.linear import transport  # noqa: E402
 from response import kernel  # noqa: E402
 from response.bvp.loads import make_load  # noqa: E402
 from response.bvp.wavenumbers import solve_wavenumbers  # noqa: E402
-from response.kernels.convergence import window_check  # noqa: E402
+from response.kernels.convergence import window_changes  # noqa: E402
 from response.kernels.grids import PerDepthGrid, UniformGrid  # noqa: E402
 from response.kernels.planning import plan_depth_grids  # noqa: E402
 from response.kernels.spectra import SpectrumCache  # noqa: E402
@@ -411,15 +411,17 @@ def case3(args, rng):
         for z in (z5, z10)
     ]
     print(f"    reference: same window {window[0]}..{window[1]}, per-depth grids at tol 1e-9")
-    # The library's window check (docs/numerics.rst, "Known numerical facts"): the
-    # normalised amplitudes on a sample of the kernel's wavenumbers against deeper windows.
+    # The library's window check (docs/tolerances.rst, "Window policy"): the normalised
+    # amplitudes on a sample of the kernel's wavenumbers against deeper windows (and one
+    # strong level more, the same for every row).
     worst = 0.0
     for lo in (-20, -30, -40):
-        check = window_check(kernels[0], base.with_window(lo, window[1]), rtol=1e-4)
-        worst = max(worst, check.window_error)
+        check = window_changes(kernels[0], 1e-4, weak_levels=window[0] - lo, rtol=1e-4)
+        worst = max(worst, check.weak, check.strong)
         print(
             f"    window check: m_lo {window[0]} -> {lo} changes normalised sigma_hat_zz by up "
-            f"to {check.window_error:.1e} (transmitted by {check.transmitted_error:.1e})"
+            f"to {check.weak:.1e} (transmitted by {check.transmitted_weak:.1e}); one strong "
+            f"level more: {check.strong:.1e}"
         )
     print(
         f"    -> the window is {'NOT ' if worst > 1e-4 else ''}converged at 1e-4 for these "

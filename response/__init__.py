@@ -22,10 +22,10 @@ from response.kernels import (
     NoTransmissionError,
     PerDepthGrid,
     UniformGrid,
-    WindowCheck,
+    WindowChanges,
     far_field,
     kernel,
-    window_check,
+    window_changes,
 )
 from response.kernels.elastic import (
     ElasticFourier,
@@ -79,7 +79,7 @@ __all__ = [
     "SweepSettings",
     "UniformGrid",
     "WavenumberSolution",
-    "WindowCheck",
+    "WindowChanges",
     "analyse_peaks",
     "elastic_fourier",
     "elastic_kernel",
@@ -97,5 +97,5 @@ __all__ = [
     "spectrum",
     "sweep",
     "track_peaks",
-    "window_check",
+    "window_changes",
 ]

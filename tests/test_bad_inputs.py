@@ -48,7 +48,7 @@ from response import (
     spectrum,
     sweep,
     track_peaks,
-    window_check,
+    window_changes,
 )
 from response.bvp.loads import MAX_LOAD
 from response.cli.commands import main
@@ -143,9 +143,12 @@ TYPE = {
     "slow_modes extend float": lambda: slow_modes(FP8, extend=1.5),
     "spectrum fixed_point": lambda: spectrum(None, 0.1),
     "spectrum k str": lambda: spectrum(FP6, "0.1"),
-    "window_check kernel": lambda: window_check(None, None),
-    "window_check extended str": lambda k6: window_check(k6, "fp"),
-    "window_check n_sample float": lambda k6: window_check(k6, None, n_sample=2.5),
+    "window_changes kernel": lambda: window_changes(None, 1e-2, weak_levels=2),
+    "window_changes weak_levels str": lambda k6: window_changes(k6, 1e-2, weak_levels="2"),
+    "window_changes n_sample float": lambda k6: window_changes(
+        k6, 1e-2, weak_levels=2, n_sample=2.5
+    ),
+    "window_changes search int": lambda k6: window_changes(k6, 1e-2, weak_levels=2, search=1),
     "Kernel.depth_spectrum i float": lambda k6: k6.depth_spectrum(0.0),
     "Kernel.plot depths str": lambda k6: k6.plot(depths="5"),
     "Kernel.plot depths bool": lambda k6: k6.plot(depths=[True]),
@@ -251,7 +254,13 @@ RANGE = {
     "slow_modes extend 0": lambda: slow_modes(FP8, extend=0),
     "slow_modes window": lambda: slow_modes(FP6, window="wide"),
     "slow_modes max_levels 1": lambda: slow_modes(FP8, max_levels=1),
-    "window_check rtol 0": lambda k6: window_check(k6, None, rtol=0.0),
+    "window_changes rtol 0": lambda k6: window_changes(k6, 1e-2, weak_levels=2, rtol=0.0),
+    "window_changes tol 1": lambda k6: window_changes(k6, 1.0, weak_levels=2),
+    "window_changes weak_levels 0": lambda k6: window_changes(k6, 1e-2, weak_levels=0),
+    "window_changes strong_levels 0": lambda k6: window_changes(
+        k6, 1e-2, weak_levels=2, strong_levels=0
+    ),
+    "window_changes max_levels 0": lambda k6: window_changes(k6, 1e-2, weak_levels=2, max_levels=0),
     "Kernel.depth_spectrum i beyond z": lambda k6: k6.depth_spectrum(2),
     "find_peaks rel_prominence 1.5": lambda: find_peaks_at_depth(X, SIGMA[0], rel_prominence=1.5),
     "find_peaks overlap negative": lambda: find_peaks_at_depth(X, SIGMA[0], overlap=-0.1),
@@ -300,18 +309,6 @@ CONSISTENCY = {
     "rhs P shape": lambda: fx.rhs(FP6.star, np.ones((4, 1))),
     "slow_modes k_min > k_max": lambda: slow_modes(FP6, k_min=1e-1, k_max=1e-2),
     "slow_modes inadmissible": lambda: slow_modes(fx.anisotropic(2, 2, 10.0)),
-    "window_check None for 4N-fold": lambda: window_check(
-        kernel(
-            FP8.with_window(-4, 2),
-            5.0,
-            z=[5.0],
-            window="given",
-            check_window=False,
-            grid=UniformGrid(period=32.0, dx=1.0),
-        ),
-        None,
-    ),
-    "window_check narrower window": lambda k6: window_check(k6, FP8),
     "track_peaks z not increasing": lambda: track_peaks(X, Z[::-1], SIGMA),
     "track_peaks sigma shape": lambda: track_peaks(X, Z, SIGMA[:, :-1]),
     "analyse_peaks sigma shape": lambda: analyse_peaks(X, Z[:2], SIGMA, symmetric=True),

@@ -42,21 +42,6 @@ def _script() -> list[str]:
     return [str(exe)] if exe.exists() else [sys.executable, "-m", "response"]
 
 
-@pytest.fixture(scope="module")
-def quick_report(tmp_path_factory):
-    """The console script, end to end at the reduced size, every default family."""
-    out = tmp_path_factory.mktemp("report")
-    proc = subprocess.run(
-        [*_script(), "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env=ENV,
-    )
-    summary = json.loads((out / "summary.json").read_text()) if proc.returncode == 0 else None
-    return out, proc, summary
-
-
 def _rows(summary) -> dict[str, dict]:
     return {r["key"]: r for r in summary["families"]}
 
@@ -162,6 +147,8 @@ def test_csv_holds_the_same_rows(quick_report):
     assert float(six["mode0_D"]) == pytest.approx(sixfold_diffusion(2.0), rel=1e-7)
     assert float(six["benchmark_c"]) == pytest.approx(sixfold_speed())
     for col in ("null_dim", "transmitted", "width_exponent", "err_force_balance", "window_lo"):
+        assert col in rows[0]
+    for col in ("err_window", "err_window_strong", "kernel_window_lo", "kernel_window_hi"):
         assert col in rows[0]
 
 
@@ -324,6 +311,63 @@ def test_report_kernels_use_per_depth_grids_that_meet_tol(quick_report):
         assert ks["tol"] == tol and len(ks["grids"]) == r["kernel"]["n_z"], r["key"]
         assert r["errors"]["kernel_k_tail"] <= tol / 4 * 1.0001, r["key"]
         assert r["errors"]["kernel_periodic_images"] <= tol / 2 * 1.0001, r["key"]
+
+
+def test_report_kernels_carry_both_ends_of_the_window_check(quick_report):
+    """Every computed kernel carries kernel()'s own window check at both ends (weak:
+    ``kernel_window``, strong: ``kernel_window_strong``) and the transmitted fraction's
+    change; the window it was solved on is the fixed point's with the strong end moved at
+    most, and the kernel flag is set from both ends."""
+    out, proc, summary = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    tol = summary["settings"]["tol"]
+    with (out / "summary.csv").open() as fh:
+        csv_rows = {r["key"]: r for r in csv.DictReader(fh)}
+    checked = 0
+    for r in summary["families"]:
+        if r["kernel"] is None:
+            continue
+        e, (lo, hi), (k_lo, k_hi) = (
+            r["errors"],
+            r["truncation"]["window"],
+            r["truncation"]["kernel_window"],
+        )
+        assert k_lo == lo and k_hi >= hi and r["kernel"]["settings"]["window"] == [k_lo, k_hi]
+        for name in ("kernel_window", "kernel_window_strong", "transmitted_window"):
+            assert 0 <= e[name] < 1, (r["key"], name)
+        if r["model"] == "6-fold":  # a single level: no truncation
+            assert e["kernel_window"] == e["kernel_window_strong"] == 0.0
+        else:
+            checked += e["kernel_window_strong"] > 0
+        ends = ("kernel_force_balance", "kernel_periodic_images", "kernel_window")
+        ends += ("kernel_window_strong",)
+        assert r["convergence"]["kernel"] == all(e[k] <= tol for k in ends), r["key"]
+        assert float(csv_rows[r["key"]]["err_window_strong"]) == e["kernel_window_strong"]
+        assert int(csv_rows[r["key"]]["kernel_window_hi"]) == k_hi
+    assert checked >= 10  # every 4N-fold kernel measured a strong-end change
+
+
+def test_a_kernel_unconverged_at_either_end_is_flagged():
+    """The kernel flag and ``max err`` of the summary table take both ends of the window."""
+    for end in ("kernel_window", "kernel_window_strong"):
+        row = FamilyRow.empty(FamilySpec(8, j=1, p=10.0))
+        row.kernel = True  # a computed kernel (its summary is not read here)
+        row.errors = {
+            "kernel_force_balance": 1e-15,
+            "kernel_periodic_images": 1e-3,
+            "kernel_window": 1e-4,
+            "kernel_window_strong": 1e-4,
+        }
+        report._convergence(row, 1e-2)
+        assert row.convergence.kernel is True
+        row.errors[end] = 0.05
+        report._convergence(row, 1e-2)
+        assert row.convergence.kernel is False and row.kernel_error == 0.05
+        lines = summary_table([row]).splitlines()
+        cells = re.split(r"\s{2,}", lines[2].strip())
+        head = re.split(r"\s{2,}", lines[0].strip())
+        assert cells[head.index("max err")] == "5.0e-02"
+        assert cells[head.index("conv")] == "---n-"
 
 
 def test_grids_option_selects_the_kernel_grids(tmp_path):

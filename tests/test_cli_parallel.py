@@ -57,18 +57,23 @@ def test_submission_order_is_largest_model_first():
         assert within == sorted(within)
 
 
-def test_processes_give_the_sequential_rows(tmp_path, capsys):
-    # Same families, same numbers, same row order (the spec order, not the finishing order).
-    summaries = {}
-    for p in (1, 2):
-        out = tmp_path / f"P{p}"
-        argv = [*QUICK, "--only", "6f-a3,8f-iso,12f-j1", "--processes", str(p), "--out", str(out)]
-        assert cli.main(argv) == 0, capsys.readouterr().err
-        summaries[p] = json.loads((out / "summary.json").read_text())
-        assert validate_summary(summaries[p]) == []
-        assert summaries[p]["status"] == "complete"
-        assert summaries[p]["settings"]["workers"] is None  # the user's settings, not 1
-    rows1, rows2 = (summaries[p]["families"] for p in (1, 2))
+def test_processes_give_the_sequential_rows(quick_report, tmp_path, capsys):
+    # Same families, same numbers, same row order (the spec order, not the finishing order):
+    # three families one after the other against the session's quick report, every default
+    # family in its default worker processes (tests/conftest.py).
+    _, proc, parallel = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert [r["key"] for r in parallel["families"]] == [s.key for s in default_families()]
+    out = tmp_path / "P1"
+    argv = [*QUICK, "--only", "6f-a3,8f-iso,12f-j1", "--processes", "1", "--out", str(out)]
+    assert cli.main(argv) == 0, capsys.readouterr().err
+    sequential = json.loads((out / "summary.json").read_text())
+    for summary in (sequential, parallel):
+        assert validate_summary(summary) == []
+        assert summary["status"] == "complete"
+        assert summary["settings"]["workers"] is None  # the user's settings, not 1
+    rows1 = sequential["families"]
+    rows2 = [r for r in parallel["families"] if r["key"] in ("6f-a3", "8f-iso", "12f-j1")]
     assert [r["key"] for r in rows2] == ["6f-a3", "8f-iso", "12f-j1"]
     assert [r["status"] for r in rows1] == ["ok", "ok", "ok"]
     # Bit for bit: the kernel's sums do not depend on its thread count (measured: 0
@@ -76,10 +81,12 @@ def test_processes_give_the_sequential_rows(tmp_path, capsys):
     assert _comparable(rows2) == _comparable(rows1)
     # One kernel thread per worker process; the sequential run uses up to one per usable CPU
     # (the kernel takes fewer for few wavenumbers).
-    assert {r["kernel"]["solver_stats"]["workers"] for r in rows2} == {1}
+    assert {
+        r["kernel"]["solver_stats"]["workers"] for r in parallel["families"] if r["kernel"]
+    } == {1}
     assert max(r["kernel"]["solver_stats"]["workers"] for r in rows1) == n_workers()
-    for r in rows2:
-        assert all((tmp_path / "P2" / f).is_file() for f in r["files"].values())
+    for r in rows1:
+        assert all((out / f).is_file() for f in r["files"].values())
 
 
 def test_an_error_in_a_worker_fails_the_run(tmp_path, monkeypatch, capsys):

@@ -6,45 +6,80 @@ import numpy as np
 import pytest
 
 import fixedpoints as fx
-from response import KernelWarning, kernel
-from response.kernels.convergence import WindowCheck, window_check
-from response.util.values import clean
+from response import KernelWarning, UniformGrid, kernel
+from response.kernels.convergence import WindowChanges, window_changes
+
+#: One fixed grid for the kernels compared below, so that every window solves the same k.
+GRID = UniformGrid(period=32.0, dx=0.5, image_tol=1e-2)
+Z = np.array([2.0, 4.0, 8.0])
+
+
+def _kernel(fp, **kwargs):
+    return kernel(fp, 8.0, z=Z, tol=1e-2, window="given", grid=GRID, **kwargs)
 
 
 @pytest.fixture(scope="module")
 def eightfold_j1():
+    """The 8-fold ``j = 1`` member at ``p = 10`` on its ``tol = 1e-2`` window, unchecked."""
     fp = fx.anisotropic(2, 1, 10.0, tol=1e-2)
-    return fp, kernel(fp, 8.0, z=np.array([2.0, 4.0, 8.0]), window="given")
+    return fp, _kernel(fp, check_window=False)
 
 
-def test_same_window_gives_no_error(eightfold_j1):
+def _sampled(K, idx) -> np.ndarray:
+    """``sigma_hat_zz`` of ``K`` at ``K.k[idx]``, divided by its ``k = 0`` mean over depth."""
+    return K.spectrum.sigma_zz[idx] / K.spectrum.sigma_zz[0].real.mean()
+
+
+def test_window_changes_are_those_of_the_whole_kernels(eightfold_j1):
+    """The changes measured on the sample are what the whole kernels on the extended windows
+    give (a second route: every wavenumber solved on each window): the weak end's largest
+    relative change, the strong end's bound ``max_z (1/pi) int |s - s_ext| dk / max_x |sigma|``
+    on the same sample, and ``|T_ext - T|`` at each end: the same solves, so the same numbers
+    (measured: equal to the last bit)."""
     fp, K = eightfold_j1
-    check = window_check(K, fp)
-    assert check.window_error < 1e-10 and check.transmitted_error < 1e-10
-    assert check.extended_window == (int(fp.m[0]), int(fp.m[-1]))
-    assert check.k_sample[0] == 0.0 and 1 < len(check.k_sample) <= 9
-    assert "note" not in clean(check)
+    lo, hi = K.settings.window
+    changes = window_changes(K, 1e-2, weak_levels=2, strong_levels=1, n_sample=4, rtol=1e-2)
+    weak = _kernel(fp.with_window(lo - 2, hi), check_window=False)
+    strong = _kernel(fp.with_window(lo, hi + 1), check_window=False)
+    assert np.array_equal(weak.k, K.k) and np.array_equal(strong.k, K.k)
+    idx = np.searchsorted(K.k, changes.k_sample)
+    assert idx[0] == 0 and 1 < idx.size <= 5 and np.array_equal(K.k[idx], changes.k_sample)
+    s, s_weak, s_strong = (_sampled(X, idx) for X in (K, weak, strong))
+    peak = np.abs(K.sigma_zz).max(axis=1)
+    bound = np.trapezoid(np.abs(s - s_strong), K.k[idx], axis=0) / np.pi / peak
+    assert changes.weak == pytest.approx(np.abs(s - s_weak).max() / np.abs(s).max(), rel=1e-9)
+    assert changes.strong == pytest.approx(bound.max(), rel=1e-9)
+    assert changes.transmitted_weak == pytest.approx(
+        abs(weak.transmitted - K.transmitted), rel=1e-9, abs=1e-15
+    )
+    assert changes.transmitted_strong == pytest.approx(
+        abs(strong.transmitted - K.transmitted), rel=1e-9, abs=1e-15
+    )
+    # two weak levels move the quick window by little, as they move the transmitted fraction
+    assert 0 < changes.weak < 0.1 and changes.transmitted_weak < 0.05
 
 
-def test_extended_window_moves_little(eightfold_j1):
+def test_kernel_errors_carry_both_ends_and_the_transmitted_change(eightfold_j1):
+    """``kernel()``'s own check is :func:`window_changes` with ``WINDOW_EXTEND`` weak and
+    ``WINDOW_STRONG`` strong levels: its ``errors`` are that call's changes, the transmitted
+    fraction's the larger of its two ends."""
     fp, K = eightfold_j1
-    ext = fp.with_window(int(fp.m[0]) - 2, int(fp.m[-1]))
-    check = window_check(K, ext, n_sample=4)
-    assert 0 < check.window_error < 0.1
-    assert check.transmitted_extended == pytest.approx(K.transmitted, abs=0.05)
+    checked = _kernel(fp)
+    changes = window_changes(K, 1e-2, weak_levels=10, strong_levels=1, rtol=1e-2)
+    assert checked.settings.window == K.settings.window  # window="given": measured, not moved
+    assert checked.errors.window == pytest.approx(changes.weak, rel=1e-9)
+    assert checked.errors.window_strong == pytest.approx(changes.strong, rel=1e-9)
+    assert checked.errors.transmitted_window == pytest.approx(
+        max(changes.transmitted_weak, changes.transmitted_strong), rel=1e-9, abs=1e-15
+    )
+    assert "transmitted_window" not in checked.errors.to_dict()  # T's error, not sigma_zz's
+    assert K.errors.transmitted_window is None  # not checked
 
 
 def test_single_level_needs_no_check():
     K = kernel(fx.sixfold(2.0), 8.0, z=np.array([4.0, 8.0]))
-    check = window_check(K, None)
-    assert check == WindowCheck(0.0, 0.0, note="6-fold: a single level, no truncation")
-    assert list(clean(check)) == [
-        "window_error",
-        "transmitted_error",
-        "extended_window",
-        "k_sample",
-        "note",
-    ]
+    assert window_changes(K, 1e-2, weak_levels=2) == WindowChanges((0, 0), 0.0, 0.0)
+    assert (K.errors.window, K.errors.window_strong, K.errors.transmitted_window) == (0, 0, 0)
 
 
 def _true_error(K, deep) -> float:

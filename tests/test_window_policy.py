@@ -27,7 +27,6 @@ import math
 import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -36,9 +35,6 @@ import fixedpoints as fx
 from fixedpoints.matching import stress_ratio_member
 from fixedpoints.window import search_window
 from response.modes import ModeRecord, SlowModes, SlowModeWarning, mode_differences, slow_modes
-from response.report.catalogue import default_families
-from response.report.settings import quick_settings
-from response.report.stages import run_family
 
 REFERENCE = json.loads(
     (Path(__file__).parent / "data" / "window_policy_reference.json").read_text()
@@ -288,14 +284,18 @@ def test_a_strong_end_cut_too_short_is_extended():
 # ------------------------------------------------------------------------- the report
 
 
-@pytest.mark.parametrize("j", [1, pytest.param(5, marks=pytest.mark.slow)])
-def test_quick_report_computes_the_principal_eightfold_families(j):
+@pytest.mark.parametrize("j", [1, 5])
+def test_quick_report_computes_the_principal_eightfold_families(quick_report, j):
     """``--quick`` (``tol = 1e-2``) picks ``m = -11..3`` for the 8-fold ``j = 1, 5`` members,
     where no ladder separates the slow eigenvalues; the report's slow modes take the
-    ``tol = 1e-4`` window, so the families are computed (the slow-mode stage failed before)."""
-    spec = next(s for s in default_families() if s.key == f"8f-j{j}")
-    res = run_family(spec, quick_settings(), figures=False, compute_kernel=False)
-    assert res.row.status == "ok" and not res.row.stage_errors
-    assert res.fixed_point.m[0] == -11 and res.slow_modes.converged
-    assert res.slow_modes.windows == ((-24, 3), (-26, 3), (-24, 4))
-    assert len(res.slow_modes) == 6 and np.all([m.kind == "hyperbolic" for m in res.slow_modes])
+    ``tol = 1e-4`` window, so the families are computed (the slow-mode stage failed before).
+    Read from the session's one quick report (``tests/conftest.py``), whose rows are
+    :func:`response.report.stages.run_family`'s."""
+    _, proc, summary = quick_report
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (row,) = [r for r in summary["families"] if r["key"] == f"8f-j{j}"]
+    assert row["status"] == "ok" and not row["stage_errors"]
+    assert row["truncation"]["window"][0] == -11 and row["slow_modes"]["converged"]
+    assert row["slow_modes"]["windows"] == [[-24, 3], [-26, 3], [-24, 4]]
+    modes = row["slow_modes"]["modes"]
+    assert len(modes) == 6 and all(m["kind"] == "hyperbolic" for m in modes)

@@ -150,7 +150,7 @@ def _numerics(*, kernel: bool, processes: bool) -> list[Entry]:
             "--quick",
             f"reduced sizes for tests: depth {Q.depth:g}, depths "
             f"{','.join(f'{d:g}' for d in Q.depths)}, tol {Q.tol:g}, {Q.extend} extra levels in "
-            "the window checks, coarse grids (seconds per family)",
+            "the slow modes' and neutral counts' window checks, coarse grids (seconds per family)",
         ),
     ]
     if not kernel:

@@ -15,7 +15,7 @@ modes alone (:mod:`~response.kernels.farfield`) and the figures
 """
 
 from .build import kernel
-from .convergence import WindowCheck, window_check
+from .convergence import WindowChanges, window_changes
 from .farfield import far_field
 from .grids import GridWarning, PerDepthGrid, UniformGrid
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
@@ -30,9 +30,9 @@ __all__ = [
     "NoTransmissionError",
     "PerDepthGrid",
     "UniformGrid",
-    "WindowCheck",
+    "WindowChanges",
     "far_field",
     "kernel",
     "selected_response",
-    "window_check",
+    "window_changes",
 ]

@@ -70,7 +70,7 @@ __all__ = [
 #: Default accuracy of a kernel: ``sigma_zz`` to 1e-4 of each depth's peak.
 DEFAULT_TOL = 1e-4
 
-#: Weak levels added to the window for the window-convergence check (as the report does).
+#: Weak levels added to the window for the window-convergence check (the report's kernels too).
 WINDOW_EXTEND = 10
 
 #: Strong levels added for the check of the strong end. Strong densities fall like
@@ -253,7 +253,8 @@ def kernel(
         ``sigma_hat_zz`` is recomputed on ``WINDOW_SAMPLE + 1`` of the solved
         wavenumbers with ``WINDOW_EXTEND = 10`` weak levels added, and with
         ``WINDOW_STRONG = 1`` strong level added; the largest changes are
-        ``errors.window`` and ``errors.window_strong``, and a
+        ``errors.window`` and ``errors.window_strong`` (the change of
+        ``transmitted``, ``errors.transmitted_window``), and a
         :class:`KernelWarning` says when either exceeds ``tol`` (with
         ``window="tol"``, after a failing strong end was moved).
         Default on: it costs two solves of the sample on the larger
@@ -409,7 +410,12 @@ def kernel(
         if changes.window != K.settings.window:
             K = solve(fixed_point.with_window(*changes.window))
         _warn_window(K, changes, tol)
-        errors = dataclasses.replace(K.errors, window=changes.weak, window_strong=changes.strong)
+        errors = dataclasses.replace(
+            K.errors,
+            window=changes.weak,
+            window_strong=changes.strong,
+            transmitted_window=float(np.fmax(changes.transmitted_weak, changes.transmitted_strong)),
+        )
         K = dataclasses.replace(K, errors=errors)
     return K
 

@@ -1,13 +1,14 @@
 """Convergence of a kernel in the window of strength levels, at both ends.
 
-:func:`window_check` recomputes ``sigma_hat_zz(k, z)`` of a kernel on a sample
-of its solved wavenumbers with the fixed point on an extended window (weak
-levels added, docs/numerics.rst "Known numerical facts"; or strong ones) and
-reports how far the normalised amplitudes and the transmitted fraction move.
-:func:`window_changes` measures that change at each end of the kernel's
-window, and (``search=True``) moves the strong end by the window policy of
-:func:`fixedpoints.window.search_window` until it is within ``tol``
-(docs/tolerances.rst, "Window policy"), all on the same sample.
+:func:`window_changes` recomputes ``sigma_hat_zz(k, z)`` of a kernel on a
+sample of its solved wavenumbers with the fixed point on the window extended
+at each end (weak levels added, docs/numerics.rst "Known numerical facts";
+and strong ones), reports how far the normalised amplitudes and the
+transmitted fraction move, and (``search=True``) moves the strong end by the
+window policy of :func:`fixedpoints.window.search_window` until it is within
+``tol`` (docs/tolerances.rst, "Window policy"), all on the same sample. It is
+the one window check of a kernel: :func:`response.kernel` runs it by default
+(``check_window=True``), the report through :func:`response.kernel`.
 """
 
 from __future__ import annotations
@@ -18,119 +19,15 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import Transport, transport
-from fixedpoints.validate import boolean, instance, integer, tolerance
+from fixedpoints.validate import boolean, integer, tolerance
 from fixedpoints.window import search_window
 from response.bvp.loads import Load, make_load
 from response.bvp.wavenumbers import WavenumberSolution, solve_wavenumbers
-from response.util.values import optional
 from response.util.workers import n_workers
 
 from .result import Kernel
 
-__all__ = ["WindowChanges", "WindowCheck", "window_changes", "window_check"]
-
-
-@dataclass(frozen=True)
-class WindowCheck:
-    """How much a kernel moves when the window is extended.
-
-    Attributes
-    ----------
-    window_error : float
-        ``max |s_own - s_ext| / max |s_own|`` over the sample, each of the two
-        ``sigma_hat_zz`` normalised by its ``k = 0`` mean over depth.
-    transmitted_error : float
-        ``|T_ext - T_own|`` of the transmitted fraction (NaN when the load
-        injects no vertical force, so that no fraction exists).
-    extended_window : tuple of int or None
-        ``(m_lo, m_hi)`` of the extended window (None: nothing to extend).
-    k_sample : tuple of float
-        Wavenumbers compared (``k = 0`` and up to ``n_sample`` solved ones).
-    transmitted_extended : float or None
-        ``T_ext`` (None when nothing was recomputed).
-    note : str or None
-        Why nothing was recomputed.
-    """
-
-    window_error: float
-    transmitted_error: float
-    transmitted_extended: float | None = optional()
-    extended_window: tuple[int, int] | None = None
-    k_sample: tuple[float, ...] = ()
-    note: str | None = optional()
-
-
-def window_check(
-    kernel: Kernel,
-    extended_fixed_point: FixedPoint | None,
-    *,
-    n_sample: int = 8,
-    rtol: float = 1e-8,
-    workers: int | None = None,
-) -> WindowCheck:
-    """Compare ``kernel`` with the same slab on ``extended_fixed_point``'s window.
-
-    Parameters
-    ----------
-    kernel : Kernel
-        The kernel (its load, depths and solved wavenumbers are reused).
-    extended_fixed_point : FixedPoint or None
-        The same fixed point on a wider window; None for a fixed point with a
-        single level (the 6-fold star), which has no truncation.
-    n_sample : int
-        Geometrically spaced solved wavenumbers compared besides ``k = 0``.
-    rtol : float
-        Residual tolerance of the slab solutions.
-    workers : int, optional
-        Threads (see :func:`response.bvp.wavenumbers.solve_wavenumbers`).
-
-    Returns
-    -------
-    WindowCheck
-
-    Raises
-    ------
-    TypeError, ValueError
-        For a ``kernel`` that is no :class:`~response.Kernel`, an
-        ``extended_fixed_point`` of another family or whose window does not
-        contain the kernel's, or bad ``n_sample``, ``rtol``, ``workers``.
-    """
-    if not all(hasattr(kernel, a) for a in ("spectrum", "fixed_point", "load", "normalised")):
-        raise TypeError(f"kernel must be a response.Kernel, got {type(kernel).__name__}")
-    n_sample = integer(n_sample, "n_sample", lo=1)
-    rtol = tolerance(rtol, "rtol")
-    workers = n_workers(workers)
-    if extended_fixed_point is None:
-        if kernel.fixed_point.star.level_shift:
-            raise ValueError(
-                "extended_fixed_point may be None only for the 6-fold model (a single level); "
-                f"{kernel.fixed_point.label} needs the same fixed point on a wider window"
-            )
-        return WindowCheck(0.0, 0.0, note="6-fold: a single level, no truncation")
-    K, ext = kernel, instance(extended_fixed_point, "extended_fixed_point", FixedPoint)
-    own = K.fixed_point
-    if (ext.label, ext.star) != (own.label, own.star) or not (
-        ext.m[0] <= own.m[0] and ext.m[-1] >= own.m[-1]
-    ):
-        raise ValueError(
-            f"extended_fixed_point must be {own.label} on a window containing m = "
-            f"{own.m[0]}..{own.m[-1]}, got {ext.label} on m = {ext.m[0]}..{ext.m[-1]}"
-        )
-    idx = _sample(K, n_sample)
-    s_own = _normalised(K, K.spectrum.sigma_zz[idx])
-    spec, ld = _solve(K, ext, idx, rtol, workers)
-    t_ext = (
-        float(spec.sigma_zz[0].real.mean() / ld.injected_force[1])
-        if np.isfinite(K.transmitted)
-        else np.nan
-    )
-    return WindowCheck(
-        window_error=_change(s_own, _normalised(K, spec.sigma_zz)),
-        transmitted_error=abs(t_ext - K.transmitted),
-        transmitted_extended=t_ext,
-        extended_window=(int(ext.m[0]), int(ext.m[-1])),
-        k_sample=tuple(K.k[idx].tolist()),
-    )
+__all__ = ["WindowChanges", "window_changes"]
 
 
 @dataclass(frozen=True)
@@ -145,8 +42,8 @@ class WindowChanges:
     weak : float
         ``max |s - s_ext| / max |s|`` over the sample (``s`` the normalised
         ``sigma_hat_zz``) when ``weak_levels`` weak levels are added to
-        ``window`` (the measure of :func:`window_check`); 0 for the 6-fold
-        model.
+        ``window``; 0 for the 6-fold model and a fixed weak end
+        (``weak_fixed``).
     strong : float
         The bound ``max_z (1/pi) integral_0^inf |s - s_ext| dk / max_x |sigma_zz|``
         on the change of the profiles (triangle inequality on
@@ -154,6 +51,12 @@ class WindowChanges:
         on the sample, ``max_x |sigma_zz|`` the kernel's own peak at each
         depth) when ``strong_levels`` strong levels are added; 0 for the
         6-fold model.
+    transmitted_weak, transmitted_strong : float
+        ``|T_ext - T|`` of the transmitted fraction ``T`` (``k = 0``:
+        ``mean_z sigma_hat_zz(0, z)`` over the injected vertical force) when
+        the weak, the strong levels are added (NaN when the load injects no
+        vertical force, so that no fraction exists; 0 where ``weak``,
+        ``strong`` is 0 by construction).
     weak_levels, strong_levels : int
         Levels added at each end for the comparison.
     k_sample : tuple of float
@@ -165,6 +68,8 @@ class WindowChanges:
     window: tuple[int, int]
     weak: float
     strong: float
+    transmitted_weak: float = 0.0
+    transmitted_strong: float = 0.0
     weak_levels: int = 0
     strong_levels: int = 0
     k_sample: tuple[float, ...] = ()
@@ -187,7 +92,8 @@ def window_changes(
     """The change of ``kernel`` at both ends of its window, or the window that meets ``tol``.
 
     The kernel's normalised ``sigma_hat_zz`` on a sample of its solved
-    wavenumbers (as :func:`window_check`) is compared with the same slab on
+    wavenumbers (``k = 0`` and ``n_sample`` geometrically spaced ones), each
+    divided by its ``k = 0`` mean over depth, is compared with the same slab on
     the window extended by ``weak_levels`` weak levels and by
     ``strong_levels`` strong ones. The two ends are measured differently
     because their changes are shaped differently: the weak-end change sits
@@ -224,8 +130,12 @@ def window_changes(
         only measure both).
     max_levels : int, keyword-only
         Most levels of a window the search adopts.
-    n_sample, rtol, workers : keyword-only
-        As in :func:`window_check`.
+    n_sample : int, keyword-only
+        Geometrically spaced solved wavenumbers compared besides ``k = 0``.
+    rtol : float, keyword-only
+        Residual tolerance of the slab solutions.
+    workers : int, keyword-only
+        Threads (see :func:`response.bvp.wavenumbers.solve_wavenumbers`).
     weak_fixed : bool, keyword-only
         The weak end is the model's own (a weak-chain cutoff,
         :mod:`fixedpoints.cutoff`), no truncation: it is not compared and
@@ -234,6 +144,13 @@ def window_changes(
     Returns
     -------
     WindowChanges
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a ``kernel`` that is no :class:`~response.Kernel`, or bad ``tol``,
+        ``weak_levels``, ``strong_levels``, ``search``, ``max_levels``,
+        ``n_sample``, ``rtol``, ``workers``, ``weak_fixed``.
     """
     if not all(hasattr(kernel, a) for a in ("spectrum", "fixed_point", "load", "normalised")):
         raise TypeError(f"kernel must be a response.Kernel, got {type(kernel).__name__}")
@@ -241,6 +158,8 @@ def window_changes(
     tol = tolerance(tol)
     weak_levels = integer(weak_levels, "weak_levels", lo=1)
     strong_levels = integer(strong_levels, "strong_levels", lo=1)
+    search = boolean(search, "search")
+    max_levels = integer(max_levels, "max_levels", lo=1)
     n_sample = integer(n_sample, "n_sample", lo=1)
     rtol = tolerance(rtol, "rtol")
     workers = n_workers(workers)
@@ -249,13 +168,22 @@ def window_changes(
         return WindowChanges((0, 0), 0.0, 0.0)
     lo0, hi0 = int(fp.m[0]), int(fp.m[-1])
     idx = _sample(K, n_sample)
-    cache = {(lo0, hi0): _normalised(K, K.spectrum.sigma_zz[idx])}
+    has_fraction = bool(np.isfinite(K.transmitted))
+    cache = {(lo0, hi0): (_normalised(K, K.spectrum.sigma_zz[idx]), K.transmitted)}
+
+    def solved(lo: int, hi: int) -> tuple[np.ndarray, float]:
+        """The normalised sample and the transmitted fraction on the window ``lo..hi``."""
+        if (lo, hi) not in cache:
+            spec, ld = _solve(K, fp.with_window(lo, hi), idx, rtol, workers)
+            t = spec.sigma_zz[0].real.mean() / ld.injected_force[1] if has_fraction else np.nan
+            cache[lo, hi] = (_normalised(K, spec.sigma_zz), float(t))
+        return cache[lo, hi]
 
     def sampled(lo: int, hi: int) -> np.ndarray:
-        if (lo, hi) not in cache:
-            spec, _ = _solve(K, fp.with_window(lo, hi), idx, rtol, workers)
-            cache[lo, hi] = _normalised(K, spec.sigma_zz)
-        return cache[lo, hi]
+        return solved(lo, hi)[0]
+
+    def extended(end: str, lo: int, hi: int) -> tuple[int, int]:
+        return (lo - weak_levels, hi) if end == "weak" else (lo, hi + strong_levels)
 
     k, peak = K.k[idx], np.max(np.abs(K.sigma_zz), axis=1)
 
@@ -263,9 +191,14 @@ def window_changes(
         if end == "weak":
             if weak_fixed:
                 return 0.0
-            return _change(sampled(lo, hi), sampled(lo - weak_levels, hi))
-        diff = np.abs(sampled(lo, hi) - sampled(lo, hi + strong_levels))
+            return _change(sampled(lo, hi), sampled(*extended(end, lo, hi)))
+        diff = np.abs(sampled(lo, hi) - sampled(*extended(end, lo, hi)))
         return float(np.max(np.trapezoid(diff, k, axis=0) / np.pi / peak))
+
+    def transmitted_change(end: str, lo: int, hi: int) -> float:
+        if end == "weak" and weak_fixed:
+            return 0.0
+        return abs(solved(*extended(end, lo, hi))[1] - solved(lo, hi)[1])
 
     lo, hi, note = lo0, hi0, ""
     if search:
@@ -284,6 +217,8 @@ def window_changes(
         window=(lo, hi),
         weak=change("weak", lo, hi),
         strong=change("strong", lo, hi),
+        transmitted_weak=transmitted_change("weak", lo, hi),
+        transmitted_strong=transmitted_change("strong", lo, hi),
         weak_levels=weak_levels,
         strong_levels=strong_levels,
         k_sample=tuple(K.k[idx].tolist()),

@@ -74,6 +74,12 @@ class KernelErrors:
     window_strong : float or None
         The same when ``WINDOW_STRONG`` strong levels are added (None when not
         checked).
+    transmitted_window : float or None
+        The larger change ``|T_ext - T|`` of ``transmitted`` in those two
+        comparisons (``WindowChanges.transmitted_weak``, ``transmitted_strong``;
+        NaN without a transmitted fraction, None when not checked). An error
+        of ``transmitted``, not of ``sigma_zz``: it is not one of the
+        estimates of :meth:`to_dict` and :meth:`largest`.
     mesh : float or None
         The real-slab kernel's estimated mesh error of ``sigma_zz``, relative
         to each depth's peak (:func:`response.kernels.realslab.slab_kernel`);
@@ -88,6 +94,7 @@ class KernelErrors:
     window: float | None = None
     window_strong: float | None = None
     mesh: float | None = None
+    transmitted_window: float | None = None
 
     @property
     def window_checked(self) -> bool:

@@ -74,8 +74,11 @@ class Settings:
         Uniform grids: period doublings allowed while the images estimate
         exceeds ``tol``.
     extend : int
-        Weak levels added for every convergence-in-the-window check
-        (slow modes, neutral counts, kernel truncation).
+        Weak levels added for the convergence-in-the-window checks of the
+        slow modes and the neutral counts. The kernel's is
+        :func:`response.kernel`'s own, at both ends (``WINDOW_EXTEND = 10``
+        weak levels, ``WINDOW_STRONG = 1`` strong one; docs/tolerances.rst,
+        "Window policy").
     slow_rtol : float
         Agreement between windows required of slow modes (``c`` absolute,
         ``D``/``b`` relative).

@@ -16,7 +16,9 @@ instead of raising:
    window or the ``tol = 1e-4`` one where that is wider;
 4. the kernel ``sigma_zz(x, z)`` (:func:`response.kernel`) on the grids the
    settings ask for (see :mod:`response.report.settings`), with its error estimates,
-   plus a truncation check (:func:`response.kernels.convergence.window_check`);
+   the window check at both ends among them: :func:`response.kernel`'s own
+   (:func:`response.kernels.convergence.window_changes`), which moves a strong end
+   that fails ``Settings.tol`` and warns about a weak end that does;
 5. peak tracks and power-law fits of peak positions and widths against depth
    (:func:`response.peaks.analysis.analyse_peaks`);
 6. optionally, the figures (:func:`response.report.figures.write_figures`).
@@ -41,7 +43,6 @@ from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.linear import transport
 from fixedpoints.neutral import neutral_manifold
 from response.kernels.build import kernel
-from response.kernels.convergence import window_check
 from response.kernels.grids import PerDepthGrid, UniformGrid
 from response.kernels.result import Kernel, NoTransmissionError
 from response.modes import SlowModes, slow_modes
@@ -73,7 +74,7 @@ class FamilyResult:
     spec: FamilySpec
     row: FamilyRow
     fixed_point: FixedPoint | None = None
-    extended: FixedPoint | None = None  # the window extended for the convergence checks
+    extended: FixedPoint | None = None  # the window extended for the neutral counts
     slow_modes: SlowModes | None = None
     kernel: Kernel | None = None
     peaks: PeakAnalysis | None = None
@@ -241,7 +242,12 @@ def _kernel(
 
     Uniform grids take the period policy of :class:`response.kernels.grids.UniformGrid`
     with ``settings.period_factor`` and the fastest top-fed peak speed ``c_max``;
-    an elliptic kernel's period is never doubled.
+    an elliptic kernel's period is never doubled. The window is the API's:
+    ``window="tol"`` starts from the window ``settings.tol`` picks (that of
+    ``fp``, built at ``settings.tol``) and checks it at both ends
+    (``WINDOW_EXTEND`` weak levels, ``WINDOW_STRONG`` strong ones), moving a
+    strong end that fails ``tol``; ``errors.window``, ``errors.window_strong``
+    and ``errors.transmitted_window`` carry the changes.
     """
     dx = settings.dx()
     if settings.grids == "per-depth":
@@ -265,10 +271,9 @@ def _kernel(
         level=settings.level,
         angle=settings.angle,
         tol=settings.tol,
-        window="given",
+        window="tol",
         grid=grid,
         rtol=settings.tol,
-        check_window=False,  # the report's own window_check stage measures it
         progress=progress,
         workers=settings.workers,
     )
@@ -297,15 +302,9 @@ def _kernel_stages(
     res.kernel = K
     row.kernel = KernelSummary.of(K)
     row.errors.update({f"kernel_{k}": v for k, v in K.errors.to_dict().items()})
-    ok, win = _stage(
-        row,
-        "window_check",
-        lambda: window_check(K, res.extended, rtol=settings.tol, workers=settings.workers),
-    )
-    if ok:
-        row.errors["kernel_window"] = win.window_error
-        row.errors["transmitted_window"] = win.transmitted_error
-        row.truncation.kernel_check = win
+    if K.errors.transmitted_window is not None:
+        row.errors["transmitted_window"] = K.errors.transmitted_window
+    row.truncation.kernel_window = tuple(K.settings.window)
     row.transmitted = Transmitted(
         value=K.transmitted,
         slow_modes=row.slow_modes.transmitted_fraction if row.slow_modes else None,
@@ -375,7 +374,12 @@ def _convergence(row: FamilyRow, tol: float) -> None:
         conv.slow_modes = row.slow_modes.converged
     if row.kernel is not None:
         errs = row.errors
-        keys = ("kernel_force_balance", "kernel_periodic_images", "kernel_window")
+        keys = (
+            "kernel_force_balance",
+            "kernel_periodic_images",
+            "kernel_window",
+            "kernel_window_strong",
+        )
         conv.kernel = all(
             finite(errs.get(k)) is not None and errs[k] <= tol for k in keys if k in errs
         )

@@ -2,8 +2,7 @@
 
 A :class:`FamilyRow` is one family's entry of ``summary.json``; its nested
 parts are the dataclasses below and those of :mod:`response.peaks.records`
-(:class:`~response.peaks.records.PeakExponents`) and :mod:`response.kernels.convergence`
-(:class:`~response.kernels.convergence.WindowCheck`). :meth:`FamilyRow.to_dict` gives
+(:class:`~response.peaks.records.PeakExponents`). :meth:`FamilyRow.to_dict` gives
 the JSON object (:func:`response.util.values.clean`): fields in declaration order,
 numpy values as Python ones, NaN/inf as null, and the optional keys (those
 declared with :func:`response.util.values.optional`) only once they are set.
@@ -43,7 +42,6 @@ import numpy as np
 
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.neutral import NeutralManifold
-from response.kernels.convergence import WindowCheck
 from response.kernels.result import Kernel
 from response.modes import ModeRecord, SlowModes
 from response.modes.closedforms import sixfold_diffusion, sixfold_speed, sixfold_transmitted
@@ -298,8 +296,14 @@ class NoTransmission:
 class Truncation:
     """The window of strength levels and its checks.
 
-    ``extended_window`` is set for multi-level fixed points, ``kernel_check``
-    once the kernel's window check ran (:func:`response.kernels.convergence.window_check`).
+    ``window`` is the fixed point's (``tol=``), ``extended_window`` the one
+    the neutral counts are checked on (multi-level fixed points only),
+    ``kernel_window`` the one the kernel was solved on once it was computed:
+    ``window``, or ``window`` with its strong end moved by the kernel's window
+    check (:func:`response.kernel`, ``window="tol"``;
+    :func:`response.kernels.convergence.window_changes`). The changes the
+    check measured at both ends are the row's ``errors.kernel_window`` (weak)
+    and ``errors.kernel_window_strong`` (strong).
     """
 
     tol: float
@@ -309,7 +313,7 @@ class Truncation:
     rule: str = "fixed-point window from tol= (fixedpoints.window.choose_window)"
     extend_checks: int = 0
     extended_window: tuple[int, int] | None = optional()
-    kernel_check: WindowCheck | None = optional()
+    kernel_window: tuple[int, int] | None = optional()
 
 
 @dataclass(frozen=True)
@@ -388,8 +392,11 @@ class FamilyRow:
     """One family's row of summary.json (None where a stage did not run or failed).
 
     ``status`` is one of :data:`STATUSES`, with ``reason`` unless ``"ok"``;
-    ``errors`` holds the kernel's error estimates (``kernel_*``) and the
-    window check's; ``stage_errors`` the failures by stage.
+    ``errors`` holds the kernel's error estimates (``kernel_*``:
+    :meth:`response.KernelErrors.to_dict`, the window check's at both ends,
+    ``kernel_window`` and ``kernel_window_strong``, among them) and the
+    window check's change of the transmitted fraction (``transmitted_window``);
+    ``stage_errors`` the failures by stage.
     """
 
     key: str
@@ -435,7 +442,8 @@ class FamilyRow:
         """The largest of the kernel's error estimates in ``errors`` (residuals apart; None: none).
 
         The kernel's own (``kernel_*``: force balance, periodic images, k tail)
-        and the window check's (``kernel_window``); the ODE and boundary
+        and the window check's at both ends (``kernel_window``,
+        ``kernel_window_strong``); the ODE and boundary
         residuals are left out (they measure the solver, not ``sigma_zz``). The
         table's ``max err`` and the figures' titles show it.
         """
@@ -544,6 +552,9 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
         "err_force_balance",
         "err_periodic_images",
         "err_window",
+        "err_window_strong",
+        "kernel_window_lo",
+        "kernel_window_hi",
         "err_residual_bc",
         "err_residual_ode",
         "kernel_converged",
@@ -564,6 +575,7 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
         ks = (r["kernel"] or {}).get("settings", {})
         e, b = r["errors"], r["benchmark"] or {}
         win = (r["truncation"] or {}).get("window") or [None, None]
+        kwin = (r["truncation"] or {}).get("kernel_window") or [None, None]
         d = {
             **{name: r[name] for name in _ROW_NAMES},
             "a": prm.get("a"),
@@ -605,6 +617,9 @@ def csv_rows(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[dict[str, 
                 "err_force_balance": e.get("kernel_force_balance"),
                 "err_periodic_images": e.get("kernel_periodic_images"),
                 "err_window": e.get("kernel_window"),
+                "err_window_strong": e.get("kernel_window_strong"),
+                "kernel_window_lo": kwin[0],
+                "kernel_window_hi": kwin[1],
                 "err_residual_bc": e.get("kernel_residual_bc"),
                 "err_residual_ode": e.get("kernel_residual_ode"),
                 "kernel_converged": r["convergence"].get("kernel"),

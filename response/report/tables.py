@@ -87,6 +87,17 @@ def _flags(r: FamilyRow) -> str:
     return "".join("-" if v is None else ("Y" if v else "n") for v in flags)
 
 
+def _window(r: FamilyRow) -> str:
+    """The window ``m_lo..m_hi``, ``->m_hi'`` after it where the kernel's check moved its
+    strong end; ``-`` for a single level or a skipped family."""
+    win = r.truncation.window if r.truncation else None
+    if not win or tuple(win) == (0, 0) or r.status == "skipped":
+        return "-"
+    moved = r.truncation.kernel_window
+    text = f"{win[0]}..{win[1]}"
+    return text + (f"->{moved[1]}" if moved and tuple(moved) != tuple(win) else "")
+
+
 def _exponent(ex: PeakExponents | None, name: str) -> str:
     """The ``name`` (width, position) exponent as ``value+-error``, ``?`` after it where the fit
     is not a power law; ``-`` where there is none."""
@@ -170,8 +181,9 @@ def _main(rows: Sequence[FamilyRow]) -> list[str]:
     legend = (
         "kind: slow-mode classification (bottom: no slow mode from the top); top: distinct "
         "top-controlled slow modes, the first one's |c| and D or b (? not converged; all of "
-        "them: --wide); T: transmitted fraction; max err: largest kernel error estimate; conv: "
-        "neutral, slow modes, T, kernel, exponents (Y converged, n not, - not computed)"
+        "them: --wide); T: transmitted fraction; max err: largest kernel error estimate (both "
+        "ends of the window among them); conv: neutral, slow modes, T, kernel, exponents (Y "
+        "converged, n not, - not computed)"
     )
     return _align(head, lines) + _notes(rows, legend, WIDTH)
 
@@ -194,14 +206,11 @@ def _wide(rows: Sequence[FamilyRow]) -> list[str]:
     lines = []
     for r in rows:
         nm, ex = r.neutral, r.exponents
-        win = r.truncation.window if r.truncation else None
         lines.append(
             (
                 r.key,
                 r.status,
-                "-"
-                if not win or tuple(win) == (0, 0) or r.status == "skipped"
-                else f"{win[0]}..{win[1]}",
+                _window(r),
                 f"{nm.null_dim}/{nm.zero_modes}" if nm else "-",
                 _mode_summary(r.slow_modes),
                 _fmt(r.transmitted.value if r.transmitted else None, ".4g"),
@@ -213,7 +222,8 @@ def _wide(rows: Sequence[FamilyRow]) -> list[str]:
             )
         )
     legend = (
-        "ker/0 = dim ker J / zero modes of M(0); T = transmitted fraction; exponents: "
+        "window: m_lo..m_hi of tol (->m: the strong end the kernel's window check moved it "
+        "to); ker/0 = dim ker J / zero modes of M(0); T = transmitted fraction; exponents: "
         "|x_peak| ~ z^a, width ~ z^b (main track; ? = not a power law: the local exponent "
         f"varies by more than {POWER_LAW_SPREAD:g} over the fit's range); conv = neutral, slow "
         "modes, T, kernel, exponents (Y converged, n not, - not computed)"
