@@ -50,9 +50,12 @@ def test_sixfold_benchmark(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def peak_widths(tmp_path_factory):
-    out = tmp_path_factory.mktemp("peak_widths")
-    return out, run_example("peak_widths_vs_depth.py", out)
+def peak_widths(peak_widths_run):
+    """``peak_widths_vs_depth.py --quick``: run once per session, in the background while the
+    rest of the suite runs (``tests/conftest.py``)."""
+    out, proc = peak_widths_run
+    assert proc.returncode == 0, proc.stderr
+    return out, proc.stdout.splitlines()
 
 
 def rows_of(lines: list[str], family: str) -> list[str]:
