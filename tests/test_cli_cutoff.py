@@ -103,7 +103,7 @@ def test_the_cutoff_range_is_the_members_own():
 def test_without_cutoff_the_settings_and_calls_are_those_before_it(monkeypatch):
     """No --cutoff: the settings are the presets (no cutoff key in summary.json's
     settings), and the report calls slow_modes and kernel as before the option existed
-    (cutoff None, the kernel's own window check off: the report runs its own)."""
+    (cutoff None); the kernel runs its own two-ended window check, as every report kernel does."""
     parser = build_parser()
     for argv, preset in ((["kernel", *J1], resolve.QUICK), (["report"], resolve.DEFAULTS)):
         args = parser.parse_args(argv)
@@ -113,7 +113,7 @@ def test_without_cutoff_the_settings_and_calls_are_those_before_it(monkeypatch):
     calls = _calls(monkeypatch, quick_settings())
     fp = _j1()
     assert calls["slow_modes"]["cutoff"] is None
-    assert calls["kernel"]["cutoff"] is None and calls["kernel"]["check_window"] is False
+    assert calls["kernel"]["cutoff"] is None and calls["kernel"].get("check_window", True) is True
     assert calls["kernel"]["fp"].m[0] == fp.m[0] and calls["extended"] is not None
 
 
@@ -124,7 +124,7 @@ def test_with_cutoff_every_stage_runs_on_the_cutoffs_window(monkeypatch):
     calls = _calls(monkeypatch, settings)
     assert cutoff_level(_j1(), 0.25, 3) == round(math.log(0.25) / math.log(math.sqrt(2))) == -4
     assert calls["slow_modes"]["cutoff"] == 0.25
-    assert calls["kernel"]["cutoff"] == 0.25 and calls["kernel"]["check_window"] is True
+    assert calls["kernel"]["cutoff"] == 0.25 and calls["kernel"].get("check_window", True) is True
     assert [int(calls["kernel"]["fp"].m[i]) for i in (0, -1)] == [-4, 3]
     assert calls["extended"] is None
     row = calls["row"]
@@ -138,7 +138,7 @@ def test_the_sixfold_families_of_a_report_run_without_the_cutoff(monkeypatch):
     as without it."""
     calls = _calls(monkeypatch, quick_settings(cutoff=0.25), FamilySpec(6, a=2.0))
     assert calls["slow_modes"]["cutoff"] is None
-    assert calls["kernel"]["cutoff"] is None and calls["kernel"]["check_window"] is False
+    assert calls["kernel"]["cutoff"] is None and calls["kernel"].get("check_window", True) is True
 
 
 def _calls(monkeypatch, settings, spec: FamilySpec | None = None) -> dict:
