@@ -27,7 +27,7 @@ import numpy as np
 from .fixedpoint import FixedPoint
 from .linear import Transport, transport
 from .reprs import ShortRepr
-from .validate import instance, tolerance
+from .validate import boolean, instance, tolerance
 
 __all__ = ["NeutralManifold", "SubnetworkNeutral", "ZeroModes", "neutral_manifold", "zero_modes"]
 
@@ -145,15 +145,25 @@ def _kernel_dims(
     return tuple(dims)
 
 
-def _subnetwork_dims(T, ranks: _RankLog) -> tuple[np.ndarray, list[tuple[int, ...]], list[float]]:
-    """``A0``, and per sub-network ``dim ker A0^r`` (``r = 1, 2, ...``) and ``||block||_2``."""
+def _subnetwork_dims(
+    T: Transport, ranks: _RankLog, mirror: bool = False
+) -> tuple[np.ndarray, list[tuple[int, ...]], list[float]]:
+    """``A0``, and per sub-network ``dim ker A0^r`` (``r = 1, 2, ...``) and ``||block||_2``.
+
+    With ``mirror``, a sub-network ``b`` that the mirror maps onto another one
+    ``a`` (:attr:`fixedpoints.linear.Transport.mirror`) takes the counts and
+    the norm of ``a``: its block is ``A0_b = Pi A0_a Pi^T`` (``A0`` is real),
+    a permutation of ``A0_a``, with the same singular values and the same
+    ``dim ker A0_b^r = dim ker A0_a^r``.
+    """
     A0 = T.matrix(0.0)
-    A_blocks = [A0[np.ix_(sub, sub)] for sub in T.subnetworks]
-    svds = [np.linalg.svd(A)[1:] for A in A_blocks]
-    norms = [float(s[0]) for s, _ in svds]
-    norm_A0 = max(norms)  # ||A0||_2: A0 is block diagonal
-    dims = [_kernel_dims(A, svd, norm_A0, ranks) for A, svd in zip(A_blocks, svds, strict=True)]
-    return A0, dims, norms
+    subs = T.subnetworks
+    source = T.mirror.source if mirror else tuple(range(len(subs)))
+    A_blocks = {a: A0[np.ix_(subs[a], subs[a])] for a in sorted(set(source))}
+    svds = {a: np.linalg.svd(A)[1:] for a, A in A_blocks.items()}
+    norm_A0 = max(float(s[0]) for s, _ in svds.values())  # ||A0||_2: A0 is block diagonal
+    dims = {a: _kernel_dims(A, svds[a], norm_A0, ranks) for a, A in A_blocks.items()}
+    return A0, [dims[a] for a in source], [float(svds[a][0][0]) for a in source]
 
 
 @dataclass(frozen=True, repr=False)
@@ -177,23 +187,28 @@ class ZeroModes(ShortRepr):
     norms: tuple[float, ...]
 
 
-def zero_modes(T: Transport, *, rtol: float = DEFAULT_RTOL) -> ZeroModes:
+def zero_modes(T: Transport, *, rtol: float = DEFAULT_RTOL, mirror: bool = True) -> ZeroModes:
     """Per sub-network, ``dim ker A0^r`` for ``r = 1, 2, ...`` until it stops growing.
 
     The same rank decisions as :func:`neutral_manifold` (its
     ``SubnetworkNeutral.kernel_dims``) without the singular values of ``J``,
     which the slow modes do not need and which cost most for large windows;
-    the block norms come with them from the same singular values.
+    the block norms come with them from the same singular values. With
+    ``mirror`` (default) a sub-network that the mirror maps onto another one
+    (the 4N-fold parity pair) reuses that one's counts and norm, its block
+    being a permutation of the other's (``A0_b = Pi A0_a Pi^T``): half the
+    singular value decompositions. ``mirror=False`` decides every block on
+    its own (the same counts; the norms agree to rounding).
 
     Raises
     ------
     TypeError, ValueError
-        If ``T`` is not a :class:`fixedpoints.linear.Transport` or ``rtol``
-        is not in ``(0, 1)``.
+        If ``T`` is not a :class:`fixedpoints.linear.Transport`, ``rtol``
+        is not in ``(0, 1)`` or ``mirror`` is not a bool.
     """
     instance(T, "T", Transport)
     ranks = _RankLog(tolerance(rtol, "rtol"))
-    A0, dims, norms = _subnetwork_dims(T, ranks)
+    A0, dims, norms = _subnetwork_dims(T, ranks, boolean(mirror, "mirror"))
     return ZeroModes(A0=A0, kernel_dims=tuple(dims), norms=tuple(norms))
 
 

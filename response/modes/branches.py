@@ -108,6 +108,26 @@ class Branches:
     decompositions: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
     solver: str
 
+    def mirrored(self, perm: np.ndarray) -> Branches:
+        """The branches of the mirror image of this sub-network.
+
+        With ``M_b[i, j] = conj(M_a[perm[i], perm[j]])`` at every real ``k``
+        (:class:`fixedpoints.linear.MirrorInfo`), ``M_a v = lambda v`` gives
+        ``M_b conj(v[perm]) = conj(lambda) conj(v[perm])``: every eigenvalue
+        is conjugated, every eigenvector conjugated and permuted, the moduli
+        (``fast_min``), the signs of ``Re lambda`` (``n_fast_decaying``) and
+        the branch assignment are the same.
+        """
+        return Branches(
+            lam=np.conj(self.lam),
+            fast_min=self.fast_min.copy(),
+            n_fast_decaying=self.n_fast_decaying,
+            decompositions=tuple(
+                (np.conj(w), np.conj(V[perm]), slow) for w, V, slow in self.decompositions
+            ),
+            solver=self.solver,
+        )
+
 
 def eig_nearest_zero(
     T: Transport, k: float, sub: np.ndarray, nev: int, n0: int

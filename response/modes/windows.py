@@ -3,7 +3,10 @@
 One window is analysed per sub-network (:func:`analyse`:
 :func:`fixedpoints.neutral.zero_modes` for the zero modes,
 :func:`response.modes.branches.track_branches`,
-:func:`response.modes.fits.fit_branch`, the controlling side by counting);
+:func:`response.modes.fits.fit_branch`, the controlling side by counting;
+a sub-network that the mirror maps onto another one, the 4N-fold parity
+pair, takes the other's zero modes and conjugate branches,
+:meth:`response.modes.branches.Branches.mirrored`);
 its modes are compared with those of windows extended at the weak and the
 strong end (:func:`compare_windows`), and the load amplitudes of the
 reference window are solved from the half-space problem. The result is a
@@ -64,13 +67,18 @@ def analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> Wi
     """
     T = transport(fp)
     zm = zero_modes(T, rtol=rank_rtol)
+    mirror = T.mirror
     counts, floors, branches, fits, sides = [], [], [], [], []
-    for sub, nb, norm in zip(T.subnetworks, zm.kernel_dims, zm.norms, strict=True):
+    for b, (sub, nb, norm) in enumerate(zip(T.subnetworks, zm.kernel_dims, zm.norms, strict=True)):
         geo, alg = nb[0], nb[-1]
-        w_A0 = np.linalg.eigvals(zm.A0[np.ix_(sub, sub)])
-        w0 = np.sort(np.abs(w_A0))
-        e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * norm)
-        br = track_branches(T, sub, ks, alg, choose_solver(T, sub, solver), w_A0)
+        a = mirror.source[b]
+        if a == b:
+            w_A0 = np.linalg.eigvals(zm.A0[np.ix_(sub, sub)])
+            w0 = np.sort(np.abs(w_A0))
+            e0 = max(float(w0[alg - 1]) if alg else 0.0, _EPS * norm)
+            br = track_branches(T, sub, ks, alg, choose_solver(T, sub, solver), w_A0)
+        else:  # the mirror image of sub-network a: the same spectrum of M(0), conjugate M(k)
+            e0, br = floors[a], branches[a].mirrored(mirror.perm[b])
         fs = tuple(fit_branch(ks, br.lam[:, j], br.fast_min, e0) for j in range(alg))
         n_down = int(np.sum(T.cos[T.active][sub] > 0))
         n_top = min(max(n_down - br.n_fast_decaying, 0), alg)
@@ -154,17 +162,27 @@ def _amplitudes(win: Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float,
     g_full = np.zeros(T.size)
     g_full[T.down] = g
     is_down = T.cos[T.active] > 0
+    mirror = T.mirror
+    full: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     out = []
-    for sub, br, side, e0 in zip(T.subnetworks, win.branches, win.sides, win.floors, strict=True):
+    for b, (sub, br, side, e0) in enumerate(
+        zip(T.subnetworks, win.branches, win.sides, win.floors, strict=True)
+    ):
         sep = np.abs(br.lam[:, :, None] - br.lam[:, None, :])
         sep[:, np.arange(sep.shape[1]), np.arange(sep.shape[1])] = np.inf
         ok = np.flatnonzero(np.min(sep, axis=(1, 2), initial=np.inf) >= _AMPLITUDE_SEPARATION * e0)
         i = int(ok[-1]) if ok.size else 0
         w, V, slow = br.decompositions[i]
-        if br.solver == "sparse":  # the half-space problem needs every decaying mode
+        if br.solver == "sparse" and mirror.source[b] != b:
+            # The mirror image of a sub-network decomposed below (the same k: the
+            # separations are the moduli of conjugate differences).
+            w_a, V_a, slow = full[mirror.source[b]]
+            w, V = np.conj(w_a), np.conj(V_a[mirror.perm[b]])
+        elif br.solver == "sparse":  # the half-space problem needs every decaying mode
             w, V = np.linalg.eig(subnetwork_matrix(T, ks[i], sub))
             V = V / np.linalg.norm(V, axis=0)
             slow = linear_sum_assignment(np.abs(br.lam[i][:, None] - w[None, :]))[1]
+        full.append((w, V, slow))
         fast = np.setdiff1d(np.arange(sub.size), slow)
         top = np.concatenate([slow[np.asarray(side) == "top"], fast[w[fast].real < 0]])
         d = is_down[sub]
