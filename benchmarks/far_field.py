@@ -22,7 +22,9 @@ Two tables, two targets:
 Each table gives the median, the fastest and the slowest run and ``ok``/``fail``
 against its target (the script measures, it does not judge: it exits 0). Run
 ``python benchmarks/far_field.py [--runs N]`` and
-``python benchmarks/far_field.py --cutoff [--runs N] [--N N] [--cutoffs F,..]``.
+``python benchmarks/far_field.py --cutoff [--runs N] [--N N] [--cutoffs F,..]
+[--members NAME,..] [--no-far]`` (the cutoff table also gives the CPU time of the
+slow modes).
 """
 
 from __future__ import annotations
@@ -70,13 +72,18 @@ def cutoff_members(N: int) -> dict[str, Callable[[], FixedPoint]]:
     }
 
 
-def _timed(fn: Callable[[], object], runs: int) -> tuple[object, list[float]]:
-    """The last result of ``runs`` calls of ``fn`` and their wall times."""
+def _timed(
+    fn: Callable[[], object], runs: int, cpu: list[float] | None = None
+) -> tuple[object, list[float]]:
+    """The last result of ``runs`` calls of ``fn`` and their wall times (their CPU
+    times, ``time.process_time``, appended to ``cpu`` where given)."""
     times, out = [], None
     for _ in range(runs):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
+        if cpu is not None:
+            cpu.append(time.process_time() - c0)
     return out, times
 
 
@@ -141,36 +148,54 @@ def far_table(runs: int) -> None:
                 )
 
 
-def cutoff_table(N: int, cutoffs: tuple[float, ...], runs: int) -> None:
+def cutoff_table(
+    N: int,
+    cutoffs: tuple[float, ...],
+    runs: int,
+    members: tuple[str, ...] = (),
+    far: bool = True,
+) -> None:
     """Slow modes at each cutoff (the 60 s target), then the far field (the 1 s target).
 
-    A call that raises (a cutoff the member refuses, a window search that stops at
-    ``max_levels``, an ill-posed mode, a size refusal) is timed once and its row
-    gives the reason on the line below it.
+    ``cpu s`` is the median CPU time (``time.process_time``) of the slow-mode calls,
+    which run on one BLAS thread: on a loaded machine it is the time they would take
+    on an idle one, where the wall times are not. ``members`` keeps the members whose
+    name contains one of its strings (all where empty); ``far=False`` times the slow
+    modes only. A call that raises (a cutoff
+    the member refuses, a window search that stops at ``max_levels``, an ill-posed
+    mode, a size refusal) is timed once and its row gives the reason on the line
+    below it.
     """
     print(
-        f"{'member':<15} {'cutoff':>7} {'window':>9}  slow_modes: {'median s':>9} {'min s':>7} "
-        f"{'max s':>7}  target conv  far_field: {'n_x':>6} {'median s':>9} {'min s':>7} "
-        f"{'max s':>7}  target  modes"
+        f"{'member':<15} {'cutoff':>7} {'window':>9}  slow_modes: {'cpu s':>7} {'median s':>9} "
+        f"{'min s':>7} {'max s':>7}  target conv  far_field: {'n_x':>6} {'median s':>9} "
+        f"{'min s':>7} {'max s':>7}  target  modes"
     )
     for name, build in cutoff_members(N).items():
+        if members and not any(m in name for m in members):
+            continue
         fp = build()
         for f_min in cutoffs:
             head = f"{name:<15} {f_min:7.0e}"
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 t0 = time.perf_counter()
+                cpu: list[float] = []
                 try:
-                    S, t_modes = _timed(lambda fp=fp, f=f_min: slow_modes(fp, cutoff=f), runs)
+                    S, t_modes = _timed(lambda fp=fp, f=f_min: slow_modes(fp, cutoff=f), runs, cpu)
                 except ValueError as exc:  # no slow modes at this cutoff: the row's result
                     took = time.perf_counter() - t0
                     print(f"{head} {'-':>9}  slow_modes raised after {took:.1f} s\n    {exc}")
                     continue
                 lo, hi = S.windows[0]
                 modes = (
-                    f"{head} {f'{lo}..{hi}':>9}  {'':12}{_stats(t_modes, MODES_TARGET_S)} "
+                    f"{head} {f'{lo}..{hi}':>9}  {'':12}{statistics.median(cpu):7.2f} "
+                    f"{_stats(t_modes, MODES_TARGET_S)} "
                     f"{'yes' if S.converged else 'no':<4}"
                 )
+                if not far:
+                    print(f"{modes}  {'':11}{'-':>6}  {_kinds(S)}")
+                    continue
                 t0 = time.perf_counter()
                 try:
                     F, t_far = _timed(
@@ -197,9 +222,18 @@ def main() -> None:
         default=CUTOFFS,
         help="cutoff table: the cutoffs f_min [default 1e-4,1e-6,1e-8]",
     )
+    parser.add_argument(
+        "--members",
+        type=lambda s: tuple(s.split(",")),
+        default=(),
+        help="cutoff table: only the members whose name contains one of these (e.g. iso,j2)",
+    )
+    parser.add_argument(
+        "--no-far", action="store_true", help="cutoff table: the slow modes only, no far field"
+    )
     args = parser.parse_args()
     if args.cutoff:
-        cutoff_table(args.N, args.cutoffs, args.runs)
+        cutoff_table(args.N, args.cutoffs, args.runs, args.members, not args.no_far)
     else:
         far_table(args.runs)
 
