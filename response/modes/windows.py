@@ -59,6 +59,12 @@ class Window:
 def analyse(fp: FixedPoint, ks: np.ndarray, rank_rtol: float, solver: str) -> Window:
     """Zero modes, tracked branches, fits and controlling sides of every sub-network of ``fp``.
 
+    A sub-network ``b`` that the mirror maps onto ``a``
+    (``M_b(k) = Pi conj(M_a(k)) Pi^T``, :attr:`fixedpoints.linear.Transport.mirror`)
+    is not decomposed again: it takes the zero-mode counts and the floor ``e0``
+    of ``a`` and its branches conjugated (:meth:`Branches.mirrored`); only its
+    fits and sides are computed, from those branches.
+
     Raises
     ------
     response.modes.branches.SeparationError
@@ -149,7 +155,9 @@ def _amplitudes(win: Window, g: np.ndarray, ks: np.ndarray) -> list[tuple[float,
     slow eigenvalues are apart by ``10^3 e0`` (else their eigenvectors are
     mixed by the zero-eigenvalue floor): that smallest ``k`` is used, or
     ``k_max`` where none qualifies (then near-Jordan pairs may carry large,
-    cancelling amplitudes; their sum is still meaningful).
+    cancelling amplitudes; their sum is still meaningful). A mirror-image
+    sub-network of the sparse path takes its partner's full decomposition,
+    conjugated and permuted (the same ``k``: its separations are the same).
 
     Returns
     -------
