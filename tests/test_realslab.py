@@ -213,3 +213,27 @@ def test_mirror_image_sub_network_reuses_the_factorisation(monkeypatch):
     theirs = box_spectrum(separate, k, problem.load.footprint, z)[0]
     assert np.abs(theirs[1]).max() > 5e-3 * np.abs(theirs[0]).max()  # measured 1.1e-2
     assert np.abs(ours - theirs).max() < 1e-13 * np.abs(theirs).max()
+
+
+@pytest.mark.parametrize(
+    "star, depth, top, bottom, load, levels",
+    [
+        (EIGHT, 2.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 0.5}, (-2, 6)),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, "reflecting", {0: 1.0, 1: 0.5}, None),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, None, {0: 1.0, 1: 1.0}, None),
+    ],
+)
+def test_staircase_elimination_equals_sparse_lu(star, depth, top, bottom, load, levels):
+    """The node-by-node dense elimination and SuperLU (COLAMD) solve the same systems:
+    the stresses agree to rounding, mirror image and specular bottom included (measured
+    3.5e-15, 6.5e-15, 2.3e-15 of the largest), and the staircase's plate and equation
+    residuals are rounding (measured at most 8.9e-15)."""
+    problem = slab_load(_slab(star, depth, top, bottom, levels), load)
+    boxes = problem.boxes(*problem.mesh(2))
+    z, k = np.array([0.3, depth / 2, depth]), np.array([0.0, 0.7, 3.0])
+    fast = box_spectrum(boxes, k, problem.load.footprint, z, solver="staircase")
+    ref = box_spectrum(boxes, k, problem.load.footprint, z, solver="superlu")
+    assert np.abs(fast[0] - ref[0]).max() < 1e-12 * np.abs(ref[0]).max()
+    assert max(fast[1].max(), fast[2].max()) < 1e-12
+    with pytest.raises(ValueError, match="solver must be one of"):
+        box_spectrum(boxes, k, problem.load.footprint, z, solver="dense")

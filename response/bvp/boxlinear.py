@@ -25,11 +25,12 @@ scheme plus ``i k`` times the scheme's mass matrix times ``S``::
 so at ``k = 0`` the solution is the exact derivative of the discrete nonlinear
 solution with respect to the plate data, and the stresses
 ``sigma_hat_zz(0, z)``, ``sigma_hat_xz(0, z)`` are the same at every node (the
-conservative closure, as for the nonlinear slab). Each ``k`` is one sparse LU
-(SuperLU, :func:`scipy.sparse.linalg.splu`, natural order on the node-ordered
-banded rows). scipy's SuperLU interface offers no refactorisation on a stored
-symbolic structure, so every ``k`` factorises afresh; with the natural order
-there is no ordering step to save, and the numeric factorisation is the cost
+conservative closure, as for the nonlinear slab). Each ``k`` is one LU: the
+unknowns are node-major and every row touches one node or two neighbouring
+ones, so Gaussian elimination with partial pivoting goes node by node in dense
+``K``-column blocks (:func:`staircase_solve`, LAPACK ``getrf``/``trsm`` and a
+matrix product per node: the banded LU's arithmetic without a sparse LU's
+symbolic work), or through SuperLU (COLAMD order) for few unknowns per node
 (measured in ``benchmarks/realslab.py``). A mirror-symmetric state (``P`` the
 same under ``x -> -x`` to ``MIRROR_RTOL``) whose sub-networks are each other's
 mirror images (the 8-fold ones) needs one factorisation for both: the image's
@@ -45,18 +46,41 @@ with a coarser mesh (every other node) gives the error estimate.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import blas, lapack
 
 from fixedpoints.linear import MIRROR_RTOL
 from fixedpoints.nonlinear.boxscheme import BoxProblem
 from fixedpoints.star import Star
+from fixedpoints.validate import choice
 
 from .loads import FOOTPRINT_CUT
 
-__all__ = ["LinearBox", "box_spectrum", "linear_boxes", "refined_mesh"]
+__all__ = [
+    "SOLVERS",
+    "LinearBox",
+    "Staircase",
+    "box_spectrum",
+    "linear_boxes",
+    "refined_mesh",
+    "staircase_solve",
+]
+
+#: The solvers of one wavenumber's system (:meth:`LinearBox.solve`); ``"auto"`` takes
+#: the staircase from ``STAIRCASE_MIN_K`` unknowns per node on.
+SOLVERS = ("auto", "staircase", "superlu")
+
+#: Unknowns per node from which ``"auto"`` eliminates node by node in dense blocks.
+#: Measured per wavenumber (one thread, a loaded 2-core machine): K = 6 (6-fold, 445
+#: nodes) staircase 54 ms, SuperLU 12 ms; K = 36 (8-fold, 105 nodes) 43 against 71 ms;
+#: K = 68: 111 against 206 ms; K = 124 (8-fold BC1, d = 100, 261 nodes) 0.9 to 1.1 s
+#: against 1.2 to 1.6 s (COLAMD) and 2.4 s (natural order). Below ~20 the per-node
+#: Python work of the staircase outweighs its dense arithmetic.
+STAIRCASE_MIN_K = 24
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,6 +126,138 @@ class LinearBox:
         if k == 0:
             return self.jacobian
         return (self.jacobian + (1j * k) * self.gradient).tocsc()
+
+    @cached_property
+    def staircase(self) -> Staircase:
+        """The node-by-node block structure of ``A(k)`` (:func:`staircase_solve`)."""
+        return Staircase.of(self.jacobian, self.gradient, self.chains.size)
+
+    def solve(self, k: float, b: np.ndarray, solver: str = "auto") -> np.ndarray:
+        """``A(k)^-1 b``: :func:`staircase_solve` or SuperLU (COLAMD order); see :data:`SOLVERS`."""
+        if solver == "auto":
+            solver = "staircase" if self.chains.size >= STAIRCASE_MIN_K else "superlu"
+        if solver == "staircase":
+            return staircase_solve(self.staircase, k, b)
+        A = self.matrix(k)
+        return spla.splu(A, permc_spec="COLAMD").solve(b if k == 0 else b.astype(complex))
+
+
+@dataclass(frozen=True, eq=False)
+class Staircase:
+    """The block structure of ``A(k)`` that :func:`staircase_solve` eliminates.
+
+    The unknowns are node-major (``K`` per node) and the box scheme's rows are
+    ordered by node, each touching one node or two neighbouring ones; so the
+    rows whose first nonzero column lies in node ``j``'s block (rows
+    ``starts[j]:starts[j + 1]``) touch nodes ``j`` and ``j + 1`` only. ``jac``
+    and ``grad`` are ``R'(P)`` and ``M S`` on their common pattern
+    (``indptr``, ``indices``), so ``A(k)`` has the entries ``jac + i k grad``.
+    """
+
+    K: int
+    starts: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    jac: np.ndarray
+    grad: np.ndarray
+
+    @classmethod
+    def of(cls, jacobian: sp.spmatrix, gradient: sp.spmatrix, K: int) -> Staircase:
+        """The structure of ``jacobian + i k gradient`` with ``K`` unknowns per node.
+
+        Raises
+        ------
+        ValueError
+            If a row touches nodes more than one apart, the rows are not ordered
+            by node, or the rows touching the first ``j + 1`` nodes outnumber
+            their unknowns (the elimination would find no pivot).
+        """
+        pattern = (abs(jacobian) + abs(gradient)).tocsr()
+        pattern.sort_indices()
+        n = pattern.shape[0]
+        indptr, indices = pattern.indptr, pattern.indices
+        lengths = np.diff(indptr)
+        if n % K or np.any(lengths == 0):
+            raise ValueError("the box matrix has an empty row or a size not a multiple of K")
+        first = indices[indptr[:-1]] // K
+        last = indices[indptr[1:] - 1] // K
+        if np.any(last - first > 1) or np.any(np.diff(first) < 0):
+            raise ValueError("the box matrix's rows are not ordered by node, one or two nodes each")
+        starts = np.searchsorted(first, np.arange(n // K + 1))
+        if np.any(starts[1:-1] < K * np.arange(1, n // K)):
+            raise ValueError("the box matrix has fewer rows than unknowns up to some node")
+        rows = np.repeat(np.arange(n), lengths)
+        keys = rows.astype(np.int64) * n + indices  # sorted: rows in order, columns sorted
+        values = []
+        for m in (jacobian, gradient):  # each matrix's entries on the common pattern
+            coo = sp.coo_matrix(m)
+            out = np.zeros(keys.size)
+            np.add.at(out, np.searchsorted(keys, coo.row.astype(np.int64) * n + coo.col), coo.data)
+            values.append(out)
+        return cls(K, starts, indptr.copy(), indices.copy(), values[0], values[1])
+
+
+def staircase_solve(stair: Staircase, k: float, b: np.ndarray) -> np.ndarray:
+    """``A(k)^-1 b`` by Gaussian elimination with partial pivoting, one node at a time.
+
+    At node ``j`` the rows that still touch it, the ``c`` rows carried from
+    node ``j - 1`` (on node ``j`` alone) and the rows starting there (on nodes
+    ``j`` and ``j + 1``), form a dense panel ``[L | R | b]``; LAPACK's
+    ``getrf`` factorises its ``K`` columns of node ``j`` with row pivoting
+    over all of them, ``P [L] = [L11; L21] U11``, which leaves
+
+        U12 = L11^-1 (P R)_1,  y = L11^-1 (P b)_1,
+        carried = (P R)_2 - L21 U12,  (P b)_2 - L21 y    (on node j + 1),
+
+    and the last node's panel is square. Back substitution is
+    ``u_j = U11^-1 (y - U12 u_{j+1})``. This is the banded matrix's LU with
+    partial pivoting (the pivot of a column is sought among all rows that
+    touch it, as in a banded ``getrf``), done in dense ``K``-column blocks
+    (``K^3`` work per node, at BLAS-3 speed): the same arithmetic as a sparse
+    LU in natural order, without its symbolic work.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        For an exactly singular ``A(k)``.
+    """
+    K, starts, indptr, indices = stair.K, stair.starts, stair.indptr, stair.indices
+    data = stair.jac if k == 0 else stair.jac + (1j * k) * stair.grad
+    b = np.asarray(b, dtype=complex).reshape(b.shape[0], -1)
+    r = b.shape[1]
+    n_nodes = starts.size - 1
+    rows_max = int(np.max(starts[1:] - K * np.arange(n_nodes)))  # carried + new rows
+    buffer = np.empty(rows_max * (2 * K + r), complex)
+    carried, carried_b = np.zeros((0, K), complex), np.zeros((0, r), complex)
+    factors = []
+    for j in range(n_nodes):
+        r0, r1 = int(starts[j]), int(starts[j + 1])
+        c, m = carried.shape[0], carried.shape[0] + r1 - r0
+        width = K if j == n_nodes - 1 else 2 * K
+        panel = buffer[: m * (width + r)].reshape((m, width + r), order="F")
+        panel[...] = 0.0
+        panel[:c, :K], panel[:c, width:] = carried, carried_b
+        a0, a1 = int(indptr[r0]), int(indptr[r1])
+        rows = np.repeat(np.arange(c, m), np.diff(indptr[r0 : r1 + 1]))
+        panel[rows, indices[a0:a1] - j * K] = data[a0:a1]
+        panel[c:, width:] = b[r0:r1]
+        lu, piv, info = lapack.zgetrf(panel[:, :K], overwrite_a=1)
+        if info > 0:
+            raise np.linalg.LinAlgError(f"A(k) is exactly singular at k = {k:g} (node {j})")
+        rest = lapack.zlaswp(panel[:, K:], piv, overwrite_a=1)
+        upper = blas.ztrsm(1.0, lu[:K], rest[:K], lower=1, diag=1)
+        if j < n_nodes - 1:
+            tail = rest[K:] - lu[K:] @ upper
+            carried, carried_b = tail[:, :K], tail[:, K:]
+        factors.append((np.array(lu[:K], order="F"), upper))
+    u = np.empty((n_nodes, K, r), complex)
+    nxt = None
+    for j in range(n_nodes - 1, -1, -1):
+        U11, upper = factors[j]
+        y = upper if nxt is None else upper[:, K:] - upper[:, :K] @ nxt
+        nxt = blas.ztrsm(1.0, U11, y, lower=0)
+        u[j] = nxt
+    return u.reshape(n_nodes * K, r)
 
 
 def refined_mesh(z: np.ndarray, P: np.ndarray, refine: int) -> tuple[np.ndarray, np.ndarray]:
@@ -226,9 +382,14 @@ def _interpolation(z: np.ndarray, z_out: np.ndarray) -> sp.csr_matrix:
 
 
 def box_spectrum(
-    boxes: list[LinearBox], k: np.ndarray, footprint, z_out: np.ndarray
+    boxes: list[LinearBox],
+    k: np.ndarray,
+    footprint,
+    z_out: np.ndarray,
+    *,
+    solver: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``sigma_hat_ab(k, z_out)`` of the linearised slab, one sparse LU per ``k`` and box.
+    """``sigma_hat_ab(k, z_out)`` of the linearised slab, one LU per ``k`` and box.
 
     Parameters
     ----------
@@ -242,6 +403,10 @@ def box_spectrum(
     z_out : ndarray
         Depths in ``[0, d]``; the node values are interpolated linearly (second
         order, like the scheme).
+    solver : {"auto", "staircase", "superlu"}
+        :func:`staircase_solve` (dense blocks node by node), SuperLU with the
+        COLAMD column order (the same equations by a general sparse LU), or
+        the staircase from :data:`STAIRCASE_MIN_K` unknowns per node on.
 
     Returns
     -------
@@ -254,6 +419,7 @@ def box_spectrum(
     methods : ndarray of str
         ``"box"``, or ``"skipped"`` where the footprint is negligible.
     """
+    solver = choice(solver, "solver", SOLVERS)
     k = np.asarray(k, dtype=float)
     sigma = np.zeros((3, k.size, z_out.size), dtype=complex)
     res_bc, res_ode = np.zeros(k.size), np.zeros(k.size)
@@ -269,7 +435,7 @@ def box_spectrum(
         for box in boxes:
             A = box.matrix(kk)
             b = ph * box.rhs
-            U = spla.splu(A, permc_spec="NATURAL").solve(b if kk == 0 else b.astype(complex))
+            U = box.solve(kk, b, solver)
             idx, partner, values = box.plates
             for c, image in enumerate(box.mirrored):
                 u, r = U[:, c], A @ U[:, c]

@@ -189,6 +189,7 @@ def plan_depth_grids(
     max_k: int = 1 << 16,
     max_bands: int = 8,
     split: bool = True,
+    leak: str = "collapse",
 ) -> list[DepthGrid]:
     """Refine one grid per depth of ``cache.z`` until each meets ``tol`` (see module docstring).
 
@@ -214,6 +215,12 @@ def plan_depth_grids(
         Most bands per depth.
     split : bool
         Allow band splits (else every depth keeps one uniform grid).
+    leak : {"collapse", "double"}
+        When a coarse band's periodic images exceed their share: replace the
+        bands by one uniform grid on the finest period up to the largest ``k``
+        (``"collapse"``), or double every band's period, keeping its k-range
+        (``"double"``: far fewer wavenumbers when a coarse band reaches a large
+        ``k``; the collapse still where the period would exceed ``max_period``).
     """
     z = cache.z
     w0 = cache.load.w0
@@ -297,6 +304,12 @@ def plan_depth_grids(
             g.images = float(sum(edges))
             spare = budget_coarse - sum(edges[:-1])
             if spare < 0:
+                if leak == "double" and g.bands[-1].period * 2 <= max_period:
+                    # A coarse band leaks: every band's period doubled (same k-ranges).
+                    for band in g.bands:
+                        band.period, band.exponent = 2.0 * band.period, band.exponent + 1
+                        band.n_k = 2 * band.n_k - 1
+                    continue
                 # A coarse band leaks after all: one uniform grid on the finest period.
                 last = g.bands[-1]
                 g.bands = [Band(last.period, last.exponent, cover(last.period, g.k_max))]
@@ -481,6 +494,7 @@ def plan_grids(
     z: np.ndarray,
     depth: float,
     spectra: type[SpectrumCache] = SpectrumCache,
+    leak: str = "collapse",
     **solver,
 ) -> tuple[SpectrumCache, list[DepthGrid]]:
     """The wavenumber grids of every depth for a grid description, solved.
@@ -495,6 +509,8 @@ def plan_grids(
         The cache that solves the wavenumbers: :class:`SpectrumCache` (the
         homogeneous slab) or a subclass with its own ``solve`` (the linearised
         nonlinear slab, :mod:`response.kernels.realslab`).
+    leak : {"collapse", "double"}
+        What a per-depth grid does when a coarse band leaks (:func:`plan_depth_grids`).
     **solver
         Passed to ``spectra``: for :class:`SpectrumCache` ``g_bottom``,
         ``rtol``, ``max_basis_condition``, ``workers``, ``progress``, given to
@@ -514,5 +530,7 @@ def plan_grids(
         return cache, plan_uniform_grid(cache, grid)
     if isinstance(grid, PerDepthGrid):
         cache = spectra(T, load, z, depth, **solver)
-        return cache, plan_depth_grids(cache, tol=float(grid.tol), dx=grid.dx, period0=grid.period)
+        return cache, plan_depth_grids(
+            cache, tol=float(grid.tol), dx=grid.dx, period0=grid.period, leak=leak
+        )
     raise TypeError(f"grid must be a UniformGrid or a PerDepthGrid, got {grid!r}")

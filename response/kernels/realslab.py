@@ -346,7 +346,9 @@ def _compute(
     if why := size_problem(nodes, unknowns, f"the linearised {slab.star.n_dirs}-fold slab"):
         raise ValueError(why + " (each wavenumber is one such factorisation)")
     boxes = problem.boxes(*problem.mesh(refine))
-    cache, grids = plan_grids(grid, problem.plate, ld, z, depth, spectra=_SlabSpectra, boxes=boxes)
+    cache, grids = plan_grids(
+        grid, problem.plate, ld, z, depth, spectra=_SlabSpectra, leak="double", boxes=boxes
+    )
     return assemble_kernel(
         slab,
         ld,
