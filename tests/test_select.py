@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -10,8 +11,11 @@ import pytest
 
 import fixedpoints as fx
 from fixedpoints.nonlinear import injected_stress, nonlinear_slab, preset
+from response.bvp.boxlinear import box_spectrum
 from response.cli.commands import main
 from response.cli.select import parse_plate
+from response.kernels.realslab import slab_load
+from response.kernels.selected import KINDS, selected_response
 
 
 def test_presets_and_the_papers_equal_stress_claim():
@@ -37,7 +41,7 @@ def test_parse_plate():
 def test_select_run_writes_figures_and_the_selected_point(tmp_path, capsys):
     out = tmp_path / "sel"
     argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "8,12", "--out", str(out)]
-    rc = main([*argv, "--kernel-depth", "20"])
+    rc = main([*argv, "--kernel-depth", "20", "--kernel", "homogeneous"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "d=12: unique; bulk sixfold a=2" in text
@@ -54,6 +58,59 @@ def test_select_run_writes_figures_and_the_selected_point(tmp_path, capsys):
         assert row["drift_zz"] < 1e-10
     for name in ("densities_vs_z.png", "distance_vs_z.png", "selected_vs_depth.png"):
         assert (out / name).stat().st_size > 1000
+    assert "the homogeneous kernel of the nearest fixed point" in text
+    assert summary["kernel"]["kind"] == "homogeneous"
+    assert summary["kernel"]["transmitted"] == pytest.approx(0.75, abs=5e-4)
+
+
+def test_select_kernel_is_the_real_slabs_by_default(tmp_path, capsys):
+    """--kernel-depth without --kernel: the response about the deepest slab's own state,
+    the same kernel as response.kernel(slab, z) on the same slab (6-fold a = 2 over an
+    absorbing bottom at d = 3: 0.7742 against the homogeneous 0.75)."""
+    out = tmp_path / "sel"
+    argv = ["select", "--a", "2", "--bottom", "absorbing", "--depth", "3", "--out", str(out)]
+    quick = ["--no-check", "--no-relax", "--no-progress"]
+    assert main([*argv, "--kernel-depth", "3", *quick]) == 0
+    text = capsys.readouterr().out
+    assert "the real-slab kernel, about the z-dependent state of" in text
+    record = json.loads((out / "select.json").read_text())["kernel"]
+    assert record["kind"] == "real" and record["depth"] == 3.0 and record["refine"] >= 1
+    # transmitted = sigma_hat_zz(k = 0, d) / injected force, from the linearised slab at k = 0
+    slab = nonlinear_slab(fx.sixfold_star(), 3.0, {0: 2.0, 1: 2.0}, check=False, relax_check=False)
+    problem = slab_load(slab, "needle")
+    boxes = problem.boxes(*problem.mesh(record["refine"]))
+    k0 = box_spectrum(boxes, np.array([0.0]), problem.load.footprint, np.array([3.0]))[0]
+    transmitted = k0[0, 0, 0].real / problem.load.injected_force[1]
+    assert record["transmitted"] == pytest.approx(transmitted, rel=1e-9)
+    assert f"transmitted {record['transmitted']:.6g}" in text
+
+
+def test_selected_response_refuses_what_it_cannot_compute():
+    slab = nonlinear_slab(fx.sixfold_star(), 3.0, {0: 2.0, 1: 2.0})
+    with pytest.raises(ValueError, match=r"depth must lie in \(0, 3\] for the real-slab"):
+        selected_response(slab, 4.0)
+    with pytest.raises(ValueError, match="kind must be one of"):
+        selected_response(slab, kind="bulk")
+    with pytest.raises(TypeError, match="slab must be a NonlinearSlab"):
+        selected_response(fx.sixfold(2.0))
+    broken = dataclasses.replace(slab, status="not converged")
+    for kind in KINDS:
+        with pytest.raises(ValueError, match="has not converged"):
+            selected_response(broken, kind=kind)
+    with pytest.raises(ValueError, match="not ingoing at the top plate"):
+        selected_response(slab, kind="homogeneous", load={3: 1.0})
+    with pytest.raises(ValueError, match="must be finite"):
+        selected_response(slab, kind="homogeneous", load={0: float("nan")})
+
+
+def test_select_refuses_a_real_kernel_below_the_deepest_slab(tmp_path, capsys):
+    argv = ["select", "--a", "2", "--depth", "3,5", "--out", str(tmp_path / "s")]
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, "--kernel-depth", "6"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--kernel-depth" in err and "at most 5 lambda" in err
+    assert not (tmp_path / "s").exists()
 
 
 def test_select_needs_one_condition(capsys):

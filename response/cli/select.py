@@ -51,7 +51,7 @@ from fixedpoints.nonlinear import (
 )
 from fixedpoints.nonlinear.plates import plate_densities
 from fixedpoints.star import Star
-from response.kernels.selected import selected_response
+from response.kernels.selected import KINDS, selected_response
 from response.util.atomic import temporary_files, write_atomically
 from response.util.folders import FolderError, Output, claim_folder
 from response.util.values import clean
@@ -97,7 +97,13 @@ selected_vs_depth.png and select.json into --out: a new or empty folder, or an e
 select output's with --overwrite (only the files its select.json lists are replaced); one
 run at a time per folder. A progress bar on stderr follows the slabs, and within a slab
 the depth the continuation has reached, its Newton iterations and residual, and the
-relaxation (--no-progress: none)."""
+relaxation (--no-progress: none).
+
+--kernel-depth D adds the needle response of the deepest slab, printed and recorded in
+select.json ("kernel": which kind, its transmitted fraction and errors): by default the
+real-slab kernel, linearised about that slab's own z-dependent state down to D (at most
+its depth: the bottom is the slab's); --kernel homogeneous gives instead the kernel of the
+fixed point its bulk is nearest to, on the slab's window, in a slab of depth D."""
 
 #: Exit statuses of ``dfcn-response select``.
 EXIT_STATUS: dict[int, str] = {
@@ -216,8 +222,19 @@ _OPTIONS: tuple[Entry, ...] = (
         "--kernel-depth",
         key="depth",
         unit="lambda",
-        help="also compute the needle kernel of the selected fixed point (deepest slab) "
-        f"at this depth and print it [lambda, {RANGES['depth']}; default: none]",
+        help="also compute the needle response kernel of the deepest slab down to this depth "
+        "and print it: about the slab's own z-dependent state (--kernel real; the depth at "
+        "most the deepest --depth, whose bottom it keeps), or of the fixed point its bulk is "
+        f"nearest to in a slab of this depth (--kernel homogeneous) [lambda, {RANGES['depth']}; "
+        "default: none]",
+    ),
+    option(
+        "--kernel",
+        choices=KINDS,
+        default="real",
+        help="which response --kernel-depth computes: 'real' (the real-slab kernel, "
+        "linearised about the slab's state P(z)) or 'homogeneous' (the kernel of the nearest "
+        "fixed point, on the slab's window; only for a unique answer) [default real]",
     ),
     option(
         "--out",
@@ -453,6 +470,13 @@ def _cannot_write(exc: OSError) -> int:
 def run(args, parser, argv) -> int:
     """Handler of ``dfcn-response select``."""
     star, top, bottom, levels = _problem(args, parser)
+    deepest = max(args.depth)
+    if args.kernel == "real" and args.kernel_depth is not None and args.kernel_depth > deepest:
+        parser.error(
+            f"argument --kernel-depth: the real-slab kernel lies inside the deepest slab, so "
+            f"its depth is at most {deepest:g} lambda (that slab's, whose bottom it keeps), "
+            f"got {args.kernel_depth:g}; --kernel homogeneous takes any depth"
+        )
     with ExitStack() as stack:
         try:
             out = stack.enter_context(
@@ -514,14 +538,17 @@ def _run(args, out: Path, star: Star, top: dict, bottom, levels) -> int:
         _figures(out, results)
     except OSError as exc:
         return _cannot_write(exc)
+    kernel = None
     if args.kernel_depth is not None:
         try:
-            K = selected_response(results[-1], args.kernel_depth)
-            print(f"response of the selected state: {K}")
+            response = selected_response(results[-1], args.kernel_depth, kind=args.kernel)
+            print(f"response of the selected state: {response.kernel}; {response.describe()}")
+            kernel = response.to_dict()
         except ValueError as err:
-            print(f"no kernel: {err}")
+            print(f"no {args.kernel} kernel: {err}")
+            kernel = {"kind": args.kernel, "depth": args.kernel_depth, "error": str(err)}
     try:
-        _save(out, record | {"status": "complete", "results": rows})
+        _save(out, record | {"status": "complete", "results": rows, "kernel": kernel})
     except OSError as exc:
         return _cannot_write(exc)
     print(f"wrote {', '.join(FIGURES)} and {_RECORD} to {out}/")
