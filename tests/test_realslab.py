@@ -237,3 +237,29 @@ def test_staircase_elimination_equals_sparse_lu(star, depth, top, bottom, load, 
     assert max(fast[1].max(), fast[2].max()) < 1e-12
     with pytest.raises(ValueError, match="solver must be one of"):
         box_spectrum(boxes, k, problem.load.footprint, z, solver="dense")
+
+
+def test_comparison_script_records_and_resumes(tmp_path):
+    """examples/realslab_comparison.py on its quick 6-fold case (d = 4): one record with
+    both kernels' peaks at every depth, force balance to rounding in both, and a rerun
+    that finds the record computes nothing more."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "c.jsonl"
+    argv = [sys.executable, str(root / "examples/realslab_comparison.py"), "--quick"]
+    argv += ["--cases", "6-fold-a2-absorbing", "--out", str(out)]
+    argv += ["--figures", str(tmp_path / "fig"), "--cache", str(tmp_path / "cache")]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    for _ in range(2):
+        subprocess.run(argv, check=True, env=env, capture_output=True, timeout=300)
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    assert record["status"] == "unique" and record["near"] is True
+    assert [len(r["real"]) > 0 and len(r["homogeneous"]) > 0 for r in record["rows"]] == [True] * 3
+    for kind in ("real", "homogeneous"):
+        assert record["errors"][kind]["force_balance"] < 1e-12
+    assert (tmp_path / "fig" / "6-fold-a2-absorbing.png").stat().st_size > 1000
