@@ -64,9 +64,11 @@ __all__ = [
     "SOLVERS",
     "LinearBox",
     "Staircase",
+    "StaircaseLU",
     "box_spectrum",
     "linear_boxes",
     "refined_mesh",
+    "staircase_factor",
     "staircase_solve",
 ]
 
@@ -197,24 +199,65 @@ class Staircase:
         return cls(K, starts, indptr.copy(), indices.copy(), values[0], values[1])
 
 
-def staircase_solve(stair: Staircase, k: float, b: np.ndarray) -> np.ndarray:
-    """``A(k)^-1 b`` by Gaussian elimination with partial pivoting, one node at a time.
+@dataclass(frozen=True, eq=False)
+class StaircaseLU:
+    """The factors of ``A(k)`` from :func:`staircase_factor`, node by node.
+
+    Attributes
+    ----------
+    k : float
+        The wavenumber factorised.
+    stair : Staircase
+        The block structure.
+    nodes : list of (ndarray, ndarray, ndarray or None)
+        Per node the panel's ``getrf`` output (``L11``, ``U11`` and ``L21`` in
+        one array), its row pivots and ``U12`` (None at the last node).
+    """
+
+    k: float
+    stair: Staircase
+    nodes: list
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """``A(k)^-1 b``: the pivots and ``L`` forward, node by node, then ``U`` backward."""
+        K, starts = self.stair.K, self.stair.starts
+        b = np.asarray(b, dtype=complex).reshape(b.shape[0], -1)
+        carried = np.zeros((0, b.shape[1]), complex)
+        ys = []
+        for j, (lu, piv, _) in enumerate(self.nodes):
+            y = np.asfortranarray(np.concatenate([carried, b[starts[j] : starts[j + 1]]]))
+            y = lapack.zlaswp(y, piv, overwrite_a=1)
+            y1 = blas.ztrsm(1.0, lu[:K], y[:K], lower=1, diag=1)
+            carried = y[K:] - lu[K:] @ y1
+            ys.append(y1)
+        u = np.empty((len(self.nodes), K, b.shape[1]), complex)
+        nxt = None
+        for j in range(len(self.nodes) - 1, -1, -1):
+            lu, _, U12 = self.nodes[j]
+            y = ys[j] if nxt is None else ys[j] - U12 @ nxt
+            nxt = blas.ztrsm(1.0, lu[:K], y, lower=0)
+            u[j] = nxt
+        return u.reshape(-1, b.shape[1])
+
+
+def staircase_factor(stair: Staircase, k: float) -> StaircaseLU:
+    """The LU with partial pivoting of ``A(k)``, one node at a time.
 
     At node ``j`` the rows that still touch it, the ``c`` rows carried from
     node ``j - 1`` (on node ``j`` alone) and the rows starting there (on nodes
-    ``j`` and ``j + 1``), form a dense panel ``[L | R | b]``; LAPACK's
-    ``getrf`` factorises its ``K`` columns of node ``j`` with row pivoting
-    over all of them, ``P [L] = [L11; L21] U11``, which leaves
+    ``j`` and ``j + 1``), form a dense panel ``[L | R]``; LAPACK's ``getrf``
+    factorises its ``K`` columns of node ``j`` with row pivoting over all of
+    them, ``P L = [L11; L21] U11``, which leaves
 
-        U12 = L11^-1 (P R)_1,  y = L11^-1 (P b)_1,
-        carried = (P R)_2 - L21 U12,  (P b)_2 - L21 y    (on node j + 1),
+        U12 = L11^-1 (P R)_1,   carried = (P R)_2 - L21 U12   (on node j + 1),
 
-    and the last node's panel is square. Back substitution is
-    ``u_j = U11^-1 (y - U12 u_{j+1})``. This is the banded matrix's LU with
-    partial pivoting (the pivot of a column is sought among all rows that
-    touch it, as in a banded ``getrf``), done in dense ``K``-column blocks
-    (``K^3`` work per node, at BLAS-3 speed): the same arithmetic as a sparse
-    LU in natural order, without its symbolic work.
+    and the last node's panel is square. A right-hand side follows the same
+    pivots and ``L`` forward, and back substitution is
+    ``u_j = U11^-1 (y_j - U12 u_{j+1})`` (:meth:`StaircaseLU.solve`). This is
+    the banded matrix's LU with partial pivoting (the pivot of a column is
+    sought among all rows that touch it, as in a banded ``getrf``), done in
+    dense ``K``-column blocks (``K^3`` work per node, at BLAS-3 speed): the
+    arithmetic of a sparse LU in natural order, without its symbolic work.
 
     Raises
     ------
@@ -223,41 +266,36 @@ def staircase_solve(stair: Staircase, k: float, b: np.ndarray) -> np.ndarray:
     """
     K, starts, indptr, indices = stair.K, stair.starts, stair.indptr, stair.indices
     data = stair.jac if k == 0 else stair.jac + (1j * k) * stair.grad
-    b = np.asarray(b, dtype=complex).reshape(b.shape[0], -1)
-    r = b.shape[1]
     n_nodes = starts.size - 1
     rows_max = int(np.max(starts[1:] - K * np.arange(n_nodes)))  # carried + new rows
-    buffer = np.empty(rows_max * (2 * K + r), complex)
-    carried, carried_b = np.zeros((0, K), complex), np.zeros((0, r), complex)
-    factors = []
+    buffer = np.empty(rows_max * 2 * K, complex)
+    carried = np.zeros((0, K), complex)
+    nodes = []
     for j in range(n_nodes):
         r0, r1 = int(starts[j]), int(starts[j + 1])
         c, m = carried.shape[0], carried.shape[0] + r1 - r0
         width = K if j == n_nodes - 1 else 2 * K
-        panel = buffer[: m * (width + r)].reshape((m, width + r), order="F")
+        panel = buffer[: m * width].reshape((m, width), order="F")
         panel[...] = 0.0
-        panel[:c, :K], panel[:c, width:] = carried, carried_b
+        panel[:c, :K] = carried
         a0, a1 = int(indptr[r0]), int(indptr[r1])
         rows = np.repeat(np.arange(c, m), np.diff(indptr[r0 : r1 + 1]))
         panel[rows, indices[a0:a1] - j * K] = data[a0:a1]
-        panel[c:, width:] = b[r0:r1]
         lu, piv, info = lapack.zgetrf(panel[:, :K], overwrite_a=1)
         if info > 0:
             raise np.linalg.LinAlgError(f"A(k) is exactly singular at k = {k:g} (node {j})")
-        rest = lapack.zlaswp(panel[:, K:], piv, overwrite_a=1)
-        upper = blas.ztrsm(1.0, lu[:K], rest[:K], lower=1, diag=1)
+        U12 = None
         if j < n_nodes - 1:
-            tail = rest[K:] - lu[K:] @ upper
-            carried, carried_b = tail[:, :K], tail[:, K:]
-        factors.append((np.array(lu[:K], order="F"), upper))
-    u = np.empty((n_nodes, K, r), complex)
-    nxt = None
-    for j in range(n_nodes - 1, -1, -1):
-        U11, upper = factors[j]
-        y = upper if nxt is None else upper[:, K:] - upper[:, :K] @ nxt
-        nxt = blas.ztrsm(1.0, U11, y, lower=0)
-        u[j] = nxt
-    return u.reshape(n_nodes * K, r)
+            rest = lapack.zlaswp(panel[:, K:], piv, overwrite_a=1)
+            U12 = blas.ztrsm(1.0, lu[:K], rest[:K], lower=1, diag=1)
+            carried = rest[K:] - lu[K:] @ U12
+        nodes.append((np.array(lu, order="F"), piv.copy(), U12))
+    return StaircaseLU(float(k), stair, nodes)
+
+
+def staircase_solve(stair: Staircase, k: float, b: np.ndarray) -> np.ndarray:
+    """``A(k)^-1 b`` by :func:`staircase_factor` (the node-by-node LU) and its solve."""
+    return staircase_factor(stair, k).solve(b)
 
 
 def refined_mesh(z: np.ndarray, P: np.ndarray, refine: int) -> tuple[np.ndarray, np.ndarray]:
