@@ -166,6 +166,8 @@ def compare(name: str, depth: float, args) -> dict:
         "case": name,
         "depth": depth,
         "quick": args.quick,
+        "tol": args.tol,
+        "nz": args.nz,
         "status": slab.status,
         "distance": _number(slab.bulk.get("distance")),
         "window": [int(slab.m[0]), int(slab.m[-1])],
@@ -219,7 +221,9 @@ def figure(name: str, records: list[dict], folder: Path) -> Path:
     ax0.set_xlim(-span, span)
     ax0.set_xlabel("x / lambda")
     ax0.set_ylabel("sigma_zz(x, z) per unit transmitted force")
-    ax0.set_title(f"{name}, d = {deepest['depth']:g}: real (solid) and homogeneous (dashed)")
+    ax0.set_title(
+        f"{name}, d = {deepest['depth']:g}: real (solid), homogeneous (dashed)", fontsize="small"
+    )
     ax0.legend(fontsize="x-small")
     for r in sorted(records, key=lambda r: r["depth"]):
         for kind, style in (("real", "o-"), ("homogeneous", "x--")):

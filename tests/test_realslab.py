@@ -263,3 +263,17 @@ def test_comparison_script_records_and_resumes(tmp_path):
     for kind in ("real", "homogeneous"):
         assert record["errors"][kind]["force_balance"] < 1e-12
     assert (tmp_path / "fig" / "6-fold-a2-absorbing.png").stat().st_size > 1000
+
+
+def test_refinement_is_capped_by_the_size_limit(monkeypatch):
+    """The default refinement takes at most the cuts whose linear problem fits MAX_WORK
+    (the 8-fold BC1 slab at d = 50 asked for 16 cuts, 2081 nodes, and was refused)."""
+    import fixedpoints.nonlinear.mesh as mesh
+    from response.kernels.realslab import _largest_refine
+
+    problem = slab_load(_slab(SIX, 5.0, {0: 2.0, 1: 2.0}), "needle")
+    nodes, K = problem.slab.z.size, max(c.size for c in problem.components)
+    monkeypatch.setattr(mesh, "MAX_WORK", float((nodes - 1) * 3 + 1) * K**3)
+    assert _largest_refine(problem, 10) == 3 and _largest_refine(problem, 2) == 2
+    monkeypatch.setattr(mesh, "MAX_WORK", 1.0)
+    assert _largest_refine(problem, 10) == 1

@@ -276,7 +276,10 @@ def slab_kernel(
         exact derivative of the discrete nonlinear solution). Default: the
         slab's mesh, and if its mesh error exceeds ``tol`` the kernel once
         more with ``refine = ceil(sqrt(2 errors.mesh / tol))`` (second order:
-        aiming at ``tol / 2``); the mesh error is then always estimated.
+        aiming at ``tol / 2``), or the most cuts the size limit allows
+        (:func:`fixedpoints.nonlinear.mesh.size_problem`; then the mesh error
+        stays above ``tol`` and is warned of); the mesh error is then always
+        estimated.
     check_mesh : bool
         Estimate the mesh error (``errors.mesh``, relative to each depth's
         peak of ``sigma_zz``): the scheme on every other node at
@@ -323,9 +326,21 @@ def slab_kernel(
         K = _compute(problem, 1, True, *settings)
         if K.errors.mesh > tol:
             r = min(MAX_REFINE, int(np.ceil(np.sqrt(2 * K.errors.mesh / tol))))
-            K = _compute(problem, r, True, *settings)
+            r = _largest_refine(problem, r)
+            if r > 1:  # else the slab's mesh is all that fits: its mesh error is warned of
+                K = _compute(problem, r, True, *settings)
     _warn_slab(slab, K.errors, tol, rtol)
     return K
+
+
+def _largest_refine(problem: SlabProblem, wanted: int) -> int:
+    """``wanted``, or the most cuts whose linear problem fits the size limit
+    (:func:`fixedpoints.nonlinear.mesh.size_problem`; at least 1)."""
+    unknowns = max(c.size for c in problem.components)
+    r = wanted
+    while r > 1 and size_problem((problem.slab.z.size - 1) * r + 1, unknowns, "the slab"):
+        r -= 1
+    return r
 
 
 def _compute(
