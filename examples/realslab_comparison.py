@@ -152,7 +152,7 @@ def compare(name: str, depth: float, args) -> dict:
     hom_s = time.perf_counter() - t0
     rows = []
     for i, zz in enumerate(z.tolist()):
-        h = np.interp(real.x, hom.x, hom.sigma_zz[i], period=hom.period)
+        h = on_grid(real.x, hom, i)
         peak = float(np.abs(h).max())
         rows.append(
             {
@@ -180,6 +180,7 @@ def compare(name: str, depth: float, args) -> dict:
             "homogeneous": {k: _number(v) for k, v in hom.errors.to_dict().items()},
         },
         "refine": real.settings.refine,
+        "periods": {"real": float(real.period), "homogeneous": float(hom.period)},
         "n_k": {"real": real.settings.n_k_solved, "homogeneous": hom.settings.n_k_solved},
         "seconds": {"slab": solve_s, "real": real_s, "homogeneous": hom_s},
         "warnings": sorted({str(w.message)[:200] for w in [*caught, *caught_h]}),
@@ -189,13 +190,16 @@ def compare(name: str, depth: float, args) -> dict:
             "z": [float(z[i]) for i in _shown(z.size)],
             "real": [real.sigma_zz[i, :: args.stride].tolist() for i in _shown(z.size)],
             "homogeneous": [
-                np.interp(real.x, hom.x, hom.sigma_zz[i], period=hom.period)[
-                    :: args.stride
-                ].tolist()
-                for i in _shown(z.size)
+                on_grid(real.x, hom, i)[:: args.stride].tolist() for i in _shown(z.size)
             ],
         },
     }
+
+
+def on_grid(x: np.ndarray, K, i: int) -> np.ndarray:
+    """``K.sigma_zz`` at depth index ``i`` on the points ``x``: linear between its samples
+    and zero beyond its period (no periodic images, which a shorter period would wrap in)."""
+    return np.interp(x, K.x, K.sigma_zz[i], left=0.0, right=0.0)
 
 
 def _shown(n: int) -> list[int]:
@@ -285,7 +289,7 @@ def main() -> None:
             done[(name, d, args.quick)] = r
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")
-            worst = max(row["difference"] for row in r["rows"])
+            worst = max(row["difference"] for row in r["rows"] if row["difference"] is not None)
             print(
                 f"{name} d={d:g}: {r['status']}, member {r['member']} (near {r['near']}), "
                 f"transmitted real {r['transmitted']['real']:.4f} homogeneous "
