@@ -213,3 +213,67 @@ def test_mirror_image_sub_network_reuses_the_factorisation(monkeypatch):
     theirs = box_spectrum(separate, k, problem.load.footprint, z)[0]
     assert np.abs(theirs[1]).max() > 5e-3 * np.abs(theirs[0]).max()  # measured 1.1e-2
     assert np.abs(ours - theirs).max() < 1e-13 * np.abs(theirs).max()
+
+
+@pytest.mark.parametrize(
+    "star, depth, top, bottom, load, levels",
+    [
+        (EIGHT, 2.0, preset("BC1"), "mirror", {(0, 5): 1.0, (1, 5): 0.5}, (-2, 6)),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, "reflecting", {0: 1.0, 1: 0.5}, None),
+        (SIX, 10.0, {0: 2.0, 1: 3.0}, None, {0: 1.0, 1: 1.0}, None),
+    ],
+)
+def test_staircase_elimination_equals_sparse_lu(star, depth, top, bottom, load, levels):
+    """The node-by-node dense elimination and SuperLU (COLAMD) solve the same systems:
+    the stresses agree to rounding, mirror image and specular bottom included (measured
+    3.5e-15, 6.5e-15, 2.3e-15 of the largest), and the staircase's plate and equation
+    residuals are rounding (measured at most 8.9e-15)."""
+    problem = slab_load(_slab(star, depth, top, bottom, levels), load)
+    boxes = problem.boxes(*problem.mesh(2))
+    z, k = np.array([0.3, depth / 2, depth]), np.array([0.0, 0.7, 3.0])
+    fast = box_spectrum(boxes, k, problem.load.footprint, z, solver="staircase")
+    ref = box_spectrum(boxes, k, problem.load.footprint, z, solver="superlu")
+    assert np.abs(fast[0] - ref[0]).max() < 1e-12 * np.abs(ref[0]).max()
+    assert max(fast[1].max(), fast[2].max()) < 1e-12
+    with pytest.raises(ValueError, match="solver must be one of"):
+        box_spectrum(boxes, k, problem.load.footprint, z, solver="dense")
+
+
+def test_comparison_script_records_and_resumes(tmp_path):
+    """examples/realslab_comparison.py on its quick 6-fold case (d = 4): one record with
+    both kernels' peaks at every depth, force balance to rounding in both, and a rerun
+    that finds the record computes nothing more."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "c.jsonl"
+    argv = [sys.executable, str(root / "examples/realslab_comparison.py"), "--quick"]
+    argv += ["--cases", "6-fold-a2-absorbing", "--out", str(out)]
+    argv += ["--figures", str(tmp_path / "fig"), "--cache", str(tmp_path / "cache")]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    for _ in range(2):
+        subprocess.run(argv, check=True, env=env, capture_output=True, timeout=300)
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    assert record["status"] == "unique" and record["near"] is True
+    assert [len(r["real"]) > 0 and len(r["homogeneous"]) > 0 for r in record["rows"]] == [True] * 3
+    for kind in ("real", "homogeneous"):
+        assert record["errors"][kind]["force_balance"] < 1e-12
+    assert (tmp_path / "fig" / "6-fold-a2-absorbing.png").stat().st_size > 1000
+
+
+def test_refinement_is_capped_by_the_size_limit(monkeypatch):
+    """The default refinement takes at most the cuts whose linear problem fits MAX_WORK
+    (the 8-fold BC1 slab at d = 50 asked for 16 cuts, 2081 nodes, and was refused)."""
+    import fixedpoints.nonlinear.mesh as mesh
+    from response.kernels.realslab import _largest_refine
+
+    problem = slab_load(_slab(SIX, 5.0, {0: 2.0, 1: 2.0}), "needle")
+    nodes, K = problem.slab.z.size, max(c.size for c in problem.components)
+    monkeypatch.setattr(mesh, "MAX_WORK", float((nodes - 1) * 3 + 1) * K**3)
+    assert _largest_refine(problem, 10) == 3 and _largest_refine(problem, 2) == 2
+    monkeypatch.setattr(mesh, "MAX_WORK", 1.0)
+    assert _largest_refine(problem, 10) == 1
