@@ -61,12 +61,15 @@ def test_requests_beyond_memory_are_refused_before_allocation(args, kwargs, name
 
 def test_needle_f0_is_the_level_0_needle():
     fp = fx.anisotropic(2, 1, 10.0, tol=1e-4)
-    # The window check (tested elsewhere) would only repeat each solve on wider windows.
-    a = kernel(fp, 20.0, z=[10.0, 20.0], load="needle-f0", check_window=False)
-    b = kernel(fp, 20.0, z=[10.0, 20.0], level=0, check_window=False)
+    # The window check (tested elsewhere) would only repeat each solve on wider windows;
+    # one depth is enough to compare the loads (at d = 40 it needs 31 wavenumbers; 59 for
+    # the depths 10 and 20 of a 20-deep slab).
+    kw = {"z": [40.0], "check_window": False}
+    a = kernel(fp, 40.0, load="needle-f0", **kw)
+    b = kernel(fp, 40.0, level=0, **kw)
     assert a.load.level == b.load.level == 0
     np.testing.assert_array_equal(a.sigma_zz, b.sigma_zz)
-    default = kernel(fp, 20.0, z=[10.0, 20.0], check_window=False)
+    default = kernel(fp, 40.0, **kw)
     stress = fp.f * fp.P.sum(axis=0)
     assert default.load.level == fp.m[np.argmax(stress)]
 

@@ -145,7 +145,9 @@ def test_below_one_is_bottom_controlled_not_a_crash(a):
     S = slow_modes(fp)
     assert S.classification == "bottom-controlled"
     assert all(m.side == "bottom" for m in S.modes) and len(S.modes) == 2
-    shallow, deeper = (kernel(fp, d).transmitted for d in (5.0, 10.0))
+    # The transmitted fraction is the slab's (k = 0); one depth z = d serves (the 100
+    # default depths give it to 5e-13 relative, at 40 times the cost).
+    shallow, deeper = (kernel(fp, d, z=[d]).transmitted for d in (5.0, 10.0))
     assert 0 < deeper < 0.5 * shallow < 0.1
     with pytest.raises(ValueError, match="transmits no vertical force"):
         kernel(fp, 200.0)

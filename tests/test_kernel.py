@@ -116,13 +116,38 @@ def _bvp_sigma_zz(fp: fx.FixedPoint, k: float, depth: float, z: np.ndarray) -> n
     def fun(_z, y):
         return R @ y
 
+    def fun_jac(_z, y):
+        # The system is linear: its Jacobian is R at every node (given
+        # analytically, solve_bvp skips 2n finite-difference evaluations).
+        return np.broadcast_to(R[:, :, None], (2 * n, 2 * n, y.shape[1]))
+
     def bc(ya, yb):
         top = np.concatenate([ya[T.down] - ld.g, ya[n + T.down]])
         bottom = np.concatenate([yb[T.up], yb[n + T.up]])
         return np.concatenate([top, bottom])
 
+    # The boundary rows pick components: d bc / d ya and d bc / d yb are
+    # constant selection matrices.
+    rows_a = np.concatenate([T.down, n + T.down])
+    rows_b = np.concatenate([T.up, n + T.up])
+    eye = np.eye(2 * n)
+    bc_a = np.vstack([eye[rows_a], np.zeros((rows_b.size, 2 * n))])
+    bc_b = np.vstack([np.zeros((rows_a.size, 2 * n)), eye[rows_b]])
+
+    def bc_jac(_ya, _yb):
+        return bc_a, bc_b
+
     mesh = np.linspace(0.0, depth, 200)
-    sol = solve_bvp(fun, bc, mesh, np.zeros((2 * n, mesh.size)), tol=1e-8, max_nodes=100000)
+    sol = solve_bvp(
+        fun,
+        bc,
+        mesh,
+        np.zeros((2 * n, mesh.size)),
+        fun_jac=fun_jac,
+        bc_jac=bc_jac,
+        tol=1e-6,
+        max_nodes=100000,
+    )
     assert sol.success, sol.message
     y = sol.sol(z)
     u = y[:n] + 1j * y[n:]
@@ -139,9 +164,10 @@ def test_per_k_solution_matches_solve_bvp(
 ) -> None:
     """An independent method (scipy collocation) agrees with the eigen-solver.
 
-    The 8-fold case (a 6-level window, 48 components) costs ~10 s in
-    solve_bvp, so it is run at one k; tests/test_collocation.py compares the
-    two solvers at more k and depths.
+    The 8-fold case (a 6-level window, 48 components) costs ~8 s CPU in
+    solve_bvp (with the analytic Jacobians and ``tol = 1e-6``; 27 s with
+    finite-difference Jacobians at ``tol = 1e-8``), so it is run at one k;
+    tests/test_collocation.py compares the two solvers at more k and depths.
     """
     depth, z = 8.0, np.array([0.5, 2.0, 5.0, 8.0])
     if family == "6-fold":
@@ -153,7 +179,7 @@ def test_per_k_solution_matches_solve_bvp(
         ld = make_load(T, "needle", w0=0.0)
         ours = solve_wavenumbers(T, ld, np.array([k]), z, depth).sigma_zz[0]
         ref = _bvp_sigma_zz(fp, k, depth, z)
-        # Measured: <= 3e-9 relative.
+        # Measured: <= 5.7e-9 relative (6-fold), 2.0e-11 (8-fold).
         assert np.abs(ours - ref).max() < 1e-6 * np.abs(ref).max()
 
 
