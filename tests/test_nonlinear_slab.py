@@ -433,3 +433,28 @@ def test_mirror_image_sub_network_gives_the_solved_answer(monkeypatch):
     lus = fast.convergence["newton_factorisations"] + fast.convergence["relax_factorisations"]
     lus_both = both.convergence["newton_factorisations"] + both.convergence["relax_factorisations"]
     assert 2 * lus == lus_both
+
+
+def test_relaxation_ending_elsewhere_is_caught(monkeypatch):
+    """The relaxation runs on the mesh with twice the spacing and is compared with Newton's
+    solution there: a relaxation that ends 1e-6 (relative) from it, above AGREE_TOL, makes
+    the answer non-unique, and Newton from the relaxed state on the slab's own mesh is
+    reported (here it returns to Newton's solution, so no alternative is kept)."""
+    import fixedpoints.nonlinear.slab as slab
+    from fixedpoints.nonlinear.boxscheme import relax
+
+    args = (SIX, 20.0, {0: 2.0, 1: 2.0})
+    honest = nonlinear_slab(*args, check=False)
+    assert honest.status == "unique" and honest.convergence["methods_difference"] < 1e-11
+
+    def elsewhere(problem, x0, *, tol):
+        x, info = relax(problem, x0, tol=tol)
+        return x * (1 + 1e-6), info
+
+    monkeypatch.setattr(slab, "relax", elsewhere)
+    with pytest.warns(SelectionWarning, match="Newton and relaxation reached different"):
+        r = nonlinear_slab(*args, check=False)
+    assert r.status == "non-unique" and not r.unique
+    assert r.convergence["methods_difference"] == pytest.approx(1e-6, rel=1e-3)
+    assert "ends on Newton's solution" in r.messages[-1] and not r.alternatives
+    assert np.array_equal(r.P, honest.P)

@@ -2,9 +2,10 @@
 
 Stages: plate conditions (:mod:`.plates`) -> the depth mesh (:mod:`.mesh`) and the
 window of levels (:mod:`.window`) -> the box scheme on them (:mod:`.boxscheme`) ->
-continuation in depth (:mod:`.slab`) -> the nearest homogeneous member
-(:mod:`.nearest`), what the slab selects (:mod:`.selection`) and the record returned
-(:mod:`.record`). A member moved onto a closed window's fixed point: :mod:`.closed`.
+continuation in depth (:mod:`.slab`; each closed sub-network apart, :mod:`.subnetworks`)
+-> the nearest homogeneous member (:mod:`.nearest`), what the slab selects
+(:mod:`.selection`) and the record returned (:mod:`.record`). A member moved onto a
+closed window's fixed point: :mod:`.closed`.
 """
 
 from .closed import closed_fixed_point

@@ -24,9 +24,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy.sparse.csgraph import connected_components
 
-from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.families import isotropic, sixfold
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.star import Star
@@ -38,6 +36,7 @@ from .nearest import fit_fixed_points
 from .plates import BOTTOM_KINDS, mirror_plate, plate_densities, plate_kind
 from .record import NonlinearSlab
 from .selection import bulk_and_layers, drifting, transition
+from .subnetworks import _components, _mirror_source, _x_mirror
 from .window import (
     BULK_KEYS,
     STRONG_EXTENSION,
@@ -73,55 +72,6 @@ GUESS_ITERATIONS = 20
 class SelectionWarning(UserWarning):
     """The slab's answer is not unique, not converged, the methods disagree, the window has
     not converged, or no fixed point is approached."""
-
-
-def _components(star: Star, M: int) -> list[np.ndarray]:
-    """Closed sub-networks: connected components of the Jacobian's graph at a generic ``P``."""
-    P = np.random.default_rng(1).uniform(0.5, 1.5, (star.n_dirs, M))
-    closure = "conservative" if star.level_shift and M >= 2 else "truncate"
-    J = jacobian(star, P, closure)
-    n, labels = connected_components(abs(J) + abs(J).T, directed=False)
-    return [np.flatnonzero(labels == c) for c in range(n)]
-
-
-def _x_mirror(star: Star, M: int) -> np.ndarray | None:
-    """The reflection ``x -> -x`` on the chains, if it maps the slab equations onto themselves.
-
-    ``q[n * M + m] = n' * M + m`` with ``theta_n' = -theta_n``, so that ``P[q]``
-    is the reflected state; returned when ``F(P[q]) = F(P)[q]`` at a generic
-    ``P`` (to rounding), which with ``cos theta_n' = cos theta_n`` makes the
-    reflection of a solution a solution of the reflected plate conditions.
-    """
-    turn = np.exp(1j * star.theta)
-    p = np.array([int(np.argmin(np.abs(turn - np.conj(t)))) for t in turn])
-    if not np.allclose(turn[p], np.conj(turn), rtol=0, atol=1e-12):
-        return None
-    q = (p[:, None] * M + np.arange(M)[None, :]).ravel()
-    P = np.random.default_rng(3).uniform(0.5, 1.5, (star.n_dirs, M))
-    closure = "conservative" if star.level_shift and M >= 2 else "truncate"
-    F = rhs(star, P, closure=closure).ravel()
-    F_mirror = rhs(star, P.ravel()[q].reshape(P.shape), closure=closure).ravel()
-    return q if np.allclose(F_mirror, F[q], rtol=1e-13, atol=1e-13 * np.abs(F).max()) else None
-
-
-def _mirror_source(
-    q: np.ndarray | None, chains: np.ndarray, solved: list[np.ndarray], plates: tuple
-) -> np.ndarray | None:
-    """Chains whose densities, reflected, are those on ``chains``: ``P[:, chains] = P[:, src]``.
-
-    ``src = q[chains]`` when it is a sub-network already in ``solved`` and both
-    plates' densities on ``chains`` are the reflection of those on ``src``: the
-    sub-network's problem is then the mirror image of a solved one, and so is
-    its solution. Else None.
-    """
-    if q is None:
-        return None
-    src = q[chains]
-    if not any(np.array_equal(np.sort(src), done) for done in solved):
-        return None
-    if not all(np.array_equal(P.ravel()[chains], P.ravel()[src]) for P in plates[:2]):
-        return None
-    return src
 
 
 def _start(star: Star, m: np.ndarray, top: np.ndarray) -> FixedPoint:
@@ -327,7 +277,7 @@ def _too_big(star: Star, nodes: int, specular: bool) -> Callable[[np.ndarray], s
     return too_big
 
 
-def _mesh_errors(
+def _coarse_solution(
     star: Star,
     m: np.ndarray,
     plates: tuple,
@@ -336,20 +286,35 @@ def _mesh_errors(
     tol: float,
     z: np.ndarray,
     P: np.ndarray,
-    bulk: dict[str, Any],
     tell: Callable[[str], None],
     solved: np.ndarray | None = None,
-) -> dict[str, Any]:
-    """Changes of ``sigma_zz`` and the bulk on the mesh with twice the spacing.
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Newton's solution on the mesh with twice the spacing, on the window ``m``.
 
-    Newton there starts from ``solved`` when given (densities already solved for on
-    that mesh and window: it stops at once), else from ``P`` interpolated onto it.
+    From ``solved`` when given (densities already solved for on that mesh and
+    window, the strong end's first solve: Newton stops at once), else from ``P``
+    (on the mesh ``z``) interpolated onto it. Returns the densities, that mesh
+    and whether Newton converged. The mesh check (:func:`_mesh_errors`) and the
+    relaxation's comparison both use it.
     """
     coarse = {k: 2 * v for k, v in mesh.items()}
     z_coarse = slab_mesh(depth, **coarse)
     guess = _remap(z, P, z_coarse) if solved is None else solved
     other, parts = _newton(star, m, plates, depth, coarse, tol, guess, tell)
-    if not all(info.converged for _, info in parts):
+    return other, z_coarse, all(info.converged for _, info in parts)
+
+
+def _mesh_errors(
+    star: Star,
+    m: np.ndarray,
+    P: np.ndarray,
+    bulk: dict[str, Any],
+    coarse: tuple[np.ndarray, np.ndarray, bool],
+) -> dict[str, Any]:
+    """Changes of ``sigma_zz`` and the bulk from ``P`` to ``coarse``, Newton's solution on
+    the mesh with twice the spacing (:func:`_coarse_solution`)."""
+    other, z_coarse, converged = coarse
+    if not converged:
         return {"mesh_error_sigma_zz": math.inf}
     s_zz = float(star.stress(m, P[:1])[0][0])
     other_zz = float(star.stress(m, other[:1])[0][0])
@@ -562,11 +527,13 @@ def nonlinear_slab(
             # converged on this window already: Newton stops at once, giving the parts
             P_newton, parts = _newton(star, m, plates, depth, mesh, tol, strong.P, tell)
     M = m.size
-    P_relax = np.zeros_like(P_newton)
+    coarse = {k: 2 * v for k, v in mesh.items()}
+    z_coarse = slab_mesh(depth, **coarse)
+    P_relax = np.zeros((z_coarse.size,) + P_newton.shape[1:])
     infos: dict[str, list] = {"newton": [], "relax": []}
     sigma_min = np.inf
-    q, done = _x_mirror(star, M), []
-    newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_final.size, -1)
+    q, done, relaxed = _x_mirror(star, M), [], []
+    newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_coarse.size, -1)
     for chains, info_n in parts:
         src = _mirror_source(q, chains, done, plates)
         if src is not None:
@@ -576,41 +543,69 @@ def nonlinear_slab(
             k = next(i for i, c in enumerate(done) if np.array_equal(c, np.sort(src)))
             for key in ("newton", "relax"):
                 infos[key].append(replace(infos[key][k], iterations=0, factorisations=0))
+            if any(np.array_equal(c, np.sort(src)) for c in relaxed):
+                relaxed.append(chains)
             done.append(chains)
             continue
         done.append(chains)
         pr = BoxProblem(star, z_final, M, chains, plates[0], plates[1], plates[2])
+        info_r = SolveInfo(True, 0, info_n.residual, "not run")
         if relax_check or not info_n.converged:
-            tell(f"relaxation of the slab of depth {depth:g} from rest")
+            # Which solution the pseudo-time dynamics select, not its accuracy: on the
+            # mesh with twice the spacing (half the cost), against Newton's solution there.
+            tell(f"relaxation of the slab of depth {depth:g} from rest (twice the spacing)")
+            pc = BoxProblem(star, z_coarse, M, chains, plates[0], plates[1], plates[2])
             fp = _start(star, m, plates[0])
-            xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
+            xr, info_r = relax(pc, pc.pack(np.repeat(fp.P[None], z_coarse.size, axis=0)), tol=tol)
             tell(
                 f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
                 f"residual {info_r.residual:.1e}"
             )
-        else:
-            xr, info_r = pr.pack(P_newton), SolveInfo(True, 0, info_n.residual, "not run")
+            relax_flat[:, chains] = xr.reshape(z_coarse.size, -1)
+            relaxed.append(chains)
         xn = pr.pack(P_newton)
         if not info_n.converged and info_r.converged:
-            # Continuation failed: Newton from the relaxed state, so that the
-            # Newton matrix at a solution can still be examined.
+            # Continuation failed: Newton from the relaxed state (interpolated onto the
+            # slab's mesh), so that the Newton matrix at a solution can still be examined.
             messages.append(
                 f"Newton continuation failed ({info_n.message}); "
                 "Newton restarted from the relaxed solution"
             )
-            xn, info_n = newton(pr, xr, tol=tol)
+            xn, info_n = newton(pr, pr.pack(_remap(z_coarse, P_relax, z_final)), tol=tol)
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
             tell(f"smallest singular value of the Newton matrix: {sigma_min:.2g} of max|J|")
         newton_flat[:, chains] = xn.reshape(z_final.size, -1)
-        relax_flat[:, chains] = xr.reshape(z_final.size, -1)
         infos["newton"].append(info_n)
         infos["relax"].append(info_r)
 
     converged_n = all(i.converged for i in infos["newton"])
     converged_r = all(i.converged for i in infos["relax"])
     scale = float(P_newton.max())
-    difference = float(np.max(np.abs(P_newton - P_relax)) / scale)
+    first_ok = all(info.converged for _, info in parts)
+    solved = P_coarse if P_coarse is not None and P_coarse.shape[2] == M and first_ok else None
+    coarse_newton: list[tuple[np.ndarray, np.ndarray, bool]] = []
+
+    def on_coarse() -> tuple[np.ndarray, np.ndarray, bool]:
+        """Newton's solution on the mesh with twice the spacing (solved once)."""
+        if not coarse_newton:
+            coarse_newton.append(
+                _coarse_solution(
+                    star,
+                    m,
+                    plates,
+                    depth,
+                    mesh,
+                    tol,
+                    z_final,
+                    P_newton,
+                    checking("mesh check"),
+                    solved,
+                )
+            )
+        return coarse_newton[0]
+
+    difference = 0.0  # no relaxation: nothing to compare
     alternatives: list[np.ndarray] = []
     status = "unique"
     if not converged_n:
@@ -622,12 +617,36 @@ def nonlinear_slab(
         messages.append(
             "relaxation: " + "; ".join(i.message for i in infos["relax"] if not i.converged)
         )
+    if relaxed and converged_n and converged_r:
+        P_nc, _, converged_nc = on_coarse()
+        if converged_nc:
+            flat_nc = P_nc.reshape(z_coarse.size, -1)
+            rest = np.setdiff1d(np.arange(flat_nc.shape[1]), np.concatenate(relaxed))
+            relax_flat[:, rest] = flat_nc[:, rest]  # not relaxed: compared with itself
+            difference = float(np.max(np.abs(P_nc - P_relax)) / scale)
+        else:
+            difference, converged_r = math.inf, False
+            messages.append(
+                "Newton did not converge on the mesh with twice the spacing: "
+                "the relaxation is not compared"
+            )
     if converged_n and converged_r and difference > AGREE_TOL:
         status = "non-unique"
-        alternatives.append(P_relax)
+        other, other_parts = _newton(
+            star, m, plates, depth, mesh, tol, _remap(z_coarse, P_relax, z_final)
+        )
+        apart = float(np.max(np.abs(other - P_newton)) / scale)
+        if not all(info.converged for _, info in other_parts):
+            there = "; Newton from it on the slab's own mesh does not converge"
+        elif apart <= AGREE_TOL:
+            there = "; Newton from it on the slab's own mesh ends on Newton's solution"
+        else:
+            alternatives.append(other)
+            there = f", {apart:.3g} on the slab's own mesh"
         messages.append(
             "Newton and relaxation reached different solutions "
-            f"(max difference {difference:.3g} of the largest density)"
+            f"(max difference {difference:.3g} of the largest density on the mesh with "
+            f"twice the spacing{there})"
         )
     if isinstance(bottom, str) and bottom == "mirror" and converged_n:
         flipped = mirror_plate(star, np.moveaxis(P_newton[::-1], 0, 1))
@@ -699,21 +718,7 @@ def nonlinear_slab(
             if not convergence["window_converged"]:
                 window_ok = False
                 messages.append(_window_message(m, convergence, window_tol))
-        # the strong end's first solve already has the slab on the coarse mesh and this window
-        solved = P_coarse if P_coarse is not None and P_coarse.shape[2] == M else None
-        convergence |= _mesh_errors(
-            star,
-            m,
-            plates,
-            depth,
-            mesh,
-            tol,
-            z_final,
-            P_newton,
-            bulk,
-            checking("mesh check"),
-            solved,
-        )
+        convergence |= _mesh_errors(star, m, P_newton, bulk, on_coarse())
     if not window_ok:
         convergence["window_converged"] = False
         if status == "unique":
