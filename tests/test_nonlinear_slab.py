@@ -458,3 +458,33 @@ def test_relaxation_ending_elsewhere_is_caught(monkeypatch):
     assert r.convergence["methods_difference"] == pytest.approx(1e-6, rel=1e-3)
     assert "ends on Newton's solution" in r.messages[-1] and not r.alternatives
     assert np.array_equal(r.P, honest.P)
+
+
+def test_widened_weak_end_starts_shifted():
+    """widen's guess for two more weak levels shifts the weak end's profiles down: on a
+    cheap slab (d = 4, m = -10..4) its residual is 0.20 against 1.28 for the weakest
+    level copied (measured), Newton from it takes one factorisation instead of two and
+    reaches the same solution (measured 4e-14 apart); strong levels are added empty."""
+    from fixedpoints.nonlinear import boxscheme
+    from fixedpoints.nonlinear.slab import _components, _plates, _widen_plates
+    from fixedpoints.nonlinear.window import widen
+
+    top = {(0, 2): 1.0, (1, 2): 1.0}
+    with pytest.warns(SelectionWarning, match="drifting"):
+        r = nonlinear_slab(EIGHT, 4.0, top, "mirror", levels=(-10, 4), check=False)
+    m, m_new = r.m, np.arange(r.m[0] - 2, r.m[-1] + 1)
+    strong = widen(r.P, m, np.arange(m[0], m[-1] + 2))
+    assert np.array_equal(strong[:, :, :-1], r.P) and not strong[:, :, -1].any()
+    plates = _widen_plates(_plates(EIGHT, top, "mirror", m), m, m_new)
+    chains = next(c for c in _components(EIGHT, m_new.size) if plates[0].ravel()[c].any())
+    pr = boxscheme.BoxProblem(EIGHT, r.z, m_new.size, chains, *plates)
+    copied = np.concatenate([r.P[:, :, :1], r.P[:, :, :1], r.P], axis=2)
+    solved = []
+    for guess in (copied, widen(r.P, m, m_new)):
+        x0 = pr.pack(guess)
+        x, info = boxscheme.newton(pr, x0)
+        assert info.converged
+        solved.append((np.max(np.abs(pr.residual(x0))) / pr.scale, info.factorisations, x))
+    (res_copy, lus_copy, x_copy), (res_shift, lus_shift, x_shift) = solved
+    assert res_shift < 0.2 * res_copy and lus_shift < lus_copy
+    assert np.max(np.abs(x_shift - x_copy)) <= 1e-11 * np.max(x_copy)
