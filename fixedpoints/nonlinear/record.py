@@ -76,7 +76,8 @@ class NonlinearSlab(ShortRepr):
     convergence : dict
         Iterations, factorisations (``newton_factorisations``, every Newton
         solve counted, and ``relax_factorisations``) and residuals of both
-        methods, their difference,
+        methods, their difference (``methods_difference``, on the mesh with twice
+        the spacing, where the relaxation runs),
         ``sigma_min`` of the Newton matrix; (4N-fold) the window ``(m_lo,
         m_hi)``, the solves it took to grow the strong end and its top level's
         share of the stress; and with ``check=True`` the mesh error and the

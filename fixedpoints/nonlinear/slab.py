@@ -5,7 +5,8 @@
 2003, "Remark on boundary conditions"), by two routes through the same box
 scheme (:mod:`fixedpoints.nonlinear.boxscheme`): Newton with continuation (from a
 homogeneous state, first in the plate data on a short slab, then in depth)
-and pseudo-transient relaxation of the full slab from rest. It reports the
+and pseudo-transient relaxation of the full slab from rest (on the mesh with twice the
+spacing: it checks which solution is selected). It reports the
 stresses against depth (``sigma_zz`` and ``sigma_xz`` are constant to the
 residual of the solve), the nearest homogeneous fixed point at each depth
 (:mod:`fixedpoints.nonlinear.nearest`), the fixed point the bulk approaches, the
@@ -397,8 +398,10 @@ def nonlinear_slab(
     tol : float
         Residual tolerance of both solvers, relative to the largest prescribed density.
     relax_check : bool
-        Also solve by pseudo-transient relaxation and compare (default). With
-        ``False`` only Newton runs, and the methods are not compared.
+        Also solve by pseudo-transient relaxation from rest and compare
+        (default), on the mesh with twice the spacing against Newton's solution
+        there (``methods_difference``; Notes). With ``False`` only Newton runs,
+        and the methods are not compared.
     check : bool
         Also solve (Newton, from the solution) on the mesh with twice the
         spacing and (4N-fold) on the window extended by two weak levels and
@@ -446,10 +449,20 @@ def nonlinear_slab(
     closure of :func:`fixedpoints.boltzmann.rhs`, so ``sigma_zz`` and
     ``sigma_xz`` are constant in ``z`` to the residual. Non-uniqueness is
     looked for three ways: Newton (continuation) and relaxation (from rest)
-    reaching different solutions; a problem symmetric under the reflection
+    reaching different solutions (:data:`AGREE_TOL`); a problem symmetric under the reflection
     ``z -> d - z`` (``bottom`` the mirror of ``top``) whose solution is not
     symmetric, so that its reflection is a second solution; and a Newton
     matrix whose smallest singular value is below :data:`SINGULAR_TOL`.
+
+    The relaxation checks which solution the pseudo-time dynamics select, not
+    its accuracy, so it runs on the mesh with twice the spacing (half the cost of
+    a factorisation) and is compared there with Newton's solution, which the
+    strong end's first solve has already found (the mesh check's, solved once).
+    Measured, 8-fold BC1 at ``d = 100``: relaxation and Newton 6e-13 apart there,
+    8.6e-13 on the slab's own mesh. A difference above :data:`AGREE_TOL` makes
+    the answer ``"non-unique"``, and Newton from the relaxed state on the slab's
+    own mesh gives the second solution (``alternatives``) when it ends elsewhere
+    than Newton's.
 
     A sub-network whose problem is the mirror image (``x -> -x``) of another's
     (the two 8-fold sub-networks under plates symmetric in ``x``, as the
