@@ -31,7 +31,7 @@ default's last run. ``--out`` writes one
 JSON record per case (status, window, ``sigma_zz``, bulk, the checks' errors,
 times); ``--compare`` reads such records (written by an older checkout, say)
 and prints the relative differences of ``sigma_zz`` and the bulk parameters and
-whether the statuses agree.
+whether the statuses agree, and those of the window and mesh errors.
 """
 
 from __future__ import annotations
@@ -195,9 +195,10 @@ def compare(records: list[dict], old_path: Path) -> None:
     old = {rec["case"]: rec for rec in map(json.loads, old_path.read_text().splitlines())}
     print(f"\nagainst {old_path}:")
     print(
-        "| case | status (old / new) | sigma_zz rel. diff | bulk rel. diff | sigma_min rel. diff |"
+        "| case | status (old / new) | sigma_zz rel. diff | bulk rel. diff | sigma_min rel. diff "
+        "| window error rel. diff | mesh error rel. diff |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for rec in records:
         ref = old.get(rec["case"])
         if ref is None:
@@ -213,7 +214,22 @@ def compare(records: list[dict], old_path: Path) -> None:
         )
         sm = abs(rec["sigma_min"] - ref["sigma_min"]) / abs(ref["sigma_min"])
         status = f"{ref['status']} / {rec['status']}"
-        print(f"| {rec['case']} | {status} | {ds:.2g} | {db:.2g} | {sm:.2g} |")
+        errors = [
+            _relative(rec[key], ref[key])
+            for key in ("window_error_sigma_zz", "mesh_error_sigma_zz")
+        ]
+        print(
+            f"| {rec['case']} | {status} | {ds:.2g} | {db:.2g} | {sm:.2g} | "
+            + " | ".join(f"{e:.2g}" for e in errors)
+            + " |"
+        )
+
+
+def _relative(new: float | str, old: float | str) -> float:
+    """``|new - old| / |old|`` of two recorded numbers (NaN where either is not finite)."""
+    if isinstance(new, str) or isinstance(old, str):
+        return 0.0 if new == old else math.nan
+    return abs(new - old) / abs(old) if old else abs(new)
 
 
 def main() -> None:
