@@ -331,6 +331,11 @@ REUSE_RATE = 0.25
 #: factor (then its steps lag the time step too far to keep its pace).
 REUSE_GROWTH = 8.0
 
+#: A relaxation step is accepted when it raises ``max |R|`` by less than this factor (a
+#: transient need not lower the residual at every step); one with a kept factorisation
+#: must also stay below the residual where that matrix was factorised.
+RELAX_RISE = 1.5
+
 
 def _norm(r: np.ndarray, scale: float) -> float:
     return float(np.max(np.abs(r)) / scale) if r.size else 0.0
@@ -440,19 +445,24 @@ def relax(
     With ``reuse`` (the default) the factorisation of ``M / dt_f + J(x_f)`` is
     kept for the following steps, each of pseudo-time ``dt_f`` with the
     Jacobian lagged (a linearly implicit step with an approximate Jacobian: its
-    steady state is still ``R = 0``), while each step lowers ``max |R|``, and
-    ``dt`` has grown by less than :data:`REUSE_GROWTH` since ``dt_f`` or the
-    last step lowered ``max |R|`` by :data:`REUSE_RATE` or more (near the steady
-    state, where ``M / dt`` no longer matters, this is a chord step); a kept
-    step that raises the residual is discarded and the matrix factorised at the
-    current state and ``dt``. The path from rest is the relaxation's, taken with
-    the time step lagging, and the stopping test is the same.
+    steady state is still ``R = 0``), while each step raises ``max |R|`` by less
+    than :data:`RELAX_RISE` (as a fresh step may) and stays below the residual
+    where the matrix was factorised, and ``dt`` has grown by less than
+    :data:`REUSE_GROWTH` since ``dt_f`` or the last step lowered ``max |R|`` by
+    :data:`REUSE_RATE` or more (near the steady state, where ``M / dt`` no longer
+    matters, this is a chord step); a kept step that fails this is discarded and
+    the matrix factorised at the current state and ``dt``. The path from rest is
+    the relaxation's, taken with the time step lagging, and the stopping test is
+    the same. Kept steps that only had to lower the residual (before the rise was
+    allowed) took 5 and 12 factorisations for the 8-fold BC1 slab at ``d = 100``
+    and 400 on the mesh with twice the default spacing; now 4 and 5, ending
+    3e-12 and 5e-12 (of the largest density) from those solutions.
     """
     M = problem.mass
     x = np.maximum(np.asarray(x0, dtype=float), 0.0)
     r = problem.residual(x)
     res = _norm(r, problem.scale)
-    dt, dt_lu, lu, factorisations = dt0, dt0, None, 0
+    dt, dt_lu, res_lu, lu, factorisations = dt0, dt0, res, None, 0
     for step in range(1, max_steps + 1):
         if res <= tol:
             return x, SolveInfo(True, step - 1, res, "converged", factorisations)
@@ -463,19 +473,19 @@ def relax(
             except RuntimeError:
                 dt *= 0.25
                 continue
-            dt_lu, factorisations = dt, factorisations + 1
+            dt_lu, res_lu, factorisations = dt, res, factorisations + 1
         y = np.maximum(x + lu.solve(-r), 0.0)
         r_new = problem.residual(y)
         res_new = _norm(r_new, problem.scale)
-        if not fresh and not (np.isfinite(res_new) and res_new < res):
-            lu = None  # the lagged matrix no longer lowers the residual: refactorise here
+        if not fresh and not (np.isfinite(res_new) and res_new < min(RELAX_RISE * res, res_lu)):
+            lu = None  # the lagged matrix no longer keeps the pace: refactorise here
             continue
         if not np.isfinite(res_new):
             dt *= 0.25
             lu = None
             continue
         contracting = res_new <= REUSE_RATE * res
-        if res_new < 1.5 * res or dt < dt0:
+        if res_new < RELAX_RISE * res or dt < dt0:
             dt *= min(4.0, max(0.5, res / max(res_new, 1e-300)))
             x, r, res = y, r_new, res_new
         else:
