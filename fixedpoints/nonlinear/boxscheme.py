@@ -98,6 +98,13 @@ def _affine(star: Star, M: int, chains: tuple[int, ...]) -> tuple[np.ndarray, ..
     return rows, cols, J0, G
 
 
+#: Jacobian patterns kept for reuse (:attr:`BoxProblem._pattern`): the slab's mesh and
+#: the mesh with twice its spacing.
+PATTERNS_KEPT = 2
+
+_PATTERNS: dict[tuple, tuple[np.ndarray, ...]] = {}
+
+
 @dataclass(frozen=True)
 class BoxProblem:
     """The discrete slab problem on one mesh, one window and one set of chains.
@@ -267,6 +274,24 @@ class BoxProblem:
 
     @cached_property
     def _pattern(self) -> tuple[np.ndarray, ...]:
+        """:meth:`_build_pattern`, shared by the problems with the same mesh, window,
+        chains and specular map (it does not depend on the plate densities): the last
+        :data:`PATTERNS_KEPT` are kept, since the slab's checks solve again on the meshes
+        solved on before (0.18 s a build for the 8-fold slab at ``d = 100``, 0.46 s at 400)."""
+        key = (
+            self.star,
+            self.z.tobytes(),
+            self.n_levels,
+            self.chains.tobytes(),
+            None if self.reflect is None else np.asarray(self.reflect).tobytes(),
+        )
+        if key not in _PATTERNS:
+            _PATTERNS[key] = self._build_pattern()
+            while len(_PATTERNS) > PATTERNS_KEPT:
+                del _PATTERNS[next(iter(_PATTERNS))]
+        return _PATTERNS[key]
+
+    def _build_pattern(self) -> tuple[np.ndarray, ...]:
         """The Jacobian's fixed sparsity pattern and how its entries follow from ``J_F``.
 
         The Jacobian of :meth:`residual` is ``L + Q J_F`` with the constant
