@@ -20,9 +20,9 @@ the same residual, and the baseline's ``sigma_zz`` is printed against the
 default's. The default call's times per phase come from its ``progress`` lines
 (each follows the work it reports): the strong end's first solve on the mesh
 with twice the spacing, Newton on the slab's mesh, the relaxation from rest (on the
-mesh with twice the spacing), the smallest singular value, Newton's solution on the
-mesh with twice the spacing (the relaxation's comparison and the mesh check; from the
-first solve's, so nearly free), the window check and the rest of the mesh check.
+mesh with twice the spacing), the smallest singular value, the mesh check (Newton's
+solution on the mesh with twice the spacing, which the relaxation is compared with too;
+from the first solve's, so nearly free) and the window check.
 
 Printed: one row per case with the medians over ``--repeat`` runs of the
 baseline's and the default's wall-clock seconds and CPU seconds

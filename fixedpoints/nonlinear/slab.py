@@ -612,7 +612,7 @@ def nonlinear_slab(
                     tol,
                     z_final,
                     P_newton,
-                    checking("mesh with twice the spacing"),
+                    checking("mesh check"),
                     solved,
                 )
             )
