@@ -488,3 +488,26 @@ def test_widened_weak_end_starts_shifted():
     (res_copy, lus_copy, x_copy), (res_shift, lus_shift, x_shift) = solved
     assert res_shift < 0.2 * res_copy and lus_shift < lus_copy
     assert np.max(np.abs(x_shift - x_copy)) <= 1e-11 * np.max(x_copy)
+
+
+def test_failed_continuation_is_rescued_by_the_relaxation_on_the_slabs_mesh(monkeypatch):
+    """Where Newton's continuation fails, the relaxation is the solver: it runs on the
+    slab's own mesh (not the check's coarse one) and Newton restarts from its state, so
+    the answer is that of a continuation that had not failed (measured 2.3e-13 apart; the
+    restarted Newton stops at once on the relaxed state: methods_difference 0)."""
+    import fixedpoints.nonlinear.slab as slab
+    from fixedpoints.nonlinear.boxscheme import SolveInfo
+
+    args = (SIX, 20.0, {0: 2.0, 1: 2.0})
+    honest = nonlinear_slab(*args, check=False)
+
+    def stalled(problem_at, star, m, top, bottom, depth, mesh, tol, tell):
+        z = slab_mesh(depth, **mesh)
+        return np.zeros((z.size, star.n_dirs, m.size)), z, SolveInfo(False, 0, 1.0, "stalled")
+
+    monkeypatch.setattr(slab, "_continue", stalled)
+    r = nonlinear_slab(*args, check=False)
+    assert r.status == "unique" and "Newton restarted from the relaxed solution" in r.messages[0]
+    assert r.convergence["relax_factorisations"] > 0
+    assert r.convergence["methods_difference"] < 1e-11
+    assert np.max(np.abs(r.P - honest.P)) <= 1e-11 * np.max(honest.P)

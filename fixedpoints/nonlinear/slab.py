@@ -40,13 +40,12 @@ from .selection import bulk_and_layers, drifting, transition
 from .subnetworks import _components, _mirror_source, _x_mirror
 from .window import (
     BULK_KEYS,
-    STRONG_EXTENSION,
-    WEAK_EXTENSION,
     Solve,
     check_ends,
     grow_strong_end,
     initial_window,
     level_share,
+    window_message,
 )
 
 __all__ = ["NonlinearSlab", "SelectionWarning", "nonlinear_slab"]
@@ -327,22 +326,6 @@ def _mesh_errors(
     }
 
 
-def _window_message(m: np.ndarray, convergence: dict[str, Any], window_tol: float) -> str:
-    """What the window check found, for a window that has not converged."""
-
-    def changes(end: str) -> str:
-        bulk = convergence[f"window_error_{end}_bulk"]
-        return f"sigma_zz by {convergence[f'window_error_{end}_sigma_zz']:.2g}" + "".join(
-            f", {k} by {v:.2g}" for k, v in bulk.items()
-        )
-
-    return (
-        f"the window m = {m[0]}..{m[-1]} has not converged (window_tol = {window_tol:g}): "
-        f"{WEAK_EXTENSION} more weak levels change {changes('weak')}; "
-        f"{STRONG_EXTENSION} more strong level changes {changes('strong')}"
-    )
-
-
 def nonlinear_slab(
     model: Star,
     depth: float,
@@ -542,28 +525,52 @@ def nonlinear_slab(
     M = m.size
     coarse = {k: 2 * v for k, v in mesh.items()}
     z_coarse = slab_mesh(depth, **coarse)
-    P_relax = np.zeros((z_coarse.size,) + P_newton.shape[1:])
+    P_relax = np.zeros((z_coarse.size,) + P_newton.shape[1:])  # the check's, coarse
+    P_rescue = np.zeros_like(P_newton)  # where Newton's continuation failed: fine
     infos: dict[str, list] = {"newton": [], "relax": []}
     sigma_min = np.inf
-    q, done, relaxed = _x_mirror(star, M), [], []
+    q, done, relaxed, rescued = _x_mirror(star, M), [], [], []
     newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_coarse.size, -1)
+    rescue_flat = P_rescue.reshape(z_final.size, -1)
     for chains, info_n in parts:
         src = _mirror_source(q, chains, done, plates)
         if src is not None:
-            # the mirror image of a sub-network done before: both solutions reflected,
+            # the mirror image of a sub-network done before: its solutions reflected,
             # the same singular values (its Newton matrix is a permutation of that one's)
-            newton_flat[:, chains], relax_flat[:, chains] = newton_flat[:, src], relax_flat[:, src]
+            for flat in (newton_flat, relax_flat, rescue_flat):
+                flat[:, chains] = flat[:, src]
             k = next(i for i, c in enumerate(done) if np.array_equal(c, np.sort(src)))
             for key in ("newton", "relax"):
                 infos[key].append(replace(infos[key][k], iterations=0, factorisations=0))
-            if any(np.array_equal(c, np.sort(src)) for c in relaxed):
-                relaxed.append(chains)
+            for kind in (relaxed, rescued):
+                if any(np.array_equal(c, np.sort(src)) for c in kind):
+                    kind.append(chains)
             done.append(chains)
             continue
         done.append(chains)
         pr = BoxProblem(star, z_final, M, chains, plates[0], plates[1], plates[2])
         info_r = SolveInfo(True, 0, info_n.residual, "not run")
-        if relax_check or not info_n.converged:
+        xn = pr.pack(P_newton)
+        if not info_n.converged:
+            # Continuation failed: the relaxation is the solver, on the slab's own mesh,
+            # and Newton from the relaxed state, so that the Newton matrix at a solution
+            # can still be examined.
+            tell(f"relaxation of the slab of depth {depth:g} from rest")
+            fp = _start(star, m, plates[0])
+            xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
+            tell(
+                f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
+                f"residual {info_r.residual:.1e}"
+            )
+            rescue_flat[:, chains] = xr.reshape(z_final.size, -1)
+            rescued.append(chains)
+            if info_r.converged:
+                messages.append(
+                    f"Newton continuation failed ({info_n.message}); "
+                    "Newton restarted from the relaxed solution"
+                )
+                xn, info_n = newton(pr, xr, tol=tol)
+        elif relax_check:
             # Which solution the pseudo-time dynamics select, not its accuracy: on the
             # mesh with twice the spacing (half the cost), against Newton's solution there.
             tell(f"relaxation of the slab of depth {depth:g} from rest (twice the spacing)")
@@ -576,15 +583,6 @@ def nonlinear_slab(
             )
             relax_flat[:, chains] = xr.reshape(z_coarse.size, -1)
             relaxed.append(chains)
-        xn = pr.pack(P_newton)
-        if not info_n.converged and info_r.converged:
-            # Continuation failed: Newton from the relaxed state (interpolated onto the
-            # slab's mesh), so that the Newton matrix at a solution can still be examined.
-            messages.append(
-                f"Newton continuation failed ({info_n.message}); "
-                "Newton restarted from the relaxed solution"
-            )
-            xn, info_n = newton(pr, pr.pack(_remap(z_coarse, P_relax, z_final)), tol=tol)
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
             tell(f"smallest singular value of the Newton matrix: {sigma_min:.2g} of max|J|")
@@ -602,23 +600,15 @@ def nonlinear_slab(
     def on_coarse() -> tuple[np.ndarray, np.ndarray, bool]:
         """Newton's solution on the mesh with twice the spacing (solved once)."""
         if not coarse_newton:
-            coarse_newton.append(
-                _coarse_solution(
-                    star,
-                    m,
-                    plates,
-                    depth,
-                    mesh,
-                    tol,
-                    z_final,
-                    P_newton,
-                    checking("mesh check"),
-                    solved,
-                )
-            )
+            told = checking("mesh check")
+            args = (star, m, plates, depth, mesh, tol, z_final, P_newton, told, solved)
+            coarse_newton.append(_coarse_solution(*args))
         return coarse_newton[0]
 
-    difference = 0.0  # no relaxation: nothing to compare
+    fine = np.concatenate(rescued) if rescued else np.zeros(0, int)
+    difference = 0.0  # nothing relaxed: nothing to compare
+    if fine.size:
+        difference = float(np.max(np.abs(newton_flat[:, fine] - rescue_flat[:, fine])) / scale)
     alternatives: list[np.ndarray] = []
     status = "unique"
     if not converged_n:
@@ -630,13 +620,16 @@ def nonlinear_slab(
         messages.append(
             "relaxation: " + "; ".join(i.message for i in infos["relax"] if not i.converged)
         )
+    where = "on the slab's own mesh"
     if relaxed and converged_n and converged_r:
         P_nc, _, converged_nc = on_coarse()
         if converged_nc:
             flat_nc = P_nc.reshape(z_coarse.size, -1)
             rest = np.setdiff1d(np.arange(flat_nc.shape[1]), np.concatenate(relaxed))
-            relax_flat[:, rest] = flat_nc[:, rest]  # not relaxed: compared with itself
-            difference = float(np.max(np.abs(P_nc - P_relax)) / scale)
+            relax_flat[:, rest] = flat_nc[:, rest]  # not relaxed there: compared with itself
+            coarse_difference = float(np.max(np.abs(P_nc - P_relax)) / scale)
+            if coarse_difference > difference:
+                difference, where = coarse_difference, "on the mesh with twice the spacing"
         else:
             difference, converged_r = math.inf, False
             messages.append(
@@ -645,9 +638,15 @@ def nonlinear_slab(
             )
     if converged_n and converged_r and difference > AGREE_TOL:
         status = "non-unique"
-        other, other_parts = _newton(
-            star, m, plates, depth, mesh, tol, _remap(z_coarse, P_relax, z_final)
-        )
+        # the relaxed states on the slab's own mesh, Newton's where nothing was relaxed
+        guess = P_newton.copy()
+        guess_flat = guess.reshape(z_final.size, -1)
+        if relaxed:
+            coarse_idx = np.concatenate(relaxed)
+            onto = _remap(z_coarse, P_relax, z_final).reshape(z_final.size, -1)
+            guess_flat[:, coarse_idx] = onto[:, coarse_idx]
+        guess_flat[:, fine] = rescue_flat[:, fine]
+        other, other_parts = _newton(star, m, plates, depth, mesh, tol, guess)
         apart = float(np.max(np.abs(other - P_newton)) / scale)
         if not all(info.converged for _, info in other_parts):
             there = "; Newton from it on the slab's own mesh does not converge"
@@ -655,11 +654,10 @@ def nonlinear_slab(
             there = "; Newton from it on the slab's own mesh ends on Newton's solution"
         else:
             alternatives.append(other)
-            there = f", {apart:.3g} on the slab's own mesh"
+            there = f"; {apart:.3g} on the slab's own mesh" if relaxed else ""
         messages.append(
             "Newton and relaxation reached different solutions "
-            f"(max difference {difference:.3g} of the largest density on the mesh with "
-            f"twice the spacing{there})"
+            f"(max difference {difference:.3g} of the largest density {where}{there})"
         )
     if isinstance(bottom, str) and bottom == "mirror" and converged_n:
         flipped = mirror_plate(star, np.moveaxis(P_newton[::-1], 0, 1))
@@ -730,7 +728,7 @@ def nonlinear_slab(
             )
             if not convergence["window_converged"]:
                 window_ok = False
-                messages.append(_window_message(m, convergence, window_tol))
+                messages.append(window_message(m, convergence, window_tol))
         convergence |= _mesh_errors(star, m, P_newton, bulk, on_coarse())
     if not window_ok:
         convergence["window_converged"] = False

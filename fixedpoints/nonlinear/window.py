@@ -40,6 +40,7 @@ __all__ = [
     "initial_window",
     "level_share",
     "widen",
+    "window_message",
 ]
 
 #: Levels the window check adds at the weak end.
@@ -306,3 +307,19 @@ def check_ends(
     }
     out["window_converged"] = bool(max(scaled) <= window_tol)
     return out
+
+
+def window_message(m: np.ndarray, convergence: dict[str, Any], window_tol: float) -> str:
+    """What the window check found, for a window that has not converged."""
+
+    def changes(end: str) -> str:
+        bulk = convergence[f"window_error_{end}_bulk"]
+        return f"sigma_zz by {convergence[f'window_error_{end}_sigma_zz']:.2g}" + "".join(
+            f", {k} by {v:.2g}" for k, v in bulk.items()
+        )
+
+    return (
+        f"the window m = {m[0]}..{m[-1]} has not converged (window_tol = {window_tol:g}): "
+        f"{WEAK_EXTENSION} more weak levels change {changes('weak')}; "
+        f"{STRONG_EXTENSION} more strong level changes {changes('strong')}"
+    )
