@@ -445,7 +445,9 @@ def nonlinear_slab(
     8.6e-13 on the slab's own mesh. A difference above :data:`AGREE_TOL` makes
     the answer ``"non-unique"``, and Newton from the relaxed state on the slab's
     own mesh gives the second solution (``alternatives``) when it ends elsewhere
-    than Newton's.
+    than Newton's. Where Newton's continuation fails, the relaxation is the solver
+    instead: it runs on the slab's own mesh, Newton restarts from its state, and the
+    two are compared there.
 
     A sub-network whose problem is the mirror image (``x -> -x``) of another's
     (the two 8-fold sub-networks under plates symmetric in ``x``, as the
