@@ -1,7 +1,7 @@
 """The nonlinear slab's default call against one plain Newton continuation, phase by phase.
 
-Run from the repository root (about 10 minutes for the default cases on the
-shared 2-core machine, most of it ``d = 400``)::
+Run from the repository root (about 2 minutes for the default cases on the
+shared 2-core machine at load 8 to 10, most of it ``d = 400``)::
 
     python benchmarks/nonlinear_slab.py                          # BC1 at d = 100 and 400
     python benchmarks/nonlinear_slab.py --cases small --repeat 3  # the small cases, seconds each
