@@ -1,7 +1,7 @@
 """The nonlinear slab's default call against one plain Newton continuation, phase by phase.
 
-Run from the repository root (about 10 minutes for the default cases on the
-shared 2-core machine, most of it ``d = 400``)::
+Run from the repository root (about 2 minutes for the default cases on the
+shared 2-core machine at load 8 to 10, most of it ``d = 400``)::
 
     python benchmarks/nonlinear_slab.py                          # BC1 at d = 100 and 400
     python benchmarks/nonlinear_slab.py --cases small --repeat 3  # the small cases, seconds each
@@ -19,8 +19,10 @@ ended with, at the same ``tol``; so both solve the same discrete equations to
 the same residual, and the baseline's ``sigma_zz`` is printed against the
 default's. The default call's times per phase come from its ``progress`` lines
 (each follows the work it reports): the strong end's first solve on the mesh
-with twice the spacing, Newton on the slab's mesh, the relaxation from rest, the
-smallest singular value, the window check and the mesh check.
+with twice the spacing, Newton on the slab's mesh, the relaxation from rest (on the
+mesh with twice the spacing), the smallest singular value, the mesh check (Newton's
+solution on the mesh with twice the spacing, which the relaxation is compared with too;
+from the first solve's, so nearly free) and the window check.
 
 Printed: one row per case with the medians over ``--repeat`` runs of the
 baseline's and the default's wall-clock seconds and CPU seconds
@@ -31,7 +33,7 @@ default's last run. ``--out`` writes one
 JSON record per case (status, window, ``sigma_zz``, bulk, the checks' errors,
 times); ``--compare`` reads such records (written by an older checkout, say)
 and prints the relative differences of ``sigma_zz`` and the bulk parameters and
-whether the statuses agree.
+whether the statuses agree, and those of the window and mesh errors.
 """
 
 from __future__ import annotations
@@ -195,9 +197,10 @@ def compare(records: list[dict], old_path: Path) -> None:
     old = {rec["case"]: rec for rec in map(json.loads, old_path.read_text().splitlines())}
     print(f"\nagainst {old_path}:")
     print(
-        "| case | status (old / new) | sigma_zz rel. diff | bulk rel. diff | sigma_min rel. diff |"
+        "| case | status (old / new) | sigma_zz rel. diff | bulk rel. diff | sigma_min rel. diff "
+        "| window error rel. diff | mesh error rel. diff |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for rec in records:
         ref = old.get(rec["case"])
         if ref is None:
@@ -213,7 +216,22 @@ def compare(records: list[dict], old_path: Path) -> None:
         )
         sm = abs(rec["sigma_min"] - ref["sigma_min"]) / abs(ref["sigma_min"])
         status = f"{ref['status']} / {rec['status']}"
-        print(f"| {rec['case']} | {status} | {ds:.2g} | {db:.2g} | {sm:.2g} |")
+        errors = [
+            _relative(rec[key], ref[key])
+            for key in ("window_error_sigma_zz", "mesh_error_sigma_zz")
+        ]
+        print(
+            f"| {rec['case']} | {status} | {ds:.2g} | {db:.2g} | {sm:.2g} | "
+            + " | ".join(f"{e:.2g}" for e in errors)
+            + " |"
+        )
+
+
+def _relative(new: float | str, old: float | str) -> float:
+    """``|new - old| / |old|`` of two recorded numbers (NaN where either is not finite)."""
+    if isinstance(new, str) or isinstance(old, str):
+        return 0.0 if new == old else math.nan
+    return abs(new - old) / abs(old) if old else abs(new)
 
 
 def main() -> None:

@@ -433,3 +433,81 @@ def test_mirror_image_sub_network_gives_the_solved_answer(monkeypatch):
     lus = fast.convergence["newton_factorisations"] + fast.convergence["relax_factorisations"]
     lus_both = both.convergence["newton_factorisations"] + both.convergence["relax_factorisations"]
     assert 2 * lus == lus_both
+
+
+def test_relaxation_ending_elsewhere_is_caught(monkeypatch):
+    """The relaxation runs on the mesh with twice the spacing and is compared with Newton's
+    solution there: a relaxation that ends 1e-6 (relative) from it, above AGREE_TOL, makes
+    the answer non-unique, and Newton from the relaxed state on the slab's own mesh is
+    reported (here it returns to Newton's solution, so no alternative is kept)."""
+    import fixedpoints.nonlinear.slab as slab
+    from fixedpoints.nonlinear.boxscheme import relax
+
+    args = (SIX, 20.0, {0: 2.0, 1: 2.0})
+    honest = nonlinear_slab(*args, check=False)
+    assert honest.status == "unique" and honest.convergence["methods_difference"] < 1e-11
+
+    def elsewhere(problem, x0, *, tol):
+        x, info = relax(problem, x0, tol=tol)
+        return x * (1 + 1e-6), info
+
+    monkeypatch.setattr(slab, "relax", elsewhere)
+    with pytest.warns(SelectionWarning, match="Newton and relaxation reached different"):
+        r = nonlinear_slab(*args, check=False)
+    assert r.status == "non-unique" and not r.unique
+    assert r.convergence["methods_difference"] == pytest.approx(1e-6, rel=1e-3)
+    assert "ends on Newton's solution" in r.messages[-1] and not r.alternatives
+    assert np.array_equal(r.P, honest.P)
+
+
+def test_widened_weak_end_starts_shifted():
+    """widen's guess for two more weak levels shifts the weak end's profiles down: on a
+    cheap slab (d = 4, m = -10..4) its residual is 0.20 against 1.28 for the weakest
+    level copied (measured), Newton from it takes one factorisation instead of two and
+    reaches the same solution (measured 4e-14 apart); strong levels are added empty."""
+    from fixedpoints.nonlinear import boxscheme
+    from fixedpoints.nonlinear.slab import _components, _plates, _widen_plates
+    from fixedpoints.nonlinear.window import widen
+
+    top = {(0, 2): 1.0, (1, 2): 1.0}
+    with pytest.warns(SelectionWarning, match="drifting"):
+        r = nonlinear_slab(EIGHT, 4.0, top, "mirror", levels=(-10, 4), check=False)
+    m, m_new = r.m, np.arange(r.m[0] - 2, r.m[-1] + 1)
+    strong = widen(r.P, m, np.arange(m[0], m[-1] + 2))
+    assert np.array_equal(strong[:, :, :-1], r.P) and not strong[:, :, -1].any()
+    plates = _widen_plates(_plates(EIGHT, top, "mirror", m), m, m_new)
+    chains = next(c for c in _components(EIGHT, m_new.size) if plates[0].ravel()[c].any())
+    pr = boxscheme.BoxProblem(EIGHT, r.z, m_new.size, chains, *plates)
+    copied = np.concatenate([r.P[:, :, :1], r.P[:, :, :1], r.P], axis=2)
+    solved = []
+    for guess in (copied, widen(r.P, m, m_new)):
+        x0 = pr.pack(guess)
+        x, info = boxscheme.newton(pr, x0)
+        assert info.converged
+        solved.append((np.max(np.abs(pr.residual(x0))) / pr.scale, info.factorisations, x))
+    (res_copy, lus_copy, x_copy), (res_shift, lus_shift, x_shift) = solved
+    assert res_shift < 0.2 * res_copy and lus_shift < lus_copy
+    assert np.max(np.abs(x_shift - x_copy)) <= 1e-11 * np.max(x_copy)
+
+
+def test_failed_continuation_is_rescued_by_the_relaxation_on_the_slabs_mesh(monkeypatch):
+    """Where Newton's continuation fails, the relaxation is the solver: it runs on the
+    slab's own mesh (not the check's coarse one) and Newton restarts from its state, so
+    the answer is that of a continuation that had not failed (measured 2.3e-13 apart; the
+    restarted Newton stops at once on the relaxed state: methods_difference 0)."""
+    import fixedpoints.nonlinear.slab as slab
+    from fixedpoints.nonlinear.boxscheme import SolveInfo
+
+    args = (SIX, 20.0, {0: 2.0, 1: 2.0})
+    honest = nonlinear_slab(*args, check=False)
+
+    def stalled(problem_at, star, m, top, bottom, depth, mesh, tol, tell):
+        z = slab_mesh(depth, **mesh)
+        return np.zeros((z.size, star.n_dirs, m.size)), z, SolveInfo(False, 0, 1.0, "stalled")
+
+    monkeypatch.setattr(slab, "_continue", stalled)
+    r = nonlinear_slab(*args, check=False)
+    assert r.status == "unique" and "Newton restarted from the relaxed solution" in r.messages[0]
+    assert r.convergence["relax_factorisations"] > 0
+    assert r.convergence["methods_difference"] < 1e-11
+    assert np.max(np.abs(r.P - honest.P)) <= 1e-11 * np.max(honest.P)

@@ -5,7 +5,8 @@
 2003, "Remark on boundary conditions"), by two routes through the same box
 scheme (:mod:`fixedpoints.nonlinear.boxscheme`): Newton with continuation (from a
 homogeneous state, first in the plate data on a short slab, then in depth)
-and pseudo-transient relaxation of the full slab from rest. It reports the
+and pseudo-transient relaxation of the full slab from rest (on the mesh with twice the
+spacing: it checks which solution is selected). It reports the
 stresses against depth (``sigma_zz`` and ``sigma_xz`` are constant to the
 residual of the solve), the nearest homogeneous fixed point at each depth
 (:mod:`fixedpoints.nonlinear.nearest`), the fixed point the bulk approaches, the
@@ -24,9 +25,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy.sparse.csgraph import connected_components
 
-from fixedpoints.boltzmann import jacobian, rhs
 from fixedpoints.families import isotropic, sixfold
 from fixedpoints.fixedpoint import FixedPoint
 from fixedpoints.star import Star
@@ -38,15 +37,15 @@ from .nearest import fit_fixed_points
 from .plates import BOTTOM_KINDS, mirror_plate, plate_densities, plate_kind
 from .record import NonlinearSlab
 from .selection import bulk_and_layers, drifting, transition
+from .subnetworks import _components, _mirror_source, _x_mirror
 from .window import (
     BULK_KEYS,
-    STRONG_EXTENSION,
-    WEAK_EXTENSION,
     Solve,
     check_ends,
     grow_strong_end,
     initial_window,
     level_share,
+    window_message,
 )
 
 __all__ = ["NonlinearSlab", "SelectionWarning", "nonlinear_slab"]
@@ -73,55 +72,6 @@ GUESS_ITERATIONS = 20
 class SelectionWarning(UserWarning):
     """The slab's answer is not unique, not converged, the methods disagree, the window has
     not converged, or no fixed point is approached."""
-
-
-def _components(star: Star, M: int) -> list[np.ndarray]:
-    """Closed sub-networks: connected components of the Jacobian's graph at a generic ``P``."""
-    P = np.random.default_rng(1).uniform(0.5, 1.5, (star.n_dirs, M))
-    closure = "conservative" if star.level_shift and M >= 2 else "truncate"
-    J = jacobian(star, P, closure)
-    n, labels = connected_components(abs(J) + abs(J).T, directed=False)
-    return [np.flatnonzero(labels == c) for c in range(n)]
-
-
-def _x_mirror(star: Star, M: int) -> np.ndarray | None:
-    """The reflection ``x -> -x`` on the chains, if it maps the slab equations onto themselves.
-
-    ``q[n * M + m] = n' * M + m`` with ``theta_n' = -theta_n``, so that ``P[q]``
-    is the reflected state; returned when ``F(P[q]) = F(P)[q]`` at a generic
-    ``P`` (to rounding), which with ``cos theta_n' = cos theta_n`` makes the
-    reflection of a solution a solution of the reflected plate conditions.
-    """
-    turn = np.exp(1j * star.theta)
-    p = np.array([int(np.argmin(np.abs(turn - np.conj(t)))) for t in turn])
-    if not np.allclose(turn[p], np.conj(turn), rtol=0, atol=1e-12):
-        return None
-    q = (p[:, None] * M + np.arange(M)[None, :]).ravel()
-    P = np.random.default_rng(3).uniform(0.5, 1.5, (star.n_dirs, M))
-    closure = "conservative" if star.level_shift and M >= 2 else "truncate"
-    F = rhs(star, P, closure=closure).ravel()
-    F_mirror = rhs(star, P.ravel()[q].reshape(P.shape), closure=closure).ravel()
-    return q if np.allclose(F_mirror, F[q], rtol=1e-13, atol=1e-13 * np.abs(F).max()) else None
-
-
-def _mirror_source(
-    q: np.ndarray | None, chains: np.ndarray, solved: list[np.ndarray], plates: tuple
-) -> np.ndarray | None:
-    """Chains whose densities, reflected, are those on ``chains``: ``P[:, chains] = P[:, src]``.
-
-    ``src = q[chains]`` when it is a sub-network already in ``solved`` and both
-    plates' densities on ``chains`` are the reflection of those on ``src``: the
-    sub-network's problem is then the mirror image of a solved one, and so is
-    its solution. Else None.
-    """
-    if q is None:
-        return None
-    src = q[chains]
-    if not any(np.array_equal(np.sort(src), done) for done in solved):
-        return None
-    if not all(np.array_equal(P.ravel()[chains], P.ravel()[src]) for P in plates[:2]):
-        return None
-    return src
 
 
 def _start(star: Star, m: np.ndarray, top: np.ndarray) -> FixedPoint:
@@ -327,7 +277,7 @@ def _too_big(star: Star, nodes: int, specular: bool) -> Callable[[np.ndarray], s
     return too_big
 
 
-def _mesh_errors(
+def _coarse_solution(
     star: Star,
     m: np.ndarray,
     plates: tuple,
@@ -336,20 +286,35 @@ def _mesh_errors(
     tol: float,
     z: np.ndarray,
     P: np.ndarray,
-    bulk: dict[str, Any],
     tell: Callable[[str], None],
     solved: np.ndarray | None = None,
-) -> dict[str, Any]:
-    """Changes of ``sigma_zz`` and the bulk on the mesh with twice the spacing.
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Newton's solution on the mesh with twice the spacing, on the window ``m``.
 
-    Newton there starts from ``solved`` when given (densities already solved for on
-    that mesh and window: it stops at once), else from ``P`` interpolated onto it.
+    From ``solved`` when given (densities already solved for on that mesh and
+    window, the strong end's first solve: Newton stops at once), else from ``P``
+    (on the mesh ``z``) interpolated onto it. Returns the densities, that mesh
+    and whether Newton converged. The mesh check (:func:`_mesh_errors`) and the
+    relaxation's comparison both use it.
     """
     coarse = {k: 2 * v for k, v in mesh.items()}
     z_coarse = slab_mesh(depth, **coarse)
     guess = _remap(z, P, z_coarse) if solved is None else solved
     other, parts = _newton(star, m, plates, depth, coarse, tol, guess, tell)
-    if not all(info.converged for _, info in parts):
+    return other, z_coarse, all(info.converged for _, info in parts)
+
+
+def _mesh_errors(
+    star: Star,
+    m: np.ndarray,
+    P: np.ndarray,
+    bulk: dict[str, Any],
+    coarse: tuple[np.ndarray, np.ndarray, bool],
+) -> dict[str, Any]:
+    """Changes of ``sigma_zz`` and the bulk from ``P`` to ``coarse``, Newton's solution on
+    the mesh with twice the spacing (:func:`_coarse_solution`)."""
+    other, z_coarse, converged = coarse
+    if not converged:
         return {"mesh_error_sigma_zz": math.inf}
     s_zz = float(star.stress(m, P[:1])[0][0])
     other_zz = float(star.stress(m, other[:1])[0][0])
@@ -359,22 +324,6 @@ def _mesh_errors(
         "mesh_error_sigma_zz": abs(other_zz - s_zz) / abs(s_zz),
         "mesh_error_bulk": {k: float(abs(other_bulk.get(k, np.nan) - bulk[k])) for k in keys},
     }
-
-
-def _window_message(m: np.ndarray, convergence: dict[str, Any], window_tol: float) -> str:
-    """What the window check found, for a window that has not converged."""
-
-    def changes(end: str) -> str:
-        bulk = convergence[f"window_error_{end}_bulk"]
-        return f"sigma_zz by {convergence[f'window_error_{end}_sigma_zz']:.2g}" + "".join(
-            f", {k} by {v:.2g}" for k, v in bulk.items()
-        )
-
-    return (
-        f"the window m = {m[0]}..{m[-1]} has not converged (window_tol = {window_tol:g}): "
-        f"{WEAK_EXTENSION} more weak levels change {changes('weak')}; "
-        f"{STRONG_EXTENSION} more strong level changes {changes('strong')}"
-    )
 
 
 def nonlinear_slab(
@@ -432,8 +381,10 @@ def nonlinear_slab(
     tol : float
         Residual tolerance of both solvers, relative to the largest prescribed density.
     relax_check : bool
-        Also solve by pseudo-transient relaxation and compare (default). With
-        ``False`` only Newton runs, and the methods are not compared.
+        Also solve by pseudo-transient relaxation from rest and compare
+        (default), on the mesh with twice the spacing against Newton's solution
+        there (``methods_difference``; Notes). With ``False`` only Newton runs,
+        and the methods are not compared.
     check : bool
         Also solve (Newton, from the solution) on the mesh with twice the
         spacing and (4N-fold) on the window extended by two weak levels and
@@ -481,10 +432,22 @@ def nonlinear_slab(
     closure of :func:`fixedpoints.boltzmann.rhs`, so ``sigma_zz`` and
     ``sigma_xz`` are constant in ``z`` to the residual. Non-uniqueness is
     looked for three ways: Newton (continuation) and relaxation (from rest)
-    reaching different solutions; a problem symmetric under the reflection
+    reaching different solutions (:data:`AGREE_TOL`); a problem symmetric under the reflection
     ``z -> d - z`` (``bottom`` the mirror of ``top``) whose solution is not
     symmetric, so that its reflection is a second solution; and a Newton
     matrix whose smallest singular value is below :data:`SINGULAR_TOL`.
+
+    The relaxation checks which solution the pseudo-time dynamics select, not
+    its accuracy, so it runs on the mesh with twice the spacing (half the cost of
+    a factorisation) and is compared there with Newton's solution, which the
+    strong end's first solve has already found (the mesh check's, solved once).
+    Measured, 8-fold BC1 at ``d = 100``: relaxation and Newton 6e-13 apart there,
+    8.6e-13 on the slab's own mesh. A difference above :data:`AGREE_TOL` makes
+    the answer ``"non-unique"``, and Newton from the relaxed state on the slab's
+    own mesh gives the second solution (``alternatives``) when it ends elsewhere
+    than Newton's. Where Newton's continuation fails, the relaxation is the solver
+    instead: it runs on the slab's own mesh, Newton restarts from its state, and the
+    two are compared there.
 
     A sub-network whose problem is the mirror image (``x -> -x``) of another's
     (the two 8-fold sub-networks under plates symmetric in ``x``, as the
@@ -562,25 +525,38 @@ def nonlinear_slab(
             # converged on this window already: Newton stops at once, giving the parts
             P_newton, parts = _newton(star, m, plates, depth, mesh, tol, strong.P, tell)
     M = m.size
-    P_relax = np.zeros_like(P_newton)
+    coarse = {k: 2 * v for k, v in mesh.items()}
+    z_coarse = slab_mesh(depth, **coarse)
+    P_relax = np.zeros((z_coarse.size,) + P_newton.shape[1:])  # the check's, coarse
+    P_rescue = np.zeros_like(P_newton)  # where Newton's continuation failed: fine
     infos: dict[str, list] = {"newton": [], "relax": []}
     sigma_min = np.inf
-    q, done = _x_mirror(star, M), []
-    newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_final.size, -1)
+    q, done, relaxed, rescued = _x_mirror(star, M), [], [], []
+    newton_flat, relax_flat = P_newton.reshape(z_final.size, -1), P_relax.reshape(z_coarse.size, -1)
+    rescue_flat = P_rescue.reshape(z_final.size, -1)
     for chains, info_n in parts:
         src = _mirror_source(q, chains, done, plates)
         if src is not None:
-            # the mirror image of a sub-network done before: both solutions reflected,
+            # the mirror image of a sub-network done before: its solutions reflected,
             # the same singular values (its Newton matrix is a permutation of that one's)
-            newton_flat[:, chains], relax_flat[:, chains] = newton_flat[:, src], relax_flat[:, src]
+            for flat in (newton_flat, relax_flat, rescue_flat):
+                flat[:, chains] = flat[:, src]
             k = next(i for i, c in enumerate(done) if np.array_equal(c, np.sort(src)))
             for key in ("newton", "relax"):
                 infos[key].append(replace(infos[key][k], iterations=0, factorisations=0))
+            for kind in (relaxed, rescued):
+                if any(np.array_equal(c, np.sort(src)) for c in kind):
+                    kind.append(chains)
             done.append(chains)
             continue
         done.append(chains)
         pr = BoxProblem(star, z_final, M, chains, plates[0], plates[1], plates[2])
-        if relax_check or not info_n.converged:
+        info_r = SolveInfo(True, 0, info_n.residual, "not run")
+        xn = pr.pack(P_newton)
+        if not info_n.converged:
+            # Continuation failed: the relaxation is the solver, on the slab's own mesh,
+            # and Newton from the relaxed state, so that the Newton matrix at a solution
+            # can still be examined.
             tell(f"relaxation of the slab of depth {depth:g} from rest")
             fp = _start(star, m, plates[0])
             xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
@@ -588,29 +564,53 @@ def nonlinear_slab(
                 f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
                 f"residual {info_r.residual:.1e}"
             )
-        else:
-            xr, info_r = pr.pack(P_newton), SolveInfo(True, 0, info_n.residual, "not run")
-        xn = pr.pack(P_newton)
-        if not info_n.converged and info_r.converged:
-            # Continuation failed: Newton from the relaxed state, so that the
-            # Newton matrix at a solution can still be examined.
-            messages.append(
-                f"Newton continuation failed ({info_n.message}); "
-                "Newton restarted from the relaxed solution"
+            rescue_flat[:, chains] = xr.reshape(z_final.size, -1)
+            rescued.append(chains)
+            if info_r.converged:
+                messages.append(
+                    f"Newton continuation failed ({info_n.message}); "
+                    "Newton restarted from the relaxed solution"
+                )
+                xn, info_n = newton(pr, xr, tol=tol)
+        elif relax_check:
+            # Which solution the pseudo-time dynamics select, not its accuracy: on the
+            # mesh with twice the spacing (half the cost), against Newton's solution there.
+            tell(f"relaxation of the slab of depth {depth:g} from rest (twice the spacing)")
+            pc = BoxProblem(star, z_coarse, M, chains, plates[0], plates[1], plates[2])
+            fp = _start(star, m, plates[0])
+            xr, info_r = relax(pc, pc.pack(np.repeat(fp.P[None], z_coarse.size, axis=0)), tol=tol)
+            tell(
+                f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
+                f"residual {info_r.residual:.1e}"
             )
-            xn, info_n = newton(pr, xr, tol=tol)
+            relax_flat[:, chains] = xr.reshape(z_coarse.size, -1)
+            relaxed.append(chains)
         if info_n.converged:
             sigma_min = min(sigma_min, smallest_singular_value(pr, xn))
             tell(f"smallest singular value of the Newton matrix: {sigma_min:.2g} of max|J|")
         newton_flat[:, chains] = xn.reshape(z_final.size, -1)
-        relax_flat[:, chains] = xr.reshape(z_final.size, -1)
         infos["newton"].append(info_n)
         infos["relax"].append(info_r)
 
     converged_n = all(i.converged for i in infos["newton"])
     converged_r = all(i.converged for i in infos["relax"])
     scale = float(P_newton.max())
-    difference = float(np.max(np.abs(P_newton - P_relax)) / scale)
+    first_ok = all(info.converged for _, info in parts)
+    solved = P_coarse if P_coarse is not None and P_coarse.shape[2] == M and first_ok else None
+    coarse_newton: list[tuple[np.ndarray, np.ndarray, bool]] = []
+
+    def on_coarse() -> tuple[np.ndarray, np.ndarray, bool]:
+        """Newton's solution on the mesh with twice the spacing (solved once)."""
+        if not coarse_newton:
+            told = checking("mesh check")
+            args = (star, m, plates, depth, mesh, tol, z_final, P_newton, told, solved)
+            coarse_newton.append(_coarse_solution(*args))
+        return coarse_newton[0]
+
+    fine = np.concatenate(rescued) if rescued else np.zeros(0, int)
+    difference = 0.0  # nothing relaxed: nothing to compare
+    if fine.size:
+        difference = float(np.max(np.abs(newton_flat[:, fine] - rescue_flat[:, fine])) / scale)
     alternatives: list[np.ndarray] = []
     status = "unique"
     if not converged_n:
@@ -622,12 +622,44 @@ def nonlinear_slab(
         messages.append(
             "relaxation: " + "; ".join(i.message for i in infos["relax"] if not i.converged)
         )
+    where = "on the slab's own mesh"
+    if relaxed and converged_n and converged_r:
+        P_nc, _, converged_nc = on_coarse()
+        if converged_nc:
+            flat_nc = P_nc.reshape(z_coarse.size, -1)
+            rest = np.setdiff1d(np.arange(flat_nc.shape[1]), np.concatenate(relaxed))
+            relax_flat[:, rest] = flat_nc[:, rest]  # not relaxed there: compared with itself
+            coarse_difference = float(np.max(np.abs(P_nc - P_relax)) / scale)
+            if coarse_difference > difference:
+                difference, where = coarse_difference, "on the mesh with twice the spacing"
+        else:
+            difference, converged_r = math.inf, False
+            messages.append(
+                "Newton did not converge on the mesh with twice the spacing: "
+                "the relaxation is not compared"
+            )
     if converged_n and converged_r and difference > AGREE_TOL:
         status = "non-unique"
-        alternatives.append(P_relax)
+        # the relaxed states on the slab's own mesh, Newton's where nothing was relaxed
+        guess = P_newton.copy()
+        guess_flat = guess.reshape(z_final.size, -1)
+        if relaxed:
+            coarse_idx = np.concatenate(relaxed)
+            onto = _remap(z_coarse, P_relax, z_final).reshape(z_final.size, -1)
+            guess_flat[:, coarse_idx] = onto[:, coarse_idx]
+        guess_flat[:, fine] = rescue_flat[:, fine]
+        other, other_parts = _newton(star, m, plates, depth, mesh, tol, guess)
+        apart = float(np.max(np.abs(other - P_newton)) / scale)
+        if not all(info.converged for _, info in other_parts):
+            there = "; Newton from it on the slab's own mesh does not converge"
+        elif apart <= AGREE_TOL:
+            there = "; Newton from it on the slab's own mesh ends on Newton's solution"
+        else:
+            alternatives.append(other)
+            there = f"; {apart:.3g} on the slab's own mesh" if relaxed else ""
         messages.append(
             "Newton and relaxation reached different solutions "
-            f"(max difference {difference:.3g} of the largest density)"
+            f"(max difference {difference:.3g} of the largest density {where}{there})"
         )
     if isinstance(bottom, str) and bottom == "mirror" and converged_n:
         flipped = mirror_plate(star, np.moveaxis(P_newton[::-1], 0, 1))
@@ -698,22 +730,8 @@ def nonlinear_slab(
             )
             if not convergence["window_converged"]:
                 window_ok = False
-                messages.append(_window_message(m, convergence, window_tol))
-        # the strong end's first solve already has the slab on the coarse mesh and this window
-        solved = P_coarse if P_coarse is not None and P_coarse.shape[2] == M else None
-        convergence |= _mesh_errors(
-            star,
-            m,
-            plates,
-            depth,
-            mesh,
-            tol,
-            z_final,
-            P_newton,
-            bulk,
-            checking("mesh check"),
-            solved,
-        )
+                messages.append(window_message(m, convergence, window_tol))
+        convergence |= _mesh_errors(star, m, P_newton, bulk, on_coarse())
     if not window_ok:
         convergence["window_converged"] = False
         if status == "unique":
