@@ -11,8 +11,11 @@ set by it, :mod:`fixedpoints.cutoff`), on the public API only
   ``K = sigma_xx / sigma_zz`` of :data:`K_GRID` (the members to compare across
   ``N``, :func:`fixedpoints.matching.stress_ratio_member`; a ``K`` below the
   lowest one a family reaches at that ``N`` is an *inadmissible* case with the
-  range in its reason: ``j = 1`` reaches ``K = 0.17 .. 1`` at ``N = 2``,
-  ``0.040`` at ``N = 4``, ``0.10`` at ``N = 6``, ``0.006`` at ``N = 10``);
+  range in its reason: ``j = 1`` reaches down to ``K = 0.17, 0.072, 0.040,
+  0.025, 0.100, 0.025, 0.0097, 0.0077, 0.0062`` at ``N = 2 .. 10``, ``j = 2``
+  (no member at ``N = 2``) to ``0.072, 0.040, 0.025, 0.017, 0.013, 0.0097,
+  0.0077, 0.0062`` at ``N = 3 .. 10``, as
+  :func:`fixedpoints.matching.stress_ratio_member` reports);
 * the isotropic state (``j = 0``, ``K = 1`` only) and ``j = 3`` at the ``p`` of
   :data:`P_GRID` (normal-form members): ``j = 3`` has ``K >= 1`` wherever it is
   admissible and ``K = 1`` only at ``N = 6, 9``, so its ``K`` cannot follow the
@@ -72,9 +75,9 @@ from response.sweeps.plot import KIND_COLOURS, phase_map  # noqa: E402
 
 #: Family name: ``j`` and the swept parameter.
 FAMILIES = {"iso": (0, "p"), "j1": (1, "K"), "j2": (2, "K"), "j3": (3, "p")}
-#: Stress ratios of the ``j = 1, 2`` families (lowest reachable: 0.17 at N = 2, 0.10 at N = 6,
-#: 0.006 at N = 10; below 0.1 the grid would cost more cases than the shared machine ran).
-K_GRID = (0.1, 0.2, 0.35, 0.5, 0.7, 0.9)
+#: Stress ratios of the ``j = 1, 2`` families (lowest reachable, j = 1: 0.17 at N = 2, 0.10 at
+#: N = 6, 0.006 at N = 10; 0.05 is the low end that N = 4, 5, 7 .. 10 reach).
+K_GRID = (0.05, 0.1, 0.2, 0.35, 0.5, 0.7, 0.9)
 #: ``p`` of the isotropic state and of ``j = 3``, whose ``K`` does not follow a grid.
 P_GRID = (2.0, 3.0, 10.0, 30.0, 100.0)
 #: Weak-chain cutoffs ``f_min / f0``, in the order run: the cheapest, then the two ends of
