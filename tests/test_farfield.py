@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import fixedpoints as fx
-from response import Kernel, KernelWarning, far_field, slow_modes
+from response import Kernel, KernelWarning, NoTransmissionError, far_field, slow_modes
 from response.kernels.farfield import BLOCK_POINTS
+from response.kernels.farshare import slow_share
 
 REFERENCE = Path(__file__).parent / "data" / "farfield_reference.json"
 
@@ -156,3 +157,31 @@ def test_far_field_blocks_of_depths_change_nothing(j1):
         alone = far_field(fp, [z[i]], x=x, modes=S)
         for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
             np.testing.assert_array_equal(getattr(F, name)[i], getattr(alone, name)[0])
+
+
+def test_slow_share_is_the_amplitudes_sum_where_it_is_conserved(j1):
+    """8-fold j = 1 (hyperbolic): the top slow modes' share of the injected force solved afresh
+    by an ordered Schur basis is the eigenvector amplitudes' sum at their own k (measured to
+    6e-15), and the same at k / 10 (1.4e-11: the share is conserved), with a decaying subspace
+    conditioned as 1.47."""
+    _, S = j1
+    k1 = min(m.sigma_k for m in S.top)
+    total = S.transmitted.real / S.injected_force
+    a, b = slow_share(S, k1), slow_share(S, k1 / 10)
+    assert a.alpha == pytest.approx(total, rel=1e-12)
+    assert b.alpha == pytest.approx(total, rel=1e-9)
+    assert a.condition < 2 and a.k == k1
+
+
+def test_isotropic_far_field_is_refused_where_no_force_reaches_it():
+    """8-fold isotropic p = 10 (Jordan pairs of elliptic top modes, on the small windows of
+    tol = 1e-3): their share of the injected force, solved by the Schur route, is 1.0940 k,
+    1.0947 k and 1.0948 k at k = 1e-3, 1e-4, 1e-5 (as measured): it vanishes with k, and the
+    amplitudes' sum, 3.17e-4 at their k = 2.89e-4, was what the far field divided by (it
+    returned a kernel with transmitted 3.17e-4). No force reaches the far field: refused."""
+    fp = fx.isotropic(2, 10.0, tol=1e-3)
+    S = slow_modes(fp, window="given", extend=2)
+    for k in (1e-3, 1e-4, 1e-5):
+        assert slow_share(S, k).alpha / k == pytest.approx(1.0948, rel=1e-3)
+    with pytest.raises(NoTransmissionError, match=r"not conserved as k -> 0: 0.0003168 at k"):
+        far_field(fp, [1e3, 1e4], modes=S)

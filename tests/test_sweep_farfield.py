@@ -5,7 +5,9 @@ tests/test_sweep.py): ``j = 1`` at ``p = 10``, hyperbolic (six top-controlled
 modes, four with a positive load amplitude), and the isotropic state at
 ``p = 10``, elliptic. Their slow modes are computed once; the sweeps replace
 ``slow_modes`` inside the runner by a counter handing them back, so each
-sweep costs its far fields only. The far-field fields are checked against
+sweep costs its far fields only. The isotropic member has no far field (its
+top slow modes' share of the force vanishes with ``k``): it records why, and
+the Poisson profiles of its modes are checked apart. The far-field fields are checked against
 routes that do not use the peak finder: the peak count against the modes'
 positive amplitudes and separations, the peak directions against their ``c``,
 the width exponent against the closed forms (``s^2 = 2 D z + w0^2`` of a
@@ -26,7 +28,10 @@ import xarray as xr
 
 import fixedpoints as fx
 import response.sweeps.runner as sweep_mod
-from response import far_field, slow_modes, sweep
+from response import analyse_peaks, far_field, slow_modes, sweep
+from response.kernels import farfield
+from response.kernels.farfield import SHARE_STEP
+from response.kernels.farshare import slow_share
 from response.sweeps.records import FAR_FIELD_PEAK_Z, FAR_FIELD_Z, SweepRecord, SweepSettings
 from response.sweeps.runner import sweep_cases
 from response.sweeps.store import case_path
@@ -115,22 +120,48 @@ def test_hyperbolic_member_far_field_fields(swept, direct):
     assert case.warnings.values == ""  # a hyperbolic top-controlled member: a half space
 
 
-def test_elliptic_member_far_field_fields(swept, direct):
+def test_elliptic_member_far_field_is_refused_where_its_share_vanishes(swept, direct):
+    """8-fold isotropic p = 10: the top slow modes' share of the injected force falls as k
+    (solved afresh by an ordered Schur basis at the modes' k_1 and k_1 / sqrt 10: the ratio
+    is 1 / sqrt 10 to 1e-3), so the half space carries no force to the far field and the case
+    records the refusal (it recorded ff_ok True, transmitted 3.2e-4, before the check)."""
     ds, _ = swept
     S = direct[(2, 0, 10.0)]
     case = ds.sel(N=2, j=0, p=10.0)
-    assert str(case.kind.values) == "elliptic" and bool(case.ff_ok)
+    assert str(case.status.values) == "ok" and str(case.kind.values) == "elliptic"
     assert all(m.kind == "elliptic" for m in S.top)
-    # Poisson profiles A (b z / pi) / ((x - c z)^2 + b^2 z^2) are self-similar: the half width
-    # is exactly ~ z (exponent 1; measured 1 - 9e-7 from the half widths on the x grid).
-    assert abs(float(case.ff_width_exponent) - 1.0) < 1e-5
-    # One maximum: b z (0.92 z, 1.08 z) is wider than the spread of c z (0.075 z, 0.088 z),
-    # and the mirror-symmetric sum peaks at x = 0 (within the grid step b z_min / 8).
+    reason = str(case.ff_reason.values)
+    assert not bool(case.ff_ok) and reason.startswith("NoTransmissionError: ")
+    assert "not conserved as k -> 0" in reason
+    assert int(case.ff_n_peaks) == -1 and np.isnan(float(case.ff_width_exponent))
+    k1 = min(m.sigma_k for m in S.top)
+    a, b = slow_share(S, k1), slow_share(S, k1 / SHARE_STEP)
+    assert b.alpha / a.alpha == pytest.approx(1 / SHARE_STEP, rel=1e-3)
+
+
+def test_poisson_far_field_profiles_are_self_similar(direct):
+    """The width law and the peak count of the sweep's elliptic far fields (moved from the
+    8-fold isotropic case, refused now), on the profiles of its modes, the two Poisson
+    profiles A (b z / pi) / ((x - c z)^2 + b^2 z^2) of each sub-network: self-similar, so the
+    half width is exactly ~ z (exponent 1; measured 1 - 9e-7 from the half widths on the x
+    grid), and one maximum, since b z (0.92 z, 1.08 z) is wider than the spread of c z (0.075
+    z, 0.088 z), the mirror-symmetric sum peaking at x = 0 (within the grid step b z_min / 8)."""
+    S = direct[(2, 0, 10.0)]
     assert max(abs(m.c) for m in S.top) < min(m.b for m in S.top)
-    assert int(case.ff_n_peaks) == 1
-    dx = min(m.b for m in S.top) * FAR_FIELD_Z[0] / 8
-    assert abs(float(case.ff_peak_x_over_z[0])) * FAR_FIELD_PEAK_Z <= dx
-    assert "KernelWarning" in str(case.warnings.values)  # the half space is not a slab here
+    terms = [farfield._Term("poisson", m.c, m.b, m.sigma_zz.real) for m in S.top]
+    z = np.asarray(FAR_FIELD_Z)
+    dx = min(m.b for m in S.top) * z[0] / 8
+    n = 2 * math.ceil(100 * max(m.b for m in S.top) * z[-1] / dx)
+    x = (np.arange(n) - n // 2) * dx
+    fields = np.zeros((3, z.size, x.size))
+    farfield._add_profile(fields, terms[0], x[None, :], z[:, None], 1.0)
+    for t in terms[1:]:
+        farfield._add_profile(fields, t, x[None, :], z[:, None], 1.0)
+    A = analyse_peaks(x, z, fields[0], symmetric=True, elliptic=True)
+    assert abs(float(A.exponents.width_exponent) - 1.0) < 1e-5
+    at = FAR_FIELD_Z.index(FAR_FIELD_PEAK_Z)
+    maxima = [pk.position for pk in A.tracks.peaks[at] if pk.kind == "maximum"]
+    assert len(maxima) == 1 and abs(maxima[0]) <= dx
 
 
 def test_far_field_that_does_not_exist_is_a_record_with_the_reason(direct, monkeypatch):

@@ -37,10 +37,19 @@ the bottom is felt at every depth, and :func:`far_field` warns there
 (:class:`~response.kernels.result.KernelWarning`): bottom-controlled slow modes
 carry what the bottom reflects (8-fold ``j = 3``: the half space transmits 0.651 of
 the injected force, slabs of depth 100 and 300 0.757), and elliptic modes feel the
-bottom at ``k < 1 / d``, and the half space may transmit nothing as ``k -> 0``:
-8-fold isotropic, the half space's share of the injected force at the modes'
-``k = 1.43e-4`` is 1.56e-4, and solved afresh at ``k = 1e-4 .. 1e-1`` it is
-``1.09 k`` (against the slab's 0.776 at depths 100 and 300).
+bottom at ``k < 1 / d``, and the half space may transmit nothing as ``k -> 0``.
+
+Where the top modes are elliptic, the force must reach the far field: the top slow
+modes' share of the injected force, solved afresh at two wavenumbers by an ordered
+Schur basis (:mod:`response.kernels.farshare`), must be conserved as ``k -> 0``
+(:data:`SHARE_RTOL`), and :func:`far_field` raises :class:`NoTransmissionError`
+where it is not. Every purely elliptic member measured fails it, its share
+vanishing as ``k``: the 8-fold isotropic state (``1.095 k`` at ``k = 1e-5 .. 1e-3``,
+against the slab's 0.776 at depths 100 and 300), the 12-fold (``37.7 k`` below
+``k = 1e-4``) and the 16-fold at the cutoff 1e-4 (0.729 at the modes' ``k =
+5.9e-4``, -3.98 at ``1e-3``, 1.17 at ``1e-5``, ``2.8e5 k`` below ``1e-6``, where the
+amplitudes' sum had given transmitted fractions of -8 to 1.1), and ``j = 2`` (12-fold,
+and 16-fold at the cutoff 1e-4: ``3.3e2 k``, ``6.0e4 k``).
 """
 
 from __future__ import annotations
@@ -59,15 +68,35 @@ from response.modes.records import SlowModes
 from response.modes.slow import slow_modes
 
 from .build import MIN_TRANSMITTED
+from .farshare import slow_share
 from .planning import MAX_GRID_POINTS, MAX_X_POINTS
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
-__all__ = ["BLOCK_POINTS", "DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
+__all__ = [
+    "BLOCK_POINTS",
+    "DEGENERATE_RTOL",
+    "POINTS_PER_WIDTH",
+    "SHARE_RTOL",
+    "SHARE_STEP",
+    "far_field",
+]
 
 #: Two top-controlled elliptic modes of one sub-network whose ``c`` (absolute) and ``b``
 #: (relative) agree to this are one double root (the ``rtol`` of :func:`response.slow_modes`:
 #: the 12-fold isotropic pairs agree to 2e-6, the distinct 8-fold isotropic ones differ by 0.16).
 DEGENERATE_RTOL = 1e-3
+
+#: A member with elliptic top modes has a far field only where the top slow modes' share of
+#: the injected force is conserved as ``k -> 0``: the shares at ``k_1``, the smallest
+#: wavenumber of the modes' amplitudes, and at ``k_1 / SHARE_STEP``, both solved afresh
+#: (:func:`response.kernels.farshare.slow_share`), must agree to ``SHARE_RTOL`` (relative).
+#: A conserved share moves by ``O(k_1)`` (8-fold ``j = 1``: 1.4e-11 from ``k = 4.1e-6``
+#: to ``4.1e-7``; 16-fold ``j = 1``, ``K = 0.5`` at the cutoff 1e-4, hyperbolic and
+#: elliptic modes: 7.5e-3 from ``2.0e-6`` to ``2.0e-7``); one that vanishes as ``k``
+#: (every purely elliptic member measured: the 8-, 12- and 16-fold isotropic states and
+#: ``j = 2``) moves by ``1 - 1 / SHARE_STEP = 68 %``. The step keeps the slow eigenvalues
+#: ``SHARE_STEP^2 = 10`` times farther from the zero floor than the amplitudes' rule asks.
+SHARE_RTOL, SHARE_STEP = 1e-2, math.sqrt(10.0)
 
 #: Default x spacing: this many points per width (``s`` or ``b z``) of the narrowest profile.
 POINTS_PER_WIDTH = 8
@@ -155,7 +184,9 @@ def far_field(
         beyond ``MAX_GRID_POINTS`` (as :func:`response.kernel`).
     NoTransmissionError
         When the slow modes transmit less than ``MIN_TRANSMITTED`` of the
-        injected force (as :func:`response.kernel`).
+        injected force (as :func:`response.kernel`), and for elliptic top modes
+        whose share of it is not conserved as ``k -> 0`` (:data:`SHARE_RTOL`:
+        it vanishes with ``k``, so that no force reaches the far field).
 
     Warns
     -----
@@ -179,6 +210,7 @@ def far_field(
     if modes.cutoff != (None if cutoff is None else float(cutoff)):
         raise ValueError(f"modes were computed with cutoff = {modes.cutoff}, not cutoff = {cutoff}")
     terms = _terms(modes)
+    _check_share(modes)
     _warn_half_space(modes)
     total = sum(t.amplitude for t in terms)
     fraction = total / modes.injected_force if modes.injected_force else math.nan
@@ -295,6 +327,43 @@ def _terms(S: SlowModes) -> list[_Term]:
         b = float(np.mean([p.b for p in pair]))
         terms.append(_Term("double", c, b, float(A.sum().real), float(beta.real)))
     return terms
+
+
+def _check_share(S: SlowModes) -> None:
+    """Refuse elliptic top modes whose share of the injected force is not conserved as ``k -> 0``.
+
+    The far field is the ``k -> 0`` limit: per unit transmitted force, it needs the
+    top slow modes' share ``alpha(k)`` of :func:`response.kernels.farshare.slow_share`
+    to have a limit other than 0. It is compared at ``k_1`` (the smallest ``sigma_k``
+    of the top modes) and ``k_1 / SHARE_STEP`` (:data:`SHARE_RTOL`). Hyperbolic members
+    are not checked (their far field is measured against :func:`response.kernel`,
+    docs/numerics.rst): two dense Schur decompositions per sub-network would cost
+    more than the far field.
+
+    Raises
+    ------
+    NoTransmissionError
+        Where the two shares differ by more than :data:`SHARE_RTOL`.
+    ValueError
+        Where the shares cannot be solved (the decaying modes are not what the top
+        prescribes at ``k_1 / SHARE_STEP``).
+    """
+    if not any(m.kind == "elliptic" for m in S.top):
+        return
+    k1 = min(m.sigma_k for m in S.top)
+    try:
+        a, b = (slow_share(S, k) for k in (k1, k1 / SHARE_STEP))
+    except ValueError as exc:
+        raise ValueError(f"the far field's force conservation cannot be checked: {exc}") from exc
+    if abs(b.alpha - a.alpha) > SHARE_RTOL * max(abs(a.alpha), abs(b.alpha)):
+        raise NoTransmissionError(
+            f"{S.fixed_point.label}: the top slow modes' share of the injected force is not "
+            f"conserved as k -> 0: {a.alpha:.4g} at k = {a.k:.3g}, {b.alpha:.4g} at k = "
+            f"{b.k:.3g} (solved by an ordered Schur basis; the amplitudes' sum is "
+            f"{S.transmitted.real / S.injected_force:.4g}): the elliptic modes' share of the "
+            "top-loaded half space vanishes with k, so no far field per unit transmitted "
+            "force exists"
+        )
 
 
 def _warn_half_space(S: SlowModes) -> None:
