@@ -142,6 +142,11 @@ def _options() -> dict[str, Sequence[Entry]]:
             "--kernel",
             "also compute each case's kernel and its peaks (peak count in the phase maps)",
         ),
+        switch(
+            "--far-field",
+            "also compute each case's far field from its slow modes at z = 1e3..1e5 and its "
+            "peaks (the ff_ fields; its peak count in the phase maps without --kernel)",
+        ),
         numeric(
             "--tol",
             key="sweep-tol",
@@ -228,19 +233,26 @@ def add_parser(sub, formatter_class) -> argparse.ArgumentParser:
     par = sub.add_parser(
         "sweep",
         formatter_class=formatter_class,
-        help="slow modes (and kernels) over N x j x p (or K): netCDF and phase maps",
+        help="slow modes (and kernels, far fields) over N x j x p (or K): netCDF and phase maps",
         description="Sweep the 4N-fold families over N x j x p, or N x j x K with --K (the "
         "members with stress ratio K = sigma_xx/sigma_zz, comparable across N): every case's "
         "slow modes (kind, c, D or b, convergence between windows) and, with --kernel, its "
-        "kernel's peaks. Writes OUT/sweep.nc (one dimension per swept parameter; inadmissible "
-        "cases flagged with their reason) and OUT/sweep.png (response type and peak count over "
-        "(N, p) or (N, K) for each j; c and D against N). Finished cases are kept under "
+        "kernel's peaks, with --far-field its far field's. Writes OUT/sweep.nc (one dimension "
+        "per swept parameter; inadmissible cases flagged with their reason) and OUT/sweep.png "
+        "(response type and peak count over (N, p) or (N, K) for each j; c and D against N). "
+        "Finished cases are kept under "
         "--store, so the same command resumes a killed run.",
         epilog="exit status:\n"
         + "\n".join(f"  {code:<3}  {text}" for code, text in EXIT_STATUS.items()),
     )
     add_options(par, _options())
     return par
+
+
+def _quantities(args) -> tuple[str, ...]:
+    """What every case computes: the slow modes, and the kernel and the far field if asked."""
+    asked = {"kernel": args.kernel, "far_field": args.far_field}
+    return ("modes", *(name for name, on in asked.items() if on))
 
 
 def _option(args, name: str):
@@ -346,7 +358,7 @@ def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
                 _option(args, "N"),
                 _option(args, "j"),
                 **parameter,
-                quantities=("modes", "kernel") if args.kernel else ("modes",),
+                quantities=_quantities(args),
                 tol=_option(args, "tol"),
                 window=_option(args, "window"),
                 extend=_option(args, "extend"),
@@ -381,20 +393,32 @@ def _run(args, parser, argv: Sequence[str], out: Path, store: Path) -> int:
 
 
 def table(ds: xr.Dataset) -> str:
-    """One line per case: status, response type, slow modes, convergence (and peaks)."""
-    kernel = "n_peaks" in ds
+    """One line per case: status, response type, slow modes, convergence (and peaks).
+
+    With kernels, their peak count and width exponent (``peaks``, ``width exp``); with far
+    fields, theirs at ``z = 1e4`` and over ``z = 1e3 .. 1e5`` (``ff peaks``, ``ff width``;
+    ``-`` where the far field does not exist, ``ff_ok`` False: its reason is in sweep.nc).
+    """
+    kernel, far = "n_peaks" in ds, "ff_n_peaks" in ds
     par = ds.attrs["parameter"]
     head = f"{'case':<16}{'status':<14}{'kind':<19}{'modes':>5} {'top':>4} {'conv':>5}"
     head += f"{'peaks':>6}{'width exp':>11}" if kernel else ""
+    head += f"{'ff peaks':>9}{'ff width':>10}" if far else ""
     lines = [head + "  top-controlled |c| (D or b), distinct, first 3"]
     for N in ds.N.values:
         for j in ds.j.values:
             for v in ds[par].values:
-                lines.append(_line(ds.sel({"N": N, "j": j, par: v}), par, kernel))
+                lines.append(_line(ds.sel({"N": N, "j": j, par: v}), par, kernel, far))
     return "\n".join(lines)
 
 
-def _line(case: xr.Dataset, par: str, kernel: bool) -> str:
+def _peaks(n: int, w: float, widths: tuple[int, int]) -> str:
+    """A peak count and a width exponent in columns ``widths`` (``-`` for what is missing)."""
+    count = f"{n:>{widths[0]}}" if n >= 0 else f"{'-':>{widths[0]}}"
+    return count + (f"{w:>{widths[1]}.3f}" if np.isfinite(w) else f"{'-':>{widths[1]}}")
+
+
+def _line(case: xr.Dataset, par: str, kernel: bool, far: bool = False) -> str:
     family = "j" + str(int(case.j)) if case.j else "iso"
     key = f"{4 * int(case.N)}f-{family}-{par}{float(case[par]):g}"
     status = str(case.status.values)
@@ -405,12 +429,9 @@ def _line(case: xr.Dataset, par: str, kernel: bool) -> str:
         f"{int(case.n_top):>4} {'yes' if case.converged else 'no':>5}"
     )
     if kernel:
-        w = float(case.width_exponent)
-        text += (
-            f"{int(case.n_peaks):>6}{w:>11.3f}"
-            if np.isfinite(w)
-            else f"{int(case.n_peaks):>6}{'-':>11}"
-        )
+        text += _peaks(int(case.n_peaks), float(case.width_exponent), (6, 11))
+    if far:
+        text += _peaks(int(case.ff_n_peaks), float(case.ff_width_exponent), (9, 10))
     top = (case.mode_side == "top").values
     modes = sorted(
         zip(np.abs(case.c.values[top]), case.D.values[top], case.b.values[top], strict=True)
