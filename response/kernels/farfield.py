@@ -87,9 +87,11 @@ __all__ = [
 DEGENERATE_RTOL = 1e-3
 
 #: A member with elliptic top modes has a far field only where the top slow modes' share of
-#: the injected force is conserved as ``k -> 0``: the shares at ``k_1``, the smallest
-#: wavenumber of the modes' amplitudes, and at ``k_1 / SHARE_STEP``, both solved afresh
-#: (:func:`response.kernels.farshare.slow_share`), must agree to ``SHARE_RTOL`` (relative).
+#: the injected force is conserved as ``k -> 0``: their amplitudes' sum, at ``k_1`` (the
+#: smallest wavenumber of the amplitudes), and the share at ``k_1 / SHARE_STEP`` solved
+#: afresh (:func:`response.kernels.farshare.slow_share`, which is that sum at ``k_1``: to
+#: 6e-15 on 8-fold ``j = 1``, 1e-7 on the 16-fold isotropic state at the cutoff 1e-4)
+#: must agree to ``SHARE_RTOL`` (relative).
 #: A conserved share moves by ``O(k_1)`` (8-fold ``j = 1``: 1.4e-11 from ``k = 4.1e-6``
 #: to ``4.1e-7``; 16-fold ``j = 1``, ``K = 0.5`` at the cutoff 1e-4, hyperbolic and
 #: elliptic modes: 7.5e-3 from ``2.0e-6`` to ``2.0e-7``); one that vanishes as ``k``
@@ -334,11 +336,13 @@ def _check_share(S: SlowModes) -> None:
 
     The far field is the ``k -> 0`` limit: per unit transmitted force, it needs the
     top slow modes' share ``alpha(k)`` of :func:`response.kernels.farshare.slow_share`
-    to have a limit other than 0. It is compared at ``k_1`` (the smallest ``sigma_k``
-    of the top modes) and ``k_1 / SHARE_STEP`` (:data:`SHARE_RTOL`). Hyperbolic members
-    are not checked (their far field is measured against :func:`response.kernel`,
-    docs/numerics.rst): two dense Schur decompositions per sub-network would cost
-    more than the far field.
+    to have a limit other than 0. The amplitudes' sum (``alpha(k_1)``, ``k_1`` the
+    smallest ``sigma_k`` of the top modes; a sub-network whose amplitudes were taken at a
+    larger ``sigma_k`` enters with them) is compared with ``alpha(k_1 / SHARE_STEP)``
+    (:data:`SHARE_RTOL`). Hyperbolic members are not checked (their far field is
+    measured against :func:`response.kernel`, docs/numerics.rst): the dense Schur
+    decomposition of every sub-network that is no mirror image would cost more than
+    their far field.
 
     Raises
     ------
@@ -351,18 +355,18 @@ def _check_share(S: SlowModes) -> None:
     if not any(m.kind == "elliptic" for m in S.top):
         return
     k1 = min(m.sigma_k for m in S.top)
+    total = S.transmitted.real / S.injected_force
     try:
-        a, b = (slow_share(S, k) for k in (k1, k1 / SHARE_STEP))
+        late = slow_share(S, k1 / SHARE_STEP)
     except ValueError as exc:
         raise ValueError(f"the far field's force conservation cannot be checked: {exc}") from exc
-    if abs(b.alpha - a.alpha) > SHARE_RTOL * max(abs(a.alpha), abs(b.alpha)):
+    if abs(late.alpha - total) > SHARE_RTOL * max(abs(total), abs(late.alpha)):
         raise NoTransmissionError(
             f"{S.fixed_point.label}: the top slow modes' share of the injected force is not "
-            f"conserved as k -> 0: {a.alpha:.4g} at k = {a.k:.3g}, {b.alpha:.4g} at k = "
-            f"{b.k:.3g} (solved by an ordered Schur basis; the amplitudes' sum is "
-            f"{S.transmitted.real / S.injected_force:.4g}): the elliptic modes' share of the "
-            "top-loaded half space vanishes with k, so no far field per unit transmitted "
-            "force exists"
+            f"conserved as k -> 0: {total:.4g} at k = {k1:.3g} (their amplitudes' sum), "
+            f"{late.alpha:.4g} at k = {late.k:.3g} (solved afresh by an ordered Schur basis): "
+            "the elliptic modes' share of the top-loaded half space vanishes with k, so no "
+            "far field per unit transmitted force exists"
         )
 
 
