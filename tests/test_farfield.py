@@ -14,6 +14,7 @@ import fixedpoints as fx
 from response import Kernel, KernelWarning, NoTransmissionError, far_field, slow_modes
 from response.kernels.farfield import BLOCK_POINTS
 from response.kernels.farshare import slow_share
+from response.report.catalogue import FamilySpec
 
 REFERENCE = Path(__file__).parent / "data" / "farfield_reference.json"
 
@@ -185,3 +186,17 @@ def test_isotropic_far_field_is_refused_where_no_force_reaches_it():
         assert slow_share(S, k).alpha / k == pytest.approx(1.0948, rel=1e-3)
     with pytest.raises(NoTransmissionError, match=r"not conserved as k -> 0: 0.0003168 at k"):
         far_field(fp, [1e3, 1e4], modes=S)
+
+
+def test_far_field_is_refused_at_depths_its_share_does_not_reach():
+    """16-fold j = 1, K = 0.5 at the cutoff 1e-4 (hyperbolic and elliptic top modes): the
+    share is conserved as k -> 0 (0.9252 at the amplitudes' k = 2.0e-6, 0.9230 at 1e-6) but
+    is 1.442 at k = 0.046, one over the narrowest width at z = 1e3 (examples/farfield_share.py
+    has 1.45 to 1.59 at k = 1e-5 .. 1e-2): no far field there; at z = 1e7 (0.885 at k =
+    4.6e-6, 4.3 % off, within SHARE_RTOL) there is one, per unit of the k -> 0 share."""
+    fp = FamilySpec(16, j=1, K=0.5, key="x").build(1e-4)
+    S = slow_modes(fp, cutoff=1e-4)
+    with pytest.raises(ValueError, match=r"does not hold at z = 1000: .* k = 0.046 .* is 1.442"):
+        far_field(fp, [1e3, 1e5], modes=S, cutoff=1e-4)
+    F = far_field(fp, [1e7, 1e8], modes=S, cutoff=1e-4)
+    assert F.transmitted == pytest.approx(S.transmitted.real / S.injected_force, rel=1e-12)

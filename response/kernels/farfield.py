@@ -91,14 +91,17 @@ DEGENERATE_RTOL = 1e-3
 #: smallest wavenumber of the amplitudes), and the share at ``k_1 / SHARE_STEP`` solved
 #: afresh (:func:`response.kernels.farshare.slow_share`, which is that sum at ``k_1``: to
 #: 6e-15 on 8-fold ``j = 1``, 1e-7 on the 16-fold isotropic state at the cutoff 1e-4)
-#: must agree to ``SHARE_RTOL`` (relative).
+#: must agree to ``SHARE_RTOL`` (relative), and so must the share at the wavenumber of the
+#: shallowest depth (:func:`_check_depths`). ``SHARE_RTOL`` is the far field's own error
+#: against :func:`response.kernel` (5.2e-2 at ``z = 500`` on 8-fold ``j = 1``,
+#: tests/test_farfield.py): a share off by less is within what the far field leaves out.
 #: A conserved share moves by ``O(k_1)`` (8-fold ``j = 1``: 1.4e-11 from ``k = 4.1e-6``
 #: to ``4.1e-7``; 16-fold ``j = 1``, ``K = 0.5`` at the cutoff 1e-4, hyperbolic and
-#: elliptic modes: 7.5e-3 from ``2.0e-6`` to ``2.0e-7``); one that vanishes as ``k``
+#: elliptic modes: 2.4e-3 from ``2.0e-6`` to ``1e-6``); one that vanishes as ``k``
 #: (every purely elliptic member measured: the 8-, 12- and 16-fold isotropic states and
 #: ``j = 2``) moves by ``1 - 1 / SHARE_STEP = 68 %``. The step keeps the slow eigenvalues
 #: ``SHARE_STEP^2 = 10`` times farther from the zero floor than the amplitudes' rule asks.
-SHARE_RTOL, SHARE_STEP = 1e-2, math.sqrt(10.0)
+SHARE_RTOL, SHARE_STEP = 5e-2, math.sqrt(10.0)
 
 #: Default x spacing: this many points per width (``s`` or ``b z``) of the narrowest profile.
 POINTS_PER_WIDTH = 8
@@ -213,6 +216,7 @@ def far_field(
         raise ValueError(f"modes were computed with cutoff = {modes.cutoff}, not cutoff = {cutoff}")
     terms = _terms(modes)
     _check_share(modes)
+    _check_depths(modes, terms, float(z.min()), w0)
     _warn_half_space(modes)
     total = sum(t.amplitude for t in terms)
     fraction = total / modes.injected_force if modes.injected_force else math.nan
@@ -367,6 +371,46 @@ def _check_share(S: SlowModes) -> None:
             f"{late.alpha:.4g} at k = {late.k:.3g} (solved afresh by an ordered Schur basis): "
             "the elliptic modes' share of the top-loaded half space vanishes with k, so no "
             "far field per unit transmitted force exists"
+        )
+
+
+def _check_depths(S: SlowModes, terms: list[_Term], z_min: float, w0: float) -> None:
+    """Refuse a far field of elliptic top modes at depths whose wavenumbers it does not reach.
+
+    The profile at depth ``z`` is made of the wavenumbers ``k <~ 1 / w`` of its widths
+    ``w`` (``b z``, ``sqrt(2 D z + w0^2)``); the amplitudes are the ``k -> 0`` ones, so the
+    top slow modes' share at ``k_z = 1 / w_min(z_min)``, the largest wavenumber of the
+    shallowest depth, must be their sum to :data:`SHARE_RTOL`. Measured on the 16-fold
+    ``j = 1``, ``K = 0.5`` member at the cutoff 1e-4 (hyperbolic and elliptic top modes,
+    its share conserved below ``k = 2e-6``: 0.9252, 0.9230 at ``1e-6``): 1.471, 1.586,
+    1.471 and 1.450 at ``k = 1e-5 .. 1e-2`` (examples/farfield_share.py), so that no
+    depth ``z <= 1e5`` is in its far field (refused at ``z = 1e3``: 1.442 at ``k =
+    0.046``; at ``z = 1e7``, 0.885 at ``k = 4.6e-6``, 4.3 % off, holds). Checked where
+    :func:`_check_share` is, and only where ``k_z`` is above the amplitudes' ``k_1``.
+
+    Raises
+    ------
+    ValueError
+        Where the share at ``k_z`` differs from the amplitudes' sum, or cannot be solved.
+    """
+    if not any(m.kind == "elliptic" for m in S.top):
+        return
+    k_z = 1.0 / min(float(_widths(t, np.array([z_min]), w0)[0]) for t in terms)
+    if k_z <= min(m.sigma_k for m in S.top):
+        return
+    total = S.transmitted.real / S.injected_force
+    try:
+        share = slow_share(S, k_z).alpha
+    except ValueError as exc:
+        share, why = math.nan, f" (not solved: {exc})"
+    else:
+        why = ""
+    if not abs(share - total) <= SHARE_RTOL * max(abs(total), abs(share)):
+        raise ValueError(
+            f"{S.fixed_point.label}: the far field does not hold at z = {z_min:g}: the top slow "
+            f"modes' share of the injected force at its wavenumber k = {k_z:.3g} (one over "
+            f"its narrowest profile's width) is {share:.4g}{why}, their k -> 0 share "
+            f"{total:.4g}: pass deeper depths"
         )
 
 
