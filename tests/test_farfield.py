@@ -191,12 +191,15 @@ def test_isotropic_far_field_is_refused_where_no_force_reaches_it():
 def test_far_field_is_refused_at_depths_its_share_does_not_reach():
     """16-fold j = 1, K = 0.5 at the cutoff 1e-4 (hyperbolic and elliptic top modes): the
     share is conserved as k -> 0 (0.9252 at the amplitudes' k = 2.0e-6, 0.9230 at 1e-6) but
-    is 1.442 at k = 0.046, one over the narrowest width at z = 1e3 (examples/farfield_share.py
-    has 1.45 to 1.59 at k = 1e-5 .. 1e-2): no far field there; at z = 1e7 (0.885 at k =
-    4.6e-6, 4.3 % off, within SHARE_RTOL) there is one, per unit of the k -> 0 share."""
+    is 1.461 at k = 4.6e-3, one over the narrowest width at z = 1e4 (examples/farfield_share.py
+    has 1.45 to 1.59 at k = 1e-5 .. 1e-2): no far field there; z = 1e3 (k = 0.046) is beyond
+    the modes' ladder (k <= 0.01), refused unsolved; at z = 1e7 (0.885 at k = 4.6e-6, 4.3 %
+    off, within SHARE_RTOL) there is one, per unit of the k -> 0 share."""
     fp = FamilySpec(16, j=1, K=0.5, key="x").build(1e-4)
     S = slow_modes(fp, cutoff=1e-4)
-    with pytest.raises(ValueError, match=r"does not hold at z = 1000: .* k = 0.046 .* is 1.442"):
+    with pytest.raises(ValueError, match=r"does not hold at z = 10000: .* k = 0.0046 .* is 1.461"):
+        far_field(fp, [1e4, 1e5], modes=S, cutoff=1e-4)
+    with pytest.raises(ValueError, match=r"z = 1000: its wavenumber k = 0.046 .* beyond"):
         far_field(fp, [1e3, 1e5], modes=S, cutoff=1e-4)
     F = far_field(fp, [1e7, 1e8], modes=S, cutoff=1e-4)
     assert F.transmitted == pytest.approx(S.transmitted.real / S.injected_force, rel=1e-12)

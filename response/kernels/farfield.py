@@ -291,7 +291,11 @@ def _terms(S: SlowModes) -> list[_Term]:
     Raises
     ------
     ValueError
-        For an ill-posed top-controlled mode (anti-diffusive: no far field).
+        For an ill-posed top-controlled mode (anti-diffusive: no far field), and for one
+        that no ladder point resolves and perturbation theory does not replace (its kind
+        and ``D`` or ``b`` are not reliable, :attr:`response.modes.records.SlowMode.resolved`:
+        the 28-fold isotropic state at the cutoff 1e-6, 20 slow modes below ten times its
+        zero floor 3.1e-3, had a far field transmitting 1.78 of the injected force).
     """
     bad = [m for m in S.top if m.kind == "ill-posed"]
     if bad:
@@ -299,6 +303,14 @@ def _terms(S: SlowModes) -> list[_Term]:
             f"{S.fixed_point.label}: the top-controlled mode(s) c = "
             f"{', '.join(f'{m.c:.4g}' for m in bad)} are ill-posed (D or b < 0): their "
             "far field grows with depth"
+        )
+    blind = [m for m in S.top if not m.resolved and not np.isfinite(m.D_pt)]
+    if blind:
+        raise ValueError(
+            f"{S.fixed_point.label}: the top-controlled mode(s) c = "
+            f"{', '.join(f'{m.c:.4g}' for m in blind)} are resolved on no ladder point (zero "
+            f"floor {max(S.zero_floor):.3g}) and have no perturbative D: their kind and D or b, "
+            "and so their far field, are not reliable"
         )
     terms, used = [], set()
     top = list(S.top)
@@ -384,20 +396,32 @@ def _check_depths(S: SlowModes, terms: list[_Term], z_min: float, w0: float) -> 
     ``j = 1``, ``K = 0.5`` member at the cutoff 1e-4 (hyperbolic and elliptic top modes,
     its share conserved below ``k = 2e-6``: 0.9252, 0.9230 at ``1e-6``): 1.471, 1.586,
     1.471 and 1.450 at ``k = 1e-5 .. 1e-2`` (examples/farfield_share.py), so that no
-    depth ``z <= 1e5`` is in its far field (refused at ``z = 1e3``: 1.442 at ``k =
-    0.046``; at ``z = 1e7``, 0.885 at ``k = 4.6e-6``, 4.3 % off, holds). Checked where
+    depth ``z <= 1e5`` is in its far field (refused at ``z = 1e4``: 1.461 at ``k =
+    4.6e-3``; at ``z = 1e7``, 0.885 at ``k = 4.6e-6``, 4.3 % off, holds). Checked where
     :func:`_check_share` is, and only where ``k_z`` is above the amplitudes' ``k_1``.
+
+    A ``k_z`` beyond the modes' ladder (their largest ``k``) is refused unsolved: the
+    40-fold ``j = 2`` member at the cutoff 1e-6 has a profile of width 3e-4 at ``z = 1e3``
+    (``k_z = 3.3e3``), whose share took 53 s to solve.
 
     Raises
     ------
     ValueError
-        Where the share at ``k_z`` differs from the amplitudes' sum, or cannot be solved.
+        Where the share at ``k_z`` differs from the amplitudes' sum, or cannot be solved,
+        or ``k_z`` is beyond the ladder.
     """
     if not any(m.kind == "elliptic" for m in S.top):
         return
     k_z = 1.0 / min(float(_widths(t, np.array([z_min]), w0)[0]) for t in terms)
     if k_z <= min(m.sigma_k for m in S.top):
         return
+    ladder = max(max(m.k) for m in S.top)
+    if k_z > ladder:  # beyond the wavenumbers the slow modes were fitted on: not solved
+        raise ValueError(
+            f"{S.fixed_point.label}: the far field does not hold at z = {z_min:g}: its "
+            f"wavenumber k = {k_z:.3g} (one over its narrowest profile's width) is beyond the "
+            f"slow modes' ladder (k <= {ladder:.3g}): pass deeper depths"
+        )
     total = S.transmitted.real / S.injected_force
     try:
         share = slow_share(S, k_z).alpha
