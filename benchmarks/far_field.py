@@ -7,7 +7,8 @@ Two tables, two targets:
   for reference), then ``far_field(fp, z, modes=S)`` is timed ``--runs`` times
   on the default x grid for two depth sets: 100 depths ``100 .. 1000``
   (geometric: the far field is for large depths) and the single depth 1000.
-  Target: the far field under 1 s.
+  Target: the far field under 1 s. A far field that is refused (no force reaching
+  it: the 8-fold isotropic member) is that row's result, with the time to the refusal.
 * ``--cutoff``: the 40-fold members (``--N 10``) ``j = 1`` at ``K = 0.5``
   (``FamilySpec(4N, j=1, K=0.5).build(1e-4)``), the isotropic state and the
   ``j = 2`` and ``j = 3`` normal-form members at ``p = 10`` (``j = 3`` reaches
@@ -129,10 +130,12 @@ def far_table(runs: int) -> None:
             warnings.simplefilter("ignore")
             S, (t_modes,) = _timed(lambda fp=fp: slow_modes(fp), 1)
             for label, z in DEPTHS.items():
+                t0 = time.perf_counter()
                 try:
                     F, times = _timed(lambda fp=fp, z=z, S=S: far_field(fp, z, modes=S), runs)
-                except ValueError as exc:  # a size refusal: say so in the table
-                    print(f"{name:<12} {label:<19} refused: {str(exc)[:70]}")
+                except ValueError as exc:  # a refusal (size, no force reaching the far field)
+                    took = time.perf_counter() - t0
+                    print(f"{name:<12} {label:<19} refused after {took:.2f} s: {str(exc)[:70]}")
                     continue
                 ref, t_ref = _timed(lambda S=S, z=z, x=F.x: _at_once(S, z, x), runs)
                 new = (F.sigma_zz, F.sigma_xz, F.sigma_xx)
