@@ -27,8 +27,11 @@ import pytest
 import xarray as xr
 
 import fixedpoints as fx
+import response.cli.sweep as sweep_cli
 import response.sweeps.runner as sweep_mod
 from response import analyse_peaks, far_field, slow_modes, sweep
+from response.cli import commands as cli
+from response.cli.commands import build_parser
 from response.kernels import farfield
 from response.kernels.farfield import SHARE_STEP
 from response.kernels.farshare import slow_share
@@ -254,3 +257,45 @@ def test_records_stored_before_the_far_field_load():
 def test_bad_quantities_name_the_parameter(quantities, match):
     with pytest.raises(ValueError, match=match):
         sweep(2, 1, 10.0, quantities=quantities)
+
+
+@pytest.mark.parametrize(
+    ("flags", "quantities"),
+    [
+        ((), ("modes",)),
+        (("--kernel",), ("modes", "kernel")),
+        (("--far-field",), ("modes", "far_field")),
+        (("--far-field", "--kernel"), ("modes", "kernel", "far_field")),
+    ],
+)
+def test_far_field_flag_asks_for_the_quantity(flags, quantities):
+    args = build_parser().parse_args(["sweep", *flags])
+    assert sweep_cli._quantities(args) == quantities
+
+
+def test_cli_sweep_far_field_writes_the_ff_fields(swept, tmp_path, capsys):
+    """``dfcn-response sweep --far-field`` on the 8-fold j = 1 case of this module's sweep
+    (--quick's windows, with the depth and depths of the API's defaults, so that its case
+    is read from a copy of that sweep's store: the command line's plumbing at no solve):
+    sweep.nc holds the far field's fields, equal to the API's, and the table shows them."""
+    ds, store = swept
+    copy = tmp_path / "store"
+    shutil.copytree(store, copy)
+    out = tmp_path / "sw"
+    argv = ["sweep", "--N", "2", "--j", "1", "--p", "10", "--quick", "--depth", "100", "--nz"]
+    argv += ["12", "--far-field", "--workers", "1", "--store", str(copy), "--out", str(out)]
+    assert cli.main([*argv, "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "1 cases (1 ok; 1 read from" in printed
+    api = ds.sel(N=2, j=1, p=10.0)
+    with xr.open_dataset(out / "sweep.nc") as nc:
+        assert nc.attrs["quantities"] == "modes,far_field" and "n_peaks" not in nc
+        case = nc.sel(N=2, j=1, p=10.0)
+        assert bool(case.ff_ok) and int(case.ff_n_peaks) == 4  # the count tested above
+        for name in ("ff_transmitted", "ff_width_exponent", "ff_peak_x_over_z"):
+            np.testing.assert_array_equal(case[name].values, api[name].values)
+        assert nc.ff_z.values.tolist() == list(FAR_FIELD_Z)
+    head, line = printed.splitlines()[:2]
+    assert "ff peaks" in head and "ff width" in head
+    fields = line.split()
+    assert fields[:2] == ["8f-j1-p10", "ok"] and fields[6:8] == ["4", "0.500"]
