@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import warnings
@@ -203,3 +204,21 @@ def test_far_field_is_refused_at_depths_its_share_does_not_reach():
         far_field(fp, [1e3, 1e5], modes=S, cutoff=1e-4)
     F = far_field(fp, [1e7, 1e8], modes=S, cutoff=1e-4)
     assert F.transmitted == pytest.approx(S.transmitted.real / S.injected_force, rel=1e-12)
+
+
+def test_far_field_refuses_top_modes_no_ladder_point_resolves(j1):
+    """A top mode the ladder does not resolve and perturbation theory does not replace has no
+    reliable kind or D (SlowMode.resolved): its far field is refused, as the 28-fold isotropic
+    state's at the cutoff 1e-6 (20 such modes, a far field transmitting 1.78 of the force)
+    and every 40-fold member with elliptic top modes (benchmarks/far_field.py --cutoff).
+    Here 8-fold j = 1 with one of its top modes marked so."""
+    fp, S = j1
+    top = S.top[0]
+    blind = dataclasses.replace(top, resolved=False, D_pt=math.nan)
+    modes = tuple(blind if m is top else m for m in S.modes)
+    with pytest.raises(ValueError, match=rf"c = {top.c:.4g} are resolved on no ladder point"):
+        far_field(fp, [1e3], modes=dataclasses.replace(S, modes=modes))
+    perturbative = dataclasses.replace(top, resolved=False)  # D_pt finite: taken from it
+    assert np.isfinite(top.D_pt)
+    modes = tuple(perturbative if m is top else m for m in S.modes)
+    far_field(fp, [1e3], modes=dataclasses.replace(S, modes=modes))
