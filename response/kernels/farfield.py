@@ -185,8 +185,12 @@ def far_field(
         For bad arguments (as :func:`response.slow_modes`; ``z <= 0``, an
         ``x`` that is not finite and increasing, ``modes`` of another fixed
         point or cutoff), a top-controlled mode that is ill-posed (its far
-        field grows), a default x grid beyond ``MAX_X_POINTS`` or profiles
-        beyond ``MAX_GRID_POINTS`` (as :func:`response.kernel`).
+        field grows) or resolved on no ladder point (without a perturbative
+        ``D``), elliptic top modes whose share of the force at the shallowest
+        depth's wavenumber is not their ``k -> 0`` share (``SHARE_RTOL``; the
+        far field does not hold at that depth), a default x grid beyond
+        ``MAX_X_POINTS`` or profiles beyond ``MAX_GRID_POINTS`` (as
+        :func:`response.kernel`).
     NoTransmissionError
         When the slow modes transmit less than ``MIN_TRANSMITTED`` of the
         injected force (as :func:`response.kernel`), and for elliptic top modes
