@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import warnings
@@ -11,8 +12,10 @@ import numpy as np
 import pytest
 
 import fixedpoints as fx
-from response import Kernel, KernelWarning, far_field, slow_modes
+from response import Kernel, KernelWarning, NoTransmissionError, far_field, slow_modes
 from response.kernels.farfield import BLOCK_POINTS
+from response.kernels.farshare import slow_share
+from response.report.catalogue import FamilySpec
 
 REFERENCE = Path(__file__).parent / "data" / "farfield_reference.json"
 
@@ -156,3 +159,66 @@ def test_far_field_blocks_of_depths_change_nothing(j1):
         alone = far_field(fp, [z[i]], x=x, modes=S)
         for name in ("sigma_zz", "sigma_xz", "sigma_xx"):
             np.testing.assert_array_equal(getattr(F, name)[i], getattr(alone, name)[0])
+
+
+def test_slow_share_is_the_amplitudes_sum_where_it_is_conserved(j1):
+    """8-fold j = 1 (hyperbolic): the top slow modes' share of the injected force solved afresh
+    by an ordered Schur basis is the eigenvector amplitudes' sum at their own k (measured to
+    6e-15), and the same at k / 10 (1.4e-11: the share is conserved), with a decaying subspace
+    conditioned as 1.47."""
+    _, S = j1
+    k1 = min(m.sigma_k for m in S.top)
+    total = S.transmitted.real / S.injected_force
+    a, b = slow_share(S, k1), slow_share(S, k1 / 10)
+    assert a.alpha == pytest.approx(total, rel=1e-12)
+    assert b.alpha == pytest.approx(total, rel=1e-9)
+    assert a.condition < 2 and a.k == k1
+
+
+def test_isotropic_far_field_is_refused_where_no_force_reaches_it():
+    """8-fold isotropic p = 10 (Jordan pairs of elliptic top modes, on the small windows of
+    tol = 1e-3): their share of the injected force, solved by the Schur route, is 1.0940 k,
+    1.0947 k and 1.0948 k at k = 1e-3, 1e-4, 1e-5 (as measured): it vanishes with k, and the
+    amplitudes' sum, 3.17e-4 at their k = 2.89e-4, was what the far field divided by (it
+    returned a kernel with transmitted 3.17e-4). No force reaches the far field: refused."""
+    fp = fx.isotropic(2, 10.0, tol=1e-3)
+    S = slow_modes(fp, window="given", extend=2)
+    for k in (1e-3, 1e-4, 1e-5):
+        assert slow_share(S, k).alpha / k == pytest.approx(1.0948, rel=1e-3)
+    with pytest.raises(NoTransmissionError, match=r"not conserved as k -> 0: 0.0003168 at k"):
+        far_field(fp, [1e3, 1e4], modes=S)
+
+
+def test_far_field_is_refused_at_depths_its_share_does_not_reach():
+    """16-fold j = 1, K = 0.5 at the cutoff 1e-4 (hyperbolic and elliptic top modes): the
+    share is conserved as k -> 0 (0.9252 at the amplitudes' k = 2.0e-6, 0.9230 at 1e-6) but
+    is 1.461 at k = 4.6e-3, one over the narrowest width at z = 1e4 (examples/farfield_share.py
+    has 1.45 to 1.59 at k = 1e-5 .. 1e-2): no far field there; z = 1e3 (k = 0.046) is beyond
+    the modes' ladder (k <= 0.01), refused unsolved; at z = 1e7 (0.885 at k = 4.6e-6, 4.3 %
+    off, within SHARE_RTOL) there is one, per unit of the k -> 0 share."""
+    fp = FamilySpec(16, j=1, K=0.5, key="x").build(1e-4)
+    S = slow_modes(fp, cutoff=1e-4)
+    with pytest.raises(ValueError, match=r"does not hold at z = 10000: .* k = 0.0046 .* is 1.461"):
+        far_field(fp, [1e4, 1e5], modes=S, cutoff=1e-4)
+    with pytest.raises(ValueError, match=r"z = 1000: its wavenumber k = 0.046 .* beyond"):
+        far_field(fp, [1e3, 1e5], modes=S, cutoff=1e-4)
+    F = far_field(fp, [1e7, 1e8], modes=S, cutoff=1e-4)
+    assert F.transmitted == pytest.approx(S.transmitted.real / S.injected_force, rel=1e-12)
+
+
+def test_far_field_refuses_top_modes_no_ladder_point_resolves(j1):
+    """A top mode the ladder does not resolve and perturbation theory does not replace has no
+    reliable kind or D (SlowMode.resolved): its far field is refused, as the 28-fold isotropic
+    state's at the cutoff 1e-6 (20 such modes, a far field transmitting 1.78 of the force)
+    and every 40-fold member with elliptic top modes (benchmarks/far_field.py --cutoff).
+    Here 8-fold j = 1 with one of its top modes marked so."""
+    fp, S = j1
+    top = S.top[0]
+    blind = dataclasses.replace(top, resolved=False, D_pt=math.nan)
+    modes = tuple(blind if m is top else m for m in S.modes)
+    with pytest.raises(ValueError, match=rf"c = {top.c:.4g} are resolved on no ladder point"):
+        far_field(fp, [1e3], modes=dataclasses.replace(S, modes=modes))
+    perturbative = dataclasses.replace(top, resolved=False)  # D_pt finite: taken from it
+    assert np.isfinite(top.D_pt)
+    modes = tuple(perturbative if m is top else m for m in S.modes)
+    far_field(fp, [1e3], modes=dataclasses.replace(S, modes=modes))

@@ -37,10 +37,19 @@ the bottom is felt at every depth, and :func:`far_field` warns there
 (:class:`~response.kernels.result.KernelWarning`): bottom-controlled slow modes
 carry what the bottom reflects (8-fold ``j = 3``: the half space transmits 0.651 of
 the injected force, slabs of depth 100 and 300 0.757), and elliptic modes feel the
-bottom at ``k < 1 / d``, and the half space may transmit nothing as ``k -> 0``:
-8-fold isotropic, the half space's share of the injected force at the modes'
-``k = 1.43e-4`` is 1.56e-4, and solved afresh at ``k = 1e-4 .. 1e-1`` it is
-``1.09 k`` (against the slab's 0.776 at depths 100 and 300).
+bottom at ``k < 1 / d``, and the half space may transmit nothing as ``k -> 0``.
+
+Where the top modes are elliptic, the force must reach the far field: the top slow
+modes' share of the injected force, solved afresh at two wavenumbers by an ordered
+Schur basis (:mod:`response.kernels.farshare`), must be conserved as ``k -> 0``
+(:data:`SHARE_RTOL`), and :func:`far_field` raises :class:`NoTransmissionError`
+where it is not. Every purely elliptic member measured fails it, its share
+vanishing as ``k``: the 8-fold isotropic state (``1.095 k`` at ``k = 1e-5 .. 1e-3``,
+against the slab's 0.776 at depths 100 and 300), the 12-fold (``37.7 k`` below
+``k = 1e-4``) and the 16-fold at the cutoff 1e-4 (0.729 at the modes' ``k =
+5.9e-4``, -3.98 at ``1e-3``, 1.17 at ``1e-5``, ``2.8e5 k`` below ``1e-6``, where the
+amplitudes' sum had given transmitted fractions of -8 to 1.1), and ``j = 2`` (12-fold,
+and 16-fold at the cutoff 1e-4: ``3.3e2 k``, ``6.0e4 k``).
 """
 
 from __future__ import annotations
@@ -59,15 +68,40 @@ from response.modes.records import SlowModes
 from response.modes.slow import slow_modes
 
 from .build import MIN_TRANSMITTED
+from .farshare import slow_share
 from .planning import MAX_GRID_POINTS, MAX_X_POINTS
 from .result import Kernel, KernelErrors, KernelSettings, KernelWarning, NoTransmissionError
 
-__all__ = ["BLOCK_POINTS", "DEGENERATE_RTOL", "POINTS_PER_WIDTH", "far_field"]
+__all__ = [
+    "BLOCK_POINTS",
+    "DEGENERATE_RTOL",
+    "POINTS_PER_WIDTH",
+    "SHARE_RTOL",
+    "SHARE_STEP",
+    "far_field",
+]
 
 #: Two top-controlled elliptic modes of one sub-network whose ``c`` (absolute) and ``b``
 #: (relative) agree to this are one double root (the ``rtol`` of :func:`response.slow_modes`:
 #: the 12-fold isotropic pairs agree to 2e-6, the distinct 8-fold isotropic ones differ by 0.16).
 DEGENERATE_RTOL = 1e-3
+
+#: A member with elliptic top modes has a far field only where the top slow modes' share of
+#: the injected force is conserved as ``k -> 0``: their amplitudes' sum, at ``k_1`` (the
+#: smallest wavenumber of the amplitudes), and the share at ``k_1 / SHARE_STEP`` solved
+#: afresh (:func:`response.kernels.farshare.slow_share`, which is that sum at ``k_1``: to
+#: 6e-15 on 8-fold ``j = 1``, 1e-7 on the 16-fold isotropic state at the cutoff 1e-4)
+#: must agree to ``SHARE_RTOL`` (relative), and so must the share at the wavenumber of the
+#: shallowest depth (:func:`_check_depths`). ``SHARE_RTOL`` is the far field's own error
+#: against :func:`response.kernel` (5.2e-2 at ``z = 500`` on 8-fold ``j = 1``,
+#: tests/test_farfield.py): a share off by less is within what the far field leaves out.
+#: A conserved share moves by ``O(k_1)`` (8-fold ``j = 1``: 1.4e-11 from ``k = 4.1e-6``
+#: to ``4.1e-7``; 16-fold ``j = 1``, ``K = 0.5`` at the cutoff 1e-4, hyperbolic and
+#: elliptic modes: 2.4e-3 from ``2.0e-6`` to ``1e-6``); one that vanishes as ``k``
+#: (every purely elliptic member measured: the 8-, 12- and 16-fold isotropic states and
+#: ``j = 2``) moves by ``1 - 1 / SHARE_STEP = 68 %``. The step keeps the slow eigenvalues
+#: ``SHARE_STEP^2 = 10`` times farther from the zero floor than the amplitudes' rule asks.
+SHARE_RTOL, SHARE_STEP = 5e-2, math.sqrt(10.0)
 
 #: Default x spacing: this many points per width (``s`` or ``b z``) of the narrowest profile.
 POINTS_PER_WIDTH = 8
@@ -151,11 +185,17 @@ def far_field(
         For bad arguments (as :func:`response.slow_modes`; ``z <= 0``, an
         ``x`` that is not finite and increasing, ``modes`` of another fixed
         point or cutoff), a top-controlled mode that is ill-posed (its far
-        field grows), a default x grid beyond ``MAX_X_POINTS`` or profiles
-        beyond ``MAX_GRID_POINTS`` (as :func:`response.kernel`).
+        field grows) or resolved on no ladder point (without a perturbative
+        ``D``), elliptic top modes whose share of the force at the shallowest
+        depth's wavenumber is not their ``k -> 0`` share (``SHARE_RTOL``; the
+        far field does not hold at that depth), a default x grid beyond
+        ``MAX_X_POINTS`` or profiles beyond ``MAX_GRID_POINTS`` (as
+        :func:`response.kernel`).
     NoTransmissionError
         When the slow modes transmit less than ``MIN_TRANSMITTED`` of the
-        injected force (as :func:`response.kernel`).
+        injected force (as :func:`response.kernel`), and for elliptic top modes
+        whose share of it is not conserved as ``k -> 0`` (:data:`SHARE_RTOL`:
+        it vanishes with ``k``, so that no force reaches the far field).
 
     Warns
     -----
@@ -179,6 +219,8 @@ def far_field(
     if modes.cutoff != (None if cutoff is None else float(cutoff)):
         raise ValueError(f"modes were computed with cutoff = {modes.cutoff}, not cutoff = {cutoff}")
     terms = _terms(modes)
+    _check_share(modes)
+    _check_depths(modes, terms, float(z.min()), w0)
     _warn_half_space(modes)
     total = sum(t.amplitude for t in terms)
     fraction = total / modes.injected_force if modes.injected_force else math.nan
@@ -253,7 +295,11 @@ def _terms(S: SlowModes) -> list[_Term]:
     Raises
     ------
     ValueError
-        For an ill-posed top-controlled mode (anti-diffusive: no far field).
+        For an ill-posed top-controlled mode (anti-diffusive: no far field), and for one
+        that no ladder point resolves and perturbation theory does not replace (its kind
+        and ``D`` or ``b`` are not reliable, :attr:`response.modes.records.SlowMode.resolved`:
+        the 28-fold isotropic state at the cutoff 1e-6, 20 slow modes below ten times its
+        zero floor 3.1e-3, had a far field transmitting 1.78 of the injected force).
     """
     bad = [m for m in S.top if m.kind == "ill-posed"]
     if bad:
@@ -261,6 +307,14 @@ def _terms(S: SlowModes) -> list[_Term]:
             f"{S.fixed_point.label}: the top-controlled mode(s) c = "
             f"{', '.join(f'{m.c:.4g}' for m in bad)} are ill-posed (D or b < 0): their "
             "far field grows with depth"
+        )
+    blind = [m for m in S.top if not m.resolved and not np.isfinite(m.D_pt)]
+    if blind:
+        raise ValueError(
+            f"{S.fixed_point.label}: the top-controlled mode(s) c = "
+            f"{', '.join(f'{m.c:.4g}' for m in blind)} are resolved on no ladder point (zero "
+            f"floor {max(S.zero_floor):.3g}) and have no perturbative D: their kind and D or b, "
+            "and so their far field, are not reliable"
         )
     terms, used = [], set()
     top = list(S.top)
@@ -295,6 +349,97 @@ def _terms(S: SlowModes) -> list[_Term]:
         b = float(np.mean([p.b for p in pair]))
         terms.append(_Term("double", c, b, float(A.sum().real), float(beta.real)))
     return terms
+
+
+def _check_share(S: SlowModes) -> None:
+    """Refuse elliptic top modes whose share of the injected force is not conserved as ``k -> 0``.
+
+    The far field is the ``k -> 0`` limit: per unit transmitted force, it needs the
+    top slow modes' share ``alpha(k)`` of :func:`response.kernels.farshare.slow_share`
+    to have a limit other than 0. The amplitudes' sum (``alpha(k_1)``, ``k_1`` the
+    smallest ``sigma_k`` of the top modes; a sub-network whose amplitudes were taken at a
+    larger ``sigma_k`` enters with them) is compared with ``alpha(k_1 / SHARE_STEP)``
+    (:data:`SHARE_RTOL`). Hyperbolic members are not checked (their far field is
+    measured against :func:`response.kernel`, docs/numerics.rst): the dense Schur
+    decomposition of every sub-network that is no mirror image would cost more than
+    their far field.
+
+    Raises
+    ------
+    NoTransmissionError
+        Where the two shares differ by more than :data:`SHARE_RTOL`.
+    ValueError
+        Where the shares cannot be solved (the decaying modes are not what the top
+        prescribes at ``k_1 / SHARE_STEP``).
+    """
+    if not any(m.kind == "elliptic" for m in S.top):
+        return
+    k1 = min(m.sigma_k for m in S.top)
+    total = S.transmitted.real / S.injected_force
+    try:
+        late = slow_share(S, k1 / SHARE_STEP)
+    except ValueError as exc:
+        raise ValueError(f"the far field's force conservation cannot be checked: {exc}") from exc
+    if abs(late.alpha - total) > SHARE_RTOL * max(abs(total), abs(late.alpha)):
+        raise NoTransmissionError(
+            f"{S.fixed_point.label}: the top slow modes' share of the injected force is not "
+            f"conserved as k -> 0: {total:.4g} at k = {k1:.3g} (their amplitudes' sum), "
+            f"{late.alpha:.4g} at k = {late.k:.3g} (solved afresh by an ordered Schur basis): "
+            "the elliptic modes' share of the top-loaded half space vanishes with k, so no "
+            "far field per unit transmitted force exists"
+        )
+
+
+def _check_depths(S: SlowModes, terms: list[_Term], z_min: float, w0: float) -> None:
+    """Refuse a far field of elliptic top modes at depths whose wavenumbers it does not reach.
+
+    The profile at depth ``z`` is made of the wavenumbers ``k <~ 1 / w`` of its widths
+    ``w`` (``b z``, ``sqrt(2 D z + w0^2)``); the amplitudes are the ``k -> 0`` ones, so the
+    top slow modes' share at ``k_z = 1 / w_min(z_min)``, the largest wavenumber of the
+    shallowest depth, must be their sum to :data:`SHARE_RTOL`. Measured on the 16-fold
+    ``j = 1``, ``K = 0.5`` member at the cutoff 1e-4 (hyperbolic and elliptic top modes,
+    its share conserved below ``k = 2e-6``: 0.9252, 0.9230 at ``1e-6``): 1.471, 1.586,
+    1.471 and 1.450 at ``k = 1e-5 .. 1e-2`` (examples/farfield_share.py), so that no
+    depth ``z <= 1e5`` is in its far field (refused at ``z = 1e4``: 1.461 at ``k =
+    4.6e-3``; at ``z = 1e7``, 0.885 at ``k = 4.6e-6``, 4.3 % off, holds). Checked where
+    :func:`_check_share` is, and only where ``k_z`` is above the amplitudes' ``k_1``.
+
+    A ``k_z`` beyond the modes' ladder (their largest ``k``) is refused unsolved: the
+    40-fold ``j = 2`` member at the cutoff 1e-6 has a profile of width 3e-4 at ``z = 1e3``
+    (``k_z = 3.3e3``), whose share took 53 s to solve.
+
+    Raises
+    ------
+    ValueError
+        Where the share at ``k_z`` differs from the amplitudes' sum, or cannot be solved,
+        or ``k_z`` is beyond the ladder.
+    """
+    if not any(m.kind == "elliptic" for m in S.top):
+        return
+    k_z = 1.0 / min(float(_widths(t, np.array([z_min]), w0)[0]) for t in terms)
+    if k_z <= min(m.sigma_k for m in S.top):
+        return
+    ladder = max(max(m.k) for m in S.top)
+    if k_z > ladder:  # beyond the wavenumbers the slow modes were fitted on: not solved
+        raise ValueError(
+            f"{S.fixed_point.label}: the far field does not hold at z = {z_min:g}: its "
+            f"wavenumber k = {k_z:.3g} (one over its narrowest profile's width) is beyond the "
+            f"slow modes' ladder (k <= {ladder:.3g}): pass deeper depths"
+        )
+    total = S.transmitted.real / S.injected_force
+    try:
+        share = slow_share(S, k_z).alpha
+    except ValueError as exc:
+        share, why = math.nan, f" (not solved: {exc})"
+    else:
+        why = ""
+    if not abs(share - total) <= SHARE_RTOL * max(abs(total), abs(share)):
+        raise ValueError(
+            f"{S.fixed_point.label}: the far field does not hold at z = {z_min:g}: the top slow "
+            f"modes' share of the injected force at its wavenumber k = {k_z:.3g} (one over "
+            f"its narrowest profile's width) is {share:.4g}{why}, their k -> 0 share "
+            f"{total:.4g}: pass deeper depths"
+        )
 
 
 def _warn_half_space(S: SlowModes) -> None:
