@@ -174,9 +174,20 @@ def load_rows(path: Path) -> dict[str, dict]:
 
 
 def append_rows(path: Path, rows: list[dict]) -> int:
-    """Append the rows whose key is new or whose earlier row was an error; return how many."""
+    """Append the rows whose key is new or which differ from the key's latest row; return how many.
+
+    A case recomputed after its store entry was removed (with changed code) supersedes its old
+    row; a case read back from the store gives the same row and is not appended again.
+    """
     have = load_rows(path)
-    new = [r for r in rows if r["key"] not in have or have[r["key"]]["status"] == "error"]
+
+    def same(a: dict, b: dict) -> bool:  # as written (NaN equal to NaN, tuples to lists)
+        def text(r: dict) -> str:
+            return json.dumps({**r, "seconds": None}, sort_keys=True)
+
+        return text(a) == text(b)
+
+    new = [r for r in rows if r["key"] not in have or not same(r, have[r["key"]])]
     with open(path, "a") as fh:
         for r in new:
             fh.write(json.dumps(r) + "\n")

@@ -129,3 +129,11 @@ def test_asymptotic_study_quick_writes_records_and_resumes(tmp_path):
     again = run_example("asymptotic_study.py", tmp_path)
     assert "2 cases (2 from the store), 0 new rows" in again[0]
     assert len((tmp_path / "asymptotic.jsonl").read_text().splitlines()) == 2
+    # A row that differs from its case's (as after a store entry recomputed with changed code)
+    # is superseded by an appended row; the other is not appended again.
+    stale = {**mid, "n_peaks": -1}
+    (tmp_path / "asymptotic.jsonl").write_text(json.dumps(low) + "\n" + json.dumps(stale) + "\n")
+    third = run_example("asymptotic_study.py", tmp_path)
+    assert "2 cases (2 from the store), 1 new rows" in third[0]
+    last = json.loads((tmp_path / "asymptotic.jsonl").read_text().splitlines()[-1])
+    assert last["key"] == mid["key"] and last["n_peaks"] == mid["n_peaks"]
