@@ -47,7 +47,7 @@ import response  # noqa: E402
 import response.kernels.planning as planning  # noqa: E402
 from fixedpoints.nonlinear import nonlinear_slab, preset  # noqa: E402
 from response.bvp.boxlinear import box_spectrum, staircase_solve  # noqa: E402
-from response.kernels.realslab import slab_load  # noqa: E402
+from response.kernels.realslab import slab_kernel, slab_load  # noqa: E402
 
 
 def _median(fn, runs: int) -> float:
@@ -78,12 +78,49 @@ def _homogeneous(bulk, depth: float, z: np.ndarray, leak: str):
         planning.plan_depth_grids = original
 
 
+def _full(slab, z: np.ndarray, schemes: list[str]) -> None:
+    """Time the whole default kernel (``response.kernel(slab, z)``) per scheme; print a table."""
+    rows = []
+    for scheme in schemes:
+        options = {"extrapolated": {}, "plain": {"extrapolate": False}}[scheme]
+        start, wall = time.process_time(), time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            K = slab_kernel(slab, z, **options)
+        cpu, wall = time.process_time() - start, time.perf_counter() - wall
+        rows.append((scheme, cpu, wall, K))
+        for w in caught:
+            print(f"  {scheme}: warning: {str(w.message)[:200]}")
+    print(
+        f"{'scheme':>13} {'CPU s':>8} {'wall s':>8} {'refine':>6} {'n_k':>5} "
+        f"{'mesh est':>9} {'k tail':>9} {'images':>9} {'CPU / first':>11}"
+    )
+    for scheme, cpu, wall, K in rows:
+        e = K.errors
+        print(
+            f"{scheme:>13} {cpu:8.1f} {wall:8.1f} {K.settings.refine:6d} "
+            f"{K.settings.n_k_solved:5d} {e.mesh:9.2e} {e.k_tail:9.2e} "
+            f"{e.periodic_images:9.2e} {cpu / rows[0][1]:11.2f}"
+        )
+    if len(rows) > 1:
+        a, b = rows[0][3], rows[1][3]
+        if a.sigma_zz.shape == b.sigma_zz.shape:
+            diff = np.abs(a.sigma_zz - b.sigma_zz).max(axis=1) / np.abs(b.sigma_zz).max(axis=1)
+            print(f"largest profile difference {rows[0][0]} - {rows[1][0]}: {diff.max():.2e}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--depth", type=float, default=100.0)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--nz", type=int, default=100, help="depths d/nz .. d (default 100)")
     parser.add_argument("--full", action="store_true", help="also time the whole kernel")
+    parser.add_argument(
+        "--schemes",
+        default="extrapolated",
+        help="with --full, comma-separated: extrapolated (the default kernel), plain "
+        "(the default before extrapolation: refine on one mesh)",
+    )
     parser.add_argument("--no-grids", action="store_true", help="skip the grid counts")
     args = parser.parse_args()
 
@@ -150,17 +187,7 @@ def main() -> None:
     elif not args.no_grids:
         print(f"the slab is {slab.status!r}: no bulk fixed point to count the wavenumbers on")
     if args.full:
-        start, wall = time.process_time(), time.perf_counter()
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            K = response.kernel(slab, z)
-        print(
-            f"real-slab kernel, {args.nz} depths: {time.process_time() - start:.1f} s CPU "
-            f"({time.perf_counter() - wall:.1f} s wall), refine {K.settings.refine}, "
-            f"{K.settings.n_k_solved} wavenumbers, errors {K.errors.to_dict()}"
-        )
-        for w in caught:
-            print(f"  warning: {str(w.message)[:200]}")
+        _full(slab, z, args.schemes.split(","))
     print(f"load: {os.getloadavg()[0]:.1f} (1-minute average) at the end")
 
 

@@ -19,7 +19,7 @@ from fixedpoints.nonlinear.closed import closed_fixed_point
 from response.bvp.boxlinear import box_spectrum
 from response.bvp.wavenumbers import solve_wavenumbers
 from response.kernels import UniformGrid
-from response.kernels.realslab import collocation_spectrum, slab_kernel, slab_load
+from response.kernels.realslab import collocation_spectrum, richardson, slab_kernel, slab_load
 
 SIX = fx.sixfold_star()
 EIGHT = fx.fourfold_star(2)
@@ -76,15 +76,16 @@ def test_k0_is_the_nonlinear_slabs_finite_difference(star, depth, top, bottom, l
 def test_sixfold_slab_on_a_fixed_point_gives_its_kernel():
     """The slab with the a = 2 point's densities on both plates sits on it; its kernel is
     the homogeneous kernel (rigid bottom both: zero perturbation there) to tol. Measured:
-    the slab's mesh alone errs by 7.9e-4 (estimated 1.5e-3 with MESH_SAFETY), so the
-    default cuts it 6 times: 1.0e-5 (sigma_zz) and 1.7e-5 (sigma_xx) of each depth's
-    peak, estimated 2.7e-5; transmitted to 1.6e-9."""
+    the slab's mesh alone errs by 3.7e-4 (6.2e-4 sigma_xx; estimated 9.7e-4 with
+    MESH_SAFETY); cut 6 times 1.0e-5 (1.7e-5), estimated 2.7e-5. The default extrapolates
+    on the slab's mesh (1.5 times its cost, against 6): 1.5e-5 (sigma_zz) and 2.7e-5
+    (sigma_xx) of each depth's peak, estimated 1.7e-5; transmitted to 3.4e-9."""
     fp = fx.sixfold(2.0)
     s = _sitting(fp, 10.0)
     z = np.array([0.5, 5.0, 10.0])
     K = response.kernel(s, z)
     H = response.kernel(fp, 10.0, z)
-    assert K.settings.refine > 1 and K.errors.mesh < 1e-4
+    assert K.settings.extrapolated and K.errors.mesh < 1e-4
     assert K.sigma_zz.shape == H.sigma_zz.shape
     for ours, theirs in ((K.sigma_zz, H.sigma_zz), (K.sigma_xx, H.sigma_xx)):
         err = np.abs(ours - theirs).max(axis=1) / np.abs(theirs).max(axis=1)
@@ -126,6 +127,32 @@ def test_box_scheme_converges_at_second_order_to_the_homogeneous_solution():
     assert np.all((3.9 < ratios) & (ratios < 4.1)) and errors[-1] < 1e-5
 
 
+def test_extrapolation_converges_at_fourth_order_to_the_homogeneous_solution():
+    """Richardson on the slab sitting on a = 2 (each mesh and every other node of it,
+    (4 f_h - f_2h) / 3), depths off the nodes included (z = 0.5: the cubic interpolation
+    to the depths is fourth order too). Measured against the modal solution: 5.1e-6 on
+    the slab's mesh (plain: 1.5e-4), then 9.3e-8, 5.8e-9, 3.6e-10 cut 2, 4, 8 times
+    (ratios 16.1, 16.0)."""
+    fp = fx.sixfold(2.0)
+    problem = slab_load(_sitting(fp, 10.0), "needle")
+    z, k = np.array([0.5, 5.0, 10.0]), np.array([0.0, 0.5, 1.0, 2.0])
+    exact = solve_wavenumbers(transport(fp), problem.load, k, z, 10.0).sigma_zz
+    errors = []
+    for refine in (1, 2, 4, 8):
+        fine_z, fine_P = problem.mesh(refine)
+        fine, coarse = (
+            box_spectrum(
+                problem.boxes(fine_z[::step], fine_P[::step]), k, problem.load.footprint, z
+            )[0][0]
+            for step in (1, 2)
+        )
+        errors.append(np.abs(richardson(fine, coarse) - exact).max() / np.abs(exact).max())
+    plain = box_spectrum(problem.boxes(*problem.mesh(1)), k, problem.load.footprint, z)[0][0]
+    assert errors[0] < np.abs(plain - exact).max() / np.abs(exact).max() / 10
+    ratios = np.array(errors[1:-1]) / np.array(errors[2:])
+    assert np.all((15 < ratios) & (ratios < 17)) and errors[-1] < 1e-9
+
+
 @pytest.mark.parametrize(
     "star, depth, top, bottom, load, levels",
     [
@@ -138,8 +165,9 @@ def test_box_scheme_converges_to_collocation(star, depth, top, bottom, load, lev
     """Collocation with z-dependent coefficients (no box rows, no Newton matrix) on the
     same piecewise-linear state, each stress relative to the larger of its own peak and
     sigma_zz's. Measured from the slab's mesh to four cuts: 6-fold absorbing 5.5e-5 ->
-    3.4e-6 (ratio 16.2), mirror (a transition layer) 1.2e-2 -> 5.1e-4 (22.7), 8-fold BC1
-    (d = 2, drifting) 5.7e-4 -> 3.1e-5 (18.3)."""
+    3.4e-6 (ratio 16.2), mirror (a transition layer) 2.8e-3 -> 1.7e-4 (16.2), 8-fold BC1
+    (d = 2, drifting) 5.0e-4 -> 3.1e-5 (16.0) (with linear interpolation to the depths
+    the mirror case was 1.2e-2 -> 5.1e-4: z = 0.3 lies between nodes)."""
     problem = slab_load(_slab(star, depth, top, bottom, levels), load)
     z, k = np.array([0.3, depth / 2, depth]), np.array([0.0, 2.0])
     reference = collocation_spectrum(problem, k, z, n_points=10)

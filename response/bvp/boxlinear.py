@@ -410,13 +410,27 @@ def linear_boxes(
 
 
 def _interpolation(z: np.ndarray, z_out: np.ndarray) -> sp.csr_matrix:
-    """Linear interpolation from the nodes ``z`` to the depths ``z_out``, as a sparse matrix."""
+    """Cubic Lagrange interpolation from the nodes ``z`` to the depths ``z_out``, sparse.
+
+    Each depth takes the four nodes around it (the interval holding it and one
+    node either side, shifted inwards at the ends), so the interpolation error is
+    ``O(h^4)`` and does not limit the extrapolated scheme (:func:`box_spectrum`'s
+    node values are second order, their extrapolation fourth); the weights sum to 1,
+    so a stress that is the same at every node (``k = 0``) is that at every depth.
+    With fewer than four nodes the interpolation is linear.
+    """
+    width = min(4, z.size)
     j = np.clip(np.searchsorted(z, z_out, side="right") - 1, 0, z.size - 2)
-    t = (z_out - z[j]) / (z[j + 1] - z[j])
-    rows = np.repeat(np.arange(z_out.size), 2)
-    cols = np.stack([j, j + 1], axis=1).ravel()
-    vals = np.stack([1 - t, t], axis=1).ravel()
-    return sp.csr_matrix((vals, (rows, cols)), shape=(z_out.size, z.size))
+    first = np.clip(j - (width - 2) // 2, 0, z.size - width)
+    cols = first[:, None] + np.arange(width)[None]  # (n_out, width)
+    nodes = z[cols]
+    vals = np.ones(cols.shape)
+    for a in range(width):
+        for b in range(width):
+            if a != b:
+                vals[:, a] *= (z_out - nodes[:, b]) / (nodes[:, a] - nodes[:, b])
+    rows = np.repeat(np.arange(z_out.size), width)
+    return sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(z_out.size, z.size))
 
 
 def box_spectrum(
@@ -439,8 +453,8 @@ def box_spectrum(
         ``phi_hat(k)`` of the load (:meth:`response.bvp.loads.Load.footprint`);
         wavenumbers where it is below ``FOOTPRINT_CUT`` are not solved (zero).
     z_out : ndarray
-        Depths in ``[0, d]``; the node values are interpolated linearly (second
-        order, like the scheme).
+        Depths in ``[0, d]``; the node values are interpolated by cubics through
+        four nodes (fourth order, like the extrapolated scheme).
     solver : {"auto", "staircase", "superlu"}
         :func:`staircase_solve` (dense blocks node by node), SuperLU with the
         COLAMD column order (the same equations by a general sparse LU), or

@@ -50,6 +50,7 @@ __all__ = [
     "MESH_SAFETY",
     "SlabProblem",
     "collocation_spectrum",
+    "richardson",
     "slab_kernel",
     "slab_load",
 ]
@@ -194,15 +195,51 @@ def slab_load(
 
 
 class _SlabSpectra(SpectrumCache):
-    """The spectrum cache whose wavenumbers are solved by the linearised box scheme."""
+    """The spectrum cache whose wavenumbers are solved by the linearised box scheme.
 
-    def __init__(self, T, load, z, depth, *, boxes: list[LinearBox], unit: float = 1.0) -> None:
+    With ``coarse`` boxes (every other node of ``boxes``' mesh) each wavenumber is
+    solved on both meshes and extrapolated, ``(4 fine - coarse) / 3``
+    (:func:`richardson`); ``parts`` keeps both meshes' ``sigma_hat_zz`` by ``k`` for
+    the mesh estimate.
+    """
+
+    def __init__(
+        self,
+        T,
+        load,
+        z,
+        depth,
+        *,
+        boxes: list[LinearBox],
+        coarse: list[LinearBox] | None = None,
+        unit: float = 1.0,
+    ) -> None:
         super().__init__(T, load, z, depth, unit=unit)
-        self.boxes = boxes
+        self.boxes, self.coarse = boxes, coarse
+        self.parts: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def solve(self, k: np.ndarray) -> WavenumberSolution:
-        sigma, res_bc, res_ode, methods = box_spectrum(self.boxes, k, self.load.footprint, self.z)
+        foot = self.load.footprint
+        sigma, res_bc, res_ode, methods = box_spectrum(self.boxes, k, foot, self.z)
+        if self.coarse is not None:
+            other, bc, ode, _ = box_spectrum(self.coarse, k, foot, self.z)
+            for i, kk in enumerate(k.tolist()):
+                self.parts[kk] = (sigma[0, i], other[0, i])
+            sigma = richardson(sigma, other)
+            res_bc, res_ode = np.maximum(res_bc, bc), np.maximum(res_ode, ode)
         return WavenumberSolution(k, *sigma, res_bc, res_ode, methods, {"n_k": int(k.size)})
+
+
+def richardson(fine: np.ndarray, coarse: np.ndarray, order: int = 2) -> np.ndarray:
+    """Richardson extrapolation of a scheme of ``order`` from nested meshes ``h`` and ``2 h``.
+
+    ``f_h = f + c h^p + O(h^(p+2))`` (the box scheme is the trapezoidal rule, whose
+    error expansion has even powers only) gives
+    ``f = (2^p f_h - f_2h) / (2^p - 1) + O(h^(p+2))``: ``(4 f_h - f_2h) / 3`` for the
+    second-order scheme, fourth order.
+    """
+    w = 2.0**order
+    return (w * fine - coarse) / (w - 1)
 
 
 def _mesh_error(
@@ -211,25 +248,36 @@ def _mesh_error(
     solved: WavenumberSolution,
     z: np.ndarray,
     peaks: np.ndarray,
+    parts: dict[float, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> float:
     """Estimated mesh error of ``sigma_zz(x, z)``, relative to each depth's peak ``peaks``.
 
-    The scheme is solved again on every other node of the kernel's mesh (the
-    slab's mesh cut ``refine`` times) at ``WINDOW_SAMPLE + 1`` of the solved
-    wavenumbers nearest to equal steps from 0 to the largest solved; second
-    order makes ``|fine - coarse| / 3`` the fine error of ``sigma_hat_zz``, and
-    ``|sigma(x)| <= (1/pi) integral_0^inf |sigma_hat(k)| dk`` turns it into a
-    bound in ``x`` (the integral by the trapezoidal rule over the sample),
-    times :data:`MESH_SAFETY`.
+    At ``WINDOW_SAMPLE + 1`` of the solved wavenumbers nearest to equal steps from
+    0 to the largest solved, the kernel's ``sigma_hat_zz`` is compared with the
+    same rule on a mesh twice as coarse, and the difference scaled by the rule's
+    order: without extrapolation (``parts`` None) the scheme on every other node
+    of the kernel's mesh (the slab's mesh cut ``refine`` times), second order,
+    ``|f_h - f_2h| / 3``; with it (``parts``: each ``k``'s ``f_h`` and ``f_2h``)
+    the extrapolation of ``f_2h`` and ``f_4h`` (every fourth node, the last node
+    kept), fourth order, ``|R(h, 2h) - R(2h, 4h)| / 15``. ``|sigma(x)| <= (1/pi)
+    integral_0^inf |sigma_hat(k)| dk`` turns it into a bound in ``x`` (the
+    integral by the trapezoidal rule over the sample), times :data:`MESH_SAFETY`.
     """
     live = solved.k[solved.methods != "skipped"]
     want = np.linspace(0.0, live.max(), WINDOW_SAMPLE + 1)
     k = np.unique(live[np.abs(live[None, :] - want[:, None]).argmin(axis=1)])
     rows = np.searchsorted(solved.k, k)
     fine_z, fine_P = problem.mesh(refine)
-    coarse = problem.boxes(fine_z[::2], fine_P[::2])
+    step = 2 if parts is None else 4
+    keep = np.unique(np.r_[np.arange(0, fine_z.size, step), fine_z.size - 1])
+    coarse = problem.boxes(fine_z[keep], fine_P[keep])
     other = box_spectrum(coarse, k, problem.load.footprint, z)[0][0]
-    diff = MESH_SAFETY * np.abs(other - solved.sigma_zz[rows]) / 3
+    if parts is None:
+        diff = np.abs(other - solved.sigma_zz[rows]) / 3
+    else:
+        twice = np.array([parts[kk][1] for kk in k.tolist()])
+        diff = np.abs(richardson(twice, other) - solved.sigma_zz[rows]) / 15
+    diff = MESH_SAFETY * diff
     bound = (diff.sum(axis=0) if k.size == 1 else np.trapezoid(diff, k, axis=0)) / np.pi
     return float(np.max(np.where(peaks > 0, bound / np.where(peaks > 0, peaks, 1.0), 0.0)))
 
@@ -246,6 +294,7 @@ def slab_kernel(
     angle: float = 0.0,
     rtol: float | None = None,
     refine: int | None = None,
+    extrapolate: bool | None = None,
     check_mesh: bool = True,
     normalise: bool = True,
 ) -> Kernel:
@@ -274,24 +323,34 @@ def slab_kernel(
         most ``MAX_REFINE``) for the linear problem, the densities
         interpolated linearly (1: the slab's mesh, where ``k = 0`` is the
         exact derivative of the discrete nonlinear solution). Default: the
-        slab's mesh, and if its mesh error exceeds ``tol`` the kernel once
-        more with ``refine = ceil(sqrt(2 errors.mesh / tol))`` (second order:
-        aiming at ``tol / 2``), or the most cuts the size limit allows
+        slab's mesh, extrapolated, and if its mesh error exceeds ``tol`` the
+        kernel once more on the slab's mesh cut
+        ``r = 2 ceil((2 errors.mesh / tol)^(1/4) / 2)`` times (fourth order,
+        aiming at ``tol / 2``; even, so that both meshes keep the slab's
+        nodes, where the interpolated state has its kinks), or the most
+        (even) cuts the size limit allows
         (:func:`fixedpoints.nonlinear.mesh.size_problem`; then the mesh error
         stays above ``tol`` and is warned of); the mesh error is then always
         estimated.
+    extrapolate : bool, optional
+        Solve every wavenumber on the kernel's mesh and on every other node of
+        it and extrapolate, ``(4 f_h - f_2h) / 3`` (:func:`richardson`: the box
+        scheme's error is even in ``h``, so fourth order, for 1.5 times one
+        mesh's cost). Default: True, unless ``refine`` is given (then the one
+        mesh, as asked).
     check_mesh : bool
         Estimate the mesh error (``errors.mesh``, relative to each depth's
-        peak of ``sigma_zz``): the scheme on every other node at
-        ``WINDOW_SAMPLE + 1`` solved wavenumbers, ``|fine - coarse| / 3``
-        (second order) integrated over ``k`` into a bound in ``x``; a
-        :class:`KernelWarning` when it exceeds ``tol``.
+        peak of ``sigma_zz``): the same rule on a mesh twice as coarse at
+        ``WINDOW_SAMPLE + 1`` solved wavenumbers, the difference scaled by
+        the rule's order (:func:`_mesh_error`) and integrated over ``k`` into
+        a bound in ``x``; a :class:`KernelWarning` when it exceeds ``tol``.
 
     Returns
     -------
     Kernel
         With ``fixed_point`` the slab (the background state); ``errors.window``
-        is None (the window is the slab's, checked by the slab itself).
+        is None (the window is the slab's, checked by the slab itself);
+        ``settings.refine`` and ``settings.extrapolated`` say which mesh.
 
     Raises
     ------
@@ -314,21 +373,25 @@ def slab_kernel(
     )
     if refine is not None:
         refine = integer(refine, "refine", lo=1, hi=MAX_REFINE)
+    extrapolate = refine is None if extrapolate is None else boolean(extrapolate, "extrapolate")
     check_mesh = boolean(check_mesh, "check_mesh")
     normalise = boolean(normalise, "normalise")
     _check_point_load(problem.load, z, grid)
     settings = (z, grid, tol, rtol, normalise)
     if refine is not None:
-        K = _compute(problem, refine, check_mesh, *settings)
+        K = _compute(problem, refine, extrapolate, check_mesh, *settings)
     else:
-        # The slab's mesh first; the scheme is second order, so a mesh error e
-        # asks for refine = sqrt(2 e / tol) to reach tol / 2.
-        K = _compute(problem, 1, True, *settings)
+        # The slab's mesh first; a rule of order p with mesh error e asks for
+        # (2 e / tol)^(1/p) cuts to reach tol / 2.
+        K = _compute(problem, 1, extrapolate, True, *settings)
         if K.errors.mesh > tol:
-            r = min(MAX_REFINE, int(np.ceil(np.sqrt(2 * K.errors.mesh / tol))))
-            r = _largest_refine(problem, r)
+            p = 4 if extrapolate else 2
+            r = int(np.ceil((2 * K.errors.mesh / tol) ** (1 / p)))
+            r = _largest_refine(problem, min(MAX_REFINE, r + r % 2 if extrapolate else r))
+            if extrapolate:
+                r -= r % 2
             if r > 1:  # else the slab's mesh is all that fits: its mesh error is warned of
-                K = _compute(problem, r, True, *settings)
+                K = _compute(problem, r, extrapolate, True, *settings)
     _warn_slab(slab, K.errors, tol, rtol)
     return K
 
@@ -346,6 +409,7 @@ def _largest_refine(problem: SlabProblem, wanted: int) -> int:
 def _compute(
     problem: SlabProblem,
     refine: int,
+    extrapolate: bool,
     check_mesh: bool,
     z: np.ndarray,
     grid: Grid,
@@ -353,17 +417,29 @@ def _compute(
     rtol: float,
     normalise: bool,
 ) -> Kernel:
-    """The kernel on the slab's mesh cut ``refine`` times (see :func:`slab_kernel`)."""
+    """The kernel on the slab's mesh cut ``refine`` times, extrapolated from every
+    other node of it or not (see :func:`slab_kernel`)."""
     slab, ld = problem.slab, problem.load
     depth = float(slab.depth)
     nodes = (slab.z.size - 1) * refine + 1
     unknowns = max(c.size for c in problem.components)
     if why := size_problem(nodes, unknowns, f"the linearised {slab.star.n_dirs}-fold slab"):
         raise ValueError(why + " (each wavenumber is one such factorisation)")
-    boxes = problem.boxes(*problem.mesh(refine))
+    fine_z, fine_P = problem.mesh(refine)
+    boxes = problem.boxes(fine_z, fine_P)
+    coarse = problem.boxes(fine_z[::2], fine_P[::2]) if extrapolate else None
     cache, grids = plan_grids(
-        grid, problem.plate, ld, z, depth, spectra=_SlabSpectra, leak="double", boxes=boxes
+        grid,
+        problem.plate,
+        ld,
+        z,
+        depth,
+        spectra=_SlabSpectra,
+        leak="double",
+        boxes=boxes,
+        coarse=coarse,
     )
+    parts = cache.parts if extrapolate else None
     return assemble_kernel(
         slab,
         ld,
@@ -376,13 +452,14 @@ def _compute(
         tol=tol,
         rtol=rtol,
         normalise=normalise,
-        mesh_error=(lambda spec, peaks: _mesh_error(problem, refine, spec, z, peaks))
+        mesh_error=(lambda spec, peaks: _mesh_error(problem, refine, spec, z, peaks, parts))
         if check_mesh
         else None,
         window=(int(slab.m[0]), int(slab.m[-1])),
         matrix_size=int(unknowns),
         subnetworks=tuple(int(b.chains.size) for b in boxes),
         refine=refine,
+        extrapolated=extrapolate,
     )
 
 

@@ -155,6 +155,9 @@ class KernelSettings(ShortRepr):
         The real-slab kernel's cuts of each interval of the slab's mesh
         (:func:`response.kernels.realslab.slab_kernel`); None for the
         homogeneous kernel.
+    extrapolated : bool
+        True where the real-slab kernel extrapolated every wavenumber from its
+        mesh and every other node of it (Richardson, fourth order).
     """
 
     grid: Grid | None
@@ -171,6 +174,7 @@ class KernelSettings(ShortRepr):
     cutoff: float | None = None
     far_field: bool = False
     refine: int | None = None
+    extrapolated: bool = False
 
     def to_dict(self) -> dict:
         """Plain values (the grid description as ``grid_kind`` and its fields)."""
@@ -191,6 +195,8 @@ class KernelSettings(ShortRepr):
             out["far_field"] = True
         if self.refine is not None:
             out["refine"] = self.refine
+        if self.extrapolated:
+            out["extrapolated"] = True
         return out
 
 
