@@ -14,7 +14,7 @@ from fixedpoints.nonlinear import injected_stress, nonlinear_slab, preset
 from response.bvp.boxlinear import box_spectrum
 from response.cli.commands import main
 from response.cli.select import parse_plate
-from response.kernels.realslab import slab_load
+from response.kernels.realslab import richardson, slab_load
 from response.kernels.selected import KINDS, selected_response
 
 
@@ -78,8 +78,17 @@ def test_select_kernel_is_the_real_slabs_by_default(tmp_path, capsys):
     # transmitted = sigma_hat_zz(k = 0, d) / injected force, from the linearised slab at k = 0
     slab = nonlinear_slab(fx.sixfold_star(), 3.0, {0: 2.0, 1: 2.0}, check=False, relax_check=False)
     problem = slab_load(slab, "needle")
-    boxes = problem.boxes(*problem.mesh(record["refine"]))
-    k0 = box_spectrum(boxes, np.array([0.0]), problem.load.footprint, np.array([3.0]))[0]
+    mesh_z, mesh_P = problem.mesh(record["refine"])
+    k0 = [
+        box_spectrum(
+            problem.boxes(mesh_z[::step], mesh_P[::step]),
+            np.array([0.0]),
+            problem.load.footprint,
+            np.array([3.0]),
+        )[0]
+        for step in (1, 2)
+    ]
+    k0 = richardson(*k0) if record["extrapolated"] else k0[0]  # the kernel's mesh rule
     transmitted = k0[0, 0, 0].real / problem.load.injected_force[1]
     assert record["transmitted"] == pytest.approx(transmitted, rel=1e-9)
     assert f"transmitted {record['transmitted']:.6g}" in text

@@ -84,6 +84,7 @@ class SelectedResponse:
             "depth": self.depth,
             "transmitted": float(self.kernel.transmitted),
             "refine": self.kernel.settings.refine,
+            "extrapolated": self.kernel.settings.extrapolated,
             "n_k_solved": int(self.kernel.settings.n_k_solved),
             "errors": self.kernel.errors.to_dict(),
         }
