@@ -305,3 +305,26 @@ def test_refinement_is_capped_by_the_size_limit(monkeypatch):
     assert _largest_refine(problem, 10) == 3 and _largest_refine(problem, 2) == 2
     monkeypatch.setattr(mesh, "MAX_WORK", 1.0)
     assert _largest_refine(problem, 10) == 1
+
+
+def test_interpolation_to_the_depths_is_cubic():
+    """The node values reach the depths by cubics through four nodes: exact for a cubic
+    on an uneven mesh (to rounding, measured 3.8e-16), the ends included, weights summing
+    to one (k = 0 stresses, the same at every node, stay the same), and fourth order for
+    a smooth function on a graded mesh (measured error ratios 15.5, 15.8 per halving)."""
+    from response.bvp.boxlinear import _interpolation
+
+    z = np.cumsum(np.r_[0.0, np.linspace(0.05, 0.5, 30)])
+    z_out = np.linspace(0.0, z[-1], 57)
+    Q = _interpolation(z, z_out)
+    cubic = lambda t: 2 - t + 0.3 * t**2 - 0.05 * t**3  # noqa: E731
+    assert np.abs(Q @ cubic(z) - cubic(z_out)).max() < 1e-12 * np.abs(cubic(z_out)).max()
+    assert np.abs(Q.sum(axis=1) - 1).max() < 1e-14
+    errors = []
+    for n in (40, 80, 160):
+        s = np.linspace(0.0, 3.0, n + 1)
+        nodes = s + 0.2 * s**2  # graded
+        t = np.linspace(0.0, nodes[-1], 4001)
+        errors.append(np.abs(_interpolation(nodes, t) @ np.sin(nodes) - np.sin(t)).max())
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((14 < ratios) & (ratios < 18))

@@ -39,8 +39,11 @@ conjugate of a second right-hand side's.
 
 The mesh is the slab's own (``refine = 1``) or each of its intervals cut into
 ``refine`` equal ones, the densities interpolated linearly between the slab's
-nodes; the scheme is second order in the spacing, and :func:`box_spectrum`
-with a coarser mesh (every other node) gives the error estimate.
+nodes; the scheme is second order in the spacing, with an error expansion
+in even powers of it (the trapezoidal rule), so :func:`box_spectrum` on the
+mesh and on every other node of it extrapolates to fourth order
+(:func:`response.kernels.realslab.richardson`); node values reach the
+requested depths by cubic interpolation (fourth order too).
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 :func:`slab_kernel` is what :func:`response.kernel` does with a
 :class:`~fixedpoints.nonlinear.NonlinearSlab`. The slab's state ``P(z)`` is
 linearised with the ``x``-gradients restored, ``C du/dz + i k S u = J(P(z)) u``,
-and solved at each wavenumber on the box scheme's mesh
-(:mod:`response.bvp.boxlinear`), with the plates' own conditions for the
+and solved at each wavenumber on the box scheme's mesh and on every other node
+of it, extrapolated to fourth order (:func:`richardson`;
+:mod:`response.bvp.boxlinear`), with the plates' own conditions for the
 perturbation: the load on the downward chains at the top; at the bottom zero
 (absorbing or prescribed densities), the mirror image of the load (a
 ``"mirror"`` bottom, whose densities are the top's reflected) or the specular
