@@ -1,6 +1,7 @@
 """The response of the slab the plates make against the nearest homogeneous member's.
 
-For each case (6-fold top ``{0: 2, 1: 2}`` over an absorbing bottom; the 8-fold
+For each case (6-fold tops ``{0: 2, 1: 2}``, which selects ``a = 2``, and
+``{0: 2, 1: 3}``, the case of docs/selection.rst, over an absorbing bottom; the 8-fold
 BC1 and BC2-equal plates with mirror bottoms; BC1 over an absorbing bottom,
 whose answer is ``"drifting"``) and depth ``d``, the slab is solved once
 (:func:`fixedpoints.nonlinear_slab`, default window; cached under ``--cache``)
@@ -21,7 +22,7 @@ Per depth ``z`` the record holds each kernel's peaks of ``sigma_zz(x, z)``
 (positions, heights, Gaussian widths: :func:`response.peaks.find_peaks_at_depth`),
 the largest difference of the two profiles relative to the homogeneous peak,
 and per kernel the transmitted fraction and the error estimates. One JSON line
-per (case, d) goes to ``--out`` (default ``docs/realslab/comparison.jsonl``) as
+per (case, d, tol) goes to ``--out`` (default ``docs/realslab/comparison.jsonl``) as
 soon as it is computed; a rerun skips what the file holds (resumable). Figures
 ``docs/realslab/<case>.png``: the profiles at three depths side by side, and the
 peak positions and widths against ``z``.
@@ -55,6 +56,7 @@ from response.peaks import find_peaks_at_depth
 #: name -> (model, top, bottom).
 CASES = {
     "6-fold-a2-absorbing": ("6-fold", {0: 2.0, 1: 2.0}, None),
+    "6-fold-b23-absorbing": ("6-fold", {0: 2.0, 1: 3.0}, None),
     "BC1": ("8-fold", "BC1", "mirror"),
     "BC2-equal": ("8-fold", "BC2-equal", "mirror"),
     "BC1-absorbing": ("8-fold", "BC1", None),
@@ -180,6 +182,7 @@ def compare(name: str, depth: float, args) -> dict:
             "homogeneous": {k: _number(v) for k, v in hom.errors.to_dict().items()},
         },
         "refine": real.settings.refine,
+        "extrapolated": real.settings.extrapolated,
         "periods": {"real": float(real.period), "homogeneous": float(hom.period)},
         "n_k": {"real": real.settings.n_k_solved, "homogeneous": hom.settings.n_k_solved},
         "seconds": {"slab": solve_s, "real": real_s, "homogeneous": hom_s},
@@ -280,13 +283,13 @@ def main() -> None:
     if out.exists():
         for line in out.read_text().splitlines():
             r = json.loads(line)
-            done[(r["case"], r["depth"], r["quick"])] = r
+            done[(r["case"], r["depth"], r["quick"], r["tol"])] = r
     for name in cases:
         for d in depths:
-            if (name, d, args.quick) in done:
+            if (name, d, args.quick, args.tol) in done:
                 continue
             r = compare(name, d, args)
-            done[(name, d, args.quick)] = r
+            done[(name, d, args.quick, args.tol)] = r
             with out.open("a") as fh:
                 fh.write(json.dumps(r) + "\n")
             worst = max(row["difference"] for row in r["rows"] if row["difference"] is not None)
@@ -297,7 +300,11 @@ def main() -> None:
                 f"{worst:.3g} of the peak, {r['seconds']}",
                 flush=True,
             )
-        mine = [r for (c, _, q), r in done.items() if c == name and q == args.quick]
+        best: dict[float, dict] = {}  # per depth the record at the smallest tol
+        for (c, d, q, t), r in done.items():
+            if c == name and q == args.quick and (d not in best or t < best[d]["tol"]):
+                best[d] = r
+        mine = list(best.values())
         if mine:
             print(f"figure {figure(name, mine, Path(args.figures))}")
 

@@ -213,6 +213,10 @@ def test_bad_input():
         slab_kernel(s, [6.0])
     with pytest.raises(ValueError, match="refine must"):
         slab_kernel(s, [1.0], refine=0)
+    with pytest.raises(TypeError, match="extrapolate"):
+        slab_kernel(s, [1.0], extrapolate="yes")
+    with pytest.raises(TypeError, match="progress"):
+        slab_kernel(s, [1.0], progress=1)
     with pytest.raises(TypeError, match="the depth is the slab's"):
         response.kernel(s, [1.0], [2.0], "needle-f0")
     with pytest.raises(TypeError, match="the window and the bottom are the slab's"):

@@ -443,6 +443,7 @@ def box_spectrum(
     z_out: np.ndarray,
     *,
     solver: str = "auto",
+    progress: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``sigma_hat_ab(k, z_out)`` of the linearised slab, one LU per ``k`` and box.
 
@@ -462,6 +463,8 @@ def box_spectrum(
         :func:`staircase_solve` (dense blocks node by node), SuperLU with the
         COLAMD column order (the same equations by a general sparse LU), or
         the staircase from :data:`STAIRCASE_MIN_K` unknowns per node on.
+    progress : str, optional
+        Show a progress bar over the wavenumbers with this description.
 
     Returns
     -------
@@ -483,7 +486,12 @@ def box_spectrum(
         return sigma, res_bc, res_ode, methods
     Q = _interpolation(boxes[0].z, np.asarray(z_out, dtype=float))
     phi = np.asarray(footprint(k), dtype=float)
-    for i, (kk, ph) in enumerate(zip(k.tolist(), phi.tolist(), strict=True)):
+    pairs = enumerate(zip(k.tolist(), phi.tolist(), strict=True))
+    if progress is not None:
+        from tqdm.auto import tqdm  # slow to import: only for a progress bar
+
+        pairs = tqdm(pairs, total=k.size, desc=progress, leave=False)
+    for i, (kk, ph) in pairs:
         if ph < FOOTPRINT_CUT:
             methods[i] = "skipped"
             continue

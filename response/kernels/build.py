@@ -360,6 +360,7 @@ def kernel(
             angle=angle,
             rtol=rtol,
             normalise=normalise,
+            progress=progress,
         )
     depth, z = _validate_depths(depth, z)
     tol = tolerance(tol)

@@ -214,16 +214,19 @@ class _SlabSpectra(SpectrumCache):
         boxes: list[LinearBox],
         coarse: list[LinearBox] | None = None,
         unit: float = 1.0,
+        progress: bool = False,
     ) -> None:
         super().__init__(T, load, z, depth, unit=unit)
-        self.boxes, self.coarse = boxes, coarse
+        self.boxes, self.coarse, self.show = boxes, coarse, progress
         self.parts: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def solve(self, k: np.ndarray) -> WavenumberSolution:
         foot = self.load.footprint
-        sigma, res_bc, res_ode, methods = box_spectrum(self.boxes, k, foot, self.z)
+        bar = f"{k.size} wavenumbers" if self.show else None
+        sigma, res_bc, res_ode, methods = box_spectrum(self.boxes, k, foot, self.z, progress=bar)
         if self.coarse is not None:
-            other, bc, ode, _ = box_spectrum(self.coarse, k, foot, self.z)
+            bar = bar and f"{bar}, every other node"
+            other, bc, ode, _ = box_spectrum(self.coarse, k, foot, self.z, progress=bar)
             for i, kk in enumerate(k.tolist()):
                 self.parts[kk] = (sigma[0, i], other[0, i])
             sigma = richardson(sigma, other)
@@ -298,6 +301,7 @@ def slab_kernel(
     extrapolate: bool | None = None,
     check_mesh: bool = True,
     normalise: bool = True,
+    progress: bool = False,
 ) -> Kernel:
     """The stress response kernel about a nonlinear slab's state (the real-slab kernel).
 
@@ -345,6 +349,8 @@ def slab_kernel(
         ``WINDOW_SAMPLE + 1`` solved wavenumbers, the difference scaled by
         the rule's order (:func:`_mesh_error`) and integrated over ``k`` into
         a bound in ``x``; a :class:`KernelWarning` when it exceeds ``tol``.
+    progress : bool
+        Show a progress bar over each batch of wavenumbers (tqdm).
 
     Returns
     -------
@@ -377,8 +383,9 @@ def slab_kernel(
     extrapolate = refine is None if extrapolate is None else boolean(extrapolate, "extrapolate")
     check_mesh = boolean(check_mesh, "check_mesh")
     normalise = boolean(normalise, "normalise")
+    progress = boolean(progress, "progress")
     _check_point_load(problem.load, z, grid)
-    settings = (z, grid, tol, rtol, normalise)
+    settings = (z, grid, tol, rtol, normalise, progress)
     if refine is not None:
         K = _compute(problem, refine, extrapolate, check_mesh, *settings)
     else:
@@ -417,6 +424,7 @@ def _compute(
     tol: float,
     rtol: float,
     normalise: bool,
+    progress: bool,
 ) -> Kernel:
     """The kernel on the slab's mesh cut ``refine`` times, extrapolated from every
     other node of it or not (see :func:`slab_kernel`)."""
@@ -439,6 +447,7 @@ def _compute(
         leak="double",
         boxes=boxes,
         coarse=coarse,
+        progress=progress,
     )
     parts = cache.parts if extrapolate else None
     return assemble_kernel(
