@@ -25,8 +25,10 @@ same run:
   and with its period doubled (the real-slab kernel's), and the two kernels' largest
   profile difference;
 * the predicted real-slab kernel time: wavenumbers times one wavenumber's cost;
-* with ``--full``, the real-slab kernel itself (``response.kernel(slab, z)``), timed,
-  with its refinement, wavenumbers and error estimates.
+* with ``--full``, the real-slab kernel itself (``response.kernel(slab, z)``), timed
+  (CPU and wall), per ``--schemes`` (``extrapolated``, the default kernel;
+  ``plain``, refinement on one mesh, the default before), with its refinement,
+  wavenumbers, error estimates and the ratio to the first scheme's CPU time.
 """
 
 from __future__ import annotations
