@@ -88,7 +88,7 @@ def _full(slab, z: np.ndarray, schemes: list[str]) -> None:
         start, wall = time.process_time(), time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            K = slab_kernel(slab, z, **options)
+            K = slab_kernel(slab, z, progress=True, **options)
         cpu, wall = time.process_time() - start, time.perf_counter() - wall
         rows.append((scheme, cpu, wall, K))
         for w in caught:
