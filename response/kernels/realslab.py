@@ -62,7 +62,9 @@ MAX_REFINE = 64
 #: Factor on the sampled Richardson estimate of the mesh error. Measured against the
 #: exact homogeneous kernel of slabs sitting on a fixed point: the true error was 1.07
 #: to 1.6 times the unscaled estimate (6-fold a = 2, d = 10, refine 1 and 4; 8-fold
-#: j = 1, p = 10 on m = -11..3, d = 5, refine 1).
+#: j = 1, p = 10 on m = -11..3, d = 5, refine 1); extrapolated on the 6-fold slab's
+#: mesh 1.76 times (1.5e-5 against 8.6e-6), 0.35 times with two cuts; the 8-fold BC1
+#: slab at d = 20 (benchmarks/realslab_mesh.py), unextrapolated, 0.71 times.
 MESH_SAFETY = 2.0
 
 
