@@ -493,7 +493,16 @@ def test_subprocess_sigint_leaves_a_summary(tmp_path):
     exe = Path(sys.executable).with_name("dfcn-response")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "response"]
     cmd += [*SEQUENTIAL, "--only", "6f-a2,8f-iso,6f-a3", "--workers", "1", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    # A suite started in the background of a non-interactive shell (``nohup pytest &``)
+    # inherits SIGINT ignored, and so would the CLI; the test sends it a real SIGINT.
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # until the second family is being computed
         try:
