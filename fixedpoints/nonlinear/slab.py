@@ -74,6 +74,23 @@ class SelectionWarning(UserWarning):
     not converged, or no fixed point is approached."""
 
 
+def _relax_from_rest(
+    problem: BoxProblem, rest: FixedPoint, tol: float, tell: Callable[[str], None]
+) -> tuple[np.ndarray, SolveInfo]:
+    """Pseudo-time relaxation of ``problem`` from the homogeneous state ``rest`` at every node.
+
+    One mechanism for both uses of :func:`relax` here: the solver where the continuation
+    failed (the slab's mesh) and the selection check (the mesh with twice the spacing).
+    """
+    start = problem.pack(np.repeat(rest.P[None], problem.z.size, axis=0))
+    x, info = relax(problem, start, tol=tol)
+    tell(
+        f"relaxation: {info.iterations} steps, {info.factorisations} factorisations, "
+        f"residual {info.residual:.1e}"
+    )
+    return x, info
+
+
 def _start(star: Star, m: np.ndarray, top: np.ndarray) -> FixedPoint:
     """The homogeneous state the continuation starts from.
 
@@ -558,12 +575,7 @@ def nonlinear_slab(
             # and Newton from the relaxed state, so that the Newton matrix at a solution
             # can still be examined.
             tell(f"relaxation of the slab of depth {depth:g} from rest")
-            fp = _start(star, m, plates[0])
-            xr, info_r = relax(pr, pr.pack(np.repeat(fp.P[None], z_final.size, axis=0)), tol=tol)
-            tell(
-                f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
-                f"residual {info_r.residual:.1e}"
-            )
+            xr, info_r = _relax_from_rest(pr, _start(star, m, plates[0]), tol, tell)
             rescue_flat[:, chains] = xr.reshape(z_final.size, -1)
             rescued.append(chains)
             if info_r.converged:
@@ -577,12 +589,7 @@ def nonlinear_slab(
             # mesh with twice the spacing (half the cost), against Newton's solution there.
             tell(f"relaxation of the slab of depth {depth:g} from rest (twice the spacing)")
             pc = BoxProblem(star, z_coarse, M, chains, plates[0], plates[1], plates[2])
-            fp = _start(star, m, plates[0])
-            xr, info_r = relax(pc, pc.pack(np.repeat(fp.P[None], z_coarse.size, axis=0)), tol=tol)
-            tell(
-                f"relaxation: {info_r.iterations} steps, {info_r.factorisations} factorisations, "
-                f"residual {info_r.residual:.1e}"
-            )
+            xr, info_r = _relax_from_rest(pc, _start(star, m, plates[0]), tol, tell)
             relax_flat[:, chains] = xr.reshape(z_coarse.size, -1)
             relaxed.append(chains)
         if info_n.converged:
