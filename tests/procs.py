@@ -2,7 +2,25 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
 from pathlib import Path
+
+
+def start_cli(cmd: list[str], env: dict[str, str]) -> subprocess.Popen:
+    """Start the CLI with piped text output and SIGINT's default action.
+
+    A suite started in the background of a non-interactive shell (``nohup pytest &``)
+    inherits SIGINT ignored, and so would the CLI; the tests send it a real SIGINT.
+    """
+    return subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
 
 
 def children(pid: int) -> set[int]:

@@ -9,13 +9,12 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
-from procs import alive, children
+from procs import alive, children, start_cli
 
 from response.cli import commands as cli
 from response.report import runner
@@ -116,16 +115,7 @@ def test_an_error_in_a_worker_fails_the_run(tmp_path, monkeypatch, capsys):
 def _start_and_wait_for_two_in_flight(out: Path):
     """The console script on THREE with two processes, once two families are running."""
     cmd = [*_script(), *QUICK, "--only", THREE, "--processes", "2", "--out", str(out)]
-    # A suite started in the background of a non-interactive shell (``nohup pytest &``)
-    # inherits SIGINT ignored, and so would the CLI; the test sends it a real SIGINT.
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
+    proc = start_cli(cmd, ENV)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         try:

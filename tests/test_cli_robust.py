@@ -8,12 +8,12 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from procs import start_cli
 
 from response.cli import commands as cli
 from response.cli.options import RANGES, Range, add_options, numeric, option, switch
@@ -493,16 +493,7 @@ def test_subprocess_sigint_leaves_a_summary(tmp_path):
     exe = Path(sys.executable).with_name("dfcn-response")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "response"]
     cmd += [*SEQUENTIAL, "--only", "6f-a2,8f-iso,6f-a3", "--workers", "1", "--out", str(out)]
-    # A suite started in the background of a non-interactive shell (``nohup pytest &``)
-    # inherits SIGINT ignored, and so would the CLI; the test sends it a real SIGINT.
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
+    proc = start_cli(cmd, ENV)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # until the second family is being computed
         try:
